@@ -1,0 +1,89 @@
+cmake_minimum_required(VERSION 3.12)
+project(HexRayCast VERSION 0.1.0 LANGUAGES C CXX)
+
+include(GNUInstallDirs)
+include(CTest)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+
+# Python wrapping of a VTK module requires shared libraries.
+set(BUILD_SHARED_LIBS ON)
+
+# Debian ships one VTK, the one inside ParaView 5.11; building against it lets
+# the same library serve C++, Python and the ParaView plugin.
+find_package(VTK 9.2 REQUIRED
+  COMPONENTS
+    CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem
+    RenderingCore RenderingVolume FiltersCore FiltersGeneral
+    IOLegacy IOXML IOParallel IOExodus IOImage
+    Python WrappingPythonCore)
+
+find_path(HEXRAYCAST_GLM_INCLUDE_DIR glm/glm.hpp REQUIRED)
+
+set(HEXRAYCAST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data"
+  CACHE PATH "Folder with the shared sample meshes (hexa.vtk, bluntfin*.bin, ...)")
+
+# Install the Python package where Debian's /usr/bin/python3 already looks, so
+# `import hexraycast` works in a new shell without PYTHONPATH.
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
+set(HEXRAYCAST_PYTHON_SITE
+  "${CMAKE_INSTALL_LIBDIR}/python3.${Python3_VERSION_MINOR}/dist-packages"
+  CACHE STRING "Python site folder, relative to the install prefix")
+if (CMAKE_INSTALL_LIBDIR MATCHES "^lib/")
+  set(HEXRAYCAST_PYTHON_SITE "lib/python3.${Python3_VERSION_MINOR}/dist-packages"
+    CACHE STRING "" FORCE)
+endif ()
+
+# Installed libraries find each other without ldconfig or LD_LIBRARY_PATH.
+set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
+set(CMAKE_BUILD_RPATH_USE_ORIGIN OFF)
+
+vtk_module_scan(
+  MODULE_FILES        "${CMAKE_CURRENT_SOURCE_DIR}/Rendering/vtk.module"
+  REQUEST_MODULES     HexRayCast::RenderingHexRayCast
+  PROVIDES_MODULES    hexraycast_modules
+  ENABLE_TESTS        OFF)
+
+vtk_module_build(
+  MODULES             ${hexraycast_modules}
+  INSTALL_EXPORT      HexRayCast
+  ARCHIVE_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  HEADERS_DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/hexraycast"
+  CMAKE_DESTINATION   "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast"
+  LICENSE_DESTINATION "${CMAKE_INSTALL_DATAROOTDIR}/licenses/hexraycast"
+  VERSION             "${PROJECT_VERSION}"
+  SOVERSION           "1")
+
+vtk_module_wrap_python(
+  MODULES             ${hexraycast_modules}
+  TARGET              HexRayCast::Python
+  PYTHON_PACKAGE      "hexraycast"
+  MODULE_DESTINATION  "${HEXRAYCAST_PYTHON_SITE}"
+  CMAKE_DESTINATION   "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast"
+  LIBRARY_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+  INSTALL_EXPORT      HexRayCastPython
+  BUILD_STATIC        OFF
+  INSTALL_HEADERS     OFF)
+
+add_subdirectory(Wrapping/Python)
+
+# CMake package for C++ users: find_package(HexRayCast) then link
+# HexRayCast::RenderingHexRayCast.
+include(CMakePackageConfigHelpers)
+configure_package_config_file(
+  "${CMAKE_CURRENT_SOURCE_DIR}/CMake/HexRayCastConfig.cmake.in"
+  "${CMAKE_CURRENT_BINARY_DIR}/HexRayCastConfig.cmake"
+  INSTALL_DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast")
+write_basic_package_version_file(
+  "${CMAKE_CURRENT_BINARY_DIR}/HexRayCastConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion)
+install(FILES
+  "${CMAKE_CURRENT_BINARY_DIR}/HexRayCastConfig.cmake"
+  "${CMAKE_CURRENT_BINARY_DIR}/HexRayCastConfigVersion.cmake"
+  DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast")
+
+if (BUILD_TESTING)
+  add_subdirectory(Testing)
+endif ()
+add_subdirectory(Examples)

@@ -1,0 +1,981 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkHexahedralMesh.h"
+
+#include "vtkCellArray.h"
+#include "vtkCellType.h"
+#include "vtkCommand.h"
+#include "vtkDataArray.h"
+#include "vtkIdList.h"
+#include "vtkNew.h"
+#include "vtkObjectFactory.h"
+#include "vtkPoints.h"
+#include "vtkSMPTools.h"
+#include "vtkUnstructuredGrid.h"
+
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+#include <vector>
+
+vtkStandardNewMacro(vtkHexahedralMesh);
+
+namespace
+{
+using glm::dmat3;
+using glm::dvec3;
+using glm::dvec4;
+
+// The six faces of a VTK hexahedron, by local vertex index.
+constexpr int HexFaces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
+  { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
+
+// A quad face is split along the diagonal through its lowest point id, so the
+// two cells that share it split it alike: corners (0,2) or (1,3).
+constexpr int DiagonalSplit[2][2][3] = { { { 0, 1, 2 }, { 0, 2, 3 } }, { { 0, 1, 3 }, { 1, 2, 3 } } };
+
+// VTK_VOXEL's vertex i is VTK_HEXAHEDRON's vertex VoxelToHex[i].
+constexpr int VoxelToHex[8] = { 0, 1, 3, 2, 4, 5, 7, 6 };
+
+using QuadKey = std::array<vtkIdType, 4>;
+
+// The triangles of face `corners` of the cell with point ids `ids`.
+const int (*FaceTriangles(const std::array<vtkIdType, 8>& ids, const int corners[4]))[3]
+{
+  int lowest = 0;
+  for (int k = 1; k < 4; ++k)
+  {
+    lowest = ids[corners[k]] < ids[corners[lowest]] ? k : lowest;
+  }
+  return DiagonalSplit[lowest % 2];
+}
+
+bool IsCollapsed(const QuadKey& sorted)
+{
+  return sorted[0] == sorted[1] || sorted[1] == sorted[2] || sorted[2] == sorted[3];
+}
+using TriangleKey = std::array<vtkIdType, 3>;
+
+struct TriangleKeyHash
+{
+  size_t operator()(const TriangleKey& k) const
+  {
+    size_t h = std::hash<vtkIdType>()(k[0]);
+    h ^= std::hash<vtkIdType>()(k[1]) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    h ^= std::hash<vtkIdType>()(k[2]) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    return h;
+  }
+};
+
+// First offending input cell and how many, for one kind of bad input.
+struct Offenders
+{
+  vtkIdType Count = 0;
+  vtkIdType First = -1;
+  void Add(vtkIdType cell)
+  {
+    if (this->Count++ == 0)
+    {
+      this->First = cell;
+    }
+  }
+};
+
+// The 8 monomials of the trilinear fit at a local point.
+void TrilinearRow(const dvec3& q, double row[8])
+{
+  row[0] = 1.0;
+  row[1] = q.x;
+  row[2] = q.y;
+  row[3] = q.z;
+  row[4] = q.x * q.y;
+  row[5] = q.y * q.z;
+  row[6] = q.x * q.z;
+  row[7] = q.x * q.y * q.z;
+}
+
+double MatrixNorm1(const double m[8][8])
+{
+  double norm = 0.0;
+  for (int j = 0; j < 8; ++j)
+  {
+    double column = 0.0;
+    for (int i = 0; i < 8; ++i)
+    {
+      column += std::abs(m[i][j]);
+    }
+    norm = std::max(norm, column);
+  }
+  return norm;
+}
+
+// Inverse by Gauss-Jordan elimination with partial pivoting; false if singular.
+bool InvertMatrix8(const double m[8][8], double inverse[8][8])
+{
+  double a[8][16];
+  for (int i = 0; i < 8; ++i)
+  {
+    for (int j = 0; j < 8; ++j)
+    {
+      a[i][j] = m[i][j];
+      a[i][j + 8] = (i == j) ? 1.0 : 0.0;
+    }
+  }
+  const double tiny = 1e-13 * MatrixNorm1(m);
+  for (int col = 0; col < 8; ++col)
+  {
+    int pivot = col;
+    for (int i = col + 1; i < 8; ++i)
+    {
+      if (std::abs(a[i][col]) > std::abs(a[pivot][col]))
+      {
+        pivot = i;
+      }
+    }
+    if (!(std::abs(a[pivot][col]) > tiny))
+    {
+      return false;
+    }
+    for (int j = 0; j < 16; ++j)
+    {
+      std::swap(a[col][j], a[pivot][j]);
+    }
+    const double scale = 1.0 / a[col][col];
+    for (int j = 0; j < 16; ++j)
+    {
+      a[col][j] *= scale;
+    }
+    for (int i = 0; i < 8; ++i)
+    {
+      if (i != col && a[i][col] != 0.0)
+      {
+        const double factor = a[i][col];
+        for (int j = col; j < 16; ++j)
+        {
+          a[i][j] -= factor * a[col][j];
+        }
+      }
+    }
+  }
+  for (int i = 0; i < 8; ++i)
+  {
+    for (int j = 0; j < 8; ++j)
+    {
+      inverse[i][j] = a[i][j + 8];
+    }
+  }
+  return true;
+}
+
+// Pseudo-inverse by one-sided Jacobi SVD, singular values below 1e-13 of the
+// largest dropped (the original method's least-squares fit). Returns false
+// if any was dropped.
+bool PseudoInvertMatrix8(const double m[8][8], double inverse[8][8])
+{
+  double u[8][8], v[8][8];
+  for (int i = 0; i < 8; ++i)
+  {
+    for (int j = 0; j < 8; ++j)
+    {
+      u[i][j] = m[i][j];
+      v[i][j] = (i == j) ? 1.0 : 0.0;
+    }
+  }
+  for (int sweep = 0; sweep < 60; ++sweep)
+  {
+    double offDiagonal = 0.0;
+    for (int p = 0; p < 7; ++p)
+    {
+      for (int q = p + 1; q < 8; ++q)
+      {
+        double alpha = 0.0, beta = 0.0, gamma = 0.0;
+        for (int i = 0; i < 8; ++i)
+        {
+          alpha += u[i][p] * u[i][p];
+          beta += u[i][q] * u[i][q];
+          gamma += u[i][p] * u[i][q];
+        }
+        if (gamma == 0.0 || std::abs(gamma) <= 1e-15 * std::sqrt(alpha * beta))
+        {
+          continue;
+        }
+        offDiagonal = std::max(offDiagonal, std::abs(gamma) / std::sqrt(alpha * beta));
+        const double zeta = (beta - alpha) / (2.0 * gamma);
+        const double t = std::copysign(1.0, zeta) / (std::abs(zeta) + std::sqrt(1.0 + zeta * zeta));
+        const double c = 1.0 / std::sqrt(1.0 + t * t), s = c * t;
+        for (int i = 0; i < 8; ++i)
+        {
+          const double up = u[i][p], uq = u[i][q];
+          u[i][p] = c * up - s * uq;
+          u[i][q] = s * up + c * uq;
+          const double vp = v[i][p], vq = v[i][q];
+          v[i][p] = c * vp - s * vq;
+          v[i][q] = s * vp + c * vq;
+        }
+      }
+    }
+    if (offDiagonal < 1e-15)
+    {
+      break;
+    }
+  }
+  double sigma[8], sigmaMax = 0.0;
+  for (int j = 0; j < 8; ++j)
+  {
+    double norm = 0.0;
+    for (int i = 0; i < 8; ++i)
+    {
+      norm += u[i][j] * u[i][j];
+    }
+    sigma[j] = std::sqrt(norm);
+    sigmaMax = std::max(sigmaMax, sigma[j]);
+  }
+  bool fullRank = true;
+  for (int i = 0; i < 8; ++i)
+  {
+    for (int j = 0; j < 8; ++j)
+    {
+      inverse[i][j] = 0.0;
+    }
+  }
+  for (int k = 0; k < 8; ++k)
+  {
+    if (!(sigma[k] > 1e-13 * sigmaMax))
+    {
+      fullRank = false;
+      continue;
+    }
+    // inverse += v_k (u_k / sigma_k)^T / sigma_k
+    const double w = 1.0 / (sigma[k] * sigma[k]);
+    for (int i = 0; i < 8; ++i)
+    {
+      for (int j = 0; j < 8; ++j)
+      {
+        inverse[i][j] += v[i][k] * u[j][k] * w;
+      }
+    }
+  }
+  return fullRank;
+}
+
+double ScalarOf(vtkDataArray* array, vtkIdType tuple, int component)
+{
+  const int nc = array->GetNumberOfComponents();
+  if (component >= 0 || nc == 1)
+  {
+    return array->GetComponent(tuple, std::min(std::max(component, 0), nc - 1));
+  }
+  double sum = 0.0;
+  for (int c = 0; c < nc; ++c)
+  {
+    const double value = array->GetComponent(tuple, c);
+    sum += value * value;
+  }
+  return std::sqrt(sum);
+}
+} // namespace
+
+struct vtkHexahedralMesh::vtkInternals
+{
+  std::vector<Cell> Cells;
+  std::vector<Face> Faces;
+  std::vector<BoundaryTriangle> Boundary;
+  std::vector<vtkIdType> InputCellIds;
+  std::vector<double> Condition;
+
+  // What the last packing was made from.
+  vtkUnstructuredGrid* Grid = nullptr;
+  vtkDataArray* Scalars = nullptr;
+  int Component = 0;
+  vtkMTimeType GridTime = 0;
+  vtkMTimeType ScalarsTime = 0;
+  vtkMTimeType SettingsTime = 0;
+
+  void Clear()
+  {
+    this->Cells.clear();
+    this->Faces.clear();
+    this->Boundary.clear();
+    this->InputCellIds.clear();
+    this->Condition.clear();
+  }
+};
+
+//------------------------------------------------------------------------------
+vtkHexahedralMesh::vtkHexahedralMesh()
+  : Internals(new vtkInternals)
+{
+}
+
+//------------------------------------------------------------------------------
+vtkHexahedralMesh::~vtkHexahedralMesh() = default;
+
+//------------------------------------------------------------------------------
+bool vtkHexahedralMesh::Update(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component)
+{
+  vtkInternals& in = *this->Internals;
+  const bool unchanged = this->PackCount > 0 && grid == in.Grid && scalars == in.Scalars &&
+    component == in.Component && (!grid || grid->GetMTime() == in.GridTime) &&
+    (!scalars || scalars->GetMTime() == in.ScalarsTime) && this->GetMTime() == in.SettingsTime;
+  if (unchanged)
+  {
+    return false;
+  }
+  this->Pack(grid, scalars, component);
+  in.Grid = grid;
+  in.Scalars = scalars;
+  in.Component = component;
+  in.GridTime = grid ? grid->GetMTime() : 0;
+  in.ScalarsTime = scalars ? scalars->GetMTime() : 0;
+  in.SettingsTime = this->GetMTime();
+  ++this->PackCount;
+  return true;
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralMesh::ReportProgress(double progress)
+{
+  this->InvokeEvent(vtkCommand::ProgressEvent, &progress);
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component)
+{
+  vtkInternals& in = *this->Internals;
+  in.Clear();
+  this->WorstConditionNumber = 0.0;
+  this->ScalarRange[0] = this->ScalarRange[1] = 0.0;
+  this->NumberOfSkippedCells = this->NumberOfDegenerateCells = this->NumberOfInvertedCells = 0;
+  this->NumberOfNonManifoldFaces = this->NumberOfPartiallyMatchedFaces = 0;
+  this->ReportProgress(0.0);
+
+  if (!grid || grid->GetNumberOfCells() == 0 || !grid->GetPoints())
+  {
+    vtkErrorMacro(<< "No input grid, or it has no cells: nothing to render.");
+    this->ReportProgress(1.0);
+    return;
+  }
+  const vtkIdType nPoints = grid->GetNumberOfPoints();
+  if (!scalars)
+  {
+    vtkErrorMacro(<< "No point scalars selected. Select a point array (SelectScalarArray, "
+                     "SetScalarMode); for cell data apply vtkCellDataToPointData first.");
+    this->ReportProgress(1.0);
+    return;
+  }
+  if (scalars->GetNumberOfTuples() != nPoints)
+  {
+    vtkErrorMacro(<< "The scalar array '" << (scalars->GetName() ? scalars->GetName() : "")
+                  << "' has " << scalars->GetNumberOfTuples() << " tuples for " << nPoints
+                  << " points: it must be point data (for cell data apply "
+                     "vtkCellDataToPointData first).");
+    this->ReportProgress(1.0);
+    return;
+  }
+
+  // Shifted positions and scalars of all points, once.
+  double bounds[6];
+  grid->GetPoints()->GetBounds(bounds);
+  for (int i = 0; i < 3; ++i)
+  {
+    this->Shift[i] = std::isfinite(bounds[2 * i] + bounds[2 * i + 1])
+      ? 0.5 * (bounds[2 * i] + bounds[2 * i + 1])
+      : 0.0;
+  }
+  const dvec3 shift(this->Shift[0], this->Shift[1], this->Shift[2]);
+  std::vector<dvec3> points(nPoints);
+  std::vector<double> values(nPoints);
+  vtkPoints* gridPoints = grid->GetPoints();
+  vtkSMPTools::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType i = begin; i < end; ++i)
+    {
+      double p[3];
+      gridPoints->GetPoint(i, p);
+      points[i] = dvec3(p[0], p[1], p[2]) - shift;
+      values[i] = ScalarOf(scalars, i, component);
+    }
+  });
+  this->ReportProgress(0.1);
+
+  // Gather the cells we can pack, with their point ids in hexahedron order.
+  Offenders otherTypes, badIds, badPoints, badScalars, repeated;
+  std::vector<std::array<vtkIdType, 8>> cellPoints;
+  cellPoints.reserve(grid->GetNumberOfCells());
+  vtkCellArray* connectivity = grid->GetCells();
+  vtkNew<vtkIdList> scratch;
+  for (vtkIdType cellId = 0; cellId < grid->GetNumberOfCells(); ++cellId)
+  {
+    const int type = grid->GetCellType(cellId);
+    vtkIdType npts = 0;
+    const vtkIdType* pts = nullptr;
+    connectivity->GetCellAtId(cellId, npts, pts, scratch);
+    if ((type != VTK_HEXAHEDRON && type != VTK_VOXEL) || npts != 8)
+    {
+      otherTypes.Add(cellId);
+      continue;
+    }
+    std::array<vtkIdType, 8> ids;
+    bool idsValid = true, pointsValid = true, scalarsValid = true;
+    for (int i = 0; i < 8; ++i)
+    {
+      const vtkIdType id = pts[type == VTK_VOXEL ? VoxelToHex[i] : i];
+      ids[i] = id;
+      if (id < 0 || id >= nPoints)
+      {
+        idsValid = false;
+        break;
+      }
+      const dvec3& p = points[id];
+      pointsValid = pointsValid && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+      scalarsValid = scalarsValid && std::isfinite(values[id]);
+    }
+    if (!idsValid)
+    {
+      badIds.Add(cellId);
+      continue;
+    }
+    if (!pointsValid)
+    {
+      badPoints.Add(cellId);
+      continue;
+    }
+    if (!scalarsValid)
+    {
+      badScalars.Add(cellId);
+      continue;
+    }
+    std::array<vtkIdType, 8> sorted = ids;
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+    {
+      repeated.Add(cellId);
+    }
+    cellPoints.push_back(ids);
+    in.InputCellIds.push_back(cellId);
+  }
+  this->NumberOfSkippedCells = otherTypes.Count + badIds.Count + badPoints.Count + badScalars.Count;
+  if (otherTypes.Count)
+  {
+    vtkWarningMacro(<< otherTypes.Count << " cells are not hexahedra or voxels and are skipped "
+                    << "(first: input cell " << otherTypes.First << ").");
+  }
+  if (badIds.Count)
+  {
+    vtkWarningMacro(<< badIds.Count << " cells have point ids out of range and are skipped "
+                    << "(first: input cell " << badIds.First << ").");
+  }
+  if (badPoints.Count)
+  {
+    vtkWarningMacro(<< badPoints.Count << " cells have non-finite point coordinates and are "
+                    << "skipped (first: input cell " << badPoints.First << ").");
+  }
+  if (badScalars.Count)
+  {
+    vtkWarningMacro(<< badScalars.Count << " cells have NaN or infinite scalars and are skipped "
+                    << "(first: input cell " << badScalars.First << ").");
+  }
+  if (repeated.Count)
+  {
+    vtkWarningMacro(<< repeated.Count << " cells have repeated point ids; their collapsed faces "
+                    << "are treated as boundary (first: input cell " << repeated.First << ").");
+  }
+  const vtkIdType nCells = static_cast<vtkIdType>(cellPoints.size());
+  if (nCells == 0)
+  {
+    vtkErrorMacro(<< "The grid has no hexahedral cells that can be rendered ("
+                  << grid->GetNumberOfCells() << " cells, " << this->NumberOfSkippedCells
+                  << " skipped).");
+    in.Clear();
+    this->ReportProgress(1.0);
+    return;
+  }
+  if (6 * nCells >= std::numeric_limits<int>::max() / 2)
+  {
+    vtkErrorMacro(<< "The grid has " << nCells << " hexahedra; at most "
+                  << std::numeric_limits<int>::max() / 12 << " can be packed.");
+    in.Clear();
+    this->ReportProgress(1.0);
+    return;
+  }
+  this->ReportProgress(0.2);
+
+  // Per cell: frame and coefficients.
+  in.Cells.resize(nCells);
+  in.Condition.resize(nCells);
+  std::vector<unsigned char> cellFlags(nCells, 0); // 1: zero volume, 2: negative Jacobian
+  const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
+  vtkSMPTools::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType c = begin; c < end; ++c)
+    {
+      const std::array<vtkIdType, 8>& ids = cellPoints[c];
+      dvec3 p[8];
+      double f[8];
+      dvec3 centroid(0.0);
+      for (int i = 0; i < 8; ++i)
+      {
+        p[i] = points[ids[i]];
+        f[i] = values[ids[i]];
+        centroid += p[i];
+      }
+      centroid /= 8.0;
+      const dvec3 axisU = ((p[1] - p[0]) + (p[2] - p[3]) + (p[5] - p[4]) + (p[6] - p[7])) / 8.0;
+      const dvec3 axisV = ((p[3] - p[0]) + (p[2] - p[1]) + (p[7] - p[4]) + (p[6] - p[5])) / 8.0;
+      const dvec3 axisW = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) / 8.0;
+      const double det = glm::dot(axisU, glm::cross(axisV, axisW));
+      const double scale = glm::length(axisU) * glm::length(axisV) * glm::length(axisW);
+      Cell& cell = in.Cells[c];
+      dvec3 origin = centroid;
+      dmat3 toLocal(1.0);
+      const bool flat = !(std::abs(det) > 1e-12 * scale);
+      if (globalFrame)
+      {
+        origin = -shift;
+      }
+      else if (!flat)
+      {
+        toLocal = glm::inverse(dmat3(axisU, axisV, axisW));
+      }
+      cellFlags[c] = flat ? 1 : (det < 0.0 ? 2 : 0);
+      for (int i = 0; i < 3; ++i)
+      {
+        cell.Origin[i] = origin[i];
+        for (int j = 0; j < 3; ++j)
+        {
+          cell.ToLocal[i][j] = toLocal[j][i]; // GLM is column-major
+        }
+      }
+
+      double m[8][8], inverse[8][8];
+      for (int i = 0; i < 8; ++i)
+      {
+        TrilinearRow(toLocal * (p[i] - origin), m[i]);
+      }
+      bool solved = false;
+      if (flat && !globalFrame)
+      {
+        // No volume, no interior: the ray only passes through. Keep the mean.
+        in.Condition[c] = std::numeric_limits<double>::infinity();
+      }
+      else if ((!globalFrame && InvertMatrix8(m, inverse)) || PseudoInvertMatrix8(m, inverse))
+      {
+        in.Condition[c] = MatrixNorm1(m) * MatrixNorm1(inverse);
+        solved = true;
+      }
+      else
+      {
+        in.Condition[c] = std::numeric_limits<double>::infinity();
+        solved = true; // the least-squares fit of the original method
+      }
+      for (int i = 0; i < 8; ++i)
+      {
+        double sum = 0.0;
+        if (solved)
+        {
+          for (int j = 0; j < 8; ++j)
+          {
+            sum += inverse[i][j] * f[j];
+          }
+        }
+        else if (i == 0)
+        {
+          for (int j = 0; j < 8; ++j)
+          {
+            sum += f[j] / 8.0;
+          }
+        }
+        cell.Coefficients[i] = sum;
+      }
+    }
+  });
+  Offenders flat, inverted;
+  double range[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest() };
+  for (vtkIdType c = 0; c < nCells; ++c)
+  {
+    if (cellFlags[c] == 1)
+    {
+      flat.Add(in.InputCellIds[c]);
+    }
+    else if (cellFlags[c] == 2)
+    {
+      inverted.Add(in.InputCellIds[c]);
+    }
+    this->WorstConditionNumber = std::max(this->WorstConditionNumber, in.Condition[c]);
+    for (vtkIdType id : cellPoints[c])
+    {
+      range[0] = std::min(range[0], values[id]);
+      range[1] = std::max(range[1], values[id]);
+    }
+  }
+  this->ScalarRange[0] = range[0];
+  this->ScalarRange[1] = range[1];
+  this->NumberOfDegenerateCells = flat.Count;
+  this->NumberOfInvertedCells = inverted.Count;
+  if (flat.Count)
+  {
+    vtkWarningMacro(<< flat.Count << " cells have (nearly) zero volume; rays pass through them "
+                    << "with the mean of their vertex scalars (first: input cell " << flat.First
+                    << ").");
+  }
+  if (inverted.Count)
+  {
+    vtkWarningMacro(<< inverted.Count << " cells have a negative Jacobian (inverted vertex "
+                    << "order); they are rendered as their geometry is (first: input cell "
+                    << inverted.First << ").");
+  }
+  this->ReportProgress(0.5);
+
+  // Faces: bucket the 6n face instances by their lowest point id (a counting
+  // sort, O(n)), then match equal sorted keys inside each small bucket.
+  const vtkIdType nInstances = 6 * nCells;
+  std::vector<QuadKey> keys(nInstances);
+  std::vector<vtkIdType> bucketStart(nPoints + 1, 0);
+  for (vtkIdType c = 0; c < nCells; ++c)
+  {
+    for (int lf = 0; lf < 6; ++lf)
+    {
+      QuadKey& key = keys[6 * c + lf];
+      for (int k = 0; k < 4; ++k)
+      {
+        key[k] = cellPoints[c][HexFaces[lf][k]];
+      }
+      std::sort(key.begin(), key.end());
+      ++bucketStart[key[0] + 1];
+    }
+  }
+  for (vtkIdType p = 0; p < nPoints; ++p)
+  {
+    bucketStart[p + 1] += bucketStart[p];
+  }
+  std::vector<vtkIdType> bucketed(nInstances);
+  {
+    std::vector<vtkIdType> fill(bucketStart.begin(), bucketStart.end() - 1);
+    for (vtkIdType i = 0; i < nInstances; ++i)
+    {
+      bucketed[fill[keys[i][0]]++] = i;
+    }
+  }
+  // partner[i]: the instance sharing face i, -1 if none; -2 if more than two share it.
+  std::vector<vtkIdType> partner(nInstances, -1);
+  vtkSMPTools::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType p = begin; p < end; ++p)
+    {
+      vtkIdType* first = bucketed.data() + bucketStart[p];
+      vtkIdType* last = bucketed.data() + bucketStart[p + 1];
+      std::sort(first, last, [&](vtkIdType a, vtkIdType b) { return keys[a] < keys[b]; });
+      for (vtkIdType* run = first; run != last;)
+      {
+        vtkIdType* runEnd = run + 1;
+        while (runEnd != last && keys[*runEnd] == keys[*run])
+        {
+          ++runEnd;
+        }
+        const QuadKey& key = keys[*run];
+        if (runEnd - run == 2 && !IsCollapsed(key) && run[0] / 6 != run[1] / 6)
+        {
+          partner[run[0]] = run[1];
+          partner[run[1]] = run[0];
+        }
+        else if (runEnd - run > 2)
+        {
+          for (vtkIdType* i = run; i != runEnd; ++i)
+          {
+            partner[*i] = -2;
+          }
+        }
+        run = runEnd;
+      }
+    }
+  });
+  std::vector<int> faceLocal; // local face index in the face's first cell
+  in.Faces.reserve(4 * nCells);
+  faceLocal.reserve(in.Faces.capacity());
+  for (vtkIdType i = 0; i < nInstances; ++i)
+  {
+    const vtkIdType other = partner[i];
+    if (other >= 0 && other < i)
+    {
+      continue; // assigned with its partner
+    }
+    if (other == -2)
+    {
+      ++this->NumberOfNonManifoldFaces;
+    }
+    Face face{};
+    face.Cells[0] = static_cast<int>(i / 6);
+    face.Cells[1] = other >= 0 ? static_cast<int>(other / 6) : -1;
+    const int index = static_cast<int>(in.Faces.size());
+    in.Faces.push_back(face);
+    faceLocal.push_back(static_cast<int>(i % 6));
+    in.Cells[i / 6].FaceRefs[i % 6] = 2 * index;
+    if (other >= 0)
+    {
+      in.Cells[other / 6].FaceRefs[other % 6] = 2 * index + 1;
+    }
+  }
+  if (this->NumberOfNonManifoldFaces)
+  {
+    vtkWarningMacro(<< this->NumberOfNonManifoldFaces << " faces are shared by more than two "
+                    << "cells and are treated as boundary.");
+  }
+  keys.clear();
+  bucketed.clear();
+  this->ReportProgress(0.7);
+
+  // Triangle planes, once per face, out of the face's first cell.
+  const vtkIdType nFaces = static_cast<vtkIdType>(in.Faces.size());
+  vtkSMPTools::For(0, nFaces, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType fi = begin; fi < end; ++fi)
+    {
+      Face& face = in.Faces[fi];
+      const std::array<vtkIdType, 8>& ids = cellPoints[face.Cells[0]];
+      const int* corners = HexFaces[faceLocal[fi]];
+      const int(*tri)[3] = FaceTriangles(ids, corners);
+      dvec3 q[4], faceCentre(0.0), cellCentre(0.0);
+      for (int k = 0; k < 4; ++k)
+      {
+        q[k] = points[ids[corners[k]]];
+        faceCentre += q[k] / 4.0;
+      }
+      for (vtkIdType id : ids)
+      {
+        cellCentre += points[id] / 8.0;
+      }
+      dvec3 normal[2];
+      for (int t = 0; t < 2; ++t)
+      {
+        normal[t] = glm::cross(q[tri[t][1]] - q[tri[t][0]], q[tri[t][2]] - q[tri[t][0]]);
+      }
+      const double outward = glm::dot(normal[0] + normal[1], faceCentre - cellCentre) < 0.0 ? -1.0 : 1.0;
+      for (int t = 0; t < 2; ++t)
+      {
+        const double length = glm::length(normal[t]);
+        const dvec3 n = length > 0.0 ? outward * normal[t] / length : dvec3(0.0);
+        face.Plane[t][0] = n.x;
+        face.Plane[t][1] = n.y;
+        face.Plane[t][2] = n.z;
+        face.Plane[t][3] = glm::dot(n, q[tri[t][0]]);
+      }
+    }
+  });
+  this->ReportProgress(0.85);
+
+  // Boundary triangles, and boundary faces that share three points with another.
+  std::unordered_map<TriangleKey, vtkIdType, TriangleKeyHash> triples;
+  std::vector<unsigned char> partial(nFaces, 0);
+  for (vtkIdType fi = 0; fi < nFaces; ++fi)
+  {
+    const Face& face = in.Faces[fi];
+    if (face.Cells[1] >= 0)
+    {
+      continue;
+    }
+    const std::array<vtkIdType, 8>& ids = cellPoints[face.Cells[0]];
+    const int* corners = HexFaces[faceLocal[fi]];
+    QuadKey quad = { ids[corners[0]], ids[corners[1]], ids[corners[2]], ids[corners[3]] };
+    std::sort(quad.begin(), quad.end());
+    if (!IsCollapsed(quad) && partner[6 * face.Cells[0] + faceLocal[fi]] != -2)
+    {
+      for (int skip = 0; skip < 4; ++skip)
+      {
+        TriangleKey triple;
+        for (int k = 0, n = 0; k < 4; ++k)
+        {
+          if (k != skip)
+          {
+            triple[n++] = quad[k];
+          }
+        }
+        auto inserted = triples.emplace(triple, fi);
+        if (!inserted.second && inserted.first->second != fi)
+        {
+          partial[fi] = partial[inserted.first->second] = 1;
+        }
+      }
+    }
+    const int(*tri)[3] = FaceTriangles(ids, corners);
+    for (int t = 0; t < 2; ++t)
+    {
+      if (face.Plane[t][0] == 0.0 && face.Plane[t][1] == 0.0 && face.Plane[t][2] == 0.0)
+      {
+        continue; // no area
+      }
+      BoundaryTriangle triangle;
+      for (int k = 0; k < 3; ++k)
+      {
+        const dvec3& p = points[ids[corners[tri[t][k]]]];
+        triangle.Points[k][0] = p.x;
+        triangle.Points[k][1] = p.y;
+        triangle.Points[k][2] = p.z;
+      }
+      triangle.Face = static_cast<int>(fi);
+      triangle.Triangle = t;
+      in.Boundary.push_back(triangle);
+    }
+  }
+  this->NumberOfPartiallyMatchedFaces = std::count(partial.begin(), partial.end(), 1);
+  if (this->NumberOfPartiallyMatchedFaces)
+  {
+    vtkWarningMacro(<< this->NumberOfPartiallyMatchedFaces << " boundary faces share three "
+                    << "of their four points with another face (non-conforming mesh); they "
+                    << "are treated as boundary.");
+  }
+  this->ReportProgress(1.0);
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetNumberOfCells() const
+{
+  return static_cast<vtkIdType>(this->Internals->Cells.size());
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetNumberOfFaces() const
+{
+  return static_cast<vtkIdType>(this->Internals->Faces.size());
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetNumberOfBoundaryTriangles() const
+{
+  return static_cast<vtkIdType>(this->Internals->Boundary.size());
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralMesh::GetBytesPerCell() const
+{
+  const double cells = static_cast<double>(this->GetNumberOfCells());
+  if (cells == 0.0)
+  {
+    return 0.0;
+  }
+  const double cellBytes = 5 * 16 + 6 * 4, faceBytes = 2 * 16 + 8, triangleBytes = 3 * 12 + 4;
+  return (cellBytes * cells + faceBytes * this->GetNumberOfFaces() +
+           triangleBytes * this->GetNumberOfBoundaryTriangles()) /
+    cells;
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetInputCellId(vtkIdType cell) const
+{
+  return (cell >= 0 && cell < this->GetNumberOfCells()) ? this->Internals->InputCellIds[cell] : -1;
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralMesh::GetCellCoefficients(vtkIdType cell, double coefficients[8]) const
+{
+  for (int i = 0; i < 8; ++i)
+  {
+    coefficients[i] = (cell >= 0 && cell < this->GetNumberOfCells())
+      ? this->Internals->Cells[cell].Coefficients[i]
+      : 0.0;
+  }
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetCellFace(vtkIdType cell, int face) const
+{
+  if (cell < 0 || cell >= this->GetNumberOfCells() || face < 0 || face > 5)
+  {
+    return -1;
+  }
+  return this->Internals->Cells[cell].FaceRefs[face] / 2;
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetCellNeighbor(vtkIdType cell, int face) const
+{
+  if (cell < 0 || cell >= this->GetNumberOfCells() || face < 0 || face > 5)
+  {
+    return -1;
+  }
+  const int ref = this->Internals->Cells[cell].FaceRefs[face];
+  return this->Internals->Faces[ref / 2].Cells[1 - ref % 2];
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralMesh::GetCellConditionNumber(vtkIdType cell) const
+{
+  return (cell >= 0 && cell < this->GetNumberOfCells()) ? this->Internals->Condition[cell] : 0.0;
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralMesh::EvaluateField(vtkIdType cell, const double worldPoint[3]) const
+{
+  if (cell < 0 || cell >= this->GetNumberOfCells())
+  {
+    return 0.0;
+  }
+  const Cell& c = this->Internals->Cells[cell];
+  double local[3];
+  for (int i = 0; i < 3; ++i)
+  {
+    local[i] = 0.0;
+    for (int j = 0; j < 3; ++j)
+    {
+      local[i] += c.ToLocal[i][j] * (worldPoint[j] - this->Shift[j] - c.Origin[j]);
+    }
+  }
+  const double* k = c.Coefficients;
+  return k[0] + k[1] * local[0] + k[2] * local[1] + k[3] * local[2] +
+    k[4] * local[0] * local[1] + k[5] * local[1] * local[2] + k[6] * local[0] * local[2] +
+    k[7] * local[0] * local[1] * local[2];
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralMesh::GetFacePlane(vtkIdType face, int triangle, double plane[4]) const
+{
+  if (face < 0 || face >= this->GetNumberOfFaces() || triangle < 0 || triangle > 1)
+  {
+    plane[0] = plane[1] = plane[2] = plane[3] = 0.0;
+    return;
+  }
+  const double* p = this->Internals->Faces[face].Plane[triangle];
+  for (int i = 0; i < 3; ++i)
+  {
+    plane[i] = p[i];
+  }
+  plane[3] = p[3] + p[0] * this->Shift[0] + p[1] * this->Shift[1] + p[2] * this->Shift[2];
+}
+
+//------------------------------------------------------------------------------
+const vtkHexahedralMesh::Cell* vtkHexahedralMesh::GetCells() const
+{
+  return this->Internals->Cells.data();
+}
+
+//------------------------------------------------------------------------------
+const vtkHexahedralMesh::Face* vtkHexahedralMesh::GetFaces() const
+{
+  return this->Internals->Faces.data();
+}
+
+//------------------------------------------------------------------------------
+const vtkHexahedralMesh::BoundaryTriangle* vtkHexahedralMesh::GetBoundaryTriangles() const
+{
+  return this->Internals->Boundary.data();
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "CoefficientFrame: "
+     << (this->CoefficientFrame == LOCAL_FRAME ? "LOCAL_FRAME" : "GLOBAL_FRAME") << "\n";
+  os << indent << "PackCount: " << this->PackCount << "\n";
+  os << indent << "NumberOfCells: " << this->GetNumberOfCells() << "\n";
+  os << indent << "NumberOfFaces: " << this->GetNumberOfFaces() << "\n";
+  os << indent << "NumberOfBoundaryTriangles: " << this->GetNumberOfBoundaryTriangles() << "\n";
+  os << indent << "BytesPerCell: " << this->GetBytesPerCell() << "\n";
+  os << indent << "WorstConditionNumber: " << this->WorstConditionNumber << "\n";
+  os << indent << "ScalarRange: " << this->ScalarRange[0] << " " << this->ScalarRange[1] << "\n";
+  os << indent << "Shift: " << this->Shift[0] << " " << this->Shift[1] << " " << this->Shift[2]
+     << "\n";
+  os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";
+  os << indent << "NumberOfDegenerateCells: " << this->NumberOfDegenerateCells << "\n";
+  os << indent << "NumberOfInvertedCells: " << this->NumberOfInvertedCells << "\n";
+  os << indent << "NumberOfNonManifoldFaces: " << this->NumberOfNonManifoldFaces << "\n";
+  os << indent << "NumberOfPartiallyMatchedFaces: " << this->NumberOfPartiallyMatchedFaces << "\n";
+}

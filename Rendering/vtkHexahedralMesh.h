@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @class   vtkHexahedralMesh
+ * @brief   Hexahedral cells of an unstructured grid, packed for ray casting.
+ *
+ * vtkHexahedralMesh turns the VTK_HEXAHEDRON and VTK_VOXEL cells of a
+ * vtkUnstructuredGrid and one point scalar array into what a ray caster needs
+ * to walk from cell to cell and to write the field along a ray as a cubic:
+ *
+ * - **Shift.** All positions are stored relative to the centre of the grid's
+ *   bounds (kept in double), so a mesh far from the origin loses no precision.
+ * - **Cells.** Each cell has a local affine frame: the origin at the mean of
+ *   its 8 vertices and the axes equal to half its mean edge vectors along the
+ *   three parametric directions, so that a parallelepiped's vertices sit at
+ *   (+-1, +-1, +-1). In that frame the field is fitted as
+ *   f = c0 + c1 u + c2 v + c3 w + c4 uv + c5 vw + c6 uw + c7 uvw
+ *   through the 8 vertex values. The fit is exact at the vertices for every
+ *   cell, equal to VTK's trilinear interpolation for every parallelepiped, and
+ *   well conditioned (1-norm condition number 8 for a parallelepiped,
+ *   whatever its position, size or orientation). A ray stays a ray in the
+ *   frame and keeps its parameter t. SetCoefficientFrame(GLOBAL_FRAME) gives
+ *   the original method's fit in global x, y, z instead, for comparison; it is
+ *   singular for common cells (a cube turned 45 degrees about z).
+ * - **Faces.** Each quad face is split along the diagonal through its lowest
+ *   point id, so both cells that share it split it the same way, and its two
+ *   triangle planes are stored once, oriented out of its first cell. A cell
+ *   refers to its 6 faces; the cell on the other side is its neighbour (-1 at
+ *   the boundary). Faces are matched by a hash of their sorted point ids in
+ *   expected O(n). Faces shared by more than two cells, and faces that share
+ *   only three of their points with another face, are boundary and counted in
+ *   a warning.
+ * - **Boundary.** The triangles of boundary faces, with their face, for rays
+ *   to enter the mesh.
+ *
+ * Packing is redone by Update() only when the grid, the array, the selected
+ * component or this object's settings have changed since the last packing
+ * (their MTime); camera or transfer-function changes never repack. It runs
+ * in O(n), in parallel with vtkSMPTools for the per-cell and per-face work, and
+ * reports progress with vtkCommand::ProgressEvent.
+ *
+ * Bad input never modifies the grid and never crashes: cells that are not
+ * hexahedra or voxels, cells with out-of-range point ids, NaN coordinates or
+ * NaN scalars are skipped; cells with repeated points, zero volume or a
+ * negative Jacobian are packed as they are; each kind is reported once per
+ * packing with its count and the first offending input cell id.
+ *
+ * GPU layout (GetBytesPerCell), the texture buffers the GPU mapper uploads:
+ * per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8
+ * coefficients: 80 B) and 2 RGB32I texels (6 face references 2*face+side:
+ * 24 B); per face 2 RGBA32F texels (the two triangle planes: 32 B) and 1 RG32I
+ * texel (its two cells: 8 B); per boundary triangle 40 B of vertex data (3
+ * positions and the face). A large lattice has about 3 faces per cell, so
+ * about 104 + 120 = 224 B per cell plus its boundary. Double precision doubles
+ * the float parts.
+ */
+
+#ifndef vtkHexahedralMesh_h
+#define vtkHexahedralMesh_h
+
+#include "vtkObject.h"
+#include "vtkRenderingHexRayCastModule.h" // For export macro
+
+#include <memory> // For std::unique_ptr
+
+class vtkDataArray;
+class vtkUnstructuredGrid;
+
+class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralMesh : public vtkObject
+{
+public:
+  static vtkHexahedralMesh* New();
+  vtkTypeMacro(vtkHexahedralMesh, vtkObject);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum CoefficientFrames
+  {
+    LOCAL_FRAME = 0,
+    GLOBAL_FRAME = 1
+  };
+
+  ///@{
+  /**
+   * Frame in which the trilinear coefficients are fitted: LOCAL_FRAME
+   * (default, well conditioned) or GLOBAL_FRAME (the original method's fit
+   * in global x, y, z, kept for comparison).
+   */
+  vtkSetClampMacro(CoefficientFrame, int, LOCAL_FRAME, GLOBAL_FRAME);
+  vtkGetMacro(CoefficientFrame, int);
+  ///@}
+
+  /**
+   * Pack `grid` with the point array `scalars`. `component` selects a
+   * component of a multi-component array; -1 takes its magnitude. Packs only
+   * if something changed since the last call; returns true if it packed.
+   * On input it cannot use at all (no grid, no hexahedra, no or wrong
+   * scalars) it reports an error, empties the mesh and returns true.
+   */
+  bool Update(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component = 0);
+
+  /// Number of times the mesh has been packed (tests use it).
+  vtkGetMacro(PackCount, int);
+
+  ///@{
+  /// Sizes of the packed mesh.
+  vtkIdType GetNumberOfCells() const;
+  vtkIdType GetNumberOfFaces() const;
+  vtkIdType GetNumberOfBoundaryTriangles() const;
+  ///@}
+
+  /// Bytes per cell of the GPU layout in single precision (see class docs).
+  double GetBytesPerCell() const;
+
+  /// Largest 1-norm condition number of a cell's fitting system.
+  vtkGetMacro(WorstConditionNumber, double);
+
+  /// Scalar range of the packed vertices.
+  vtkGetVector2Macro(ScalarRange, double);
+
+  /// The shift subtracted from every position (centre of the grid's bounds).
+  vtkGetVector3Macro(Shift, double);
+
+  ///@{
+  /// What the last packing skipped or flagged.
+  vtkGetMacro(NumberOfSkippedCells, vtkIdType);
+  vtkGetMacro(NumberOfDegenerateCells, vtkIdType);
+  vtkGetMacro(NumberOfInvertedCells, vtkIdType);
+  vtkGetMacro(NumberOfNonManifoldFaces, vtkIdType);
+  vtkGetMacro(NumberOfPartiallyMatchedFaces, vtkIdType);
+  ///@}
+
+  ///@{
+  /// Access for tests and inspection, by packed cell index.
+  vtkIdType GetInputCellId(vtkIdType cell) const;
+  void GetCellCoefficients(vtkIdType cell, double coefficients[8]) const;
+  vtkIdType GetCellNeighbor(vtkIdType cell, int face) const;
+  vtkIdType GetCellFace(vtkIdType cell, int face) const;
+  double GetCellConditionNumber(vtkIdType cell) const;
+  /// The fitted field of `cell` at a world point.
+  double EvaluateField(vtkIdType cell, const double worldPoint[3]) const;
+  /// Plane (nx, ny, nz, d) of triangle 0 or 1 of a face, out of its first cell, in world space.
+  void GetFacePlane(vtkIdType face, int triangle, double plane[4]) const;
+  ///@}
+
+#ifndef __VTK_WRAP__
+  struct Cell
+  {
+    double Origin[3];     ///< frame origin, shifted coordinates
+    double ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
+    double Coefficients[8];
+    int FaceRefs[6]; ///< 2 * face + side; side 1 sees the planes flipped
+  };
+  struct Face
+  {
+    double Plane[2][4]; ///< n.x = d, n unit, oriented out of Cells[0]
+    int Cells[2];       ///< Cells[1] is -1 at the boundary
+  };
+  struct BoundaryTriangle
+  {
+    double Points[3][3]; ///< shifted coordinates
+    int Face;
+    int Triangle;
+  };
+  const Cell* GetCells() const;
+  const Face* GetFaces() const;
+  const BoundaryTriangle* GetBoundaryTriangles() const;
+#endif
+
+protected:
+  vtkHexahedralMesh();
+  ~vtkHexahedralMesh() override;
+
+  int CoefficientFrame = LOCAL_FRAME;
+  int PackCount = 0;
+  double WorstConditionNumber = 0.0;
+  double ScalarRange[2] = { 0.0, 0.0 };
+  double Shift[3] = { 0.0, 0.0, 0.0 };
+  vtkIdType NumberOfSkippedCells = 0;
+  vtkIdType NumberOfDegenerateCells = 0;
+  vtkIdType NumberOfInvertedCells = 0;
+  vtkIdType NumberOfNonManifoldFaces = 0;
+  vtkIdType NumberOfPartiallyMatchedFaces = 0;
+
+private:
+  vtkHexahedralMesh(const vtkHexahedralMesh&) = delete;
+  void operator=(const vtkHexahedralMesh&) = delete;
+
+  void Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component);
+  void ReportProgress(double progress);
+
+  struct vtkInternals;
+  std::unique_ptr<vtkInternals> Internals;
+};
+
+#endif

@@ -1,0 +1,255 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkHexahedralRayIntegration.h"
+
+#include "vtkColorTransferFunction.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkVolumeProperty.h"
+
+#include <complex>
+
+namespace vtkHexahedralRayIntegration
+{
+
+GaussLegendreRule MakeGaussLegendreRule(int n)
+{
+  GaussLegendreRule rule;
+  n = std::max(n, 1);
+  rule.Nodes.resize(n);
+  rule.Weights.resize(n);
+  const double pi = 3.14159265358979323846;
+  for (int i = 0; i < (n + 1) / 2; ++i)
+  {
+    // Newton's method on P_n from the asymptotic guess for its i-th root.
+    double z = std::cos(pi * (i + 0.75) / (n + 0.5));
+    double dp = 1.0;
+    for (int iteration = 0; iteration < 100; ++iteration)
+    {
+      double p = 1.0, pPrevious = 0.0;
+      for (int j = 1; j <= n; ++j)
+      {
+        const double pOlder = pPrevious;
+        pPrevious = p;
+        p = ((2.0 * j - 1.0) * z * pPrevious - (j - 1.0) * pOlder) / j;
+      }
+      dp = n * (z * p - pPrevious) / (z * z - 1.0);
+      const double step = p / dp;
+      z -= step;
+      if (std::abs(step) < 1e-16)
+      {
+        break;
+      }
+    }
+    const double w = 2.0 / ((1.0 - z * z) * dp * dp);
+    rule.Nodes[i] = -z;
+    rule.Nodes[n - 1 - i] = z;
+    rule.Weights[i] = w;
+    rule.Weights[n - 1 - i] = w;
+  }
+  return rule;
+}
+
+TransferFunctionTable MakeTransferFunctionTable(vtkVolumeProperty* property)
+{
+  TransferFunctionTable tf;
+  if (!property)
+  {
+    return tf;
+  }
+  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
+  vtkColorTransferFunction* color =
+    property->GetColorChannels(0) == 3 ? property->GetRGBTransferFunction(0) : nullptr;
+  vtkPiecewiseFunction* gray =
+    property->GetColorChannels(0) == 1 ? property->GetGrayTransferFunction(0) : nullptr;
+  std::vector<double> scalars;
+  double node[6];
+  for (int i = 0; opacity && i < opacity->GetSize(); ++i)
+  {
+    opacity->GetNodeValue(i, node);
+    scalars.push_back(node[0]);
+  }
+  for (int i = 0; color && i < color->GetSize(); ++i)
+  {
+    color->GetNodeValue(i, node);
+    scalars.push_back(node[0]);
+  }
+  for (int i = 0; gray && i < gray->GetSize(); ++i)
+  {
+    gray->GetNodeValue(i, node);
+    scalars.push_back(node[0]);
+  }
+  std::sort(scalars.begin(), scalars.end());
+  scalars.erase(std::unique(scalars.begin(), scalars.end()), scalars.end());
+  const double unitDistance = property->GetScalarOpacityUnitDistance(0);
+  for (double x : scalars)
+  {
+    dvec3 rgb(1.0);
+    if (color)
+    {
+      color->GetColor(x, &rgb.x);
+    }
+    else if (gray)
+    {
+      rgb = dvec3(gray->GetValue(x));
+    }
+    tf.Scalar.push_back(x);
+    tf.Color.push_back(rgb);
+    tf.Extinction.push_back(
+      opacity ? std::max(opacity->GetValue(x), 0.0) / std::max(unitDistance, 1e-300) : 0.0);
+  }
+  return tf;
+}
+
+SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)
+{
+  SpanOptics o;
+  const int n = tf.Size();
+  if (n == 0)
+  {
+    return o;
+  }
+  const int k =
+    static_cast<int>(std::upper_bound(tf.Scalar.begin(), tf.Scalar.end(), scalar) - tf.Scalar.begin()) - 1;
+  const int base = std::min(std::max(k, 0), n - 1);
+  o.ScalarBase = tf.Scalar[base];
+  o.ColorBase = tf.Color[base];
+  o.ExtinctionBase = tf.Extinction[base];
+  if (k >= 0 && k < n - 1)
+  {
+    const double width = tf.Scalar[k + 1] - tf.Scalar[k];
+    o.ColorSlope = (tf.Color[k + 1] - tf.Color[k]) / width;
+    o.ExtinctionSlope = (tf.Extinction[k + 1] - tf.Extinction[k]) / width;
+  }
+  return o;
+}
+
+void SplitSegment(
+  const Cubic& f, double length, const TransferFunctionTable& tf, std::vector<double>& breaks)
+{
+  breaks.clear();
+  breaks.push_back(0.0);
+  double ends[4] = { 0.0 };
+  double extrema[2];
+  const int nExtrema = CubicExtrema(f, length, extrema);
+  int nEnds = 1;
+  for (int i = 0; i < nExtrema; ++i)
+  {
+    ends[nEnds++] = extrema[i];
+  }
+  ends[nEnds++] = length;
+
+  for (int piece = 0; piece + 1 < nEnds; ++piece)
+  {
+    const double s0 = ends[piece], s1 = ends[piece + 1];
+    const double f0 = EvaluateCubic(f, s0), f1 = EvaluateCubic(f, s1);
+    const double lo = std::min(f0, f1), hi = std::max(f0, f1);
+    // Nodes strictly inside (lo, hi), found by searching the sorted table.
+    const auto first = std::upper_bound(tf.Scalar.begin(), tf.Scalar.end(), lo);
+    const auto last = std::lower_bound(first, tf.Scalar.end(), hi);
+    const int count = static_cast<int>(last - first);
+    for (int i = 0; i < count; ++i)
+    {
+      const double value = (f1 >= f0) ? *(first + i) : *(last - 1 - i);
+      double s = FindCrossing(f, value, s0, s1, f0, f1);
+      s = std::min(std::max(s, std::max(s0, breaks.back())), s1);
+      breaks.push_back(s);
+    }
+  }
+  breaks.push_back(std::max(length, breaks.back()));
+}
+
+namespace
+{
+dvec3 GaussRemainder(
+  const Cubic& fLocal, const SpanOptics& o, double a, double b, const GaussLegendreRule& rule)
+{
+  const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
+  dvec3 sum(0.0);
+  for (size_t j = 0; j < rule.Nodes.size(); ++j)
+  {
+    sum += rule.Weights[j] * EmissionRemainder(fLocal, o, mid + half * rule.Nodes[j]);
+  }
+  return half * sum;
+}
+
+SpanResult FinishSpan(const Cubic& fLocal, const SpanOptics& o, double length, const dvec3& remainder)
+{
+  SpanResult r;
+  r.OpticalDepth = OpticalDepth(fLocal, o, length);
+  const dvec3 colorEnd = o.ColorBase + o.ColorSlope * (EvaluateCubic(fLocal, length) - o.ScalarBase);
+  r.Color = colorEnd * Opacity(r.OpticalDepth) - remainder;
+  return r;
+}
+
+dvec3 AdaptiveRemainder(const Cubic& fLocal, const SpanOptics& o, double a, double b,
+  const dvec3& whole, double tolerance, int depth, const GaussLegendreRule& rule)
+{
+  const double mid = 0.5 * (a + b);
+  const dvec3 left = GaussRemainder(fLocal, o, a, mid, rule);
+  const dvec3 right = GaussRemainder(fLocal, o, mid, b, rule);
+  const dvec3 refined = left + right;
+  const dvec3 change = glm::abs(refined - whole);
+  if (depth <= 0 || std::max(change.x, std::max(change.y, change.z)) <= tolerance)
+  {
+    return refined;
+  }
+  return AdaptiveRemainder(fLocal, o, a, mid, left, 0.5 * tolerance, depth - 1, rule) +
+    AdaptiveRemainder(fLocal, o, mid, b, right, 0.5 * tolerance, depth - 1, rule);
+}
+} // namespace
+
+SpanResult IntegrateSpanGauss(
+  const Cubic& fLocal, const SpanOptics& o, double length, const GaussLegendreRule& rule)
+{
+  const bool constantColor = o.ColorSlope == dvec3(0.0);
+  const dvec3 remainder =
+    constantColor ? dvec3(0.0) : GaussRemainder(fLocal, o, 0.0, length, rule);
+  return FinishSpan(fLocal, o, length, remainder);
+}
+
+SpanResult IntegrateSpanAdaptive(
+  const Cubic& fLocal, const SpanOptics& o, double length, double tolerance, int maxDepth)
+{
+  static const GaussLegendreRule rule16 = MakeGaussLegendreRule(16);
+  dvec3 remainder(0.0);
+  if (o.ColorSlope != dvec3(0.0) && length > 0.0)
+  {
+    const dvec3 whole = GaussRemainder(fLocal, o, 0.0, length, rule16);
+    remainder = AdaptiveRemainder(fLocal, o, 0.0, length, whole, tolerance, maxDepth, rule16);
+  }
+  return FinishSpan(fLocal, o, length, remainder);
+}
+
+dvec3 GaussErrorBound(const Cubic& fLocal, const SpanOptics& o, double length, int n)
+{
+  using complex = std::complex<double>;
+  if (o.ColorSlope == dvec3(0.0) || !(length > 0.0))
+  {
+    return dvec3(0.0);
+  }
+  const double half = 0.5 * length;
+  const double sigma0 = o.ExtinctionBase + o.ExtinctionSlope * (fLocal.x - o.ScalarBase);
+  // |C'(z) E(z)| / |ColorSlope| on the ellipse: |f'(z)| |1 - exp(-tau(z))|.
+  auto modulus = [&](complex h) {
+    const complex df = (3.0 * fLocal.w * h + 2.0 * fLocal.z) * h + fLocal.y;
+    const complex tau = sigma0 * h +
+      o.ExtinctionSlope * h * h * (fLocal.y / 2.0 + h * (fLocal.z / 3.0 + h * fLocal.w / 4.0));
+    return std::abs(df) * std::abs(1.0 - std::exp(-tau));
+  };
+  const double pi = 3.14159265358979323846;
+  double best = std::numeric_limits<double>::infinity();
+  for (double rho : { 1.05, 1.1, 1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 32.0, 64.0 })
+  {
+    double m = 0.0;
+    for (int k = 0; k < 256; ++k)
+    {
+      const complex zeta = std::polar(rho, 2.0 * pi * k / 256.0);
+      const complex x = 0.5 * (zeta + 1.0 / zeta); // Joukowski map onto the ellipse
+      m = std::max(m, modulus(half * (x + 1.0)));
+    }
+    const double bound = half * 64.0 * m / (15.0 * (rho * rho - 1.0) * std::pow(rho, 2.0 * n));
+    best = std::min(best, bound);
+  }
+  return glm::abs(o.ColorSlope) * best;
+}
+
+} // namespace vtkHexahedralRayIntegration

@@ -1,0 +1,337 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @file   vtkHexahedralRayIntegration.h
+ * @brief  The ray integral through one trilinear cell, in double precision.
+ *
+ * These functions are the C++ reference of the GPU kernels: they use GLM so
+ * that they read like the GLSL they are checked against, one function per
+ * step of the method:
+ *
+ *  1. `RayCubic`: the field along the ray inside a cell, f(s) = a0 + a1 s +
+ *     a2 s^2 + a3 s^3, from the cell's 8 local-frame coefficients.
+ *  2. `CubicExtrema`: the roots of f'(s), which split the segment into
+ *     monotone pieces.
+ *  3. `FindCrossing`: where a monotone piece crosses a transfer-function node,
+ *     by Newton's method kept inside its bracket (bisection when a step
+ *     leaves it).
+ *  4. `IntegrateSpan`: the emission of a span whose scalar stays between two
+ *     nodes, where colour and extinction are linear in the scalar. The optical
+ *     depth tau(h) is a quartic in h and is exact; the colour term is
+ *     integrated by Gauss-Legendre (or adaptively for the ground truth).
+ *
+ * The emission of a span of length H is
+ *   I = int_0^H C(h) sigma(h) exp(-tau(h)) dh
+ * which, integrating by parts with E(h) = 1 - exp(-tau(h)), is
+ *   I = C(H) E(H) - int_0^H C'(h) E(h) dh .
+ * The quadrature is applied to the second form: it is exact for a constant
+ * colour at any optical thickness, and its integrand is bounded by |C'|, so
+ * an optically thick span does not need more points.
+ *
+ * This header is internal to the module (not wrapped, not installed).
+ */
+
+#ifndef vtkHexahedralRayIntegration_h
+#define vtkHexahedralRayIntegration_h
+
+#include "vtkRenderingHexRayCastModule.h" // For export macro
+
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+class vtkVolumeProperty;
+
+namespace vtkHexahedralRayIntegration
+{
+using glm::dvec3;
+using glm::dvec4;
+
+/// f(s) = c.x + c.y s + c.z s^2 + c.w s^3
+using Cubic = dvec4;
+
+inline double EvaluateCubic(const Cubic& c, double s)
+{
+  return ((c.w * s + c.z) * s + c.y) * s + c.x;
+}
+
+inline double EvaluateCubicDerivative(const Cubic& c, double s)
+{
+  return (3.0 * c.w * s + 2.0 * c.z) * s + c.y;
+}
+
+/// The same cubic written about s0: f(s0 + h) as a cubic in h.
+inline Cubic ShiftCubic(const Cubic& c, double s0)
+{
+  return Cubic(EvaluateCubic(c, s0), EvaluateCubicDerivative(c, s0), c.z + 3.0 * c.w * s0, c.w);
+}
+
+/**
+ * The field along a ray inside one cell. `q0` is the ray's entry point and
+ * `dq` its direction, both in the cell's local frame; `coef` holds
+ * c0..c7 of f = c0 + c1 u + c2 v + c3 w + c4 uv + c5 vw + c6 uw + c7 uvw.
+ */
+inline Cubic RayCubic(const double coef[8], const dvec3& q0, const dvec3& dq)
+{
+  const double u = q0.x, v = q0.y, w = q0.z;
+  const double du = dq.x, dv = dq.y, dw = dq.z;
+  Cubic a;
+  a.x = coef[0] + coef[1] * u + coef[2] * v + coef[3] * w + coef[4] * u * v + coef[5] * v * w +
+    coef[6] * u * w + coef[7] * u * v * w;
+  a.y = coef[1] * du + coef[2] * dv + coef[3] * dw + coef[4] * (u * dv + v * du) +
+    coef[5] * (v * dw + w * dv) + coef[6] * (u * dw + w * du) +
+    coef[7] * (du * v * w + u * dv * w + u * v * dw);
+  a.z = coef[4] * du * dv + coef[5] * dv * dw + coef[6] * du * dw +
+    coef[7] * (du * dv * w + du * v * dw + u * dv * dw);
+  a.w = coef[7] * du * dv * dw;
+  return a;
+}
+
+/// The field at a point of the cell's local frame.
+inline double EvaluateTrilinear(const double coef[8], const dvec3& q)
+{
+  return coef[0] + coef[1] * q.x + coef[2] * q.y + coef[3] * q.z + coef[4] * q.x * q.y +
+    coef[5] * q.y * q.z + coef[6] * q.x * q.z + coef[7] * q.x * q.y * q.z;
+}
+
+/// Gradient of the trilinear field in the local frame (the seed's eq. 3-10).
+inline dvec3 TrilinearGradient(const double coef[8], const dvec3& q)
+{
+  return dvec3(coef[1] + coef[4] * q.y + coef[6] * q.z + coef[7] * q.y * q.z,
+    coef[2] + coef[4] * q.x + coef[5] * q.z + coef[7] * q.x * q.z,
+    coef[3] + coef[5] * q.y + coef[6] * q.x + coef[7] * q.x * q.y);
+}
+
+/**
+ * Roots of f'(s) strictly inside (0, length), sorted; returns how many (0..2).
+ * Uses the cancellation-free form of the quadratic formula, so a tiny leading
+ * coefficient gives one huge root (discarded) and one accurate one.
+ */
+inline int CubicExtrema(const Cubic& c, double length, double roots[2])
+{
+  const double A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
+  int n = 0;
+  auto keep = [&](double r) {
+    if (r > 0.0 && r < length && std::isfinite(r))
+    {
+      roots[n++] = r;
+    }
+  };
+  if (A == 0.0)
+  {
+    if (B != 0.0)
+    {
+      keep(-C / B);
+    }
+    return n;
+  }
+  const double disc = B * B - 4.0 * A * C;
+  if (disc < 0.0)
+  {
+    return 0;
+  }
+  const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+  if (q == 0.0)
+  {
+    keep(0.0); // B == C == 0: a double root at 0, never inside
+    return n;
+  }
+  keep(q / A);
+  keep(C / q);
+  if (n == 2 && roots[0] > roots[1])
+  {
+    std::swap(roots[0], roots[1]);
+  }
+  return n;
+}
+
+/**
+ * The s in [s0, s1] where the monotone cubic takes `value`, given f(s0) = f0
+ * and f(s1) = f1 on either side of it. Newton's method from the secant guess;
+ * a step that leaves the bracket, or does not shrink the residual, is replaced
+ * by bisection, so it converges whatever the cubic. `maxIterations` bounds the
+ * work; it returns the best point of the final bracket.
+ */
+inline double FindCrossing(
+  const Cubic& c, double value, double s0, double s1, double f0, double f1, int maxIterations = 64)
+{
+  // Orient the bracket so that g = f - value goes from negative to positive.
+  double lo = s0, hi = s1;
+  double glo = f0 - value, ghi = f1 - value;
+  if (glo > 0.0)
+  {
+    std::swap(lo, hi);
+    std::swap(glo, ghi);
+  }
+  if (glo == 0.0)
+  {
+    return lo;
+  }
+  if (ghi == 0.0)
+  {
+    return hi;
+  }
+  double s = lo + (hi - lo) * (glo / (glo - ghi));
+  for (int i = 0; i < maxIterations; ++i)
+  {
+    const double g = EvaluateCubic(c, s) - value;
+    if (g == 0.0)
+    {
+      return s;
+    }
+    if (g < 0.0)
+    {
+      lo = s;
+      glo = g;
+    }
+    else
+    {
+      hi = s;
+      ghi = g;
+    }
+    const double d = EvaluateCubicDerivative(c, s);
+    double next = (d != 0.0) ? s - g / d : lo; // lo forces the bisection below
+    const double a = std::min(lo, hi), b = std::max(lo, hi);
+    if (!(next > a && next < b))
+    {
+      next = 0.5 * (lo + hi);
+    }
+    if (next == s || std::abs(hi - lo) <= 4.0 * std::numeric_limits<double>::epsilon() *
+          std::max(std::abs(lo), std::abs(hi)))
+    {
+      return next;
+    }
+    s = next;
+  }
+  return s;
+}
+
+/// Gauss-Legendre nodes on [-1, 1] and their weights, for any n >= 1.
+struct GaussLegendreRule
+{
+  std::vector<double> Nodes;
+  std::vector<double> Weights;
+};
+
+VTKRENDERINGHEXRAYCAST_EXPORT GaussLegendreRule MakeGaussLegendreRule(int n);
+
+/**
+ * Transfer function as a table of its nodes, sorted by scalar. Between two
+ * nodes colour and extinction are linear in the scalar; below the first and
+ * above the last they are constant (VTK's clamping).
+ */
+struct TransferFunctionTable
+{
+  std::vector<double> Scalar;
+  std::vector<dvec3> Color;
+  std::vector<double> Extinction;
+
+  int Size() const { return static_cast<int>(this->Scalar.size()); }
+};
+
+/**
+ * The table of a volume property's first component: the union of the colour
+ * and scalar-opacity nodes, colour from the colour (or gray) function and
+ * extinction = opacity / scalar opacity unit distance at each.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT TransferFunctionTable MakeTransferFunctionTable(vtkVolumeProperty* property);
+
+/// Colour and extinction on one span, as affine functions of the scalar.
+struct SpanOptics
+{
+  double ScalarBase = 0.0;
+  dvec3 ColorBase = dvec3(0.0);
+  dvec3 ColorSlope = dvec3(0.0);
+  double ExtinctionBase = 0.0;
+  double ExtinctionSlope = 0.0;
+};
+
+/// The linear piece of the table that holds `scalar`.
+VTKRENDERINGHEXRAYCAST_EXPORT SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar);
+
+/**
+ * Split [0, length] of the cubic at its extrema and at every crossing of a
+ * transfer-function node; `breaks` receives the sorted split points, from 0
+ * to `length` inclusive.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT void SplitSegment(
+  const Cubic& f, double length, const TransferFunctionTable& tf, std::vector<double>& breaks);
+
+/// Optical depth from the start of a span to h, with f written about the span start.
+inline double OpticalDepth(const Cubic& fLocal, const SpanOptics& o, double h)
+{
+  const double sigma0 = o.ExtinctionBase + o.ExtinctionSlope * (fLocal.x - o.ScalarBase);
+  const double tau = sigma0 * h +
+    o.ExtinctionSlope * h * h * (fLocal.y / 2.0 + h * (fLocal.z / 3.0 + h * fLocal.w / 4.0));
+  return std::max(tau, 0.0);
+}
+
+/// 1 - exp(-tau) without cancellation for small tau.
+inline double Opacity(double tau)
+{
+  return -std::expm1(-tau);
+}
+
+/// The part of the emission integrand that the quadrature sees: C'(h) E(h).
+inline dvec3 EmissionRemainder(const Cubic& fLocal, const SpanOptics& o, double h)
+{
+  const double df = EvaluateCubicDerivative(fLocal, h);
+  return o.ColorSlope * (df * Opacity(OpticalDepth(fLocal, o, h)));
+}
+
+/// Premultiplied colour and opacity of one span, seen from its front.
+struct SpanResult
+{
+  dvec3 Color = dvec3(0.0);
+  double OpticalDepth = 0.0;
+};
+
+/**
+ * Emission and optical depth of the span [0, length] of `fLocal` (already
+ * written about the span start) with the Gauss-Legendre rule.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT SpanResult IntegrateSpanGauss(
+  const Cubic& fLocal, const SpanOptics& o, double length, const GaussLegendreRule& rule);
+
+/**
+ * The same, integrated adaptively until the absolute error of the colour is
+ * below `tolerance` (recursive bisection with a 16-point rule, compared to its
+ * two halves). `maxDepth` bounds the work.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT SpanResult IntegrateSpanAdaptive(
+  const Cubic& fLocal, const SpanOptics& o, double length, double tolerance, int maxDepth = 48);
+
+/**
+ * Bound on the error of IntegrateSpanGauss's colour (per channel) from the
+ * Bernstein-ellipse theorem for Gauss-Legendre quadrature: for g analytic
+ * inside the ellipse E_rho around the span, with |g| <= M there,
+ * |I - I_n| <= (H / 2) 64 M / (15 (rho^2 - 1) rho^(2n)).
+ * The integrand C'(h) E(h) is entire; M is the largest |g| sampled on the
+ * ellipse's boundary (maximum modulus) and rho is the best of a fixed set.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT dvec3 GaussErrorBound(const Cubic& fLocal, const SpanOptics& o, double length, int n);
+
+/**
+ * Front-to-back accumulation of premultiplied colour and transmittance along
+ * one ray.
+ */
+struct RayAccumulator
+{
+  dvec3 Color = dvec3(0.0);
+  double Transmittance = 1.0;
+
+  void Add(const SpanResult& span)
+  {
+    this->Color += this->Transmittance * span.Color;
+    this->Transmittance *= std::exp(-span.OpticalDepth);
+  }
+  double Alpha() const { return 1.0 - this->Transmittance; }
+};
+
+} // namespace vtkHexahedralRayIntegration
+
+#endif
+// VTK-HeaderTest-Exclude: vtkHexahedralRayIntegration.h

@@ -1,0 +1,817 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkHexahedralReferenceMapper.h"
+
+#include "vtkCamera.h"
+#include "vtkDataArray.h"
+#include "vtkFloatArray.h"
+#include "vtkHexahedralMesh.h"
+#include "vtkHexahedralRayIntegration.h"
+#include "vtkImageData.h"
+#include "vtkMatrix4x4.h"
+#include "vtkNew.h"
+#include "vtkObjectFactory.h"
+#include "vtkPointData.h"
+#include "vtkRayCastImageDisplayHelper.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderer.h"
+#include "vtkSMPTools.h"
+#include "vtkUnsignedCharArray.h"
+#include "vtkUnstructuredGrid.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+
+#include <atomic>
+#include <cmath>
+
+vtkStandardNewMacro(vtkHexahedralReferenceMapper);
+
+namespace
+{
+using namespace vtkHexahedralRayIntegration;
+using Mesh = vtkHexahedralMesh;
+
+struct Ray
+{
+  dvec3 Origin;    // shifted data coordinates
+  dvec3 Direction; // data units per world unit
+};
+
+// Bounding volume hierarchy over the boundary triangles, for ray entry.
+class BoundaryHierarchy
+{
+public:
+  struct Hit
+  {
+    int Triangle = -1;
+    double T = 0.0;
+    bool Entering = false;
+  };
+
+  void Build(const Mesh::BoundaryTriangle* triangles, int count, const Mesh::Face* faces)
+  {
+    this->Triangles = triangles;
+    this->Faces = faces;
+    this->Nodes.clear();
+    this->Order.resize(count);
+    std::vector<dvec3> centres(count);
+    for (int i = 0; i < count; ++i)
+    {
+      this->Order[i] = i;
+      centres[i] = (this->Point(i, 0) + this->Point(i, 1) + this->Point(i, 2)) / 3.0;
+    }
+    if (count > 0)
+    {
+      this->Nodes.reserve(2 * count / LeafSize + 2);
+      this->BuildNode(0, count, centres);
+    }
+  }
+
+  /// The nearest triangle with tLow <= t <= tHigh that `accept(triangle, t, entering)` takes.
+  template <class Accept>
+  Hit FirstHit(const Ray& ray, double tLow, double tHigh, Accept&& accept) const
+  {
+    Hit best;
+    if (this->Nodes.empty())
+    {
+      return best;
+    }
+    double bestT = tHigh;
+    const dvec3 inverse = 1.0 / ray.Direction;
+    int stack[128];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0)
+    {
+      const Node& node = this->Nodes[stack[--top]];
+      if (!this->HitsBox(node, ray, inverse, tLow, bestT))
+      {
+        continue;
+      }
+      if (node.Count > 0)
+      {
+        for (int k = node.First; k < node.First + node.Count; ++k)
+        {
+          const int tri = this->Order[k];
+          double t;
+          bool entering;
+          if (this->Intersect(tri, ray, t, entering) && t >= tLow && t <= bestT &&
+            accept(tri, t, entering))
+          {
+            bestT = t;
+            best.Triangle = tri;
+            best.T = t;
+            best.Entering = entering;
+          }
+        }
+      }
+      else if (top + 2 <= 128)
+      {
+        stack[top++] = node.First;
+        stack[top++] = node.Right;
+      }
+    }
+    return best;
+  }
+
+private:
+  static constexpr int LeafSize = 4;
+  struct Node
+  {
+    dvec3 Low, High;
+    int First; // left child (inner node) or first triangle in Order (leaf)
+    int Right; // right child of an inner node
+    int Count; // triangles in a leaf, 0 for an inner node
+  };
+
+  dvec3 Point(int tri, int k) const
+  {
+    const double* p = this->Triangles[tri].Points[k];
+    return dvec3(p[0], p[1], p[2]);
+  }
+
+  int BuildNode(int begin, int end, const std::vector<dvec3>& centres)
+  {
+    const int index = static_cast<int>(this->Nodes.size());
+    this->Nodes.push_back(Node());
+    dvec3 low(std::numeric_limits<double>::max()), high(std::numeric_limits<double>::lowest());
+    for (int k = begin; k < end; ++k)
+    {
+      for (int v = 0; v < 3; ++v)
+      {
+        low = glm::min(low, this->Point(this->Order[k], v));
+        high = glm::max(high, this->Point(this->Order[k], v));
+      }
+    }
+    const dvec3 pad = 1e-9 * (high - low) + dvec3(1e-300);
+    this->Nodes[index].Low = low - pad;
+    this->Nodes[index].High = high + pad;
+    if (end - begin <= LeafSize)
+    {
+      this->Nodes[index].First = begin;
+      this->Nodes[index].Count = end - begin;
+      return index;
+    }
+    const dvec3 extent = high - low;
+    const int axis = extent.x > extent.y ? (extent.x > extent.z ? 0 : 2) : (extent.y > extent.z ? 1 : 2);
+    const int middle = (begin + end) / 2;
+    std::nth_element(this->Order.begin() + begin, this->Order.begin() + middle,
+      this->Order.begin() + end,
+      [&](int a, int b) { return centres[a][axis] < centres[b][axis]; });
+    const int left = this->BuildNode(begin, middle, centres);
+    const int right = this->BuildNode(middle, end, centres);
+    this->Nodes[index].First = left;
+    this->Nodes[index].Right = right;
+    this->Nodes[index].Count = 0;
+    return index;
+  }
+
+  bool HitsBox(const Node& node, const Ray& ray, const dvec3& inverse, double tLow, double tHigh) const
+  {
+    for (int a = 0; a < 3; ++a)
+    {
+      if (ray.Direction[a] == 0.0)
+      {
+        if (ray.Origin[a] < node.Low[a] || ray.Origin[a] > node.High[a])
+        {
+          return false;
+        }
+        continue;
+      }
+      double t0 = (node.Low[a] - ray.Origin[a]) * inverse[a];
+      double t1 = (node.High[a] - ray.Origin[a]) * inverse[a];
+      if (t0 > t1)
+      {
+        std::swap(t0, t1);
+      }
+      tLow = std::max(tLow, t0);
+      tHigh = std::min(tHigh, t1);
+      if (tLow > tHigh)
+      {
+        return false;
+      }
+    }
+    return true;
+  }
+
+  // Moller-Trumbore with a small tolerance on the edges, so a ray through a
+  // shared edge hits at least one of its triangles.
+  bool Intersect(int tri, const Ray& ray, double& t, bool& entering) const
+  {
+    const dvec3 p0 = this->Point(tri, 0);
+    const dvec3 e1 = this->Point(tri, 1) - p0, e2 = this->Point(tri, 2) - p0;
+    const dvec3 pv = glm::cross(ray.Direction, e2);
+    const double det = glm::dot(e1, pv);
+    if (det == 0.0 || !std::isfinite(det))
+    {
+      return false;
+    }
+    const double invDet = 1.0 / det;
+    const dvec3 tv = ray.Origin - p0;
+    const double u = glm::dot(tv, pv) * invDet;
+    const double tolerance = 1e-9;
+    if (u < -tolerance || u > 1.0 + tolerance)
+    {
+      return false;
+    }
+    const dvec3 qv = glm::cross(tv, e1);
+    const double v = glm::dot(ray.Direction, qv) * invDet;
+    if (v < -tolerance || u + v > 1.0 + tolerance)
+    {
+      return false;
+    }
+    t = glm::dot(e2, qv) * invDet;
+    const Mesh::BoundaryTriangle& b = this->Triangles[tri];
+    const double* plane = this->Faces[b.Face].Plane[b.Triangle];
+    entering = plane[0] * ray.Direction.x + plane[1] * ray.Direction.y +
+        plane[2] * ray.Direction.z <
+      0.0;
+    return std::isfinite(t);
+  }
+
+  const Mesh::BoundaryTriangle* Triangles = nullptr;
+  const Mesh::Face* Faces = nullptr;
+  std::vector<Node> Nodes;
+  std::vector<int> Order;
+};
+
+// What one ray did.
+struct RayStatistics
+{
+  int Cells = 0;
+  int Spans = 0;
+  int Entries = 0;
+  bool Truncated = false;
+};
+
+// Walks one ray through the packed mesh; `integrate(fLocal, optics, length)`
+// returns the SpanResult of each span and may record more.
+class RayWalker
+{
+public:
+  const Mesh* Packed = nullptr;
+  const BoundaryHierarchy* Boundary = nullptr;
+  const TransferFunctionTable* Table = nullptr;
+  double StopOpacity = 1.0; // >= 1: never stop
+  int MaximumSteps = 100000;
+
+  template <class Integrate>
+  RayAccumulator Walk(const Ray& ray, double tMin, double tMax, Integrate&& integrate,
+    RayStatistics& stats, std::vector<double>& breaks) const
+  {
+    RayAccumulator acc;
+    const Mesh::Face* faces = this->Packed->GetFaces();
+    const Mesh::BoundaryTriangle* triangles = this->Packed->GetBoundaryTriangles();
+    double t = tMin;
+    int steps = 0;
+    int lastCell = -1;
+    bool first = true;
+    while (t < tMax)
+    {
+      if (++steps > this->MaximumSteps)
+      {
+        stats.Truncated = true;
+        break;
+      }
+      // The next boundary triangle. The first search also takes an exiting
+      // one: then the ray starts inside the mesh.
+      const double tFrom = t;
+      const BoundaryHierarchy::Hit hit = this->Boundary->FirstHit(ray, tFrom, tMax,
+        [&](int tri, double tHit, bool entering) {
+          if (first)
+          {
+            return true;
+          }
+          const int cell = faces[triangles[tri].Face].Cells[0];
+          return entering && (tHit > tFrom || cell != lastCell);
+        });
+      if (hit.Triangle < 0)
+      {
+        break;
+      }
+      int cell = faces[triangles[hit.Triangle].Face].Cells[0];
+      double tEnter = hit.T;
+      if (first && !hit.Entering)
+      {
+        cell = this->LocateBackwards(cell, ray, tMin, steps);
+        tEnter = tMin;
+      }
+      first = false;
+      if (cell < 0)
+      {
+        t = hit.T;
+        continue;
+      }
+      ++stats.Entries;
+      t = this->WalkCells(cell, ray, tEnter, tMax, integrate, acc, stats, breaks, steps, lastCell);
+      if (acc.Alpha() >= this->StopOpacity)
+      {
+        break;
+      }
+    }
+    return acc;
+  }
+
+private:
+  // Exit of `cell` for a ray inside it since tEnter: the nearest plane the
+  // ray leaves through. The plane's t is the same in both cells of a face.
+  double ExitOf(int cell, const Ray& ray, double tEnter, int& exitRef) const
+  {
+    const Mesh::Cell& c = this->Packed->GetCells()[cell];
+    const Mesh::Face* faces = this->Packed->GetFaces();
+    double best = std::numeric_limits<double>::infinity();
+    exitRef = -1;
+    for (int f = 0; f < 6; ++f)
+    {
+      const int ref = c.FaceRefs[f];
+      const double side = (ref & 1) ? -1.0 : 1.0;
+      for (int k = 0; k < 2; ++k)
+      {
+        const double* plane = faces[ref >> 1].Plane[k];
+        const dvec3 n(plane[0], plane[1], plane[2]);
+        const double rate = glm::dot(n, ray.Direction);
+        if (side * rate > 0.0)
+        {
+          const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
+          if (tPlane < best)
+          {
+            best = tPlane;
+            exitRef = ref;
+          }
+        }
+      }
+    }
+    return std::max(best, tEnter);
+  }
+
+  // Entry of `cell`: the farthest plane the ray enters through.
+  double EntryOf(int cell, const Ray& ray, int& entryRef) const
+  {
+    const Mesh::Cell& c = this->Packed->GetCells()[cell];
+    const Mesh::Face* faces = this->Packed->GetFaces();
+    double best = -std::numeric_limits<double>::infinity();
+    entryRef = -1;
+    for (int f = 0; f < 6; ++f)
+    {
+      const int ref = c.FaceRefs[f];
+      const double side = (ref & 1) ? -1.0 : 1.0;
+      for (int k = 0; k < 2; ++k)
+      {
+        const double* plane = faces[ref >> 1].Plane[k];
+        const dvec3 n(plane[0], plane[1], plane[2]);
+        const double rate = glm::dot(n, ray.Direction);
+        if (side * rate < 0.0)
+        {
+          const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
+          if (tPlane > best)
+          {
+            best = tPlane;
+            entryRef = ref;
+          }
+        }
+      }
+    }
+    return best;
+  }
+
+  static int Across(const Mesh::Face* faces, int ref) { return faces[ref >> 1].Cells[1 - (ref & 1)]; }
+
+  // The cell that holds ray(tStart), found by walking backwards from the cell
+  // where the ray first leaves the mesh; -1 if the walk leaves the mesh first.
+  int LocateBackwards(int cell, const Ray& ray, double tStart, int& steps) const
+  {
+    const Mesh::Face* faces = this->Packed->GetFaces();
+    while (cell >= 0 && steps++ < this->MaximumSteps)
+    {
+      int entryRef;
+      const double tIn = this->EntryOf(cell, ray, entryRef);
+      if (tIn <= tStart || entryRef < 0)
+      {
+        return cell;
+      }
+      cell = Across(faces, entryRef);
+    }
+    return -1;
+  }
+
+  template <class Integrate>
+  double WalkCells(int cell, const Ray& ray, double t, double tMax, Integrate& integrate,
+    RayAccumulator& acc, RayStatistics& stats, std::vector<double>& breaks, int& steps,
+    int& lastCell) const
+  {
+    const Mesh::Face* faces = this->Packed->GetFaces();
+    while (cell >= 0)
+    {
+      lastCell = cell;
+      int exitRef;
+      const double tExit = this->ExitOf(cell, ray, t, exitRef);
+      const double tEnd = std::min(tExit, tMax);
+      ++stats.Cells;
+      if (tEnd > t)
+      {
+        this->IntegrateCell(cell, ray, t, tEnd, integrate, acc, stats, breaks);
+        if (acc.Alpha() >= this->StopOpacity)
+        {
+          return tEnd;
+        }
+      }
+      if (tExit >= tMax || exitRef < 0)
+      {
+        return tEnd;
+      }
+      t = tExit;
+      if (++steps > this->MaximumSteps)
+      {
+        stats.Truncated = true;
+        return tMax;
+      }
+      cell = Across(faces, exitRef);
+    }
+    return t;
+  }
+
+  template <class Integrate>
+  void IntegrateCell(int cell, const Ray& ray, double t0, double t1, Integrate& integrate,
+    RayAccumulator& acc, RayStatistics& stats, std::vector<double>& breaks) const
+  {
+    const Mesh::Cell& c = this->Packed->GetCells()[cell];
+    const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
+    const glm::dmat3 toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1],
+      c.ToLocal[0][2], c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0],
+      c.ToLocal[2][1], c.ToLocal[2][2]));
+    const dvec3 q0 = toLocal * (ray.Origin + t0 * ray.Direction - origin);
+    const dvec3 dq = toLocal * ray.Direction;
+    const Cubic f = RayCubic(c.Coefficients, q0, dq);
+    const double length = t1 - t0;
+    SplitSegment(f, length, *this->Table, breaks);
+    for (size_t i = 0; i + 1 < breaks.size(); ++i)
+    {
+      const double spanLength = breaks[i + 1] - breaks[i];
+      if (!(spanLength > 0.0))
+      {
+        continue;
+      }
+      const SpanOptics optics =
+        OpticsAt(*this->Table, EvaluateCubic(f, 0.5 * (breaks[i] + breaks[i + 1])));
+      acc.Add(integrate(ShiftCubic(f, breaks[i]), optics, spanLength, acc));
+      ++stats.Spans;
+      if (acc.Alpha() >= this->StopOpacity)
+      {
+        return;
+      }
+    }
+  }
+};
+} // namespace
+
+struct vtkHexahedralReferenceMapper::vtkInternals
+{
+  vtkNew<vtkHexahedralMesh> Mesh;
+  BoundaryHierarchy Boundary;
+  int BoundaryPackCount = -1;
+  TransferFunctionTable Table;
+  vtkMTimeType TableTime = 0;
+  vtkVolumeProperty* TableProperty = nullptr;
+  GaussLegendreRule Rule;
+  double Scale = 1.0; // diagonal of the data bounds: the adaptive tolerance is per this length
+  glm::dmat4 WorldToData = glm::dmat4(1.0);
+  vtkNew<vtkImageData> Image;
+  vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
+
+  RayWalker Walker(vtkHexahedralReferenceMapper* self) const
+  {
+    RayWalker w;
+    w.Packed = this->Mesh;
+    w.Boundary = &this->Boundary;
+    w.Table = &this->Table;
+    w.MaximumSteps = self->GetMaximumStepsPerRay();
+    w.StopOpacity = self->GetIntegrationMode() == GAUSS ? self->GetEarlyTerminationOpacity() : 2.0;
+    if (w.StopOpacity >= 1.0)
+    {
+      w.StopOpacity = 2.0; // transmittance never reaches exactly 0: never stop
+    }
+    return w;
+  }
+
+  Ray MakeRay(const double origin[3], const double direction[3]) const
+  {
+    dvec3 d(direction[0], direction[1], direction[2]);
+    const double length = glm::length(d);
+    d = length > 0.0 ? d / length : dvec3(0.0, 0.0, 1.0);
+    const glm::dvec4 o = this->WorldToData * glm::dvec4(origin[0], origin[1], origin[2], 1.0);
+    const glm::dvec4 v = this->WorldToData * glm::dvec4(d, 0.0);
+    const double* shift = this->Mesh->GetShift();
+    Ray ray;
+    ray.Origin = dvec3(o) / o.w - dvec3(shift[0], shift[1], shift[2]);
+    ray.Direction = dvec3(v);
+    return ray;
+  }
+
+  // Integrates one ray with the mapper's mode.
+  RayAccumulator Trace(vtkHexahedralReferenceMapper* self, const Ray& ray, double tMin,
+    double tMax, RayStatistics& stats, std::vector<double>& breaks) const
+  {
+    const RayWalker walker = this->Walker(self);
+    if (self->GetIntegrationMode() == ADAPTIVE)
+    {
+      const double perLength = self->GetTolerance() / this->Scale;
+      return walker.Walk(
+        ray, tMin, tMax,
+        [&](const Cubic& f, const SpanOptics& o, double length, const RayAccumulator&) {
+          return IntegrateSpanAdaptive(f, o, length, perLength * length * glm::length(ray.Direction));
+        },
+        stats, breaks);
+    }
+    return walker.Walk(
+      ray, tMin, tMax,
+      [&](const Cubic& f, const SpanOptics& o, double length, const RayAccumulator&) {
+        return IntegrateSpanGauss(f, o, length, this->Rule);
+      },
+      stats, breaks);
+  }
+};
+
+//------------------------------------------------------------------------------
+vtkHexahedralReferenceMapper::vtkHexahedralReferenceMapper()
+  : Internals(new vtkInternals)
+{
+}
+
+//------------------------------------------------------------------------------
+vtkHexahedralReferenceMapper::~vtkHexahedralReferenceMapper() = default;
+
+//------------------------------------------------------------------------------
+vtkHexahedralMesh* vtkHexahedralReferenceMapper::GetMesh()
+{
+  return this->Internals->Mesh;
+}
+
+//------------------------------------------------------------------------------
+vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
+{
+  vtkInternals& in = *this->Internals;
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
+  if (!grid && this->GetInput())
+  {
+    vtkErrorMacro(<< "The input is a " << this->GetInput()->GetClassName()
+                  << "; this mapper renders vtkUnstructuredGrid.");
+  }
+  else if (grid && this->GetInputAlgorithm())
+  {
+    this->GetInputAlgorithm()->Update();
+    grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
+  }
+  vtkDataArray* scalars = nullptr;
+  if (grid)
+  {
+    int cellFlag = 0;
+    scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode, this->ArrayAccessMode,
+      this->ArrayId, this->ArrayName, cellFlag);
+    if (scalars && cellFlag != 0)
+    {
+      vtkErrorMacro(<< "The selected array '" << (scalars->GetName() ? scalars->GetName() : "")
+                    << "' is cell data; this mapper needs point data. Apply "
+                       "vtkCellDataToPointData to the grid first.");
+      scalars = nullptr;
+    }
+  }
+  const int component = this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent;
+  in.Mesh->Update(grid, scalars, (scalars && scalars->GetNumberOfComponents() == 1) ? 0 : component);
+  if (in.BoundaryPackCount != in.Mesh->GetPackCount())
+  {
+    in.Boundary.Build(in.Mesh->GetBoundaryTriangles(),
+      static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()), in.Mesh->GetFaces());
+    in.BoundaryPackCount = in.Mesh->GetPackCount();
+    double bounds[6];
+    in.Scale = 1.0;
+    if (grid && grid->GetNumberOfPoints() > 0)
+    {
+      grid->GetBounds(bounds);
+      const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
+        (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) +
+        (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
+      in.Scale = diagonal > 0.0 && std::isfinite(diagonal) ? diagonal : 1.0;
+    }
+  }
+  return in.Mesh;
+}
+
+//------------------------------------------------------------------------------
+bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
+{
+  vtkInternals& in = *this->Internals;
+  if (!volume || !volume->GetProperty())
+  {
+    vtkErrorMacro(<< "A vtkVolume with a vtkVolumeProperty is needed.");
+    return false;
+  }
+  this->UpdateMesh();
+  vtkVolumeProperty* property = volume->GetProperty();
+  if (in.TableProperty != property || in.TableTime != property->GetMTime())
+  {
+    in.Table = MakeTransferFunctionTable(property);
+    in.TableProperty = property;
+    in.TableTime = property->GetMTime();
+  }
+  if (static_cast<int>(in.Rule.Nodes.size()) != this->NumberOfGaussPoints)
+  {
+    in.Rule = MakeGaussLegendreRule(this->NumberOfGaussPoints);
+  }
+  double dataToWorld[16];
+  vtkMatrix4x4::DeepCopy(dataToWorld, volume->GetMatrix());
+  glm::dmat4 m;
+  for (int i = 0; i < 4; ++i)
+  {
+    for (int j = 0; j < 4; ++j)
+    {
+      m[j][i] = dataToWorld[4 * i + j];
+    }
+  }
+  in.WorldToData = glm::inverse(m);
+  return in.Mesh->GetNumberOfCells() > 0;
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::IntegrateRay(vtkVolume* volume, const double origin[3],
+  const double direction[3], double tMin, double tMax, double rgba[4])
+{
+  rgba[0] = rgba[1] = rgba[2] = rgba[3] = 0.0;
+  this->LastRayNumberOfCells = this->LastRayNumberOfSpans = this->LastRayNumberOfEntries = 0;
+  if (!this->PrepareScene(volume))
+  {
+    return;
+  }
+  RayStatistics stats;
+  std::vector<double> breaks;
+  const RayAccumulator acc = this->Internals->Trace(
+    this, this->Internals->MakeRay(origin, direction), tMin, tMax, stats, breaks);
+  rgba[0] = acc.Color.r;
+  rgba[1] = acc.Color.g;
+  rgba[2] = acc.Color.b;
+  rgba[3] = acc.Alpha();
+  this->LastRayNumberOfCells = stats.Cells;
+  this->LastRayNumberOfSpans = stats.Spans;
+  this->LastRayNumberOfEntries = stats.Entries;
+  if (stats.Truncated)
+  {
+    vtkWarningMacro(<< "The ray stopped at MaximumStepsPerRay (" << this->MaximumStepsPerRay
+                    << ").");
+  }
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralReferenceMapper::ComputeGaussErrorBound(vtkVolume* volume,
+  const double origin[3], const double direction[3], double tMin, double tMax)
+{
+  if (!this->PrepareScene(volume))
+  {
+    return 0.0;
+  }
+  vtkInternals& in = *this->Internals;
+  RayWalker walker = in.Walker(this);
+  walker.StopOpacity = 2.0;
+  RayStatistics stats;
+  std::vector<double> breaks;
+  double bound = 0.0;
+  const int n = this->NumberOfGaussPoints;
+  walker.Walk(
+    in.MakeRay(origin, direction), tMin, tMax,
+    [&](const Cubic& f, const SpanOptics& o, double length, const RayAccumulator& acc) {
+      const dvec3 b = GaussErrorBound(f, o, length, n);
+      bound += acc.Transmittance * std::max(b.x, std::max(b.y, b.z));
+      return IntegrateSpanGauss(f, o, length, in.Rule);
+    },
+    stats, breaks);
+  return bound;
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::RenderImage(
+  vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output)
+{
+  if (!output || !camera || width <= 0 || height <= 0)
+  {
+    vtkErrorMacro(<< "RenderImage needs a camera, an output image and a positive size.");
+    return;
+  }
+  output->SetDimensions(width, height, 1);
+  vtkNew<vtkFloatArray> rgba;
+  rgba->SetName("RGBA");
+  rgba->SetNumberOfComponents(4);
+  rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+  rgba->Fill(0.0);
+  output->GetPointData()->SetScalars(rgba);
+  this->NumberOfTruncatedRays = 0;
+  if (!this->PrepareScene(volume))
+  {
+    return;
+  }
+  // Pixel centres between the near and far planes, through the inverse of
+  // the camera's world-to-NDC matrix.
+  vtkMatrix4x4* projection =
+    camera->GetCompositeProjectionTransformMatrix(static_cast<double>(width) / height, -1.0, 1.0);
+  double ndcToWorld[16];
+  vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
+  std::atomic<vtkIdType> truncated(0);
+  float* pixels = rgba->GetPointer(0);
+  vtkSMPTools::For(0, height, [&](vtkIdType rowBegin, vtkIdType rowEnd) {
+    std::vector<double> breaks;
+    vtkIdType rowTruncated = 0;
+    for (vtkIdType y = rowBegin; y < rowEnd; ++y)
+    {
+      for (int x = 0; x < width; ++x)
+      {
+        double nearPoint[4] = { 2.0 * (x + 0.5) / width - 1.0, 2.0 * (y + 0.5) / height - 1.0,
+          -1.0, 1.0 };
+        double farPoint[4] = { nearPoint[0], nearPoint[1], 1.0, 1.0 };
+        vtkMatrix4x4::MultiplyPoint(ndcToWorld, nearPoint, nearPoint);
+        vtkMatrix4x4::MultiplyPoint(ndcToWorld, farPoint, farPoint);
+        double direction[3];
+        for (int i = 0; i < 3; ++i)
+        {
+          nearPoint[i] /= nearPoint[3];
+          farPoint[i] /= farPoint[3];
+          direction[i] = farPoint[i] - nearPoint[i];
+        }
+        const double length = std::sqrt(direction[0] * direction[0] +
+          direction[1] * direction[1] + direction[2] * direction[2]);
+        RayStatistics stats;
+        const RayAccumulator acc = this->Internals->Trace(
+          this, this->Internals->MakeRay(nearPoint, direction), 0.0, length, stats, breaks);
+        float* pixel = pixels + 4 * (y * width + x);
+        pixel[0] = static_cast<float>(acc.Color.r);
+        pixel[1] = static_cast<float>(acc.Color.g);
+        pixel[2] = static_cast<float>(acc.Color.b);
+        pixel[3] = static_cast<float>(acc.Alpha());
+        rowTruncated += stats.Truncated ? 1 : 0;
+      }
+    }
+    truncated += rowTruncated;
+  });
+  this->NumberOfTruncatedRays = truncated;
+  if (this->NumberOfTruncatedRays)
+  {
+    vtkWarningMacro(<< this->NumberOfTruncatedRays << " rays stopped at MaximumStepsPerRay ("
+                    << this->MaximumStepsPerRay << ").");
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::Render(vtkRenderer* renderer, vtkVolume* volume)
+{
+  vtkInternals& in = *this->Internals;
+  int* size = renderer->GetSize();
+  const int width = size[0], height = size[1];
+  if (width <= 0 || height <= 0)
+  {
+    return;
+  }
+  this->RenderImage(volume, renderer->GetActiveCamera(), width, height, in.Image);
+  vtkFloatArray* rgba = vtkFloatArray::SafeDownCast(in.Image->GetPointData()->GetScalars());
+  std::vector<unsigned char> bytes(4 * static_cast<size_t>(width) * height);
+  for (size_t i = 0; i < bytes.size(); ++i)
+  {
+    const float v = rgba->GetPointer(0)[i];
+    bytes[i] = static_cast<unsigned char>(std::min(std::max(v, 0.0f), 1.0f) * 255.0f + 0.5f);
+  }
+  if (!in.Display)
+  {
+    in.Display = vtkSmartPointer<vtkRayCastImageDisplayHelper>::Take(vtkRayCastImageDisplayHelper::New());
+    if (!in.Display)
+    {
+      vtkErrorMacro(<< "No image display helper: link VTK::RenderingVolumeOpenGL2.");
+      return;
+    }
+    in.Display->PreMultipliedColorsOn();
+  }
+  int memorySize[2] = { width, height }, viewportSize[2] = { width, height };
+  int inUseSize[2] = { width, height }, origin[2] = { 0, 0 };
+  in.Display->RenderTexture(
+    volume, renderer, memorySize, viewportSize, inUseSize, origin, 0.0f, bytes.data());
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::ReleaseGraphicsResources(vtkWindow* window)
+{
+  if (this->Internals->Display)
+  {
+    this->Internals->Display->ReleaseGraphicsResources(window);
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "IntegrationMode: " << (this->IntegrationMode == GAUSS ? "GAUSS" : "ADAPTIVE")
+     << "\n";
+  os << indent << "NumberOfGaussPoints: " << this->NumberOfGaussPoints << "\n";
+  os << indent << "Tolerance: " << this->Tolerance << "\n";
+  os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
+  os << indent << "MaximumStepsPerRay: " << this->MaximumStepsPerRay << "\n";
+  os << indent << "VectorMode: " << (this->VectorMode == MAGNITUDE ? "MAGNITUDE" : "COMPONENT")
+     << "\n";
+  os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "NumberOfTruncatedRays: " << this->NumberOfTruncatedRays << "\n";
+  os << indent << "Mesh:\n";
+  this->Internals->Mesh->PrintSelf(os, indent.GetNextIndent());
+}

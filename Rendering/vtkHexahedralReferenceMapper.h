@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @class   vtkHexahedralReferenceMapper
+ * @brief   Double-precision CPU ray caster of hexahedral meshes: the reference.
+ *
+ * vtkHexahedralReferenceMapper computes the volume-rendering integral through
+ * the hexahedra of a vtkUnstructuredGrid exactly as the GPU mapper does, in
+ * double precision on the CPU. It is the ground truth that the GPU mapper,
+ * the quadrature orders and VTK's own volume mappers are measured against.
+ *
+ * A ray enters the mesh through a boundary triangle (found with a bounding
+ * volume hierarchy; a ray that starts inside the mesh starts in the cell that
+ * holds its origin), walks from cell to cell through the triangle planes and
+ * face neighbours of vtkHexahedralMesh, and re-enters at the next boundary
+ * triangle where the mesh has holes or is not convex. In each cell the field
+ * along the ray is a cubic in t; it is split at its extrema and at the
+ * crossings of transfer-function nodes (bracketed Newton), and each piece is
+ * integrated with the exact optical depth and either
+ *
+ * - GAUSS: the Gauss-Legendre rule with NumberOfGaussPoints points, with
+ *   early termination at EarlyTerminationOpacity (what the GPU does), or
+ * - ADAPTIVE: adaptive quadrature to an absolute Tolerance per ray (the
+ *   ground truth; no early termination).
+ *
+ * **Optical model.** It is VTK's unstructured-grid model
+ * (vtkUnstructuredGridPartialPreIntegration): the extinction coefficient is
+ * the scalar opacity divided by the scalar opacity unit distance, the colour
+ * is the colour transfer function; both are linear in the scalar between the
+ * nodes of the two transfer functions (the union of their nodes) and constant
+ * beyond the first and last node. Emission is colour times extinction. The
+ * result is premultiplied RGB over a black background and alpha = 1 -
+ * transmittance. Only the first component's transfer functions are used;
+ * colour nodes' midpoint and sharpness and non-RGB colour spaces are not
+ * modelled (the colour is linear in RGB between nodes). Distances are world
+ * distances: the ray is mapped into the data through the inverse of the
+ * volume's matrix with its parameter unchanged.
+ *
+ * The scalars are chosen as by every VTK mapper (SetScalarMode,
+ * SelectScalarArray); they must be point data. A multi-component array is
+ * reduced by VectorMode (magnitude by default, or one component).
+ *
+ * Render() draws the CPU image into the renderer, so the class also serves
+ * as a (slow) mapper; RenderImage() and IntegrateRay() give float results
+ * for tests and reports.
+ *
+ * @sa vtkHexahedralMesh
+ */
+
+#ifndef vtkHexahedralReferenceMapper_h
+#define vtkHexahedralReferenceMapper_h
+
+#include "vtkRenderingHexRayCastModule.h" // For export macro
+#include "vtkUnstructuredGridVolumeMapper.h"
+
+#include <memory> // For std::unique_ptr
+
+class vtkCamera;
+class vtkDataArray;
+class vtkHexahedralMesh;
+class vtkImageData;
+class vtkVolume;
+
+class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralReferenceMapper
+  : public vtkUnstructuredGridVolumeMapper
+{
+public:
+  static vtkHexahedralReferenceMapper* New();
+  vtkTypeMacro(vtkHexahedralReferenceMapper, vtkUnstructuredGridVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum IntegrationModes
+  {
+    GAUSS = 0,
+    ADAPTIVE = 1
+  };
+
+  enum VectorModes
+  {
+    MAGNITUDE = 0,
+    COMPONENT = 1
+  };
+
+  ///@{
+  /// GAUSS (the GPU's method, default) or ADAPTIVE (the ground truth).
+  vtkSetClampMacro(IntegrationMode, int, GAUSS, ADAPTIVE);
+  vtkGetMacro(IntegrationMode, int);
+  void SetIntegrationModeToGauss() { this->SetIntegrationMode(GAUSS); }
+  void SetIntegrationModeToAdaptive() { this->SetIntegrationMode(ADAPTIVE); }
+  ///@}
+
+  ///@{
+  /// Gauss-Legendre points per span in GAUSS mode (1 to 16, default 3).
+  vtkSetClampMacro(NumberOfGaussPoints, int, 1, 16);
+  vtkGetMacro(NumberOfGaussPoints, int);
+  ///@}
+
+  ///@{
+  /// Absolute tolerance of each ray's colour in ADAPTIVE mode (default 1e-10).
+  vtkSetClampMacro(Tolerance, double, 1e-15, 1e-2);
+  vtkGetMacro(Tolerance, double);
+  ///@}
+
+  ///@{
+  /// GAUSS mode stops a ray once its opacity reaches this (default 0.99; 1 never stops).
+  vtkSetClampMacro(EarlyTerminationOpacity, double, 0.0, 1.0);
+  vtkGetMacro(EarlyTerminationOpacity, double);
+  ///@}
+
+  ///@{
+  /// Bound on cell steps and re-entries per ray (default 100000).
+  vtkSetClampMacro(MaximumStepsPerRay, int, 1, VTK_INT_MAX);
+  vtkGetMacro(MaximumStepsPerRay, int);
+  ///@}
+
+  ///@{
+  /// How a multi-component array becomes a scalar: MAGNITUDE (default) or COMPONENT.
+  vtkSetClampMacro(VectorMode, int, MAGNITUDE, COMPONENT);
+  vtkGetMacro(VectorMode, int);
+  vtkSetClampMacro(VectorComponent, int, 0, 3);
+  vtkGetMacro(VectorComponent, int);
+  ///@}
+
+  /// The packed mesh (its CoefficientFrame can be set; statistics after a render).
+  vtkHexahedralMesh* GetMesh();
+
+  /**
+   * Pack the input now (if it changed) and return the mesh; rendering calls
+   * this itself.
+   */
+  vtkHexahedralMesh* UpdateMesh();
+
+  /**
+   * Render the image seen by `camera` at width x height pixels into `output`:
+   * a float point array "RGBA" (premultiplied colour, alpha). The camera's
+   * clipping range bounds the rays; pixels are in parallel over threads.
+   */
+  void RenderImage(vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output);
+
+  /**
+   * Integrate one ray origin + t direction (world coordinates, t in world
+   * units along the direction as given, normalised internally) for t in
+   * [tMin, tMax]. rgba receives premultiplied colour and alpha.
+   */
+  void IntegrateRay(vtkVolume* volume, const double origin[3], const double direction[3],
+    double tMin, double tMax, double rgba[4]);
+
+  /**
+   * A priori bound on |GAUSS - exact| of the colour of this ray (maximum over
+   * channels), from the Bernstein-ellipse bound of Gauss-Legendre quadrature
+   * applied to every span, weighted by its transmittance; early termination
+   * is not applied. See the README for the derivation.
+   */
+  double ComputeGaussErrorBound(vtkVolume* volume, const double origin[3],
+    const double direction[3], double tMin, double tMax);
+
+  ///@{
+  /// Statistics of the last IntegrateRay: cells visited, spans integrated, boundary entries.
+  vtkGetMacro(LastRayNumberOfCells, int);
+  vtkGetMacro(LastRayNumberOfSpans, int);
+  vtkGetMacro(LastRayNumberOfEntries, int);
+  ///@}
+
+  /// Rays of the last RenderImage or Render that hit MaximumStepsPerRay.
+  vtkGetMacro(NumberOfTruncatedRays, vtkIdType);
+
+  void Render(vtkRenderer* renderer, vtkVolume* volume) override;
+  void ReleaseGraphicsResources(vtkWindow* window) override;
+
+protected:
+  vtkHexahedralReferenceMapper();
+  ~vtkHexahedralReferenceMapper() override;
+
+  int IntegrationMode = GAUSS;
+  int NumberOfGaussPoints = 3;
+  double Tolerance = 1e-10;
+  double EarlyTerminationOpacity = 0.99;
+  int MaximumStepsPerRay = 100000;
+  int VectorMode = MAGNITUDE;
+  int VectorComponent = 0;
+  int LastRayNumberOfCells = 0;
+  int LastRayNumberOfSpans = 0;
+  int LastRayNumberOfEntries = 0;
+  vtkIdType NumberOfTruncatedRays = 0;
+
+private:
+  vtkHexahedralReferenceMapper(const vtkHexahedralReferenceMapper&) = delete;
+  void operator=(const vtkHexahedralReferenceMapper&) = delete;
+
+  bool PrepareScene(vtkVolume* volume);
+
+  struct vtkInternals;
+  std::unique_ptr<vtkInternals> Internals;
+};
+
+#endif

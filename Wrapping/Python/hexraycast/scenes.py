@@ -1,0 +1,125 @@
+"""Scenes shared by the examples, tests and benchmarks.
+
+``default_scene()`` needs no data file. The loaders read the sample meshes of
+``../shared/data`` (or the folder given) and return a vtkUnstructuredGrid of
+hexahedra with the point array to render as its active scalars.
+"""
+
+import os
+
+from vtkmodules.vtkCommonColor import vtkNamedColors  # noqa: F401
+from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+from vtkmodules.vtkRenderingCore import vtkCamera, vtkColorTransferFunction, vtkVolume
+from vtkmodules.vtkRenderingCore import vtkVolumeProperty
+
+from .vtkRenderingHexRayCast import vtkHexahedralLatticeSource
+
+
+def default_data_dir():
+    """The shared data folder next to the project (override with HEXRAYCAST_DATA_DIR)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    candidates = [os.environ.get("HEXRAYCAST_DATA_DIR", "")]
+    candidates += [os.path.join(os.getcwd(), "..", "shared", "data")]
+    candidates += [os.path.join(here, *([".."] * k), "shared", "data") for k in range(1, 8)]
+    for path in candidates:
+        if path and os.path.isfile(os.path.join(path, "hexa.vtk")):
+            return os.path.normpath(path)
+    return os.path.normpath(candidates[1])
+
+
+def make_property(scalar_range, unit_distance=None, opacity_scale=1.0):
+    """A colour map (blue - white - red) and a ramp of opacity over `scalar_range`."""
+    lo, hi = scalar_range
+    span = hi - lo if hi > lo else 1.0
+    color = vtkColorTransferFunction()
+    color.AddRGBPoint(lo, 0.23, 0.30, 0.75)
+    color.AddRGBPoint(lo + 0.5 * span, 0.87, 0.87, 0.87)
+    color.AddRGBPoint(hi, 0.71, 0.02, 0.15)
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(lo, 0.0)
+    opacity.AddPoint(lo + 0.3 * span, 0.2 * opacity_scale)
+    opacity.AddPoint(lo + 0.7 * span, 0.5 * opacity_scale)
+    opacity.AddPoint(hi, 0.9 * opacity_scale)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    if unit_distance is not None:
+        prop.SetScalarOpacityUnitDistance(unit_distance)
+    return prop
+
+
+def make_camera(bounds, azimuth=30.0, elevation=20.0, zoom=1.0):
+    """A perspective camera that frames `bounds` from the given angles."""
+    import math
+
+    centre = [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)]
+    radius = 0.5 * math.sqrt(sum((bounds[2 * i + 1] - bounds[2 * i]) ** 2 for i in range(3)))
+    camera = vtkCamera()
+    camera.SetFocalPoint(centre)
+    camera.SetPosition(centre[0], centre[1] - 1.0, centre[2])
+    camera.SetViewUp(0.0, 0.0, 1.0)
+    camera.Azimuth(azimuth)
+    camera.Elevation(elevation)
+    camera.OrthogonalizeViewUp()
+    distance = radius / math.sin(math.radians(camera.GetViewAngle() * 0.5)) / zoom
+    direction = [p - f for p, f in zip(camera.GetPosition(), centre)]
+    norm = math.sqrt(sum(d * d for d in direction))
+    camera.SetPosition([f + d / norm * distance for f, d in zip(centre, direction)])
+    camera.SetClippingRange(max(distance - radius * 1.01, 1e-3 * distance), distance + radius * 1.01)
+    return camera
+
+
+def default_scene():
+    """(grid, volume, camera) of the built-in scene: a curvilinear, non-convex
+    three-quarter annulus of 24 x 48 x 12 hexahedra with a smooth analytic field."""
+    source = vtkHexahedralLatticeSource()
+    source.SetShape(vtkHexahedralLatticeSource.ANNULUS)
+    source.SetDimensions(24, 48, 12)
+    source.SetLength(1.0, 1.0, 1.0)
+    source.Update()
+    grid = source.GetOutput()
+    volume = vtkVolume()
+    volume.SetProperty(make_property(grid.GetPointData().GetScalars().GetRange(), 0.5))
+    camera = make_camera(grid.GetBounds(), azimuth=35.0, elevation=35.0)
+    return grid, volume, camera
+
+
+def _active(grid, name):
+    grid.GetPointData().SetActiveScalars(name)
+    return grid
+
+
+def _to_unstructured(dataset):
+    from vtkmodules.vtkFiltersCore import vtkAppendFilter
+
+    append = vtkAppendFilter()
+    append.AddInputData(dataset)
+    append.Update()
+    return append.GetOutput()
+
+
+def load_hexa(data_dir=None):
+    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+
+    reader = vtkUnstructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "hexa.vtk"))
+    reader.Update()
+    return _active(reader.GetOutput(), "scalars")
+
+
+def load_plot3d(stem, data_dir=None):
+    """The PLOT3D grids (`bluntfin`, `comb`) with Density as point scalars."""
+    from vtkmodules.vtkIOParallel import vtkMultiBlockPLOT3DReader
+
+    folder = data_dir or default_data_dir()
+    reader = vtkMultiBlockPLOT3DReader()
+    reader.SetXYZFileName(os.path.join(folder, stem + "xyz.bin"))
+    reader.SetQFileName(os.path.join(folder, stem + "q.bin"))
+    reader.SetScalarFunctionNumber(100)  # Density
+    reader.Update()
+    grid = _to_unstructured(reader.GetOutput().GetBlock(0))
+    return _active(grid, "Density")
+
+
+def load_blunt_fin(data_dir=None):
+    return load_plot3d("bluntfin", data_dir)
