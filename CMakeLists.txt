@@ -14,9 +14,9 @@ set(BUILD_SHARED_LIBS ON)
 # the same library serve C++, Python and the ParaView plugin.
 find_package(VTK 9.2 REQUIRED
   COMPONENTS
-    CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem
+    CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem CommonTransforms
     RenderingCore RenderingVolume FiltersCore FiltersGeneral
-    IOLegacy IOXML IOParallel IOExodus IOImage
+    IOLegacy IOXML IOParallel IOImage
     Python WrappingPythonCore)
 
 find_path(HEXRAYCAST_GLM_INCLUDE_DIR glm/glm.hpp REQUIRED)
@@ -86,4 +86,3 @@ install(FILES
 if (BUILD_TESTING)
   add_subdirectory(Testing)
 endif ()
-add_subdirectory(Examples)

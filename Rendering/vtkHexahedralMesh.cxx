@@ -349,6 +349,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->WorstConditionNumber = 0.0;
   this->ScalarRange[0] = this->ScalarRange[1] = 0.0;
   this->NumberOfSkippedCells = this->NumberOfDegenerateCells = this->NumberOfInvertedCells = 0;
+  this->NumberOfUnderdeterminedCells = this->NumberOfBoundaryPoints = 0;
   this->NumberOfNonManifoldFaces = this->NumberOfPartiallyMatchedFaces = 0;
   this->ReportProgress(0.0);
 
@@ -401,7 +402,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->ReportProgress(0.1);
 
   // Gather the cells we can pack, with their point ids in hexahedron order.
-  Offenders otherTypes, badIds, badPoints, badScalars, repeated;
+  Offenders otherTypes, badIds, badPoints, badScalars, repeated, cornersOnly;
   std::vector<std::array<vtkIdType, 8>> cellPoints;
   cellPoints.reserve(grid->GetNumberOfCells());
   vtkCellArray* connectivity = grid->GetCells();
@@ -412,10 +413,17 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     vtkIdType npts = 0;
     const vtkIdType* pts = nullptr;
     connectivity->GetCellAtId(cellId, npts, pts, scratch);
-    if ((type != VTK_HEXAHEDRON && type != VTK_VOXEL) || npts != 8)
+    const bool hexahedron = type == VTK_HEXAHEDRON || type == VTK_VOXEL;
+    const bool higherOrder = type == VTK_QUADRATIC_HEXAHEDRON ||
+      type == VTK_TRIQUADRATIC_HEXAHEDRON || type == VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON;
+    if (!(hexahedron || higherOrder) || npts < 8)
     {
       otherTypes.Add(cellId);
       continue;
+    }
+    if (higherOrder || npts > 8)
+    {
+      cornersOnly.Add(cellId); // VTK lists a higher-order hexahedron's 8 corners first
     }
     std::array<vtkIdType, 8> ids;
     bool idsValid = true, pointsValid = true, scalarsValid = true;
@@ -462,6 +470,12 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     vtkWarningMacro(<< otherTypes.Count << " cells are not hexahedra or voxels and are skipped "
                     << "(first: input cell " << otherTypes.First << ").");
   }
+  if (cornersOnly.Count)
+  {
+    vtkWarningMacro(<< cornersOnly.Count << " hexahedra have more than 8 points (higher order); "
+                    << "they are rendered as trilinear cells through their 8 corners (first: "
+                    << "input cell " << cornersOnly.First << ").");
+  }
   if (badIds.Count)
   {
     vtkWarningMacro(<< badIds.Count << " cells have point ids out of range and are skipped "
@@ -505,7 +519,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   // Per cell: frame and coefficients.
   in.Cells.resize(nCells);
   in.Condition.resize(nCells);
-  std::vector<unsigned char> cellFlags(nCells, 0); // 1: zero volume, 2: negative Jacobian
+  // 1: zero volume, 2: negative Jacobian, 3: vertices that do not determine a trilinear field
+  std::vector<unsigned char> cellFlags(nCells, 0);
   const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
   vtkSMPTools::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
@@ -566,8 +581,11 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       }
       else
       {
+        // Coincident vertices (or the global frame's singular system): the
+        // minimum-norm least-squares fit, as the original method did.
         in.Condition[c] = std::numeric_limits<double>::infinity();
-        solved = true; // the least-squares fit of the original method
+        cellFlags[c] = globalFrame ? cellFlags[c] : 3;
+        solved = true;
       }
       for (int i = 0; i < 8; ++i)
       {
@@ -590,7 +608,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       }
     }
   });
-  Offenders flat, inverted;
+  Offenders flat, inverted, underdetermined;
   double range[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest() };
   for (vtkIdType c = 0; c < nCells; ++c)
   {
@@ -602,7 +620,14 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     {
       inverted.Add(in.InputCellIds[c]);
     }
-    this->WorstConditionNumber = std::max(this->WorstConditionNumber, in.Condition[c]);
+    else if (cellFlags[c] == 3)
+    {
+      underdetermined.Add(in.InputCellIds[c]);
+    }
+    if (cellFlags[c] != 1 && cellFlags[c] != 3)
+    {
+      this->WorstConditionNumber = std::max(this->WorstConditionNumber, in.Condition[c]);
+    }
     for (vtkIdType id : cellPoints[c])
     {
       range[0] = std::min(range[0], values[id]);
@@ -613,11 +638,18 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->ScalarRange[1] = range[1];
   this->NumberOfDegenerateCells = flat.Count;
   this->NumberOfInvertedCells = inverted.Count;
+  this->NumberOfUnderdeterminedCells = underdetermined.Count;
   if (flat.Count)
   {
     vtkWarningMacro(<< flat.Count << " cells have (nearly) zero volume; rays pass through them "
                     << "with the mean of their vertex scalars (first: input cell " << flat.First
                     << ").");
+  }
+  if (underdetermined.Count)
+  {
+    vtkWarningMacro(<< underdetermined.Count << " cells have coincident vertices, which do not "
+                    << "determine a trilinear field; they are fitted by least squares (first: "
+                    << "input cell " << underdetermined.First << ").");
   }
   if (inverted.Count)
   {
@@ -632,18 +664,23 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   const vtkIdType nInstances = 6 * nCells;
   std::vector<QuadKey> keys(nInstances);
   std::vector<vtkIdType> bucketStart(nPoints + 1, 0);
-  for (vtkIdType c = 0; c < nCells; ++c)
-  {
-    for (int lf = 0; lf < 6; ++lf)
+  vtkSMPTools::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType c = begin; c < end; ++c)
     {
-      QuadKey& key = keys[6 * c + lf];
-      for (int k = 0; k < 4; ++k)
+      for (int lf = 0; lf < 6; ++lf)
       {
-        key[k] = cellPoints[c][HexFaces[lf][k]];
+        QuadKey& key = keys[6 * c + lf];
+        for (int k = 0; k < 4; ++k)
+        {
+          key[k] = cellPoints[c][HexFaces[lf][k]];
+        }
+        std::sort(key.begin(), key.end());
       }
-      std::sort(key.begin(), key.end());
-      ++bucketStart[key[0] + 1];
     }
+  });
+  for (const QuadKey& key : keys)
+  {
+    ++bucketStart[key[0] + 1];
   }
   for (vtkIdType p = 0; p < nPoints; ++p)
   {
@@ -764,6 +801,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
 
   // Boundary triangles, and boundary faces that share three points with another.
   std::unordered_map<TriangleKey, vtkIdType, TriangleKeyHash> triples;
+  std::vector<unsigned char> onBoundary(nPoints, 0);
   std::vector<unsigned char> partial(nFaces, 0);
   for (vtkIdType fi = 0; fi < nFaces; ++fi)
   {
@@ -805,6 +843,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       BoundaryTriangle triangle;
       for (int k = 0; k < 3; ++k)
       {
+        onBoundary[ids[corners[tri[t][k]]]] = 1;
         const dvec3& p = points[ids[corners[tri[t][k]]]];
         triangle.Points[k][0] = p.x;
         triangle.Points[k][1] = p.y;
@@ -816,6 +855,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     }
   }
   this->NumberOfPartiallyMatchedFaces = std::count(partial.begin(), partial.end(), 1);
+  this->NumberOfBoundaryPoints = std::count(onBoundary.begin(), onBoundary.end(), 1);
   if (this->NumberOfPartiallyMatchedFaces)
   {
     vtkWarningMacro(<< this->NumberOfPartiallyMatchedFaces << " boundary faces share three "
@@ -851,10 +891,21 @@ double vtkHexahedralMesh::GetBytesPerCell() const
   {
     return 0.0;
   }
-  const double cellBytes = 5 * 16 + 6 * 4, faceBytes = 2 * 16 + 8, triangleBytes = 3 * 12 + 4;
+  const double cellBytes = 5 * 16 + 6 * 4, faceBytes = 2 * 16 + 8;
+  const double triangleBytes = 3 * 4 + 4, pointBytes = 3 * 4;
   return (cellBytes * cells + faceBytes * this->GetNumberOfFaces() +
-           triangleBytes * this->GetNumberOfBoundaryTriangles()) /
+           triangleBytes * this->GetNumberOfBoundaryTriangles() +
+           pointBytes * this->NumberOfBoundaryPoints) /
     cells;
+}
+
+//------------------------------------------------------------------------------
+size_t vtkHexahedralMesh::GetReferenceBytes() const
+{
+  const vtkInternals& in = *this->Internals;
+  return in.Cells.size() * sizeof(Cell) + in.Faces.size() * sizeof(Face) +
+    in.Boundary.size() * sizeof(BoundaryTriangle) + in.InputCellIds.size() * sizeof(vtkIdType) +
+    in.Condition.size() * sizeof(double);
 }
 
 //------------------------------------------------------------------------------
@@ -976,6 +1027,8 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";
   os << indent << "NumberOfDegenerateCells: " << this->NumberOfDegenerateCells << "\n";
   os << indent << "NumberOfInvertedCells: " << this->NumberOfInvertedCells << "\n";
+  os << indent << "NumberOfUnderdeterminedCells: " << this->NumberOfUnderdeterminedCells << "\n";
+  os << indent << "NumberOfBoundaryPoints: " << this->NumberOfBoundaryPoints << "\n";
   os << indent << "NumberOfNonManifoldFaces: " << this->NumberOfNonManifoldFaces << "\n";
   os << indent << "NumberOfPartiallyMatchedFaces: " << this->NumberOfPartiallyMatchedFaces << "\n";
 }

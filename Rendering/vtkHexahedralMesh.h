@@ -38,20 +38,23 @@
  * in O(n), in parallel with vtkSMPTools for the per-cell and per-face work, and
  * reports progress with vtkCommand::ProgressEvent.
  *
- * Bad input never modifies the grid and never crashes: cells that are not
- * hexahedra or voxels, cells with out-of-range point ids, NaN coordinates or
+ * Higher-order hexahedra (and VTK_HEXAHEDRON cells listing more than 8
+ * points) are rendered as trilinear cells through their 8 corners, with a
+ * warning. Bad input never modifies the grid and never crashes: cells that
+ * are not hexahedra or voxels, cells with out-of-range point ids, NaN coordinates or
  * NaN scalars are skipped; cells with repeated points, zero volume or a
  * negative Jacobian are packed as they are; each kind is reported once per
  * packing with its count and the first offending input cell id.
  *
- * GPU layout (GetBytesPerCell), the texture buffers the GPU mapper uploads:
- * per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8
- * coefficients: 80 B) and 2 RGB32I texels (6 face references 2*face+side:
- * 24 B); per face 2 RGBA32F texels (the two triangle planes: 32 B) and 1 RG32I
- * texel (its two cells: 8 B); per boundary triangle 40 B of vertex data (3
- * positions and the face). A large lattice has about 3 faces per cell, so
- * about 104 + 120 = 224 B per cell plus its boundary. Double precision doubles
- * the float parts.
+ * GPU layout (GetBytesPerCell), the buffers the GPU mapper is to upload: per
+ * cell 5 RGBA32F texels (frame origin, frame inverse axes, 8 coefficients:
+ * 80 B) and 2 RGB32I texels (6 face references 2*face+side: 24 B); per face 2
+ * RGBA32F texels (its two triangle planes: 32 B) and 1 RG32I texel (its two
+ * cells: 8 B); per boundary triangle 3 point indices and its face (16 B); per
+ * boundary point its position (12 B). A large lattice has about 3 faces per
+ * cell, so about 104 + 120 = 224 B per cell plus its boundary (the original
+ * method: 248 B). Double precision doubles the float parts. This object's own
+ * arrays are in double precision, for the CPU reference (GetReferenceBytes).
  */
 
 #ifndef vtkHexahedralMesh_h
@@ -110,7 +113,13 @@ public:
   /// Bytes per cell of the GPU layout in single precision (see class docs).
   double GetBytesPerCell() const;
 
-  /// Largest 1-norm condition number of a cell's fitting system.
+  /// Bytes of this object's own double-precision arrays (the CPU reference's copy).
+  size_t GetReferenceBytes() const;
+
+  /**
+   * Largest 1-norm condition number of a cell's fitting system, over the
+   * cells whose 8 vertices determine a trilinear field.
+   */
   vtkGetMacro(WorstConditionNumber, double);
 
   /// Scalar range of the packed vertices.
@@ -124,6 +133,8 @@ public:
   vtkGetMacro(NumberOfSkippedCells, vtkIdType);
   vtkGetMacro(NumberOfDegenerateCells, vtkIdType);
   vtkGetMacro(NumberOfInvertedCells, vtkIdType);
+  vtkGetMacro(NumberOfUnderdeterminedCells, vtkIdType);
+  vtkGetMacro(NumberOfBoundaryPoints, vtkIdType);
   vtkGetMacro(NumberOfNonManifoldFaces, vtkIdType);
   vtkGetMacro(NumberOfPartiallyMatchedFaces, vtkIdType);
   ///@}
@@ -177,6 +188,8 @@ protected:
   vtkIdType NumberOfSkippedCells = 0;
   vtkIdType NumberOfDegenerateCells = 0;
   vtkIdType NumberOfInvertedCells = 0;
+  vtkIdType NumberOfUnderdeterminedCells = 0;
+  vtkIdType NumberOfBoundaryPoints = 0;
   vtkIdType NumberOfNonManifoldFaces = 0;
   vtkIdType NumberOfPartiallyMatchedFaces = 0;
 

@@ -246,7 +246,7 @@ dvec3 GaussErrorBound(const Cubic& fLocal, const SpanOptics& o, double length, i
       const complex x = 0.5 * (zeta + 1.0 / zeta); // Joukowski map onto the ellipse
       m = std::max(m, modulus(half * (x + 1.0)));
     }
-    const double bound = half * 64.0 * m / (15.0 * (rho * rho - 1.0) * std::pow(rho, 2.0 * n));
+    const double bound = half * (16.0 / 3.0) * m * std::pow(rho, 2.0 - 2.0 * n) / (rho * rho - 1.0);
     best = std::min(best, bound);
   }
   return glm::abs(o.ColorSlope) * best;

@@ -305,12 +305,15 @@ VTKRENDERINGHEXRAYCAST_EXPORT SpanResult IntegrateSpanAdaptive(
   const Cubic& fLocal, const SpanOptics& o, double length, double tolerance, int maxDepth = 48);
 
 /**
- * Bound on the error of IntegrateSpanGauss's colour (per channel) from the
- * Bernstein-ellipse theorem for Gauss-Legendre quadrature: for g analytic
- * inside the ellipse E_rho around the span, with |g| <= M there,
- * |I - I_n| <= (H / 2) 64 M / (15 (rho^2 - 1) rho^(2n)).
- * The integrand C'(h) E(h) is entire; M is the largest |g| sampled on the
- * ellipse's boundary (maximum modulus) and rho is the best of a fixed set.
+ * Bound on the error of IntegrateSpanGauss's colour (per channel). With g
+ * analytic inside the Bernstein ellipse E_rho around the span and |g| <= M
+ * there, g's Chebyshev coefficients obey |a_k| <= 2 M rho^-k; the n-point rule
+ * is exact up to T_(2n-1) and gives 0 for odd k, and |I(T_k) - I_n(T_k)| <=
+ * 2 + 2/(k^2 - 1) <= 8/3 for even k >= 2n, so
+ *   |I - I_n| <= (H / 2) (16 / 3) M rho^(2 - 2n) / (rho^2 - 1).
+ * The integrand C'(h) E(h) is entire; M is the largest |g| sampled at 256
+ * points of the ellipse's boundary (maximum modulus) and rho the best of a
+ * fixed set.
  */
 VTKRENDERINGHEXRAYCAST_EXPORT dvec3 GaussErrorBound(const Cubic& fLocal, const SpanOptics& o, double length, int n);
 

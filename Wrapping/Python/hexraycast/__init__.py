@@ -12,7 +12,7 @@ wrapped C++ classes:
 # back with their full Python type.
 from vtkmodules import vtkCommonCore, vtkCommonDataModel, vtkRenderingCore  # noqa: F401
 from vtkmodules import vtkRenderingVolume  # noqa: F401
-from vtkmodules import vtkRenderingVolumeOpenGL2  # noqa: F401  (image display helper)
+from vtkmodules import vtkRenderingOpenGL2, vtkRenderingVolumeOpenGL2  # noqa: F401 (factories)
 
 from .vtkRenderingHexRayCast import *  # noqa: F401,F403
 

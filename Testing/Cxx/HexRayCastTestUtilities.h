@@ -1,0 +1,128 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Helpers shared by the module's C++ tests: checks that count failures,
+// an observer of VTK errors and warnings, and loaders for the shared meshes.
+#ifndef HexRayCastTestUtilities_h
+#define HexRayCastTestUtilities_h
+
+#include "vtkAppendFilter.h"
+#include "vtkCommand.h"
+#include "vtkDataSet.h"
+#include "vtkMultiBlockDataSet.h"
+#include "vtkMultiBlockPLOT3DReader.h"
+#include "vtkNew.h"
+#include "vtkPointData.h"
+#include "vtkSmartPointer.h"
+#include "vtkUnstructuredGrid.h"
+#include "vtkUnstructuredGridReader.h"
+
+#include <cmath>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+namespace hexraycast_test
+{
+inline int& Failures()
+{
+  static int failures = 0;
+  return failures;
+}
+
+#define HRC_CHECK(condition, message)                                                              \
+  do                                                                                               \
+  {                                                                                                \
+    if (!(condition))                                                                              \
+    {                                                                                              \
+      std::cerr << __FILE__ << ":" << __LINE__ << ": check failed: " << #condition << ": "        \
+                << message << std::endl;                                                           \
+      ++hexraycast_test::Failures();                                                               \
+    }                                                                                              \
+  } while (false)
+
+/// Records the text of every error and warning an object emits.
+class MessageObserver : public vtkCommand
+{
+public:
+  static MessageObserver* New() { return new MessageObserver; }
+  void Execute(vtkObject*, unsigned long event, void* data) override
+  {
+    const std::string text = data ? static_cast<const char*>(data) : "";
+    if (event == vtkCommand::ErrorEvent)
+    {
+      ++this->Errors;
+      this->ErrorText += text;
+    }
+    else if (event == vtkCommand::WarningEvent)
+    {
+      ++this->Warnings;
+      this->WarningText += text;
+    }
+  }
+  void Watch(vtkObject* object)
+  {
+    object->AddObserver(vtkCommand::ErrorEvent, this);
+    object->AddObserver(vtkCommand::WarningEvent, this);
+  }
+  void Reset()
+  {
+    this->Errors = this->Warnings = 0;
+    this->ErrorText.clear();
+    this->WarningText.clear();
+  }
+  int Errors = 0;
+  int Warnings = 0;
+  std::string ErrorText;
+  std::string WarningText;
+};
+
+inline std::string DataFile(int argc, char* argv[], const std::string& name)
+{
+  std::string folder = HEXRAYCAST_DATA_DIR;
+  for (int i = 1; i + 1 < argc; ++i)
+  {
+    if (std::string(argv[i]) == "-D")
+    {
+      folder = argv[i + 1];
+    }
+  }
+  return folder + "/" + name;
+}
+
+inline vtkSmartPointer<vtkUnstructuredGrid> ReadHexa(int argc, char* argv[])
+{
+  vtkNew<vtkUnstructuredGridReader> reader;
+  reader->SetFileName(DataFile(argc, argv, "hexa.vtk").c_str());
+  reader->Update();
+  vtkSmartPointer<vtkUnstructuredGrid> grid = reader->GetOutput();
+  grid->GetPointData()->SetActiveScalars("scalars");
+  return grid;
+}
+
+inline vtkSmartPointer<vtkUnstructuredGrid> ReadPlot3D(int argc, char* argv[], const std::string& stem)
+{
+  vtkNew<vtkMultiBlockPLOT3DReader> reader;
+  reader->SetXYZFileName(DataFile(argc, argv, stem + "xyz.bin").c_str());
+  reader->SetQFileName(DataFile(argc, argv, stem + "q.bin").c_str());
+  reader->SetScalarFunctionNumber(100); // Density
+  reader->Update();
+  vtkNew<vtkAppendFilter> append;
+  append->AddInputData(vtkDataSet::SafeDownCast(reader->GetOutput()->GetBlock(0)));
+  append->Update();
+  vtkSmartPointer<vtkUnstructuredGrid> grid = append->GetOutput();
+  grid->GetPointData()->SetActiveScalars("Density");
+  return grid;
+}
+
+inline int Result(const char* name)
+{
+  if (Failures() == 0)
+  {
+    std::cout << name << ": all checks passed" << std::endl;
+    return EXIT_SUCCESS;
+  }
+  std::cerr << name << ": " << Failures() << " checks failed" << std::endl;
+  return EXIT_FAILURE;
+}
+} // namespace hexraycast_test
+
+#endif

@@ -1,0 +1,239 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Bad input gives a clear error or warning with the count and the first
+// offending cell, never a crash, never a NaN, and never modifies the input.
+#include "HexRayCastTestUtilities.h"
+
+#include "vtkCamera.h"
+#include "vtkCellArray.h"
+#include "vtkCellData.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkDoubleArray.h"
+#include "vtkFloatArray.h"
+#include "vtkHexahedralLatticeSource.h"
+#include "vtkHexahedralMesh.h"
+#include "vtkHexahedralReferenceMapper.h"
+#include "vtkImageData.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkPoints.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+#include "vtkXMLUnstructuredGridReader.h"
+
+#include <string>
+
+using namespace hexraycast_test;
+
+namespace
+{
+vtkSmartPointer<vtkUnstructuredGrid> Lattice(int n = 3)
+{
+  vtkNew<vtkHexahedralLatticeSource> source;
+  source->SetDimensions(n, n, n);
+  source->Update();
+  vtkSmartPointer<vtkUnstructuredGrid> grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
+  grid->DeepCopy(source->GetOutput());
+  return grid;
+}
+
+vtkSmartPointer<vtkVolume> SimpleVolume()
+{
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(0.0, 1.0, 0.5, 0.2);
+  color->AddRGBPoint(1.0, 0.2, 0.5, 1.0);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(0.0, 0.2);
+  opacity->AddPoint(1.0, 0.8);
+  vtkNew<vtkVolumeProperty> property;
+  property->SetColor(color);
+  property->SetScalarOpacity(opacity);
+  auto volume = vtkSmartPointer<vtkVolume>::New();
+  volume->SetProperty(property);
+  return volume;
+}
+
+// Renders a small image of `grid`; returns how many pixels are not finite.
+int RenderAndCountNaN(vtkHexahedralReferenceMapper* mapper, vtkUnstructuredGrid* grid)
+{
+  double bounds[6] = { 0, 1, 0, 1, 0, 1 };
+  if (grid && grid->GetNumberOfPoints() > 0)
+  {
+    grid->GetBounds(bounds);
+  }
+  vtkNew<vtkCamera> camera;
+  camera->SetFocalPoint(0.5, 0.5, 0.5);
+  camera->SetPosition(0.5 + 2.0, 0.5 - 3.0, 0.5 + 1.5);
+  camera->SetClippingRange(0.1, 20.0);
+  vtkNew<vtkImageData> image;
+  vtkSmartPointer<vtkVolume> volume = SimpleVolume();
+  mapper->RenderImage(volume, camera, 24, 24, image);
+  vtkFloatArray* rgba = vtkFloatArray::SafeDownCast(image->GetPointData()->GetScalars());
+  int bad = 0;
+  for (vtkIdType i = 0; rgba && i < rgba->GetNumberOfValues(); ++i)
+  {
+    bad += std::isfinite(rgba->GetValue(i)) ? 0 : 1;
+  }
+  return bad;
+}
+
+struct Outcome
+{
+  int Errors, Warnings, NaNPixels;
+  std::string Text;
+  vtkIdType Cells, Skipped;
+};
+
+Outcome Try(vtkUnstructuredGrid* grid, const char* arrayName = nullptr)
+{
+  vtkNew<MessageObserver> observer;
+  vtkNew<vtkHexahedralReferenceMapper> mapper;
+  observer->Watch(mapper);
+  observer->Watch(mapper->GetMesh());
+  if (grid)
+  {
+    mapper->SetInputData(grid);
+  }
+  if (arrayName)
+  {
+    mapper->SetScalarModeToUsePointFieldData();
+    mapper->SelectScalarArray(arrayName);
+  }
+  const vtkMTimeType before = grid ? grid->GetMTime() : 0;
+  const int nan = RenderAndCountNaN(mapper, grid);
+  HRC_CHECK(!grid || grid->GetMTime() == before, "the input was modified");
+  return { observer->Errors, observer->Warnings, nan, observer->ErrorText + observer->WarningText,
+    mapper->GetMesh()->GetNumberOfCells(), mapper->GetMesh()->GetNumberOfSkippedCells() };
+}
+
+bool Mentions(const std::string& text, const std::string& what)
+{
+  return text.find(what) != std::string::npos;
+}
+} // namespace
+
+int TestHexahedralBadInput(int argc, char* argv[])
+{
+  // No input, and an empty grid.
+  {
+    Outcome o = Try(nullptr);
+    HRC_CHECK(o.Errors > 0 && o.NaNPixels == 0, "no input: " << o.Text);
+    vtkNew<vtkUnstructuredGrid> empty;
+    o = Try(empty);
+    HRC_CHECK(o.Errors > 0 && o.NaNPixels == 0 && Mentions(o.Text, "no cells"), o.Text);
+  }
+  // No hexahedra at all.
+  {
+    vtkNew<vtkUnstructuredGrid> tets;
+    vtkNew<vtkPoints> points;
+    points->InsertNextPoint(0, 0, 0);
+    points->InsertNextPoint(1, 0, 0);
+    points->InsertNextPoint(0, 1, 0);
+    points->InsertNextPoint(0, 0, 1);
+    tets->SetPoints(points);
+    const vtkIdType ids[4] = { 0, 1, 2, 3 };
+    tets->InsertNextCell(VTK_TETRA, 4, ids);
+    vtkNew<vtkDoubleArray> s;
+    s->SetNumberOfTuples(4);
+    s->Fill(0.5);
+    tets->GetPointData()->SetScalars(s);
+    const Outcome o = Try(tets);
+    HRC_CHECK(o.Errors > 0 && Mentions(o.Text, "no hexahedral cells") && o.NaNPixels == 0, o.Text);
+  }
+  // Mixed cells: notch_stress.vtk has 4 wedges among its 2188 hexahedra, which
+  // list 20 points each (their corners first).
+  {
+    vtkNew<vtkUnstructuredGridReader> reader;
+    reader->SetFileName(DataFile(argc, argv, "notch_stress.vtk").c_str());
+    reader->Update();
+    vtkUnstructuredGrid* notch = reader->GetOutput();
+    const Outcome o = Try(notch, "Nodal Stress-normed");
+    HRC_CHECK(o.Errors == 0 && o.Skipped == 4 && o.Cells == 2188 &&
+        Mentions(o.Text, "4 cells are not hexahedra") && Mentions(o.Text, "first: input cell") &&
+        Mentions(o.Text, "2188 hexahedra have more than 8 points"),
+      "notch: " << o.Cells << " packed, " << o.Skipped << " skipped: " << o.Text);
+    HRC_CHECK(o.NaNPixels == 0, "notch: NaN pixels");
+  }
+  // No scalars, and cell-only scalars.
+  {
+    auto grid = Lattice();
+    grid->GetPointData()->RemoveArray("scalars");
+    Outcome o = Try(grid);
+    HRC_CHECK(o.Errors > 0 && Mentions(o.Text, "vtkCellDataToPointData"), o.Text);
+
+    vtkNew<vtkXMLUnstructuredGridReader> can;
+    can->SetFileName(DataFile(argc, argv, "can.vtu").c_str());
+    can->Update();
+    vtkNew<vtkUnstructuredGrid> canGrid;
+    canGrid->ShallowCopy(can->GetOutput());
+    canGrid->GetCellData()->SetActiveScalars("EQPS");
+    vtkNew<vtkHexahedralReferenceMapper> mapper;
+    vtkNew<MessageObserver> observer;
+    observer->Watch(mapper);
+    mapper->SetInputData(canGrid);
+    mapper->SetScalarModeToUseCellFieldData();
+    mapper->SelectScalarArray("EQPS");
+    mapper->UpdateMesh();
+    HRC_CHECK(observer->Errors > 0 && Mentions(observer->ErrorText, "vtkCellDataToPointData") &&
+        Mentions(observer->ErrorText, "EQPS"),
+      "cell data: " << observer->ErrorText);
+  }
+  // NaN scalars: the 8 cells around an interior point are skipped.
+  {
+    auto grid = Lattice(3);
+    grid->GetPointData()->GetScalars()->SetTuple1(1 + 4 * (1 + 4 * 1), std::nan(""));
+    const Outcome o = Try(grid);
+    HRC_CHECK(o.Skipped == 8 && Mentions(o.Text, "8 cells have NaN") && o.NaNPixels == 0, o.Text);
+  }
+  // NaN coordinates and out-of-range point ids.
+  {
+    auto grid = Lattice(3);
+    grid->GetPoints()->SetPoint(0, std::nan(""), 0.0, 0.0);
+    vtkNew<vtkUnstructuredGrid> copy;
+    copy->DeepCopy(grid);
+    Outcome o = Try(copy);
+    HRC_CHECK(o.Skipped == 1 && Mentions(o.Text, "non-finite point coordinates") && o.NaNPixels == 0,
+      o.Text);
+    auto wrong = Lattice(3);
+    vtkIdType npts;
+    const vtkIdType* pts;
+    wrong->GetCellPoints(5, npts, pts);
+    vtkIdType ids[8];
+    std::copy(pts, pts + 8, ids);
+    ids[3] = 100000;
+    wrong->GetCells()->ReplaceCellAtId(5, 8, ids);
+    o = Try(wrong);
+    HRC_CHECK(o.Skipped == 1 && Mentions(o.Text, "out of range") &&
+        Mentions(o.Text, "input cell 5") && o.NaNPixels == 0,
+      o.Text);
+  }
+  // Repeated points, a flat cell and an inverted cell: packed, flagged, no NaN.
+  {
+    auto grid = Lattice(3);
+    vtkIdType npts;
+    const vtkIdType* pts;
+    vtkIdType ids[8];
+    // Cell 0: vertex 7 collapsed onto vertex 6.
+    grid->GetCellPoints(0, npts, pts);
+    std::copy(pts, pts + 8, ids);
+    ids[7] = ids[6];
+    grid->GetCells()->ReplaceCellAtId(0, 8, ids);
+    // Cell 13: bottom and top the same points (zero volume).
+    grid->GetCellPoints(13, npts, pts);
+    std::copy(pts, pts + 8, ids);
+    std::copy(ids, ids + 4, ids + 4);
+    grid->GetCells()->ReplaceCellAtId(13, 8, ids);
+    // Cell 26: bottom and top swapped (negative Jacobian).
+    grid->GetCellPoints(26, npts, pts);
+    std::copy(pts, pts + 8, ids);
+    for (int i = 0; i < 4; ++i)
+    {
+      std::swap(ids[i], ids[i + 4]);
+    }
+    grid->GetCells()->ReplaceCellAtId(26, 8, ids);
+    const Outcome o = Try(grid);
+    HRC_CHECK(Mentions(o.Text, "repeated point ids") && Mentions(o.Text, "zero volume") &&
+        Mentions(o.Text, "negative Jacobian") && Mentions(o.Text, "input cell 26") &&
+        o.NaNPixels == 0 && o.Errors == 0,
+      o.Text);
+  }
+  return Result("TestHexahedralBadInput");
+}

@@ -1,0 +1,322 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The packed mesh: the fit reproduces the vertex scalars, is exactly
+// trilinear in parallelepipeds and well conditioned whatever the position or
+// orientation of the cell; face adjacency is symmetric, shared faces are
+// split along the same diagonal, the boundary is closed; packing is redone
+// only when its input changes, and reports progress.
+#include "HexRayCastTestUtilities.h"
+
+#include "vtkCallbackCommand.h"
+#include "vtkCellArray.h"
+#include "vtkDataArray.h"
+#include "vtkHexahedralLatticeSource.h"
+#include "vtkHexahedralMesh.h"
+#include "vtkMinimalStandardRandomSequence.h"
+#include "vtkPoints.h"
+#include "vtkTransform.h"
+#include "vtkTransformFilter.h"
+
+#include <algorithm>
+#include <map>
+#include <vector>
+
+using namespace hexraycast_test;
+
+namespace
+{
+vtkSmartPointer<vtkUnstructuredGrid> Lattice(int n, int field, double rotationZ = 0.0,
+  double offset = 0.0, double jitter = 0.0, int shape = vtkHexahedralLatticeSource::BOX)
+{
+  vtkNew<vtkHexahedralLatticeSource> source;
+  source->SetDimensions(n, n + 1, n + 2);
+  source->SetField(field);
+  source->SetShape(shape);
+  source->SetRotationZ(rotationZ);
+  source->SetTranslation(offset, offset, offset);
+  source->SetJitter(jitter);
+  source->Update();
+  return source->GetOutput();
+}
+
+double Range(vtkDataArray* a)
+{
+  double r[2];
+  a->GetRange(r);
+  return std::max(std::abs(r[0]), std::abs(r[1]));
+}
+
+// Every cell's fit, evaluated at its 8 vertices, gives their scalars.
+void CheckVertexValues(vtkUnstructuredGrid* grid, vtkHexahedralMesh* mesh, const char* what)
+{
+  vtkDataArray* scalars = grid->GetPointData()->GetScalars();
+  const double scale = Range(scalars);
+  double worst = 0.0;
+  for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
+  {
+    vtkIdType npts;
+    const vtkIdType* pts;
+    grid->GetCellPoints(mesh->GetInputCellId(c), npts, pts);
+    for (int v = 0; v < npts; ++v)
+    {
+      double p[3];
+      grid->GetPoint(pts[v], p);
+      worst = std::max(worst, std::abs(mesh->EvaluateField(c, p) - scalars->GetTuple1(pts[v])));
+    }
+  }
+  HRC_CHECK(worst <= 1e-12 * scale, what << ": vertex scalars reproduced to " << worst / scale);
+}
+
+void TestVertexValuesAndConditioning(int argc, char* argv[])
+{
+  vtkNew<vtkHexahedralMesh> mesh;
+  // Twisted cells with non-planar faces, the curvilinear default scene, real data.
+  auto twisted = Lattice(6, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.3);
+  mesh->Update(twisted, twisted->GetPointData()->GetScalars());
+  CheckVertexValues(twisted, mesh, "jittered lattice");
+  auto annulus = Lattice(6, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.0,
+    vtkHexahedralLatticeSource::ANNULUS);
+  mesh->Update(annulus, annulus->GetPointData()->GetScalars());
+  CheckVertexValues(annulus, mesh, "annulus");
+  auto hexa = ReadHexa(argc, argv);
+  mesh->Update(hexa, hexa->GetPointData()->GetScalars());
+  HRC_CHECK(mesh->GetNumberOfCells() == 10648, "hexa.vtk packs " << mesh->GetNumberOfCells());
+  CheckVertexValues(hexa, mesh, "hexa.vtk");
+  auto fin = ReadPlot3D(argc, argv, "bluntfin");
+  mesh->Update(fin, fin->GetPointData()->GetScalars());
+  CheckVertexValues(fin, mesh, "blunt fin");
+  std::cout << "blunt fin: worst condition number " << mesh->GetWorstConditionNumber()
+            << ", " << mesh->GetBytesPerCell() << " B per cell" << std::endl;
+
+  // A parallelepiped's local system is a Hadamard matrix: 1-norm condition 8,
+  // wherever it is and however it is turned.
+  for (double rotation : { 0.0, 45.0, 30.0 })
+  {
+    for (double offset : { 0.0, 1e6 })
+    {
+      auto lattice = Lattice(4, vtkHexahedralLatticeSource::WAVE, rotation, offset);
+      mesh->SetCoefficientFrame(vtkHexahedralMesh::LOCAL_FRAME);
+      mesh->Update(lattice, lattice->GetPointData()->GetScalars());
+      HRC_CHECK(std::abs(mesh->GetWorstConditionNumber() - 8.0) < 1e-6,
+        "local frame, rotation " << rotation << ", offset " << offset << ": condition "
+                                 << mesh->GetWorstConditionNumber());
+      CheckVertexValues(lattice, mesh, "lattice in the local frame");
+      mesh->SetCoefficientFrame(vtkHexahedralMesh::GLOBAL_FRAME);
+      mesh->Update(lattice, lattice->GetPointData()->GetScalars());
+      std::cout << "global frame, rotation " << rotation << ", offset " << offset
+                << ": condition " << mesh->GetWorstConditionNumber() << std::endl;
+      if (rotation == 45.0 || offset != 0.0)
+      {
+        HRC_CHECK(mesh->GetWorstConditionNumber() > 1e8,
+          "the global fit should be (nearly) singular here, condition "
+            << mesh->GetWorstConditionNumber());
+      }
+    }
+  }
+}
+
+void TestTrilinearInsideParallelepipeds()
+{
+  // A box lattice under a general affine map: every cell is a parallelepiped
+  // and the TRILINEAR field is trilinear in each cell's parametric coordinates.
+  vtkNew<vtkHexahedralLatticeSource> source;
+  source->SetDimensions(3, 4, 5);
+  source->SetField(vtkHexahedralLatticeSource::TRILINEAR);
+  vtkNew<vtkTransform> affine;
+  const double matrix[16] = { 1.3, 0.4, -0.2, 10.0, 0.1, 0.9, 0.5, -3.0, -0.3, 0.2, 1.7, 5.0, 0, 0,
+    0, 1 };
+  affine->SetMatrix(matrix);
+  vtkNew<vtkTransformFilter> mapped;
+  mapped->SetInputConnection(source->GetOutputPort());
+  mapped->SetTransform(affine);
+  mapped->Update();
+  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(mapped->GetOutput());
+  vtkNew<vtkHexahedralMesh> mesh;
+  mesh->Update(grid, grid->GetPointData()->GetScalars());
+  vtkNew<vtkMinimalStandardRandomSequence> random;
+  double worst = 0.0;
+  const int dims[3] = { 3, 4, 5 };
+  for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
+  {
+    const vtkIdType id = mesh->GetInputCellId(c);
+    const int i = id % 3, j = (id / 3) % 4, k = static_cast<int>(id / 12);
+    for (int sample = 0; sample < 10; ++sample)
+    {
+      const double u = (i + random->GetNextValue()) / dims[0];
+      const double v = (j + random->GetNextValue()) / dims[1];
+      const double w = (k + random->GetNextValue()) / dims[2];
+      double p[3] = { u, v, w }, world[3];
+      affine->TransformPoint(p, world);
+      worst = std::max(worst, std::abs(mesh->EvaluateField(c, world) - source->EvaluateField(u, v, w)));
+    }
+  }
+  HRC_CHECK(worst < 1e-12, "trilinear field inside parallelepipeds off by " << worst);
+}
+
+void TestTopology(vtkUnstructuredGrid* grid, const char* what, vtkIdType expectedBoundaryFaces)
+{
+  vtkNew<vtkHexahedralMesh> mesh;
+  mesh->Update(grid, grid->GetPointData()->GetScalars());
+  // Neighbours are symmetric and go through one shared face record.
+  int asymmetric = 0;
+  for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
+  {
+    for (int f = 0; f < 6; ++f)
+    {
+      const vtkIdType n = mesh->GetCellNeighbor(c, f);
+      if (n < 0)
+      {
+        continue;
+      }
+      bool found = false;
+      for (int g = 0; g < 6; ++g)
+      {
+        found = found ||
+          (mesh->GetCellNeighbor(n, g) == c && mesh->GetCellFace(n, g) == mesh->GetCellFace(c, f));
+      }
+      asymmetric += found ? 0 : 1;
+    }
+  }
+  HRC_CHECK(asymmetric == 0, what << ": " << asymmetric << " one-sided neighbours");
+
+  // Each face's two planes both hold the diagonal through its lowest point id.
+  constexpr int hexFaces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
+    { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
+  double worstOffPlane = 0.0;
+  for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
+  {
+    vtkIdType npts;
+    const vtkIdType* pts;
+    grid->GetCellPoints(mesh->GetInputCellId(c), npts, pts);
+    for (int f = 0; f < 6; ++f)
+    {
+      int lowest = 0;
+      for (int k = 1; k < 4; ++k)
+      {
+        lowest = pts[hexFaces[f][k]] < pts[hexFaces[f][lowest]] ? k : lowest;
+      }
+      const vtkIdType diagonal[2] = { pts[hexFaces[f][lowest]], pts[hexFaces[f][(lowest + 2) % 4]] };
+      for (int t = 0; t < 2; ++t)
+      {
+        double plane[4];
+        mesh->GetFacePlane(mesh->GetCellFace(c, f), t, plane);
+        for (vtkIdType id : diagonal)
+        {
+          double p[3];
+          grid->GetPoint(id, p);
+          worstOffPlane = std::max(worstOffPlane,
+            std::abs(plane[0] * p[0] + plane[1] * p[1] + plane[2] * p[2] - plane[3]));
+        }
+      }
+    }
+  }
+  HRC_CHECK(worstOffPlane < 1e-12, what << ": diagonal off its planes by " << worstOffPlane);
+
+  // The boundary is closed: every edge of a boundary triangle is on exactly two.
+  std::map<std::pair<std::vector<double>, std::vector<double>>, int> edges;
+  const vtkHexahedralMesh::BoundaryTriangle* triangles = mesh->GetBoundaryTriangles();
+  for (vtkIdType t = 0; t < mesh->GetNumberOfBoundaryTriangles(); ++t)
+  {
+    for (int k = 0; k < 3; ++k)
+    {
+      std::vector<double> a(triangles[t].Points[k], triangles[t].Points[k] + 3);
+      std::vector<double> b(triangles[t].Points[(k + 1) % 3], triangles[t].Points[(k + 1) % 3] + 3);
+      if (b < a)
+      {
+        std::swap(a, b);
+      }
+      ++edges[{ a, b }];
+    }
+  }
+  int open = 0;
+  for (const auto& edge : edges)
+  {
+    open += edge.second == 2 ? 0 : 1;
+  }
+  HRC_CHECK(open == 0, what << ": " << open << " boundary edges not on exactly two triangles");
+  HRC_CHECK(mesh->GetNumberOfBoundaryTriangles() == 2 * expectedBoundaryFaces,
+    what << ": " << mesh->GetNumberOfBoundaryTriangles() << " boundary triangles, expected "
+         << 2 * expectedBoundaryFaces);
+}
+
+void TestRepackOnlyOnChange()
+{
+  auto grid = Lattice(3, vtkHexahedralLatticeSource::WAVE);
+  vtkNew<vtkHexahedralMesh> mesh;
+  std::vector<double> progress;
+  vtkNew<vtkCallbackCommand> onProgress;
+  onProgress->SetClientData(&progress);
+  onProgress->SetCallback([](vtkObject*, unsigned long, void* clientData, void* callData) {
+    static_cast<std::vector<double>*>(clientData)->push_back(*static_cast<double*>(callData));
+  });
+  mesh->AddObserver(vtkCommand::ProgressEvent, onProgress);
+  vtkDataArray* scalars = grid->GetPointData()->GetScalars();
+  HRC_CHECK(mesh->Update(grid, scalars), "first update packs");
+  HRC_CHECK(!mesh->Update(grid, scalars), "an unchanged input is not repacked");
+  HRC_CHECK(mesh->GetPackCount() == 1, "pack count " << mesh->GetPackCount());
+  HRC_CHECK(progress.size() >= 3 && progress.front() == 0.0 && progress.back() == 1.0 &&
+      std::is_sorted(progress.begin(), progress.end()),
+    "progress goes from 0 to 1 (" << progress.size() << " events)");
+  scalars->SetTuple1(0, 7.0);
+  scalars->Modified();
+  HRC_CHECK(mesh->Update(grid, scalars), "a modified array is repacked");
+  double coefficients[8];
+  mesh->GetCellCoefficients(0, coefficients);
+  double origin[3];
+  grid->GetPoint(0, origin);
+  HRC_CHECK(std::abs(mesh->EvaluateField(0, origin) - 7.0) < 1e-12, "repacked with the new value");
+  grid->GetPoints()->Modified();
+  HRC_CHECK(mesh->Update(grid, scalars), "moved points are repacked");
+  mesh->SetCoefficientFrame(vtkHexahedralMesh::GLOBAL_FRAME);
+  HRC_CHECK(mesh->Update(grid, scalars), "a new setting is repacked");
+  HRC_CHECK(mesh->Update(grid, scalars, -1), "another component is repacked");
+}
+
+void TestVoxelsMatchHexahedra()
+{
+  vtkNew<vtkHexahedralLatticeSource> source;
+  source->SetDimensions(3, 3, 3);
+  source->Update();
+  vtkNew<vtkUnstructuredGrid> hexahedra;
+  hexahedra->DeepCopy(source->GetOutput());
+  source->UseVoxelsOn();
+  source->Update();
+  vtkUnstructuredGrid* voxels = source->GetOutput();
+  HRC_CHECK(voxels->GetCellType(0) == VTK_VOXEL, "the source makes voxels");
+  vtkNew<vtkHexahedralMesh> a, b;
+  a->Update(hexahedra, hexahedra->GetPointData()->GetScalars());
+  b->Update(voxels, voxels->GetPointData()->GetScalars());
+  double worst = 0.0;
+  for (vtkIdType c = 0; c < a->GetNumberOfCells(); ++c)
+  {
+    double ca[8], cb[8];
+    a->GetCellCoefficients(c, ca);
+    b->GetCellCoefficients(c, cb);
+    for (int i = 0; i < 8; ++i)
+    {
+      worst = std::max(worst, std::abs(ca[i] - cb[i]));
+    }
+    for (int f = 0; f < 6; ++f)
+    {
+      HRC_CHECK(a->GetCellNeighbor(c, f) == b->GetCellNeighbor(c, f), "voxel neighbours");
+    }
+  }
+  HRC_CHECK(worst < 1e-14, "voxel coefficients differ by " << worst);
+}
+} // namespace
+
+int TestHexahedralMeshPacking(int argc, char* argv[])
+{
+  TestVertexValuesAndConditioning(argc, argv);
+  TestTrilinearInsideParallelepipeds();
+  // n x (n+1) x (n+2) cells: 2 (n(n+1) + (n+1)(n+2) + n(n+2)) boundary faces.
+  const int n = 5;
+  const vtkIdType boundaryFaces = 2 * (n * (n + 1) + (n + 1) * (n + 2) + n * (n + 2));
+  TestTopology(Lattice(n, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.35), "jittered lattice",
+    boundaryFaces);
+  TestTopology(Lattice(n, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.0,
+                 vtkHexahedralLatticeSource::ANNULUS),
+    "annulus", boundaryFaces);
+  TestRepackOnlyOnChange();
+  TestVoxelsMatchHexahedra();
+  return Result("TestHexahedralMeshPacking");
+}

@@ -1,0 +1,24 @@
+set(python_site "${CMAKE_BINARY_DIR}/${HEXRAYCAST_PYTHON_SITE}")
+
+# The build tree's package, with the shared data folder.
+add_test(NAME HexRayCast.Python.Reference
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_reference.py"
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_render_window.py")
+set_tests_properties(HexRayCast.Python.Reference PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
+
+# The installed package and CMake package, as a user gets them after the
+# README's setup: a clean environment, nothing set by hand.
+add_test(NAME HexRayCast.Installed.PythonImport
+  COMMAND env -i "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/check_installed.py"
+          "${CMAKE_INSTALL_PREFIX}")
+add_test(NAME HexRayCast.Installed.CxxExample
+  COMMAND "${CMAKE_COMMAND}"
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/Examples/Cxx
+    -DBINARY_DIR=${CMAKE_BINARY_DIR}/InstalledCxxExample
+    -DPREFIX=${CMAKE_INSTALL_PREFIX}
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P "${CMAKE_CURRENT_SOURCE_DIR}/BuildInstalledExample.cmake")
+set_tests_properties(HexRayCast.Installed.PythonImport HexRayCast.Installed.CxxExample
+  PROPERTIES LABELS installed)

@@ -1,0 +1,109 @@
+"""The Python face of the module: wrapped classes, single rays against closed
+forms, whole images from a vtkCamera, and packing done once per data change."""
+
+import math
+
+import numpy as np
+import pytest
+
+import hexraycast
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.vtkCommonCore import vtkCommand
+from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolume, vtkVolumeProperty
+
+
+def constant_box():
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(4, 3, 3)
+    source.SetLength(2.0, 1.0, 1.0)
+    source.SetField(hexraycast.vtkHexahedralLatticeSource.CONSTANT)
+    source.Update()
+    return source.GetOutput()
+
+
+def flat_volume(rgb, opacity, unit_distance):
+    color = vtkColorTransferFunction()
+    color.AddRGBPoint(0.0, *rgb)
+    color.AddRGBPoint(2.0, *rgb)
+    alpha = vtkPiecewiseFunction()
+    alpha.AddPoint(0.0, opacity)
+    alpha.AddPoint(2.0, opacity)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(alpha)
+    prop.SetScalarOpacityUnitDistance(unit_distance)
+    volume = vtkVolume()
+    volume.SetProperty(prop)
+    return volume
+
+
+def test_classes_are_wrapped():
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    assert mapper.IsA("vtkUnstructuredGridVolumeMapper")
+    assert isinstance(mapper.GetMesh(), hexraycast.vtkHexahedralMesh)
+    assert "IntegrationMode" in str(mapper)
+
+
+@pytest.mark.parametrize("mode", ["Gauss", "Adaptive"])
+def test_single_ray_constant_field(mode):
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(constant_box())
+    getattr(mapper, "SetIntegrationModeTo" + mode)()
+    mapper.SetEarlyTerminationOpacity(1.0)
+    rgba = [0.0] * 4
+    volume = flat_volume((0.2, 0.5, 0.8), 0.3, 0.5)
+    mapper.IntegrateRay(volume, (-1.0, 0.37, 0.61), (1.0, 0.0, 0.0), 0.0, 100.0, rgba)
+    alpha = 1.0 - math.exp(-0.6 * 2.0)
+    assert rgba == pytest.approx([0.2 * alpha, 0.5 * alpha, 0.8 * alpha, alpha], abs=1e-12)
+    assert mapper.GetLastRayNumberOfEntries() == 1
+    assert mapper.GetLastRayNumberOfCells() == 4
+
+
+def test_image_of_default_scene():
+    grid, volume, camera = scenes.default_scene()
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    image = vtkImageData()
+    mapper.RenderImage(volume, camera, 64, 48, image)
+    rgba = image_to_rgba(image)
+    assert rgba.shape == (48, 64, 4)
+    assert np.isfinite(rgba).all()
+    assert rgba[..., 3].max() > 0.5, "the scene should be visible"
+    assert rgba[0, 0, 3] == 0.0, "the corner sees background"
+    # Premultiplied colour never exceeds alpha (colours are in [0, 1]).
+    assert (rgba[..., :3] <= rgba[..., 3:4] + 1e-6).all()
+    assert mapper.GetNumberOfTruncatedRays() == 0
+
+
+def test_pack_once_per_data_change():
+    grid, volume, camera = scenes.default_scene()
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    progress = []
+    mapper.GetMesh().AddObserver(
+        vtkCommand.ProgressEvent, lambda obj, event: progress.append(event))
+    image = vtkImageData()
+    mapper.RenderImage(volume, camera, 8, 8, image)
+    camera.Azimuth(40.0)
+    mapper.RenderImage(volume, camera, 8, 8, image)
+    volume.GetProperty().GetScalarOpacity().AddPoint(0.5, 0.7)
+    mapper.RenderImage(volume, camera, 8, 8, image)
+    assert mapper.GetMesh().GetPackCount() == 1, "camera and transfer function do not repack"
+    assert len(progress) >= 3
+    grid.GetPointData().GetScalars().Modified()
+    mapper.RenderImage(volume, camera, 8, 8, image)
+    assert mapper.GetMesh().GetPackCount() == 2, "a data change repacks"
+
+
+def test_selects_array_like_vtk_mappers():
+    grid = scenes.load_hexa()
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetScalarModeToUsePointFieldData()
+    mapper.SelectScalarArray("scalars")
+    mesh = mapper.UpdateMesh()
+    assert mesh.GetNumberOfCells() == 10648
+    low, high = grid.GetPointData().GetArray("scalars").GetRange()
+    assert mesh.GetScalarRange() == pytest.approx((low, high))

@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""Packing time and size of the packed mesh, on synthetic lattices and the shared meshes.
+
+    /usr/bin/python3 Utilities/Benchmarks/PackingBenchmark.py [--sizes 20 50 100] [--repeat 3]
+
+Prints one row per mesh: cells, median packing time, time per million cells,
+GPU bytes per cell, faces per cell, worst local-frame condition number.
+"""
+
+import argparse
+import statistics
+import time
+
+import hexraycast
+from hexraycast import scenes
+
+
+def lattice(n):
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(n, n, n)
+    source.Update()
+    return source.GetOutput()
+
+
+def measure(name, grid, repeat):
+    times = []
+    mesh = None
+    for _ in range(repeat):
+        mesh = hexraycast.vtkHexahedralMesh()  # a new one: no cached packing
+        start = time.perf_counter()
+        mesh.Update(grid, grid.GetPointData().GetScalars(), 0)
+        times.append(time.perf_counter() - start)
+    median = statistics.median(times)
+    cells = mesh.GetNumberOfCells()
+    print(f"| {name} | {cells} | {median:.3f} | {median / cells * 1e6:.2f} | "
+          f"{mesh.GetBytesPerCell():.1f} | {mesh.GetNumberOfFaces() / cells:.2f} | "
+          f"{mesh.GetWorstConditionNumber():.3g} |")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sizes", type=int, nargs="*", default=[20, 50, 100])
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--no-data", action="store_true", help="skip the shared meshes")
+    args = parser.parse_args()
+    print("| mesh | cells | packing s (median) | s per million cells | GPU B/cell "
+          "| faces/cell | worst condition |")
+    print("|---|---|---|---|---|---|---|")
+    for n in args.sizes:
+        measure(f"lattice {n}^3", lattice(n), args.repeat)
+    if not args.no_data:
+        measure("hexa.vtk", scenes.load_hexa(), args.repeat)
+        measure("blunt fin", scenes.load_blunt_fin(), args.repeat)
+        measure("combustor", scenes.load_plot3d("comb"), args.repeat)
+
+
+if __name__ == "__main__":
+    main()
