@@ -3,7 +3,7 @@
 
 #include "vtkCamera.h"
 #include "vtkDataArray.h"
-#include "vtkFloatArray.h"
+#include "vtkDoubleArray.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkImageData.h"
@@ -694,7 +694,7 @@ void vtkHexahedralReferenceMapper::RenderImage(
     return;
   }
   output->SetDimensions(width, height, 1);
-  vtkNew<vtkFloatArray> rgba;
+  vtkNew<vtkDoubleArray> rgba;
   rgba->SetName("RGBA");
   rgba->SetNumberOfComponents(4);
   rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
@@ -712,7 +712,7 @@ void vtkHexahedralReferenceMapper::RenderImage(
   double ndcToWorld[16];
   vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
   std::atomic<vtkIdType> truncated(0);
-  float* pixels = rgba->GetPointer(0);
+  double* pixels = rgba->GetPointer(0);
   vtkSMPTools::For(0, height, [&](vtkIdType rowBegin, vtkIdType rowEnd) {
     std::vector<double> breaks;
     vtkIdType rowTruncated = 0;
@@ -737,11 +737,11 @@ void vtkHexahedralReferenceMapper::RenderImage(
         RayStatistics stats;
         const RayAccumulator acc = this->Internals->Trace(
           this, this->Internals->MakeRay(nearPoint, direction), 0.0, length, stats, breaks);
-        float* pixel = pixels + 4 * (y * width + x);
-        pixel[0] = static_cast<float>(acc.Color.r);
-        pixel[1] = static_cast<float>(acc.Color.g);
-        pixel[2] = static_cast<float>(acc.Color.b);
-        pixel[3] = static_cast<float>(acc.Alpha());
+        double* pixel = pixels + 4 * (y * width + x);
+        pixel[0] = acc.Color.r;
+        pixel[1] = acc.Color.g;
+        pixel[2] = acc.Color.b;
+        pixel[3] = acc.Alpha();
         rowTruncated += stats.Truncated ? 1 : 0;
       }
     }
@@ -766,12 +766,12 @@ void vtkHexahedralReferenceMapper::Render(vtkRenderer* renderer, vtkVolume* volu
     return;
   }
   this->RenderImage(volume, renderer->GetActiveCamera(), width, height, in.Image);
-  vtkFloatArray* rgba = vtkFloatArray::SafeDownCast(in.Image->GetPointData()->GetScalars());
+  vtkDoubleArray* rgba = vtkDoubleArray::SafeDownCast(in.Image->GetPointData()->GetScalars());
   std::vector<unsigned char> bytes(4 * static_cast<size_t>(width) * height);
   for (size_t i = 0; i < bytes.size(); ++i)
   {
-    const float v = rgba->GetPointer(0)[i];
-    bytes[i] = static_cast<unsigned char>(std::min(std::max(v, 0.0f), 1.0f) * 255.0f + 0.5f);
+    const double v = rgba->GetPointer(0)[i];
+    bytes[i] = static_cast<unsigned char>(std::min(std::max(v, 0.0), 1.0) * 255.0 + 0.5);
   }
   if (!in.Display)
   {

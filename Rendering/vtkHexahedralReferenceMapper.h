@@ -39,9 +39,10 @@
  * SelectScalarArray); they must be point data. A multi-component array is
  * reduced by VectorMode (magnitude by default, or one component).
  *
- * Render() draws the CPU image into the renderer, so the class also serves
- * as a (slow) mapper; RenderImage() and IntegrateRay() give float results
- * for tests and reports.
+ * Render() draws the CPU image into the renderer through VTK's ray-cast image
+ * display helper (which resamples it bilinearly by up to half a pixel), so
+ * the class also serves as a (slow) mapper; RenderImage() and IntegrateRay()
+ * give double-precision results for tests and reports.
  *
  * @sa vtkHexahedralMesh
  */
@@ -131,8 +132,10 @@ public:
 
   /**
    * Render the image seen by `camera` at width x height pixels into `output`:
-   * a float point array "RGBA" (premultiplied colour, alpha). The camera's
-   * clipping range bounds the rays; pixels are in parallel over threads.
+   * a double point array "RGBA" (premultiplied colour, alpha), one ray through
+   * each pixel centre. The camera's clipping range bounds the rays. Pixels
+   * are computed in parallel with vtkSMPTools (whose backend Debian's VTK
+   * sets to Sequential: set VTK_SMP_BACKEND_IN_USE=STDThread to use all cores).
    */
   void RenderImage(vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output);
 

@@ -5,7 +5,7 @@
 //   RenderDefaultScene [output.png] [size]
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
-#include "vtkFloatArray.h"
+#include "vtkDataArray.h"
 #include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralReferenceMapper.h"
 #include "vtkImageData.h"
@@ -67,7 +67,7 @@ int main(int argc, char* argv[])
             << std::endl;
 
   // Premultiplied RGBA over black, to 8-bit RGB.
-  vtkFloatArray* rgba = vtkFloatArray::SafeDownCast(image->GetPointData()->GetScalars());
+  vtkDataArray* rgba = image->GetPointData()->GetScalars();
   vtkNew<vtkUnsignedCharArray> rgb;
   rgb->SetNumberOfComponents(3);
   rgb->SetNumberOfTuples(rgba->GetNumberOfTuples());
@@ -75,8 +75,8 @@ int main(int argc, char* argv[])
   {
     for (int c = 0; c < 3; ++c)
     {
-      const float v = std::min(std::max(rgba->GetComponent(i, c), 0.0), 1.0);
-      rgb->SetComponent(i, c, static_cast<unsigned char>(v * 255.0f + 0.5f));
+      const double v = std::min(std::max(rgba->GetComponent(i, c), 0.0), 1.0);
+      rgb->SetComponent(i, c, static_cast<unsigned char>(v * 255.0 + 0.5));
     }
   }
   vtkNew<vtkImageData> picture;

@@ -8,7 +8,6 @@
 #include "vtkCellData.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkDoubleArray.h"
-#include "vtkFloatArray.h"
 #include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralReferenceMapper.h"
@@ -66,11 +65,14 @@ int RenderAndCountNaN(vtkHexahedralReferenceMapper* mapper, vtkUnstructuredGrid*
   vtkNew<vtkImageData> image;
   vtkSmartPointer<vtkVolume> volume = SimpleVolume();
   mapper->RenderImage(volume, camera, 24, 24, image);
-  vtkFloatArray* rgba = vtkFloatArray::SafeDownCast(image->GetPointData()->GetScalars());
+  vtkDataArray* rgba = image->GetPointData()->GetScalars();
   int bad = 0;
-  for (vtkIdType i = 0; rgba && i < rgba->GetNumberOfValues(); ++i)
+  for (vtkIdType i = 0; rgba && i < rgba->GetNumberOfTuples(); ++i)
   {
-    bad += std::isfinite(rgba->GetValue(i)) ? 0 : 1;
+    for (int c = 0; c < 4; ++c)
+    {
+      bad += std::isfinite(rgba->GetComponent(i, c)) ? 0 : 1;
+    }
   }
   return bad;
 }
