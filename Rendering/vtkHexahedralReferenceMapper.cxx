@@ -312,65 +312,43 @@ public:
   }
 
 private:
-  // Exit of `cell` for a ray inside it since tEnter: the nearest plane the
-  // ray leaves through. The plane's t is the same in both cells of a face.
-  double ExitOf(int cell, const Ray& ray, double tEnter, int& exitRef) const
+  // The plane of `cell` that the ray crosses last on its way in (entering)
+  // or first on its way out (leaving), and its face reference. A plane's t is
+  // the same in both cells of a face: only the sign of the test differs.
+  double NearestPlane(int cell, const Ray& ray, bool leaving, int& faceRef) const
   {
     const Mesh::Cell& c = this->Packed->GetCells()[cell];
     const Mesh::Face* faces = this->Packed->GetFaces();
-    double best = std::numeric_limits<double>::infinity();
-    exitRef = -1;
+    double best = leaving ? std::numeric_limits<double>::infinity()
+                          : -std::numeric_limits<double>::infinity();
+    faceRef = -1;
     for (int f = 0; f < 6; ++f)
     {
       const int ref = c.FaceRefs[f];
-      const double side = (ref & 1) ? -1.0 : 1.0;
+      const double outward = ((ref & 1) ? -1.0 : 1.0) * (leaving ? 1.0 : -1.0);
       for (int k = 0; k < 2; ++k)
       {
         const double* plane = faces[ref >> 1].Plane[k];
         const dvec3 n(plane[0], plane[1], plane[2]);
         const double rate = glm::dot(n, ray.Direction);
-        if (side * rate > 0.0)
+        if (outward * rate > 0.0)
         {
           const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
-          if (tPlane < best)
+          if (leaving ? tPlane < best : tPlane > best)
           {
             best = tPlane;
-            exitRef = ref;
-          }
-        }
-      }
-    }
-    return std::max(best, tEnter);
-  }
-
-  // Entry of `cell`: the farthest plane the ray enters through.
-  double EntryOf(int cell, const Ray& ray, int& entryRef) const
-  {
-    const Mesh::Cell& c = this->Packed->GetCells()[cell];
-    const Mesh::Face* faces = this->Packed->GetFaces();
-    double best = -std::numeric_limits<double>::infinity();
-    entryRef = -1;
-    for (int f = 0; f < 6; ++f)
-    {
-      const int ref = c.FaceRefs[f];
-      const double side = (ref & 1) ? -1.0 : 1.0;
-      for (int k = 0; k < 2; ++k)
-      {
-        const double* plane = faces[ref >> 1].Plane[k];
-        const dvec3 n(plane[0], plane[1], plane[2]);
-        const double rate = glm::dot(n, ray.Direction);
-        if (side * rate < 0.0)
-        {
-          const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
-          if (tPlane > best)
-          {
-            best = tPlane;
-            entryRef = ref;
+            faceRef = ref;
           }
         }
       }
     }
     return best;
+  }
+
+  // Exit of `cell` for a ray inside it since tEnter.
+  double ExitOf(int cell, const Ray& ray, double tEnter, int& exitRef) const
+  {
+    return std::max(this->NearestPlane(cell, ray, true, exitRef), tEnter);
   }
 
   static int Across(const Mesh::Face* faces, int ref) { return faces[ref >> 1].Cells[1 - (ref & 1)]; }
@@ -383,7 +361,7 @@ private:
     while (cell >= 0 && steps++ < this->MaximumSteps)
     {
       int entryRef;
-      const double tIn = this->EntryOf(cell, ray, entryRef);
+      const double tIn = this->NearestPlane(cell, ray, false, entryRef);
       if (tIn <= tStart || entryRef < 0)
       {
         return cell;

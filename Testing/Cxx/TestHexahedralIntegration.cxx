@@ -243,6 +243,50 @@ void TestClosedForms()
     CheckRay(grid, volume, -1.0, expected, tol, "one node crossing, extinction");
   }
   {
+    // A cubic along the ray: the TRILINEAR field (1 + u)(2 - v)(1 + 2w) is one
+    // polynomial over the whole box, so along a diagonal ray f(t) is one cubic
+    // and, with extinction linear in f, tau is the integral of a cubic: the
+    // 2-point Gauss rule over the whole chord gives it exactly.
+    vtkNew<vtkHexahedralLatticeSource> source;
+    source->SetDimensions(4, 3, 3);
+    source->SetLength(2.0, 1.0, 1.0);
+    source->SetField(vtkHexahedralLatticeSource::TRILINEAR);
+    source->Update();
+    auto volume = MakeVolume({ { 0.0, { c[0], c[1], c[2] }, 0.05 }, { 13.0, { c[0], c[1], c[2] }, 0.6 } }, 1.0);
+    const double origin[3] = { -0.5, -0.2, -0.3 };
+    double direction[3] = { 1.0, 0.45, 0.55 };
+    const double norm = std::sqrt(1.0 + 0.45 * 0.45 + 0.55 * 0.55);
+    double tIn = 0.0, tOut = 1e300;
+    const double high[3] = { 2.0, 1.0, 1.0 };
+    for (int i = 0; i < 3; ++i)
+    {
+      direction[i] /= norm;
+      tIn = std::max(tIn, (0.0 - origin[i]) / direction[i]);
+      tOut = std::min(tOut, (high[i] - origin[i]) / direction[i]);
+    }
+    auto sigma = [&](double t) {
+      const double u = (origin[0] + t * direction[0]) / 2.0, v = origin[1] + t * direction[1],
+                   w = origin[2] + t * direction[2];
+      return 0.05 + (0.6 - 0.05) / 13.0 * source->EvaluateField(u, v, w);
+    };
+    const double half = 0.5 * (tOut - tIn), mid = 0.5 * (tIn + tOut), g = 1.0 / std::sqrt(3.0);
+    const double tau = half * (sigma(mid - half * g) + sigma(mid + half * g));
+    const double alpha = 1.0 - std::exp(-tau);
+    const double expected[4] = { c[0] * alpha, c[1] * alpha, c[2] * alpha, alpha };
+    vtkNew<vtkHexahedralReferenceMapper> mapper;
+    mapper->SetInputConnection(source->GetOutputPort());
+    mapper->SetEarlyTerminationOpacity(1.0);
+    double rgba[4];
+    mapper->IntegrateRay(volume, origin, direction, 0.0, 100.0, rgba);
+    double error = 0.0;
+    for (int i = 0; i < 4; ++i)
+    {
+      error = std::max(error, std::abs(rgba[i] - expected[i]));
+    }
+    HRC_CHECK(error < tol, "cubic field, linear extinction: error " << error << ", alpha "
+                                                                    << rgba[3] << " vs " << alpha);
+  }
+  {
     // One colour node crossed, constant sigma: piecewise-linear colour.
     const double c1[3] = { 0.9, 0.1, 0.1 }, c2[3] = { 0.1, 0.9, 0.2 }, c3[3] = { 0.2, 0.3, 1.0 };
     auto volume = MakeVolume({ { 2.0, { c1[0], c1[1], c1[2] }, 0.4 }, { 3.0, { c2[0], c2[1], c2[2] }, 0.4 },

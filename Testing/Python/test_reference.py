@@ -107,3 +107,18 @@ def test_selects_array_like_vtk_mappers():
     assert mesh.GetNumberOfCells() == 10648
     low, high = grid.GetPointData().GetArray("scalars").GetRange()
     assert mesh.GetScalarRange() == pytest.approx((low, high))
+
+
+def test_early_termination_stops_the_ray():
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(constant_box())
+    volume = flat_volume((1.0, 1.0, 1.0), 1.0, 0.1)  # sigma = 10: each 0.5-long cell is thick
+    rgba = [0.0] * 4
+    mapper.SetEarlyTerminationOpacity(0.5)
+    mapper.IntegrateRay(volume, (-1.0, 0.37, 0.61), (1.0, 0.0, 0.0), 0.0, 100.0, rgba)
+    assert mapper.GetLastRayNumberOfCells() == 1
+    assert rgba[3] == pytest.approx(1.0 - math.exp(-5.0), abs=1e-12)
+    mapper.SetEarlyTerminationOpacity(1.0)
+    mapper.IntegrateRay(volume, (-1.0, 0.37, 0.61), (1.0, 0.0, 0.0), 0.0, 100.0, rgba)
+    assert mapper.GetLastRayNumberOfCells() == 4
+    assert rgba[3] == pytest.approx(1.0 - math.exp(-20.0), abs=1e-12)

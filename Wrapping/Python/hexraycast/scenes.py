@@ -80,7 +80,7 @@ def default_scene():
     grid = source.GetOutput()
     volume = vtkVolume()
     volume.SetProperty(make_property(grid.GetPointData().GetScalars().GetRange(), 0.5))
-    camera = make_camera(grid.GetBounds(), azimuth=35.0, elevation=35.0)
+    camera = make_camera(grid.GetBounds(), azimuth=35.0, elevation=35.0, zoom=1.4)
     return grid, volume, camera
 
 
