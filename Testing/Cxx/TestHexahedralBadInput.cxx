@@ -237,5 +237,30 @@ int TestHexahedralBadInput(int argc, char* argv[])
         o.NaNPixels == 0 && o.Errors == 0,
       o.Text);
   }
+  // A face shared by three cells (cell 0 listed twice), and a face that shares
+  // only three of its points with its neighbour's (a duplicated point).
+  {
+    auto grid = Lattice(2);
+    vtkIdType npts;
+    const vtkIdType* pts;
+    grid->GetCellPoints(0, npts, pts);
+    std::vector<vtkIdType> ids(pts, pts + npts);
+    grid->InsertNextCell(VTK_HEXAHEDRON, 8, ids.data());
+    Outcome o = Try(grid);
+    HRC_CHECK(Mentions(o.Text, "shared by more than two cells") && o.NaNPixels == 0, o.Text);
+
+    auto split = Lattice(2);
+    double p[3];
+    split->GetCellPoints(1, npts, pts); // cell 1 shares its face 0 (0, 4, 7, 3) with cell 0
+    ids.assign(pts, pts + npts);
+    split->GetPoint(ids[0], p);
+    const vtkIdType copy = split->GetPoints()->InsertNextPoint(p);
+    split->GetPointData()->GetScalars()->InsertNextTuple1(
+      split->GetPointData()->GetScalars()->GetTuple1(ids[0]));
+    ids[0] = copy;
+    split->GetCells()->ReplaceCellAtId(1, 8, ids.data());
+    o = Try(split);
+    HRC_CHECK(Mentions(o.Text, "share three of their four points") && o.NaNPixels == 0, o.Text);
+  }
   return Result("TestHexahedralBadInput");
 }
