@@ -4,9 +4,11 @@ set(classes
   vtkHexahedralReferenceMapper)
 
 set(private_sources
+  vtkHexahedralMapperSupport.cxx
   vtkHexahedralRayIntegration.cxx)
 
 set(private_headers
+  vtkHexahedralMapperSupport.h
   vtkHexahedralRayIntegration.h)
 
 vtk_module_add_module(HexRayCast::RenderingHexRayCast

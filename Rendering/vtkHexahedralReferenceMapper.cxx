@@ -4,6 +4,7 @@
 #include "vtkCamera.h"
 #include "vtkDataArray.h"
 #include "vtkDoubleArray.h"
+#include "vtkHexahedralMapperSupport.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkImageData.h"
@@ -527,33 +528,9 @@ vtkHexahedralMesh* vtkHexahedralReferenceMapper::GetMesh()
 vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
 {
   vtkInternals& in = *this->Internals;
+  vtkHexahedralMapperSupport::UpdateMesh(
+    this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
   vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
-  if (!grid && this->GetInput())
-  {
-    vtkErrorMacro(<< "The input is a " << this->GetInput()->GetClassName()
-                  << "; this mapper renders vtkUnstructuredGrid.");
-  }
-  else if (grid && this->GetInputAlgorithm())
-  {
-    this->GetInputAlgorithm()->Update();
-    grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
-  }
-  vtkDataArray* scalars = nullptr;
-  if (grid)
-  {
-    int cellFlag = 0;
-    scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode, this->ArrayAccessMode,
-      this->ArrayId, this->ArrayName, cellFlag);
-    if (scalars && cellFlag != 0)
-    {
-      vtkErrorMacro(<< "The selected array '" << (scalars->GetName() ? scalars->GetName() : "")
-                    << "' is cell data; this mapper needs point data. Apply "
-                       "vtkCellDataToPointData to the grid first.");
-      scalars = nullptr;
-    }
-  }
-  const int component = this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent;
-  in.Mesh->Update(grid, scalars, (scalars && scalars->GetNumberOfComponents() == 1) ? 0 : component);
   if (in.BoundaryPackCount != in.Mesh->GetPackCount())
   {
     in.Boundary.Build(in.Mesh->GetBoundaryTriangles(),

@@ -1,0 +1,329 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//
+// The ray integral through one trilinear cell: the GLSL twin of
+// vtkHexahedralRayIntegration.h, function for function. It is shared by the
+// mapper's fragment shader and the kernel tests, which define before it:
+//
+//   hrc_real, hrc_vec3, hrc_vec4       float, vec3, vec4 or double, dvec3, dvec4
+//   HRC_EPSILON, hrcExp(x)             machine epsilon and exp in that precision
+//   HRC_GAUSS_POINTS                   the rule's size, and the arrays
+//   hrcGaussNodes[], hrcGaussWeights[] of its nodes on [-1, 1] and weights
+//   hrcNodeCount(), hrcNodeScalar(i), hrcNodeColor(i), hrcNodeExtinction(i)
+//                                      the transfer-function table, sorted
+
+// f(s) = c.x + c.y s + c.z s^2 + c.w s^3
+hrc_real hrcEvaluateCubic(hrc_vec4 c, hrc_real s)
+{
+  return ((c.w * s + c.z) * s + c.y) * s + c.x;
+}
+
+hrc_real hrcEvaluateCubicDerivative(hrc_vec4 c, hrc_real s)
+{
+  return (3.0 * c.w * s + 2.0 * c.z) * s + c.y;
+}
+
+// The same cubic written about s0.
+hrc_vec4 hrcShiftCubic(hrc_vec4 c, hrc_real s0)
+{
+  return hrc_vec4(hrcEvaluateCubic(c, s0), hrcEvaluateCubicDerivative(c, s0),
+    c.z + 3.0 * c.w * s0, c.w);
+}
+
+// The field along a ray inside one cell, from its local-frame coefficients
+// (k0 = c0..c3, k1 = c4..c7), entry point q0 and direction dq in that frame.
+hrc_vec4 hrcRayCubic(hrc_vec4 k0, hrc_vec4 k1, hrc_vec3 q0, hrc_vec3 dq)
+{
+  hrc_real u = q0.x, v = q0.y, w = q0.z;
+  hrc_real du = dq.x, dv = dq.y, dw = dq.z;
+  hrc_vec4 a;
+  a.x = k0.x + k0.y * u + k0.z * v + k0.w * w + k1.x * u * v + k1.y * v * w + k1.z * u * w +
+    k1.w * u * v * w;
+  a.y = k0.y * du + k0.z * dv + k0.w * dw + k1.x * (u * dv + v * du) + k1.y * (v * dw + w * dv) +
+    k1.z * (u * dw + w * du) + k1.w * (du * v * w + u * dv * w + u * v * dw);
+  a.z = k1.x * du * dv + k1.y * dv * dw + k1.z * du * dw +
+    k1.w * (du * dv * w + du * v * dw + u * dv * dw);
+  a.w = k1.w * du * dv * dw;
+  return a;
+}
+
+// Roots of f'(s) strictly inside (0, length), sorted; returns how many.
+int hrcCubicExtrema(hrc_vec4 c, hrc_real length, out hrc_real roots[2])
+{
+  hrc_real A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
+  int n = 0;
+  roots[0] = length;
+  roots[1] = length;
+  hrc_real candidates[2];
+  int nCandidates = 0;
+  if (A == 0.0)
+  {
+    if (B != 0.0)
+    {
+      candidates[nCandidates++] = -C / B;
+    }
+  }
+  else
+  {
+    hrc_real disc = B * B - 4.0 * A * C;
+    if (disc >= 0.0)
+    {
+      hrc_real q = -0.5 * (B + (B < 0.0 ? -sqrt(disc) : sqrt(disc)));
+      if (q != 0.0)
+      {
+        candidates[nCandidates++] = q / A;
+        candidates[nCandidates++] = C / q;
+      }
+    }
+  }
+  for (int i = 0; i < nCandidates; ++i)
+  {
+    hrc_real r = candidates[i];
+    if (r > 0.0 && r < length)
+    {
+      roots[n++] = r;
+    }
+  }
+  if (n == 2 && roots[0] > roots[1])
+  {
+    hrc_real t = roots[0];
+    roots[0] = roots[1];
+    roots[1] = t;
+  }
+  return n;
+}
+
+// Where the monotone cubic takes `value` in [s0, s1] (f0, f1 at the ends):
+// Newton's method kept in its bracket, bisection when a step leaves it.
+hrc_real hrcFindCrossing(hrc_vec4 c, hrc_real value, hrc_real s0, hrc_real s1, hrc_real f0,
+  hrc_real f1)
+{
+  hrc_real lo = s0, hi = s1;
+  hrc_real glo = f0 - value, ghi = f1 - value;
+  if (glo > 0.0)
+  {
+    lo = s1;
+    hi = s0;
+    glo = f1 - value;
+    ghi = f0 - value;
+  }
+  if (glo == 0.0)
+  {
+    return lo;
+  }
+  if (ghi == 0.0)
+  {
+    return hi;
+  }
+  hrc_real s = lo + (hi - lo) * (glo / (glo - ghi));
+  for (int i = 0; i < 64; ++i)
+  {
+    hrc_real g = hrcEvaluateCubic(c, s) - value;
+    if (g == 0.0)
+    {
+      return s;
+    }
+    if (g < 0.0)
+    {
+      lo = s;
+    }
+    else
+    {
+      hi = s;
+    }
+    hrc_real d = hrcEvaluateCubicDerivative(c, s);
+    hrc_real next = (d != 0.0) ? s - g / d : lo;
+    if (!(next > min(lo, hi) && next < max(lo, hi)))
+    {
+      next = 0.5 * (lo + hi);
+    }
+    if (next == s || abs(hi - lo) <= 4.0 * HRC_EPSILON * max(abs(lo), abs(hi)))
+    {
+      return next;
+    }
+    s = next;
+  }
+  return s;
+}
+
+// Colour and extinction on one span, affine in the scalar.
+struct hrcSpanOptics
+{
+  hrc_real ScalarBase;
+  hrc_vec3 ColorBase;
+  hrc_vec3 ColorSlope;
+  hrc_real ExtinctionBase;
+  hrc_real ExtinctionSlope;
+};
+
+// Index of the first node above `value` (upper bound), by bisection.
+int hrcUpperBound(hrc_real value)
+{
+  int lo = 0, hi = hrcNodeCount();
+  while (lo < hi)
+  {
+    int mid = (lo + hi) / 2;
+    if (hrcNodeScalar(mid) <= value)
+    {
+      lo = mid + 1;
+    }
+    else
+    {
+      hi = mid;
+    }
+  }
+  return lo;
+}
+
+// Index of the first node at or above `value` (lower bound).
+int hrcLowerBound(hrc_real value)
+{
+  int lo = 0, hi = hrcNodeCount();
+  while (lo < hi)
+  {
+    int mid = (lo + hi) / 2;
+    if (hrcNodeScalar(mid) < value)
+    {
+      lo = mid + 1;
+    }
+    else
+    {
+      hi = mid;
+    }
+  }
+  return lo;
+}
+
+hrcSpanOptics hrcOpticsAt(hrc_real scalar)
+{
+  hrcSpanOptics o;
+  int n = hrcNodeCount();
+  int k = hrcUpperBound(scalar) - 1;
+  int base = clamp(k, 0, n - 1);
+  o.ScalarBase = hrcNodeScalar(base);
+  o.ColorBase = hrcNodeColor(base);
+  o.ExtinctionBase = hrcNodeExtinction(base);
+  o.ColorSlope = hrc_vec3(0.0);
+  o.ExtinctionSlope = 0.0;
+  if (k >= 0 && k < n - 1)
+  {
+    hrc_real width = hrcNodeScalar(k + 1) - o.ScalarBase;
+    o.ColorSlope = (hrcNodeColor(k + 1) - o.ColorBase) / width;
+    o.ExtinctionSlope = (hrcNodeExtinction(k + 1) - o.ExtinctionBase) / width;
+  }
+  return o;
+}
+
+// Optical depth from the start of a span to h, f written about the span start.
+hrc_real hrcOpticalDepth(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real h)
+{
+  hrc_real sigma0 = o.ExtinctionBase + o.ExtinctionSlope * (fLocal.x - o.ScalarBase);
+  hrc_real tau = sigma0 * h +
+    o.ExtinctionSlope * h * h * (fLocal.y / 2.0 + h * (fLocal.z / 3.0 + h * fLocal.w / 4.0));
+  return max(tau, hrc_real(0.0));
+}
+
+// 1 - exp(-tau) without cancellation for small tau.
+hrc_real hrcOpacity(hrc_real tau)
+{
+  if (tau < 1.0e-3)
+  {
+    return tau * (1.0 - tau * (0.5 - tau * (1.0 / 6.0 - tau / 24.0)));
+  }
+  return 1.0 - hrcExp(-tau);
+}
+
+// C'(h) E(h): what the quadrature integrates.
+hrc_vec3 hrcEmissionRemainder(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real h)
+{
+  hrc_real df = hrcEvaluateCubicDerivative(fLocal, h);
+  return o.ColorSlope * (df * hrcOpacity(hrcOpticalDepth(fLocal, o, h)));
+}
+
+struct hrcSpanResult
+{
+  hrc_vec3 Color;
+  hrc_real OpticalDepth;
+};
+
+// Emission and optical depth of the span [0, length] with the Gauss rule:
+// C(H) E(H) - int_0^H C'(h) E(h) dh.
+hrcSpanResult hrcIntegrateSpanGauss(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real length)
+{
+  hrc_vec3 remainder = hrc_vec3(0.0);
+  if (o.ColorSlope != hrc_vec3(0.0))
+  {
+    hrc_real halfLength = 0.5 * length;
+    for (int j = 0; j < HRC_GAUSS_POINTS; ++j)
+    {
+      remainder += hrcGaussWeights[j] *
+        hrcEmissionRemainder(fLocal, o, halfLength + halfLength * hrcGaussNodes[j]);
+    }
+    remainder *= halfLength;
+  }
+  hrcSpanResult r;
+  r.OpticalDepth = hrcOpticalDepth(fLocal, o, length);
+  hrc_vec3 colorEnd =
+    o.ColorBase + o.ColorSlope * (hrcEvaluateCubic(fLocal, length) - o.ScalarBase);
+  r.Color = colorEnd * hrcOpacity(r.OpticalDepth) - remainder;
+  return r;
+}
+
+// Front-to-back accumulation along a ray.
+struct hrcRayAccumulator
+{
+  hrc_vec3 Color;
+  hrc_real Transmittance;
+};
+
+void hrcAccumulate(inout hrcRayAccumulator acc, hrcSpanResult span)
+{
+  acc.Color += acc.Transmittance * span.Color;
+  acc.Transmittance *= hrcExp(-span.OpticalDepth);
+}
+
+void hrcIntegrateSpan(hrc_vec4 f, hrc_real a, hrc_real b, inout hrcRayAccumulator acc)
+{
+  if (b > a)
+  {
+    hrcSpanOptics o = hrcOpticsAt(hrcEvaluateCubic(f, 0.5 * (a + b)));
+    hrcAccumulate(acc, hrcIntegrateSpanGauss(hrcShiftCubic(f, a), o, b - a));
+  }
+}
+
+// The segment [0, length] of one cell: split at the extrema of f into
+// monotone pieces, and at every node crossing inside them; each span between
+// crossings is integrated as soon as it is known. Stops early once the
+// opacity reaches stopOpacity.
+void hrcIntegrateSegment(
+  hrc_vec4 f, hrc_real length, hrc_real stopOpacity, inout hrcRayAccumulator acc)
+{
+  hrc_real ends[4];
+  hrc_real extrema[2];
+  int nExtrema = hrcCubicExtrema(f, length, extrema);
+  ends[0] = 0.0;
+  ends[1] = extrema[0];
+  ends[2] = extrema[1];
+  int nEnds = nExtrema + 1;
+  ends[nEnds++] = length;
+  hrc_real spanStart = 0.0;
+  for (int piece = 0; piece + 1 < nEnds; ++piece)
+  {
+    hrc_real s0 = ends[piece], s1 = ends[piece + 1];
+    hrc_real f0 = hrcEvaluateCubic(f, s0), f1 = hrcEvaluateCubic(f, s1);
+    int first = hrcUpperBound(min(f0, f1));
+    int last = hrcLowerBound(max(f0, f1));
+    for (int i = 0; i < last - first; ++i)
+    {
+      hrc_real value = hrcNodeScalar(f1 >= f0 ? first + i : last - 1 - i);
+      hrc_real s = hrcFindCrossing(f, value, s0, s1, f0, f1);
+      s = min(max(s, max(s0, spanStart)), s1);
+      hrcIntegrateSpan(f, spanStart, s, acc);
+      spanStart = s;
+      if (1.0 - acc.Transmittance >= stopOpacity)
+      {
+        return;
+      }
+    }
+  }
+  hrcIntegrateSpan(f, spanStart, length, acc);
+}
