@@ -15,7 +15,8 @@ set(BUILD_SHARED_LIBS ON)
 find_package(VTK 9.2 REQUIRED
   COMPONENTS
     CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem CommonTransforms
-    RenderingCore RenderingVolume FiltersCore FiltersGeneral
+    RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2 glew
+    FiltersCore FiltersGeneral
     IOLegacy IOXML IOParallel IOImage
     Python WrappingPythonCore)
 

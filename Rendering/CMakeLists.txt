@@ -1,6 +1,7 @@
 set(classes
   vtkHexahedralLatticeSource
   vtkHexahedralMesh
+  vtkHexahedralRayCastMapper
   vtkHexahedralReferenceMapper)
 
 set(private_sources
@@ -10,6 +11,30 @@ set(private_sources
 set(private_headers
   vtkHexahedralMapperSupport.h
   vtkHexahedralRayIntegration.h)
+
+# GLSL sources, compiled into the library as strings.
+set(shader_files
+  shaders/vtkHexahedralBoundaryVS.glsl
+  shaders/vtkHexahedralCompositeFS.glsl
+  shaders/vtkHexahedralRayCastFS.glsl
+  shaders/vtkHexahedralTruncatedFS.glsl)
+foreach (shader_file IN LISTS shader_files)
+  vtk_encode_string(
+    INPUT         "${shader_file}"
+    HEADER_OUTPUT shader_header
+    SOURCE_OUTPUT shader_source)
+  list(APPEND private_sources "${shader_source}")
+  list(APPEND private_headers "${shader_header}")
+endforeach ()
+# The integration kernels, shared with the kernel tests; named apart from
+# their C++ twin vtkHexahedralRayIntegration.h.
+vtk_encode_string(
+  INPUT         shaders/vtkHexahedralRayIntegration.glsl
+  NAME          vtkHexahedralRayIntegrationGLSL
+  HEADER_OUTPUT shader_header
+  SOURCE_OUTPUT shader_source)
+list(APPEND private_sources "${shader_source}")
+list(APPEND private_headers "${shader_header}")
 
 vtk_module_add_module(HexRayCast::RenderingHexRayCast
   CLASSES ${classes}

@@ -844,6 +844,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       for (int k = 0; k < 3; ++k)
       {
         onBoundary[ids[corners[tri[t][k]]]] = 1;
+        triangle.PointIds[k] = ids[corners[tri[t][k]]];
         const dvec3& p = points[ids[corners[tri[t][k]]]];
         triangle.Points[k][0] = p.x;
         triangle.Points[k][1] = p.y;

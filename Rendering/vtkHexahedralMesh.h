@@ -168,6 +168,7 @@ public:
   struct BoundaryTriangle
   {
     double Points[3][3]; ///< shifted coordinates
+    vtkIdType PointIds[3];
     int Face;
     int Triangle;
   };

@@ -12,6 +12,6 @@ $SUDO apt-get install -y --no-install-recommends \
   build-essential cmake ninja-build git \
   paraview paraview-dev python3-paraview \
   libopenmpi-dev openmpi-bin \
-  libglm-dev libopenexr-dev libosmesa6-dev \
+  libglm-dev libglew-dev libopenexr-dev libosmesa6-dev \
   xvfb xauth \
   python3-pytest python3-numpy python3-matplotlib

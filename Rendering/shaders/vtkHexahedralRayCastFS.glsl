@@ -1,0 +1,201 @@
+//VTK::System::Dec
+//VTK::HexRayCast::Extensions
+// SPDX-License-Identifier: BSD-3-Clause
+//
+// One fragment per boundary triangle that faces the camera. Compiled twice:
+// with HRC_ENTRY_PASS it only keeps the entries behind the pixel's previous
+// exit and in front of the scene (the depth test then keeps the nearest);
+// without, it walks that ray from cell to cell and integrates it.
+//VTK::Output::Dec
+
+//VTK::HexRayCast::Dec
+
+uniform samplerBuffer cells;         // 5 texels per cell: frame, coefficients
+uniform isamplerBuffer cellFaces;    // 2 texels per cell: 6 face references
+uniform samplerBuffer facePlanes;    // 2 texels per face: its triangle planes
+uniform isamplerBuffer faceCells;    // 1 texel per face: its two cells
+uniform isamplerBuffer triangleFaces; // 1 texel per boundary triangle: 2 face + triangle
+uniform samplerBuffer nodeScalars;   // transfer-function nodes, sorted
+uniform samplerBuffer nodeOptics;    // their colour and extinction
+uniform int nodeCount;
+uniform sampler2D sceneDepth;
+uniform sampler2D previousExits;
+uniform int firstPass;
+uniform mat4 DCMCMatrix;   // clip to shifted data coordinates
+uniform mat4 MCWCMatrix;   // shifted data to world coordinates
+uniform vec2 inverseViewportSize;
+uniform float stopOpacity;
+uniform int maximumSteps;
+
+int hrcNodeCount()
+{
+  return nodeCount;
+}
+
+hrc_real hrcNodeScalar(int i)
+{
+  return hrc_real(texelFetch(nodeScalars, i).r);
+}
+
+hrc_vec3 hrcNodeColor(int i)
+{
+  return hrc_vec3(texelFetch(nodeOptics, i).rgb);
+}
+
+hrc_real hrcNodeExtinction(int i)
+{
+  return hrc_real(texelFetch(nodeOptics, i).a);
+}
+
+//VTK::HexRayCast::Kernels
+
+// The pixel's ray from the near plane, parameterised by world distance.
+struct hrcRay
+{
+  hrc_vec3 Origin;    // shifted data coordinates
+  hrc_vec3 Direction; // data units per world unit
+  hrc_real Length;    // to the far plane
+};
+
+vec3 hrcUnproject(vec2 ndc, float z)
+{
+  vec4 p = DCMCMatrix * vec4(ndc, z, 1.0);
+  return p.xyz / p.w;
+}
+
+hrcRay hrcPixelRay(vec2 ndc)
+{
+  vec3 origin = hrcUnproject(ndc, -1.0);
+  vec3 span = hrcUnproject(ndc, 1.0) - origin;
+  float spanLength = length(mat3(MCWCMatrix) * span);
+  hrcRay ray;
+  ray.Origin = hrc_vec3(origin);
+  ray.Direction = hrc_vec3(span / spanLength);
+  ray.Length = hrc_real(spanLength);
+  return ray;
+}
+
+// Where the ray meets the opaque scene (window depth in [0, 1]).
+hrc_real hrcSceneT(hrcRay ray, vec2 ndc, float depth)
+{
+  if (depth >= 1.0)
+  {
+    return ray.Length;
+  }
+  vec3 p = hrcUnproject(ndc, 2.0 * depth - 1.0);
+  return hrc_real(length(mat3(MCWCMatrix) * (p - vec3(ray.Origin))));
+}
+
+hrc_vec4 hrcFacePlane(int face, int k)
+{
+  return hrc_vec4(texelFetch(facePlanes, 2 * face + k));
+}
+
+// The cell across a face reference (2 face + side).
+int hrcAcross(int ref)
+{
+  ivec2 pair = texelFetch(faceCells, ref >> 1).xy;
+  return (ref & 1) != 0 ? pair.x : pair.y;
+}
+
+// Exit of `cell` for a ray inside it since tEnter: the nearest plane the ray
+// leaves through. A plane's t is the same in both cells of a face.
+hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, out int exitRef)
+{
+  ivec3 first = texelFetch(cellFaces, 2 * cell).xyz;
+  ivec3 second = texelFetch(cellFaces, 2 * cell + 1).xyz;
+  int refs[6] = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
+  hrc_real best = hrc_real(3.0e38);
+  exitRef = -1;
+  for (int f = 0; f < 6; ++f)
+  {
+    int ref = refs[f];
+    hrc_real side = (ref & 1) != 0 ? -1.0 : 1.0;
+    for (int k = 0; k < 2; ++k)
+    {
+      hrc_vec4 plane = hrcFacePlane(ref >> 1, k);
+      hrc_real rate = dot(plane.xyz, ray.Direction);
+      if (side * rate > 0.0)
+      {
+        hrc_real tPlane = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
+        if (tPlane < best)
+        {
+          best = tPlane;
+          exitRef = ref;
+        }
+      }
+    }
+  }
+  return max(best, tEnter);
+}
+
+void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc)
+{
+  hrc_vec4 a0 = hrc_vec4(texelFetch(cells, 5 * cell));
+  hrc_vec4 a1 = hrc_vec4(texelFetch(cells, 5 * cell + 1));
+  hrc_vec4 a2 = hrc_vec4(texelFetch(cells, 5 * cell + 2));
+  hrc_vec4 a3 = hrc_vec4(texelFetch(cells, 5 * cell + 3));
+  hrc_vec4 a4 = hrc_vec4(texelFetch(cells, 5 * cell + 4));
+  hrc_vec3 x = ray.Origin + t0 * ray.Direction - a0.xyz;
+  hrc_vec3 q0 = hrc_vec3(dot(a1.xyz, x), dot(a2.xyz, x), dot(a3.xyz, x));
+  hrc_vec3 dq = hrc_vec3(dot(a1.xyz, ray.Direction), dot(a2.xyz, ray.Direction),
+    dot(a3.xyz, ray.Direction));
+  hrc_vec4 f = hrcRayCubic(hrc_vec4(a0.w, a1.w, a2.w, a3.w), a4, q0, dq);
+  hrcIntegrateSegment(f, t1 - t0, hrc_real(stopOpacity), acc);
+}
+
+void main()
+{
+  vec2 ndc = gl_FragCoord.xy * inverseViewportSize * 2.0 - 1.0;
+  hrcRay ray = hrcPixelRay(ndc);
+  int triangle = texelFetch(triangleFaces, gl_PrimitiveID).r;
+  hrc_vec4 plane = hrcFacePlane(triangle >> 1, triangle & 1);
+  hrc_real rate = dot(plane.xyz, ray.Direction);
+  if (!(rate < 0.0))
+  {
+    discard; // the ray leaves the mesh here
+  }
+  hrc_real tEntry = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
+  ivec2 pixel = ivec2(gl_FragCoord.xy);
+  hrc_real tScene = hrcSceneT(ray, ndc, texelFetch(sceneDepth, pixel, 0).r);
+#ifdef HRC_ENTRY_PASS
+  float previous = texelFetch(previousExits, pixel, 0).r;
+  if (tEntry >= tScene || (firstPass == 0 && (previous < 0.0 || tEntry <= previous)))
+  {
+    discard;
+  }
+  gl_FragData[0] = vec4(0.0);
+#else
+  int cell = texelFetch(faceCells, triangle >> 1).x;
+  hrcRayAccumulator acc;
+  acc.Color = hrc_vec3(0.0);
+  acc.Transmittance = 1.0;
+  hrc_real t = max(tEntry, hrc_real(0.0));
+  float exitT = -1.0; // stays -1 if the ray reaches the step bound
+  for (int step = 0; step < maximumSteps; ++step)
+  {
+    int exitRef;
+    hrc_real tExit = hrcExitOf(cell, ray, t, exitRef);
+    hrc_real tEnd = min(tExit, tScene);
+    if (tEnd > t)
+    {
+      hrcIntegrateCell(cell, ray, t, tEnd, acc);
+    }
+    if (1.0 - acc.Transmittance >= stopOpacity || tExit >= tScene)
+    {
+      exitT = 3.0e38; // done: nothing behind counts
+      break;
+    }
+    int next = exitRef < 0 ? -1 : hrcAcross(exitRef);
+    t = tExit;
+    if (next < 0)
+    {
+      exitT = float(tExit); // left the mesh: a later pass looks for a re-entry
+      break;
+    }
+    cell = next;
+  }
+  gl_FragData[0] = vec4(vec3(acc.Color), float(1.0 - acc.Transmittance));
+  gl_FragData[1] = vec4(exitT);
+#endif
+}

@@ -1,0 +1,730 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkHexahedralRayCastMapper.h"
+
+#include "vtkCamera.h"
+#include "vtkFloatArray.h"
+#include "vtkHexahedralMapperSupport.h"
+#include "vtkHexahedralMesh.h"
+#include "vtkHexahedralRayIntegration.h"
+#include "vtkImageData.h"
+#include "vtkMatrix4x4.h"
+#include "vtkObjectFactory.h"
+#include "vtkOpenGLBufferObject.h"
+#include "vtkOpenGLFramebufferObject.h"
+#include "vtkOpenGLHelper.h"
+#include "vtkOpenGLIndexBufferObject.h"
+#include "vtkOpenGLQuadHelper.h"
+#include "vtkOpenGLRenderWindow.h"
+#include "vtkOpenGLShaderCache.h"
+#include "vtkOpenGLState.h"
+#include "vtkOpenGLVertexArrayObject.h"
+#include "vtkPixelBufferObject.h"
+#include "vtkPointData.h"
+#include "vtkRenderer.h"
+#include "vtkShaderProgram.h"
+#include "vtkTextureObject.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
+#include "vtk_glew.h"
+
+#include "vtkHexahedralBoundaryVS.h"
+#include "vtkHexahedralCompositeFS.h"
+#include "vtkHexahedralRayCastFS.h"
+#include "vtkHexahedralRayIntegrationGLSL.h"
+#include "vtkHexahedralTruncatedFS.h"
+
+#include <cstdio>
+#include <limits>
+#include <sstream>
+#include <unordered_map>
+#include <vector>
+
+vtkStandardNewMacro(vtkHexahedralRayCastMapper);
+
+namespace
+{
+// A texture buffer and the buffer object behind it.
+struct TextureBuffer
+{
+  vtkNew<vtkOpenGLBufferObject> Buffer;
+  vtkNew<vtkTextureObject> Texture;
+
+  template <class T>
+  bool Upload(vtkOpenGLRenderWindow* window, const std::vector<T>& values, int components,
+    int vtkType)
+  {
+    this->Texture->ReleaseGraphicsResources(window);
+    this->Buffer->ReleaseGraphicsResources();
+    std::vector<T> data = values;
+    if (data.empty())
+    {
+      data.resize(components); // a buffer texture may not be empty
+    }
+    if (!this->Buffer->Upload(data, vtkOpenGLBufferObject::TextureBuffer))
+    {
+      return false;
+    }
+    this->Texture->SetContext(window);
+    if (vtkType == VTK_INT)
+    {
+      this->Texture->GetInternalFormat(VTK_INT, components, true);
+    }
+    return this->Texture->CreateTextureBuffer(
+      static_cast<unsigned int>(data.size() / components), components, vtkType, this->Buffer);
+  }
+
+  void Release(vtkWindow* window)
+  {
+    this->Texture->ReleaseGraphicsResources(window);
+    this->Buffer->ReleaseGraphicsResources();
+  }
+};
+
+// The column-vector matrix m, as vtkShaderProgram::SetUniformMatrix wants it.
+void SetMatrixUniform(vtkShaderProgram* program, const char* name, const vtkMatrix4x4* m)
+{
+  vtkNew<vtkMatrix4x4> transposed;
+  vtkMatrix4x4::Transpose(m, transposed);
+  program->SetUniformMatrix(name, transposed);
+}
+
+std::string GaussTable(const vtkHexahedralRayIntegration::GaussLegendreRule& rule)
+{
+  std::ostringstream out;
+  out.precision(9);
+  const int n = static_cast<int>(rule.Nodes.size());
+  out << "#define HRC_GAUSS_POINTS " << n << "\n";
+  for (int table = 0; table < 2; ++table)
+  {
+    const std::vector<double>& values = table == 0 ? rule.Nodes : rule.Weights;
+    out << "const hrc_real " << (table == 0 ? "hrcGaussNodes" : "hrcGaussWeights") << "[" << n
+        << "] = hrc_real[" << n << "](";
+    for (int j = 0; j < n; ++j)
+    {
+      out << std::showpoint << values[j] << (j + 1 < n ? ", " : ");\n");
+    }
+  }
+  return out.str();
+}
+} // namespace
+
+struct vtkHexahedralRayCastMapper::vtkInternals
+{
+  vtkNew<vtkHexahedralMesh> Mesh;
+  int UploadedPackCount = -1;
+  vtkOpenGLRenderWindow* Window = nullptr;
+
+  // The packed mesh and the transfer function, as the shader reads them.
+  TextureBuffer Cells, CellFaces, FacePlanes, FaceCells, TriangleFaces;
+  TextureBuffer NodeScalars, NodeOptics;
+  int NodeCount = 0;
+  vtkVolumeProperty* UploadedProperty = nullptr;
+  vtkMTimeType UploadedPropertyTime = 0;
+
+  // Boundary triangles to rasterise.
+  vtkNew<vtkOpenGLBufferObject> BoundaryPoints;
+  size_t BoundaryIndexCount = 0;
+  vtkOpenGLHelper EntryPass, IntegrationPass;
+  std::string ShaderKey;
+  vtkOpenGLQuadHelper* Composite = nullptr;
+  vtkOpenGLQuadHelper* Truncated = nullptr;
+
+  // Render targets: accumulated RGBA, the exits of the last two passes,
+  // the entry depth of a pass, and a copy of the scene's depth.
+  vtkNew<vtkOpenGLFramebufferObject> Framebuffer;
+  vtkNew<vtkOpenGLFramebufferObject> SceneFramebuffer;
+  vtkNew<vtkTextureObject> Accumulation;
+  vtkNew<vtkTextureObject> Exits[2];
+  vtkNew<vtkTextureObject> EntryDepth;
+  vtkNew<vtkTextureObject> SceneDepth;
+  int Size[2] = { 0, 0 };
+  int SceneDepthFormat = -1;
+  GLuint Query = 0;
+
+  vtkNew<vtkImageData> FloatImage;
+
+  void UploadMesh(vtkHexahedralRayCastMapper* self)
+  {
+    const vtkHexahedralMesh* mesh = this->Mesh;
+    const vtkIdType nCells = mesh->GetNumberOfCells();
+    const vtkIdType nFaces = mesh->GetNumberOfFaces();
+    const vtkIdType nTriangles = mesh->GetNumberOfBoundaryTriangles();
+    std::vector<float> cells(20 * nCells);
+    std::vector<int> cellFaces(6 * nCells);
+    for (vtkIdType c = 0; c < nCells; ++c)
+    {
+      const vtkHexahedralMesh::Cell& cell = mesh->GetCells()[c];
+      float* t = cells.data() + 20 * c;
+      for (int i = 0; i < 3; ++i)
+      {
+        t[i] = static_cast<float>(cell.Origin[i]);
+        for (int j = 0; j < 3; ++j)
+        {
+          t[4 * (i + 1) + j] = static_cast<float>(cell.ToLocal[i][j]);
+        }
+      }
+      for (int k = 0; k < 4; ++k)
+      {
+        t[4 * k + 3] = static_cast<float>(cell.Coefficients[k]);
+        t[16 + k] = static_cast<float>(cell.Coefficients[4 + k]);
+      }
+      for (int f = 0; f < 6; ++f)
+      {
+        cellFaces[6 * c + f] = cell.FaceRefs[f];
+      }
+    }
+    std::vector<float> planes(8 * nFaces);
+    std::vector<int> faceCells(2 * nFaces);
+    for (vtkIdType f = 0; f < nFaces; ++f)
+    {
+      const vtkHexahedralMesh::Face& face = mesh->GetFaces()[f];
+      for (int k = 0; k < 8; ++k)
+      {
+        planes[8 * f + k] = static_cast<float>(face.Plane[k / 4][k % 4]);
+      }
+      faceCells[2 * f] = face.Cells[0];
+      faceCells[2 * f + 1] = face.Cells[1];
+    }
+    // Boundary: compact points and indices, and each triangle's plane.
+    std::unordered_map<vtkIdType, unsigned int> pointIndex;
+    std::vector<float> points;
+    std::vector<unsigned int> indices(3 * nTriangles);
+    std::vector<int> triangleFaces(nTriangles);
+    for (vtkIdType t = 0; t < nTriangles; ++t)
+    {
+      const vtkHexahedralMesh::BoundaryTriangle& triangle = mesh->GetBoundaryTriangles()[t];
+      for (int k = 0; k < 3; ++k)
+      {
+        auto inserted = pointIndex.emplace(
+          triangle.PointIds[k], static_cast<unsigned int>(points.size() / 3));
+        if (inserted.second)
+        {
+          for (int i = 0; i < 3; ++i)
+          {
+            points.push_back(static_cast<float>(triangle.Points[k][i]));
+          }
+        }
+        indices[3 * t + k] = inserted.first->second;
+      }
+      triangleFaces[t] = 2 * triangle.Face + triangle.Triangle;
+    }
+    vtkOpenGLRenderWindow* w = this->Window;
+    bool ok = this->Cells.Upload(w, cells, 4, VTK_FLOAT) &&
+      this->CellFaces.Upload(w, cellFaces, 3, VTK_INT) &&
+      this->FacePlanes.Upload(w, planes, 4, VTK_FLOAT) &&
+      this->FaceCells.Upload(w, faceCells, 2, VTK_INT) &&
+      this->TriangleFaces.Upload(w, triangleFaces, 1, VTK_INT);
+    this->BoundaryPoints->ReleaseGraphicsResources();
+    ok = ok && (points.empty() || this->BoundaryPoints->Upload(points, vtkOpenGLBufferObject::ArrayBuffer));
+    for (vtkOpenGLHelper* pass : { &this->EntryPass, &this->IntegrationPass })
+    {
+      pass->IBO->ReleaseGraphicsResources();
+      ok = ok && (indices.empty() || pass->IBO->Upload(indices, vtkOpenGLBufferObject::ElementArrayBuffer));
+      pass->IBO->IndexCount = indices.size();
+      pass->VAO->ReleaseGraphicsResources();
+      pass->ShaderSourceTime.Modified(); // rebind attributes to the new buffer
+    }
+    this->BoundaryIndexCount = indices.size();
+    if (!ok)
+    {
+      vtkErrorWithObjectMacro(self, << "Could not upload the packed mesh ("
+                                    << nCells << " cells); it may exceed the texture buffer size.");
+      this->BoundaryIndexCount = 0;
+    }
+    ++self->NumberOfCellUploads;
+  }
+
+  void UploadTransferFunction(vtkHexahedralRayCastMapper* self, vtkVolumeProperty* property)
+  {
+    const vtkHexahedralRayIntegration::TransferFunctionTable table =
+      vtkHexahedralRayIntegration::MakeTransferFunctionTable(property);
+    std::vector<float> scalars, optics;
+    for (int i = 0; i < table.Size(); ++i)
+    {
+      scalars.push_back(static_cast<float>(table.Scalar[i]));
+      for (int c = 0; c < 3; ++c)
+      {
+        optics.push_back(static_cast<float>(table.Color[i][c]));
+      }
+      optics.push_back(static_cast<float>(table.Extinction[i]));
+    }
+    this->NodeScalars.Upload(this->Window, scalars, 1, VTK_FLOAT);
+    this->NodeOptics.Upload(this->Window, optics, 4, VTK_FLOAT);
+    this->NodeCount = table.Size();
+    this->UploadedProperty = property;
+    this->UploadedPropertyTime = property->GetMTime();
+    ++self->NumberOfTransferFunctionUploads;
+  }
+
+  // The two programs for the current options; rebuilt only when they change.
+  bool ReadyPrograms(vtkHexahedralRayCastMapper* self)
+  {
+    const int n = self->GetNumberOfGaussPoints();
+    const std::string key = std::to_string(n);
+    if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)
+    {
+      return true;
+    }
+    std::string declarations = "#define hrc_real float\n#define hrc_vec3 vec3\n"
+                               "#define hrc_vec4 vec4\n#define HRC_EPSILON 1.1920929e-07\n"
+                               "#define hrcExp(x) exp(x)\n";
+    declarations += GaussTable(vtkHexahedralRayIntegration::MakeGaussLegendreRule(n));
+    for (int entry = 0; entry < 2; ++entry)
+    {
+      std::string fs = vtkHexahedralRayCastFS;
+      bool ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Extensions", "");
+      ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Dec",
+             declarations + (entry ? "#define HRC_ENTRY_PASS\n" : "")) &&
+        ok;
+      ok = vtkShaderProgram::Substitute(
+             fs, "//VTK::HexRayCast::Kernels", vtkHexahedralRayIntegrationGLSL) &&
+        ok;
+      if (!ok)
+      {
+        vtkErrorWithObjectMacro(self, << "The ray-cast shader lacks one of its tags.");
+        return false;
+      }
+      vtkOpenGLHelper& pass = entry ? this->EntryPass : this->IntegrationPass;
+      pass.Program = this->Window->GetShaderCache()->ReadyShaderProgram(
+        vtkHexahedralBoundaryVS, fs.c_str(), "");
+      if (!pass.Program)
+      {
+        vtkErrorWithObjectMacro(self, << "The ray-cast shader did not compile.");
+        return false;
+      }
+      pass.VAO->ShaderProgramChanged();
+      pass.ShaderSourceTime.Modified();
+    }
+    this->ShaderKey = key;
+    ++self->NumberOfShaderBuilds;
+    return true;
+  }
+
+  void ReadyTargets(int width, int height)
+  {
+    if (this->Size[0] == width && this->Size[1] == height && this->Accumulation->GetHandle())
+    {
+      return;
+    }
+    for (vtkTextureObject* texture :
+      { this->Accumulation.Get(), this->Exits[0].Get(), this->Exits[1].Get() })
+    {
+      texture->SetContext(this->Window);
+      texture->ReleaseGraphicsResources(this->Window);
+      texture->SetMinificationFilter(vtkTextureObject::Nearest);
+      texture->SetMagnificationFilter(vtkTextureObject::Nearest);
+    }
+    this->Accumulation->Allocate2D(width, height, 4, VTK_FLOAT);
+    this->Exits[0]->Allocate2D(width, height, 1, VTK_FLOAT);
+    this->Exits[1]->Allocate2D(width, height, 1, VTK_FLOAT);
+    this->EntryDepth->SetContext(this->Window);
+    this->EntryDepth->ReleaseGraphicsResources(this->Window);
+    this->EntryDepth->AllocateDepth(width, height, vtkTextureObject::Float32);
+    this->Framebuffer->SetContext(this->Window);
+    this->Framebuffer->SaveCurrentBindingsAndBuffers();
+    this->Framebuffer->Bind();
+    this->Framebuffer->RemoveColorAttachments(2);
+    this->Framebuffer->RemoveDepthAttachment();
+    this->Framebuffer->AddColorAttachment(0, this->Accumulation);
+    this->Framebuffer->AddColorAttachment(1, this->Exits[0]);
+    this->Framebuffer->AddDepthAttachment(this->EntryDepth);
+    this->Framebuffer->RestorePreviousBindingsAndBuffers();
+    this->Size[0] = width;
+    this->Size[1] = height;
+    this->SceneDepthFormat = -1;
+  }
+
+  // Copies the scene's depth (the opaque geometry drawn so far) into SceneDepth.
+  void CaptureSceneDepth(vtkRenderer* renderer, int width, int height)
+  {
+    GLint depthBits = 0, stencilBits = 0, type = GL_UNSIGNED_NORMALIZED;
+    glGetFramebufferAttachmentParameteriv(
+      GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_FRAMEBUFFER_ATTACHMENT_DEPTH_SIZE, &depthBits);
+    glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+      GL_FRAMEBUFFER_ATTACHMENT_STENCIL_SIZE, &stencilBits);
+    glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
+      GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE, &type);
+    const int format = stencilBits > 0 ? 100
+      : type == GL_FLOAT              ? vtkTextureObject::Float32
+      : depthBits == 24               ? vtkTextureObject::Fixed24
+      : depthBits == 16               ? vtkTextureObject::Fixed16
+                                      : vtkTextureObject::Fixed32;
+    if (format != this->SceneDepthFormat)
+    {
+      this->SceneDepth->SetContext(this->Window);
+      this->SceneDepth->ReleaseGraphicsResources(this->Window);
+      if (format == 100)
+      {
+        this->SceneDepth->AllocateDepthStencil(width, height);
+      }
+      else
+      {
+        this->SceneDepth->AllocateDepth(width, height, format);
+      }
+      this->SceneDepth->SetMinificationFilter(vtkTextureObject::Nearest);
+      this->SceneDepth->SetMagnificationFilter(vtkTextureObject::Nearest);
+      this->SceneFramebuffer->SetContext(this->Window);
+      this->SceneFramebuffer->SaveCurrentBindingsAndBuffers();
+      this->SceneFramebuffer->Bind();
+      this->SceneFramebuffer->RemoveDepthAttachment();
+      this->SceneFramebuffer->AddDepthAttachment(this->SceneDepth);
+      this->SceneFramebuffer->RestorePreviousBindingsAndBuffers();
+      this->SceneDepthFormat = format;
+    }
+    int w, h, x, y;
+    renderer->GetTiledSizeAndOrigin(&w, &h, &x, &y);
+    this->SceneFramebuffer->SaveCurrentBindingsAndBuffers(GL_DRAW_FRAMEBUFFER);
+    this->SceneFramebuffer->Bind(GL_DRAW_FRAMEBUFFER);
+    this->Window->GetState()->vtkglBlitFramebuffer(
+      x, y, x + width, y + height, 0, 0, width, height, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    this->SceneFramebuffer->RestorePreviousBindingsAndBuffers(GL_DRAW_FRAMEBUFFER);
+  }
+
+  void BindBoundary(vtkOpenGLHelper& pass)
+  {
+    this->Window->GetShaderCache()->ReadyShaderProgram(pass.Program);
+    pass.VAO->Bind();
+    if (pass.AttributeUpdateTime < pass.ShaderSourceTime)
+    {
+      pass.VAO->AddAttributeArray(
+        pass.Program, this->BoundaryPoints, "vertexMC", 0, 3 * sizeof(float), VTK_FLOAT, 3, false);
+      pass.AttributeUpdateTime.Modified();
+    }
+  }
+
+  void DrawBoundary(vtkOpenGLHelper& pass)
+  {
+    pass.IBO->Bind();
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(this->BoundaryIndexCount), GL_UNSIGNED_INT, nullptr);
+    pass.IBO->Release();
+    pass.VAO->Release();
+  }
+
+  GLuint CountSamples(bool begin)
+  {
+    if (begin)
+    {
+      if (!this->Query)
+      {
+        glGenQueries(1, &this->Query);
+      }
+      glBeginQuery(GL_SAMPLES_PASSED, this->Query);
+      return 0;
+    }
+    glEndQuery(GL_SAMPLES_PASSED);
+    GLuint samples = 0;
+    glGetQueryObjectuiv(this->Query, GL_QUERY_RESULT, &samples);
+    return samples;
+  }
+
+  void Release(vtkWindow* window)
+  {
+    for (TextureBuffer* b : { &this->Cells, &this->CellFaces, &this->FacePlanes, &this->FaceCells,
+           &this->TriangleFaces, &this->NodeScalars, &this->NodeOptics })
+    {
+      b->Release(window);
+    }
+    this->BoundaryPoints->ReleaseGraphicsResources();
+    this->EntryPass.ReleaseGraphicsResources(window);
+    this->IntegrationPass.ReleaseGraphicsResources(window);
+    delete this->Composite;
+    this->Composite = nullptr;
+    delete this->Truncated;
+    this->Truncated = nullptr;
+    for (vtkTextureObject* texture : { this->Accumulation.Get(), this->Exits[0].Get(),
+           this->Exits[1].Get(), this->EntryDepth.Get(), this->SceneDepth.Get() })
+    {
+      texture->ReleaseGraphicsResources(window);
+    }
+    this->Framebuffer->ReleaseGraphicsResources(window);
+    this->SceneFramebuffer->ReleaseGraphicsResources(window);
+    if (this->Query)
+    {
+      glDeleteQueries(1, &this->Query);
+      this->Query = 0;
+    }
+    this->ShaderKey.clear();
+    this->UploadedPackCount = -1;
+    this->UploadedProperty = nullptr;
+    this->Size[0] = this->Size[1] = 0;
+    this->SceneDepthFormat = -1;
+    this->Window = nullptr;
+  }
+};
+
+//------------------------------------------------------------------------------
+vtkHexahedralRayCastMapper::vtkHexahedralRayCastMapper()
+  : Internals(new vtkInternals)
+{
+}
+
+//------------------------------------------------------------------------------
+vtkHexahedralRayCastMapper::~vtkHexahedralRayCastMapper() = default;
+
+//------------------------------------------------------------------------------
+vtkHexahedralMesh* vtkHexahedralRayCastMapper::GetMesh()
+{
+  return this->Internals->Mesh;
+}
+
+//------------------------------------------------------------------------------
+vtkImageData* vtkHexahedralRayCastMapper::GetFloatImage()
+{
+  return this->Internals->FloatImage;
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume)
+{
+  vtkInternals& in = *this->Internals;
+  vtkOpenGLRenderWindow* window = vtkOpenGLRenderWindow::SafeDownCast(renderer->GetRenderWindow());
+  if (!window || !volume || !volume->GetProperty())
+  {
+    return;
+  }
+  if (in.Window && in.Window != window)
+  {
+    in.Release(in.Window);
+  }
+  in.Window = window;
+  this->LastNumberOfPasses = 0;
+  this->LastNumberOfTruncatedRays = 0;
+
+  vtkHexahedralMapperSupport::UpdateMesh(
+    this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
+  if (in.UploadedPackCount != in.Mesh->GetPackCount())
+  {
+    in.UploadMesh(this);
+    in.UploadedPackCount = in.Mesh->GetPackCount();
+  }
+  vtkVolumeProperty* property = volume->GetProperty();
+  if (in.UploadedProperty != property || in.UploadedPropertyTime != property->GetMTime())
+  {
+    in.UploadTransferFunction(this, property);
+  }
+  if (in.BoundaryIndexCount == 0 || in.NodeCount == 0 || !in.ReadyPrograms(this))
+  {
+    return;
+  }
+
+  int width, height, x0, y0;
+  renderer->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
+  if (width <= 0 || height <= 0)
+  {
+    return;
+  }
+  in.ReadyTargets(width, height);
+  in.CaptureSceneDepth(renderer, width, height);
+
+  // Shifted data -> world -> clip, in double, then inverted for the rays.
+  const double* shift = in.Mesh->GetShift();
+  vtkNew<vtkMatrix4x4> shiftToWorld;
+  shiftToWorld->DeepCopy(volume->GetMatrix());
+  vtkNew<vtkMatrix4x4> translate;
+  for (int i = 0; i < 3; ++i)
+  {
+    translate->SetElement(i, 3, shift[i]);
+  }
+  vtkMatrix4x4::Multiply4x4(shiftToWorld, translate, shiftToWorld);
+  vtkNew<vtkMatrix4x4> shiftToClip;
+  vtkMatrix4x4::Multiply4x4(renderer->GetActiveCamera()->GetCompositeProjectionTransformMatrix(
+                              renderer->GetTiledAspectRatio(), -1.0, 1.0),
+    shiftToWorld, shiftToClip);
+  vtkNew<vtkMatrix4x4> clipToShift;
+  vtkMatrix4x4::Invert(shiftToClip, clipToShift);
+
+  vtkOpenGLState* state = window->GetState();
+  vtkOpenGLState::ScopedglViewport savedViewport(state);
+  vtkOpenGLState::ScopedglBlendFuncSeparate savedBlend(state);
+  vtkOpenGLState::ScopedglDepthMask savedDepthMask(state);
+  vtkOpenGLState::ScopedglDepthFunc savedDepthFunc(state);
+  vtkOpenGLState::ScopedglColorMask savedColorMask(state);
+  vtkOpenGLState::ScopedglClearColor savedClearColor(state);
+  vtkOpenGLState::ScopedglEnableDisable savedBlending(state, GL_BLEND);
+  vtkOpenGLState::ScopedglEnableDisable savedDepthTest(state, GL_DEPTH_TEST);
+  vtkOpenGLState::ScopedglEnableDisable savedCulling(state, GL_CULL_FACE);
+
+  in.Framebuffer->SaveCurrentBindingsAndBuffers();
+  in.Framebuffer->Bind();
+  in.Framebuffer->AddColorAttachment(1, in.Exits[1]);
+  in.Framebuffer->ActivateDrawBuffers(2);
+  state->vtkglViewport(0, 0, width, height);
+  state->vtkglDisable(GL_CULL_FACE);
+  state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  state->vtkglClearColor(0.0, 0.0, 0.0, 0.0);
+  state->vtkglClear(GL_COLOR_BUFFER_BIT);
+
+  const float inverseSize[2] = { 1.0f / width, 1.0f / height };
+  const float stop =
+    this->EarlyTerminationOpacity >= 1.0 ? 2.0f : static_cast<float>(this->EarlyTerminationOpacity);
+  auto setUniforms = [&](vtkShaderProgram* program) {
+    SetMatrixUniform(program, "MCDCMatrix", shiftToClip);
+    SetMatrixUniform(program, "DCMCMatrix", clipToShift);
+    SetMatrixUniform(program, "MCWCMatrix", shiftToWorld);
+    program->SetUniform2f("inverseViewportSize", inverseSize);
+    program->SetUniformf("stopOpacity", stop);
+    program->SetUniformi("maximumSteps", this->MaximumStepsPerRay);
+    program->SetUniformi("nodeCount", in.NodeCount);
+    const std::pair<const char*, TextureBuffer*> buffers[] = { { "cells", &in.Cells },
+      { "cellFaces", &in.CellFaces }, { "facePlanes", &in.FacePlanes },
+      { "faceCells", &in.FaceCells }, { "triangleFaces", &in.TriangleFaces },
+      { "nodeScalars", &in.NodeScalars }, { "nodeOptics", &in.NodeOptics } };
+    for (const auto& b : buffers)
+    {
+      b.second->Texture->Activate();
+      program->SetUniformi(b.first, b.second->Texture->GetTextureUnit());
+    }
+    in.SceneDepth->Activate();
+    program->SetUniformi("sceneDepth", in.SceneDepth->GetTextureUnit());
+  };
+  auto deactivate = [&]() {
+    for (TextureBuffer* b : { &in.Cells, &in.CellFaces, &in.FacePlanes, &in.FaceCells,
+           &in.TriangleFaces, &in.NodeScalars, &in.NodeOptics })
+    {
+      b->Texture->Deactivate();
+    }
+    in.SceneDepth->Deactivate();
+  };
+
+  int read = 0; // Exits[read] holds the previous pass's exits
+  for (int pass = 0; pass < this->MaximumNumberOfPasses; ++pass)
+  {
+    const int write = 1 - read;
+    in.Framebuffer->AddColorAttachment(1, in.Exits[write]);
+
+    // Entry: the nearest boundary entry behind each ray's previous exit.
+    state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    state->vtkglEnable(GL_DEPTH_TEST);
+    state->vtkglDepthMask(GL_TRUE);
+    state->vtkglDepthFunc(GL_LESS);
+    state->vtkglClearDepth(1.0);
+    state->vtkglClear(GL_DEPTH_BUFFER_BIT);
+    state->vtkglDisable(GL_BLEND);
+    in.BindBoundary(in.EntryPass);
+    setUniforms(in.EntryPass.Program);
+    in.EntryPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
+    in.Exits[read]->Activate();
+    in.EntryPass.Program->SetUniformi("previousExits", in.Exits[read]->GetTextureUnit());
+    in.CountSamples(true);
+    in.DrawBoundary(in.EntryPass);
+    const GLuint entering = in.CountSamples(false);
+    in.Exits[read]->Deactivate();
+    deactivate();
+    if (entering == 0)
+    {
+      break;
+    }
+    ++this->LastNumberOfPasses;
+
+    // Integration: walk from those entries; blend front to back into the
+    // accumulation, write the exits (not blended) for the next pass.
+    state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    const float nothing[4] = { 3.0e38f, 3.0e38f, 3.0e38f, 3.0e38f };
+    glClearBufferfv(GL_COLOR, 1, nothing);
+    state->vtkglDepthMask(GL_FALSE);
+    state->vtkglDepthFunc(GL_EQUAL);
+    state->vtkglEnable(GL_BLEND);
+    state->vtkglBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
+    glDisablei(GL_BLEND, 1);
+    in.BindBoundary(in.IntegrationPass);
+    setUniforms(in.IntegrationPass.Program);
+    in.DrawBoundary(in.IntegrationPass);
+    glEnablei(GL_BLEND, 1);
+    deactivate();
+
+    // Rays that hit the step bound marked their exit -1: count them.
+    state->vtkglDisable(GL_DEPTH_TEST);
+    state->vtkglDisable(GL_BLEND);
+    state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    if (!in.Truncated)
+    {
+      in.Truncated = new vtkOpenGLQuadHelper(window, nullptr, vtkHexahedralTruncatedFS, "");
+    }
+    if (in.Truncated->Program)
+    {
+      window->GetShaderCache()->ReadyShaderProgram(in.Truncated->Program);
+      in.Exits[write]->Activate();
+      in.Truncated->Program->SetUniformi("exits", in.Exits[write]->GetTextureUnit());
+      in.CountSamples(true);
+      in.Truncated->Render();
+      this->LastNumberOfTruncatedRays += in.CountSamples(false);
+      in.Exits[write]->Deactivate();
+    }
+    read = write;
+  }
+  in.Framebuffer->RestorePreviousBindingsAndBuffers();
+
+  if (this->CaptureFloatImage)
+  {
+    vtkPixelBufferObject* pixels = in.Accumulation->Download();
+    vtkNew<vtkFloatArray> rgba;
+    rgba->SetName("RGBA");
+    rgba->SetNumberOfComponents(4);
+    rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+    const float* mapped = static_cast<const float*>(pixels->MapPackedBuffer());
+    std::copy(mapped, mapped + 4 * static_cast<size_t>(width) * height, rgba->GetPointer(0));
+    pixels->UnmapPackedBuffer();
+    pixels->Delete();
+    in.FloatImage->SetDimensions(width, height, 1);
+    in.FloatImage->GetPointData()->SetScalars(rgba);
+  }
+
+  // Over the scene, premultiplied; no depth written.
+  state->vtkglViewport(x0, y0, width, height);
+  state->vtkglDisable(GL_DEPTH_TEST);
+  state->vtkglDepthMask(GL_FALSE);
+  state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  state->vtkglEnable(GL_BLEND);
+  state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  if (!in.Composite)
+  {
+    in.Composite = new vtkOpenGLQuadHelper(window, nullptr, vtkHexahedralCompositeFS, "");
+  }
+  if (in.Composite->Program)
+  {
+    window->GetShaderCache()->ReadyShaderProgram(in.Composite->Program);
+    in.Accumulation->Activate();
+    in.Composite->Program->SetUniformi("accumulation", in.Accumulation->GetTextureUnit());
+    in.Composite->Render();
+    in.Accumulation->Deactivate();
+  }
+
+  if (this->LastNumberOfTruncatedRays > 0)
+  {
+    vtkWarningMacro(<< this->LastNumberOfTruncatedRays << " rays stopped at MaximumStepsPerRay ("
+                    << this->MaximumStepsPerRay << ") in this frame.");
+  }
+  if (this->LastNumberOfPasses == this->MaximumNumberOfPasses)
+  {
+    vtkWarningMacro(<< "The frame used all " << this->MaximumNumberOfPasses
+                    << " depth-peeling passes; rays may miss later entries.");
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralRayCastMapper::ReleaseGraphicsResources(vtkWindow* window)
+{
+  this->Internals->Release(window);
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralRayCastMapper::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "NumberOfGaussPoints: " << this->NumberOfGaussPoints << "\n";
+  os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
+  os << indent << "MaximumStepsPerRay: " << this->MaximumStepsPerRay << "\n";
+  os << indent << "MaximumNumberOfPasses: " << this->MaximumNumberOfPasses << "\n";
+  os << indent << "VectorMode: " << (this->VectorMode == MAGNITUDE ? "MAGNITUDE" : "COMPONENT")
+     << "\n";
+  os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "CaptureFloatImage: " << this->CaptureFloatImage << "\n";
+  os << indent << "LastNumberOfPasses: " << this->LastNumberOfPasses << "\n";
+  os << indent << "LastNumberOfTruncatedRays: " << this->LastNumberOfTruncatedRays << "\n";
+  os << indent << "NumberOfCellUploads: " << this->NumberOfCellUploads << "\n";
+  os << indent << "NumberOfTransferFunctionUploads: " << this->NumberOfTransferFunctionUploads
+     << "\n";
+  os << indent << "NumberOfShaderBuilds: " << this->NumberOfShaderBuilds << "\n";
+  os << indent << "Mesh:\n";
+  this->Internals->Mesh->PrintSelf(os, indent.GetNextIndent());
+}
