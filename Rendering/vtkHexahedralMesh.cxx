@@ -387,6 +387,9 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       : 0.0;
   }
   const dvec3 shift(this->Shift[0], this->Shift[1], this->Shift[2]);
+  const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
+    (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) + (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
+  this->Length = std::isfinite(diagonal) && diagonal > 0.0 ? diagonal : 1.0;
   std::vector<dvec3> points(nPoints);
   std::vector<double> values(nPoints);
   vtkPoints* gridPoints = grid->GetPoints();
@@ -1023,6 +1026,7 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "BytesPerCell: " << this->GetBytesPerCell() << "\n";
   os << indent << "WorstConditionNumber: " << this->WorstConditionNumber << "\n";
   os << indent << "ScalarRange: " << this->ScalarRange[0] << " " << this->ScalarRange[1] << "\n";
+  os << indent << "Length: " << this->Length << "\n";
   os << indent << "Shift: " << this->Shift[0] << " " << this->Shift[1] << " " << this->Shift[2]
      << "\n";
   os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";

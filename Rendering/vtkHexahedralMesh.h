@@ -128,6 +128,9 @@ public:
   /// The shift subtracted from every position (centre of the grid's bounds).
   vtkGetVector3Macro(Shift, double);
 
+  /// The diagonal of the grid's bounds (1 if they are empty or not finite).
+  vtkGetMacro(Length, double);
+
   ///@{
   /// What the last packing skipped or flagged.
   vtkGetMacro(NumberOfSkippedCells, vtkIdType);
@@ -186,6 +189,7 @@ protected:
   double WorstConditionNumber = 0.0;
   double ScalarRange[2] = { 0.0, 0.0 };
   double Shift[3] = { 0.0, 0.0, 0.0 };
+  double Length = 1.0;
   vtkIdType NumberOfSkippedCells = 0;
   vtkIdType NumberOfDegenerateCells = 0;
   vtkIdType NumberOfInvertedCells = 0;

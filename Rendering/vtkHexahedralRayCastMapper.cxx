@@ -33,6 +33,7 @@
 #include "vtkHexahedralRayIntegrationGLSL.h"
 #include "vtkHexahedralTruncatedFS.h"
 
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <sstream>

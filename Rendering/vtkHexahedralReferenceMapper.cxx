@@ -8,6 +8,7 @@
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkImageData.h"
+#include "vtkIntArray.h"
 #include "vtkMatrix4x4.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
@@ -254,6 +255,12 @@ public:
   const TransferFunctionTable* Table = nullptr;
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
+  // Zero-length steps (a ray through an edge or vertex visits the cells
+  // around it at one t) allowed before the walk insists on moving forward.
+  static constexpr int StallLimit = 4;
+
+  // Rounding of a plane's t in units of its operands: a few double roundings.
+  static constexpr double PlaneRounding = 16.0 * std::numeric_limits<double>::epsilon();
 
   template <class Integrate>
   RayAccumulator Walk(const Ray& ray, double tMin, double tMax, Integrate&& integrate,
@@ -316,13 +323,21 @@ private:
   // The plane of `cell` that the ray crosses last on its way in (entering)
   // or first on its way out (leaving), and its face reference. A plane's t is
   // the same in both cells of a face: only the sign of the test differs.
-  double NearestPlane(int cell, const Ray& ray, bool leaving, int& faceRef) const
+  // Leaving planes behind tFrom by more than the rounding of both (tError
+  // for tFrom, the plane's own) are skipped: a convex cell has none, but a
+  // non-convex cell's folded face can be behind the ray and trap it. With
+  // `ahead`, every plane at or behind tFrom is skipped. `error` receives the
+  // rounding of the plane's t.
+  double NearestPlane(int cell, const Ray& ray, bool leaving, double tFrom, double tError,
+    bool ahead, int& faceRef, double& error) const
   {
     const Mesh::Cell& c = this->Packed->GetCells()[cell];
     const Mesh::Face* faces = this->Packed->GetFaces();
+    const double originSize = glm::length(ray.Origin), speed = glm::length(ray.Direction);
     double best = leaving ? std::numeric_limits<double>::infinity()
                           : -std::numeric_limits<double>::infinity();
     faceRef = -1;
+    error = 0.0;
     for (int f = 0; f < 6; ++f)
     {
       const int ref = c.FaceRefs[f];
@@ -335,10 +350,14 @@ private:
         if (outward * rate > 0.0)
         {
           const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
-          if (leaving ? tPlane < best : tPlane > best)
+          const double rounding = PlaneRounding *
+            (std::abs(plane[3]) + originSize + std::abs(tPlane) * speed) / std::abs(rate);
+          const bool usable = ahead ? tPlane > tFrom : tPlane >= tFrom - tError - rounding;
+          if (leaving ? (tPlane < best && usable) : tPlane > best)
           {
             best = tPlane;
             faceRef = ref;
+            error = rounding;
           }
         }
       }
@@ -346,10 +365,18 @@ private:
     return best;
   }
 
-  // Exit of `cell` for a ray inside it since tEnter.
-  double ExitOf(int cell, const Ray& ray, double tEnter, int& exitRef) const
+  // Exit of `cell` for a ray inside it since tEnter (tEnter itself, with no
+  // exit face, if no plane qualifies: the walk then leaves the mesh there).
+  double ExitOf(int cell, const Ray& ray, double tEnter, double& tError, bool ahead, int& exitRef) const
   {
-    return std::max(this->NearestPlane(cell, ray, true, exitRef), tEnter);
+    double error;
+    const double tExit = this->NearestPlane(cell, ray, true, tEnter, tError, ahead, exitRef, error);
+    if (exitRef < 0)
+    {
+      return tEnter;
+    }
+    tError = tExit > tEnter ? error : std::max(error, tError);
+    return std::max(tExit, tEnter);
   }
 
   static int Across(const Mesh::Face* faces, int ref) { return faces[ref >> 1].Cells[1 - (ref & 1)]; }
@@ -362,7 +389,8 @@ private:
     while (cell >= 0 && steps++ < this->MaximumSteps)
     {
       int entryRef;
-      const double tIn = this->NearestPlane(cell, ray, false, entryRef);
+      double error;
+      const double tIn = this->NearestPlane(cell, ray, false, tStart, 0.0, false, entryRef, error);
       if (tIn <= tStart || entryRef < 0)
       {
         return cell;
@@ -378,11 +406,14 @@ private:
     int& lastCell) const
   {
     const Mesh::Face* faces = this->Packed->GetFaces();
+    int stalled = 0;      // zero-length steps in a row
+    double tError = 0.0;  // rounding of t
     while (cell >= 0)
     {
       lastCell = cell;
       int exitRef;
-      const double tExit = this->ExitOf(cell, ray, t, exitRef);
+      const double tExit = this->ExitOf(cell, ray, t, tError, stalled >= StallLimit, exitRef);
+      stalled = tExit > t ? 0 : stalled + 1;
       const double tEnd = std::min(tExit, tMax);
       ++stats.Cells;
       if (tEnd > t)
@@ -451,7 +482,6 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   vtkMTimeType TableTime = 0;
   vtkVolumeProperty* TableProperty = nullptr;
   GaussLegendreRule Rule;
-  double Scale = 1.0; // diagonal of the data bounds: the adaptive tolerance is per this length
   glm::dmat4 WorldToData = glm::dmat4(1.0);
   vtkNew<vtkImageData> Image;
   vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
@@ -492,7 +522,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     const RayWalker walker = this->Walker(self);
     if (self->GetIntegrationMode() == ADAPTIVE)
     {
-      const double perLength = self->GetTolerance() / this->Scale;
+      const double perLength = self->GetTolerance() / this->Mesh->GetLength();
       return walker.Walk(
         ray, tMin, tMax,
         [&](const Cubic& f, const SpanOptics& o, double length, const RayAccumulator&) {
@@ -530,22 +560,11 @@ vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
   vtkInternals& in = *this->Internals;
   vtkHexahedralMapperSupport::UpdateMesh(
     this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
-  vtkUnstructuredGrid* grid = vtkUnstructuredGrid::SafeDownCast(this->GetInput());
   if (in.BoundaryPackCount != in.Mesh->GetPackCount())
   {
     in.Boundary.Build(in.Mesh->GetBoundaryTriangles(),
       static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()), in.Mesh->GetFaces());
     in.BoundaryPackCount = in.Mesh->GetPackCount();
-    double bounds[6];
-    in.Scale = 1.0;
-    if (grid && grid->GetNumberOfPoints() > 0)
-    {
-      grid->GetBounds(bounds);
-      const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
-        (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) +
-        (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
-      in.Scale = diagonal > 0.0 && std::isfinite(diagonal) ? diagonal : 1.0;
-    }
   }
   return in.Mesh;
 }
@@ -655,6 +674,11 @@ void vtkHexahedralReferenceMapper::RenderImage(
   rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
   rgba->Fill(0.0);
   output->GetPointData()->SetScalars(rgba);
+  vtkNew<vtkIntArray> cellsPerRay;
+  cellsPerRay->SetName("Cells");
+  cellsPerRay->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+  cellsPerRay->Fill(0);
+  output->GetPointData()->AddArray(cellsPerRay);
   this->NumberOfTruncatedRays = 0;
   if (!this->PrepareScene(volume))
   {
@@ -668,6 +692,7 @@ void vtkHexahedralReferenceMapper::RenderImage(
   vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
   std::atomic<vtkIdType> truncated(0);
   double* pixels = rgba->GetPointer(0);
+  int* cellCounts = cellsPerRay->GetPointer(0);
   vtkSMPTools::For(0, height, [&](vtkIdType rowBegin, vtkIdType rowEnd) {
     std::vector<double> breaks;
     vtkIdType rowTruncated = 0;
@@ -697,6 +722,7 @@ void vtkHexahedralReferenceMapper::RenderImage(
         pixel[1] = acc.Color.g;
         pixel[2] = acc.Color.b;
         pixel[3] = acc.Alpha();
+        cellCounts[y * width + x] = stats.Cells;
         rowTruncated += stats.Truncated ? 1 : 0;
       }
     }

@@ -133,7 +133,7 @@ public:
   /**
    * Render the image seen by `camera` at width x height pixels into `output`:
    * a double point array "RGBA" (premultiplied colour, alpha), one ray through
-   * each pixel centre. The camera's clipping range bounds the rays. Pixels
+   * each pixel centre, and an int array "Cells" (cells each ray visited). The camera's clipping range bounds the rays. Pixels
    * are computed in parallel with vtkSMPTools (whose backend Debian's VTK
    * sets to Sequential: set VTK_SMP_BACKEND_IN_USE=STDThread to use all cores).
    */

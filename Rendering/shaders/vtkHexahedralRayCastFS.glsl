@@ -10,6 +10,16 @@
 
 //VTK::HexRayCast::Dec
 
+// Zero-length steps (a ray through an edge or vertex visits the cells around
+// it at one t) allowed before the walk insists on moving forward.
+#define HRC_STALL_LIMIT 4
+// Rounding of a plane's t, in units of its operands. The planes are unit
+// normals and offsets rounded to this precision after the fact, and the rays
+// come from an unprojection in it: 16 roundings (the CPU reference's count
+// in double) proved too few in single precision on the shared meshes, 256
+// are enough (TestGPUMapper).
+#define HRC_PLANE_ROUNDING (256.0 * HRC_EPSILON)
+
 uniform samplerBuffer cells;         // 5 texels per cell: frame, coefficients
 uniform isamplerBuffer cellFaces;    // 2 texels per cell: 6 face references
 uniform samplerBuffer facePlanes;    // 2 texels per face: its triangle planes
@@ -99,13 +109,19 @@ int hrcAcross(int ref)
 }
 
 // Exit of `cell` for a ray inside it since tEnter: the nearest plane the ray
-// leaves through. A plane's t is the same in both cells of a face.
-hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, out int exitRef)
+// leaves through (tEnter, with no face, if none qualifies). A plane's t is the
+// same in both cells of a face. Planes behind tEnter by more than the rounding
+// of both (tError for tEnter, which is updated, and the plane's own) are
+// skipped: the other triangle of a folded face can be behind the ray and send
+// it back. With `ahead`, every plane at or behind tEnter is skipped.
+hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, inout hrc_real tError, bool ahead,
+  out int exitRef)
 {
   ivec3 first = texelFetch(cellFaces, 2 * cell).xyz;
   ivec3 second = texelFetch(cellFaces, 2 * cell + 1).xyz;
   int refs[6] = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
-  hrc_real best = hrc_real(3.0e38);
+  hrc_real originSize = length(ray.Origin), speed = length(ray.Direction);
+  hrc_real best = hrc_real(3.0e38), bestError = 0.0;
   exitRef = -1;
   for (int f = 0; f < 6; ++f)
   {
@@ -118,14 +134,23 @@ hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, out int exitRef)
       if (side * rate > 0.0)
       {
         hrc_real tPlane = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
-        if (tPlane < best)
+        hrc_real rounding =
+          HRC_PLANE_ROUNDING * (abs(plane.w) + originSize + abs(tPlane) * speed) / abs(rate);
+        bool usable = ahead ? tPlane > tEnter : tPlane >= tEnter - tError - rounding;
+        if (tPlane < best && usable)
         {
           best = tPlane;
+          bestError = rounding;
           exitRef = ref;
         }
       }
     }
   }
+  if (exitRef < 0)
+  {
+    return tEnter;
+  }
+  tError = best > tEnter ? bestError : max(bestError, tError);
   return max(best, tEnter);
 }
 
@@ -172,10 +197,14 @@ void main()
   acc.Transmittance = 1.0;
   hrc_real t = max(tEntry, hrc_real(0.0));
   float exitT = -1.0; // stays -1 if the ray reaches the step bound
+  int stalled = 0;     // zero-length steps in a row
+  hrc_real tError = HRC_PLANE_ROUNDING *
+    (abs(plane.w) + length(ray.Origin) + abs(tEntry) * length(ray.Direction)) / abs(rate);
   for (int step = 0; step < maximumSteps; ++step)
   {
     int exitRef;
-    hrc_real tExit = hrcExitOf(cell, ray, t, exitRef);
+    hrc_real tExit = hrcExitOf(cell, ray, t, tError, stalled >= HRC_STALL_LIMIT, exitRef);
+    stalled = tExit > t ? 0 : stalled + 1;
     hrc_real tEnd = min(tExit, tScene);
     if (tEnd > t)
     {

@@ -5,6 +5,12 @@ add_test(NAME HexRayCast.Python.Reference
   COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
           "${CMAKE_CURRENT_SOURCE_DIR}/test_reference.py"
           "${CMAKE_CURRENT_SOURCE_DIR}/test_render_window.py")
+
+add_test(NAME HexRayCast.Python.GPUMapper
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_gpu_mapper.py")
+set_tests_properties(HexRayCast.Python.GPUMapper PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
 set_tests_properties(HexRayCast.Python.Reference PROPERTIES
   ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
 

@@ -123,3 +123,55 @@ def load_plot3d(stem, data_dir=None):
 
 def load_blunt_fin(data_dir=None):
     return load_plot3d("bluntfin", data_dir)
+
+
+def load_disk(data_dir=None, array="Temp"):
+    """ParaView's disk_out_ref.ex2 (Exodus II), nodal arrays read, `array` active."""
+    from vtkmodules.vtkIOExodus import vtkExodusIIReader
+
+    reader = vtkExodusIIReader()
+    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "disk_out_ref.ex2"))
+    reader.UpdateInformation()
+    reader.SetAllArrayStatus(vtkExodusIIReader.NODAL, 1)
+    reader.Update()
+    grid = _to_unstructured(reader.GetOutput().GetBlock(0).GetBlock(0))
+    return _active(grid, array)
+
+
+def load_can(data_dir=None, array="DISPL"):
+    """The crushed can (not convex), with the vector array `array` active."""
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+
+    reader = vtkXMLUnstructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "can.vtu"))
+    reader.Update()
+    return _active(reader.GetOutput(), array)
+
+
+def load(name, data_dir=None):
+    """A shared mesh by short name: hexa, bluntfin, comb, disk, can."""
+    loaders = {
+        "hexa": load_hexa,
+        "bluntfin": load_blunt_fin,
+        "comb": lambda d=None: load_plot3d("comb", d),
+        "disk": load_disk,
+        "can": load_can,
+    }
+    return loaders[name](data_dir)
+
+
+def data_volume(grid, unit_fraction=0.05):
+    """A vtkVolume with make_property over the active scalars (magnitude of
+    vectors) and a unit distance of `unit_fraction` of the x extent."""
+    import math
+
+    scalars = grid.GetPointData().GetScalars()
+    if scalars.GetNumberOfComponents() > 1:
+        low, high = scalars.GetRange(-1)
+    else:
+        low, high = scalars.GetRange()
+    bounds = grid.GetBounds()
+    extent = max(bounds[1] - bounds[0], bounds[3] - bounds[2], bounds[5] - bounds[4])
+    volume = vtkVolume()
+    volume.SetProperty(make_property((low, high), unit_fraction * extent if math.isfinite(extent) else 1.0))
+    return volume

@@ -1,0 +1,240 @@
+"""vtkHexahedralRayCastMapper (the GPU mapper) against the CPU reference, pixel
+by pixel on its float capture, on the shared meshes and on hard scenes.
+
+Error bound (single precision). Both sides run the same method (Gauss rule,
+same spans, no early termination); they differ by rounding only. The GPU
+stores positions, planes and coefficients in float32 and computes in
+float32: each cell's contribution comes out of a chain of at most m = 64
+dependent roundings (cubic from 8 coefficients, extrema, crossings, the
+quadrature, the exponential), each of relative size u = 2^-24, so by the
+usual forward analysis it carries a relative error of at most m u; the
+compositing of the N cells on a ray adds one chain per cell. With colours and
+opacities at most 1, a pixel's error is at most m u (1 + N), N from the
+reference. Rays that graze a silhouette can see a sliver more or less of a
+boundary cell in float32 than in double; the test allows that on at most
+0.5 % of the covered pixels. The crushed can's cells are far from convex
+(condition numbers near 3000): there the plane walk can take another path in
+float32 than in double, and up to 5 % of its pixels may differ (a known
+limitation of walking through planes rather than triangles).
+"""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+import hexraycast
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray
+from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkFiltersSources import vtkSphereSource
+from vtkmodules.vtkRenderingCore import (vtkActor, vtkPolyDataMapper, vtkRenderer,
+                                         vtkRenderWindow, vtkWindowToImageFilter)
+
+pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
+
+WIDTH, HEIGHT = 96, 72
+UNIT_ROUNDOFF = 2.0 ** -24
+CHAIN = 64
+
+
+class Scene:
+    def __init__(self, grid, volume, camera):
+        self.grid, self.volume, self.camera = grid, volume, camera
+        self.mapper = hexraycast.vtkHexahedralRayCastMapper()
+        self.mapper.SetInputData(grid)
+        self.mapper.SetEarlyTerminationOpacity(1.0)
+        self.mapper.CaptureFloatImageOn()
+        self.volume.SetMapper(self.mapper)
+        self.renderer = vtkRenderer()
+        self.renderer.AddVolume(self.volume)
+        self.renderer.SetActiveCamera(camera)
+        self.window = vtkRenderWindow()
+        self.window.SetMultiSamples(0)
+        self.window.SetOffScreenRendering(1)
+        self.window.SetSize(WIDTH, HEIGHT)
+        self.window.AddRenderer(self.renderer)
+
+    def render(self):
+        self.window.Render()
+        return image_to_rgba(self.mapper.GetFloatImage()).astype(np.float64)
+
+    def reference(self):
+        mapper = hexraycast.vtkHexahedralReferenceMapper()
+        mapper.SetInputData(self.grid)
+        mapper.SetEarlyTerminationOpacity(1.0)
+        mapper.SetNumberOfGaussPoints(self.mapper.GetNumberOfGaussPoints())
+        image = vtkImageData()
+        mapper.RenderImage(self.volume, self.camera, WIDTH, HEIGHT, image)
+        cells = vtk_to_numpy(image.GetPointData().GetArray("Cells")).reshape(HEIGHT, WIDTH)
+        return image_to_rgba(image), cells
+
+
+def mesh_scene(name, azimuth=40.0, elevation=25.0, zoom=1.2):
+    grid = scenes.load(name)
+    camera = scenes.make_camera(grid.GetBounds(), azimuth, elevation, zoom)
+    return Scene(grid, scenes.data_volume(grid), camera)
+
+
+def check_against_reference(scene, gpu, what, other_paths=0.005):
+    cpu, cells = scene.reference()
+    error = np.abs(gpu - cpu).max(axis=2)
+    bound = CHAIN * UNIT_ROUNDOFF * (1.0 + cells)
+    covered = (cpu[..., 3] > 0) | (gpu[..., 3] > 0)
+    over = error > bound
+    assert covered.sum() > 0.03 * covered.size, f"{what}: the mesh should be in view"
+    assert over.sum() <= other_paths * covered.sum(), (
+        f"{what}: {over.sum()} of {covered.sum()} pixels over the float32 bound; "
+        f"worst error {error.max():.3g}, bound there {bound.flat[error.argmax()]:.3g}")
+    print(f"{what}: max error {error.max():.2e}, median bound {np.median(bound[covered]):.2e}, "
+          f"{over.sum()} pixels over")
+    return error
+
+
+@pytest.mark.parametrize("name", ["hexa", "bluntfin", "comb", "disk", "can"])
+def test_shared_meshes_match_reference(name):
+    scene = mesh_scene(name)
+    gpu = scene.render()
+    check_against_reference(scene, gpu, name, 0.05 if name == "can" else 0.005)
+    if name == "can":
+        assert scene.mapper.GetLastNumberOfPasses() >= 2, "the crushed can is not convex"
+    assert scene.mapper.GetLastNumberOfTruncatedRays() == 0
+
+
+def test_default_scene_needs_peeling():
+    grid, volume, camera = scenes.default_scene()
+    scene = Scene(grid, volume, camera)
+    gpu = scene.render()
+    check_against_reference(scene, gpu, "annulus")
+    assert scene.mapper.GetLastNumberOfPasses() == 2
+
+
+def test_turned_scaled_and_moved_volume():
+    scene = mesh_scene("bluntfin")
+    scene.volume.SetScale(1.5, 1.0, 0.7)
+    scene.volume.RotateZ(30.0)
+    scene.volume.SetPosition(0.3, -0.2, 0.1)
+    bounds = scene.volume.GetBounds()
+    scene.renderer.SetActiveCamera(scenes.make_camera(bounds, 40.0, 25.0, 1.2))
+    scene.camera = scene.renderer.GetActiveCamera()
+    check_against_reference(scene, scene.render(), "turned volume")
+
+
+def depth_to_t(camera, depth):
+    """The world distance from each pixel's near-plane point to its depth."""
+    matrix = camera.GetCompositeProjectionTransformMatrix(WIDTH / HEIGHT, -1.0, 1.0)
+    inverse = np.linalg.inv(np.array([[matrix.GetElement(i, j) for j in range(4)] for i in range(4)]))
+    y, x = np.mgrid[0:HEIGHT, 0:WIDTH]
+    ndc = np.stack([2.0 * (x + 0.5) / WIDTH - 1.0, 2.0 * (y + 0.5) / HEIGHT - 1.0], axis=-1)
+
+    def unproject(z):
+        p = np.concatenate([ndc, np.full(ndc.shape[:2] + (1,), 0.0), np.ones(ndc.shape[:2] + (1,))], -1)
+        p[..., 2] = z
+        q = p @ inverse.T
+        return q[..., :3] / q[..., 3:]
+
+    near, far = unproject(-1.0), unproject(1.0)
+    hit = unproject(2.0 * depth - 1.0)
+    direction = far - near
+    return near, direction, np.linalg.norm(hit - near, axis=-1), np.linalg.norm(direction, axis=-1)
+
+
+def test_opaque_sphere_stops_rays():
+    scene = mesh_scene("hexa")
+    bounds = scene.grid.GetBounds()
+    sphere = vtkSphereSource()
+    sphere.SetCenter([0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)])
+    sphere.SetRadius(0.3 * (bounds[1] - bounds[0]))
+    sphere.SetThetaResolution(48)
+    sphere.SetPhiResolution(48)
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputConnection(sphere.GetOutputPort())
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    scene.renderer.AddActor(actor)
+    gpu = scene.render()
+
+    # The sphere's depth, from a window that draws it alone.
+    scene.renderer.RemoveVolume(scene.volume)
+    scene.window.Render()
+    zbuffer = vtkFloatArray()
+    scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, zbuffer)
+    depth = vtk_to_numpy(zbuffer).astype(np.float64).reshape(HEIGHT, WIDTH)
+    near, direction, t_scene, t_far = depth_to_t(scene.camera, depth)
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(scene.grid)
+    reference.SetEarlyTerminationOpacity(1.0)
+    cpu = np.zeros_like(gpu)
+    cells = np.zeros((HEIGHT, WIDTH))
+    rgba = [0.0] * 4
+    for y in range(HEIGHT):
+        for x in range(WIDTH):
+            t_max = t_far[y, x] if depth[y, x] >= 1.0 else t_scene[y, x]
+            reference.IntegrateRay(scene.volume, near[y, x], direction[y, x], 0.0, t_max, rgba)
+            cpu[y, x] = rgba
+            cells[y, x] = reference.GetLastRayNumberOfCells()
+    stopped = depth < 1.0
+    assert stopped.sum() > 0.05 * stopped.size, "the sphere should cover part of the view"
+    error = np.abs(gpu - cpu).max(axis=2)
+    # Depth is quantised (24 or 32 bits) and reconstructed in float: allow
+    # the colour of that much path on top of the arithmetic bound.
+    sigma = max(scene.volume.GetProperty().GetScalarOpacity().GetValue(v)
+                for v in np.linspace(*scene.grid.GetPointData().GetScalars().GetRange(), 64))
+    sigma /= scene.volume.GetProperty().GetScalarOpacityUnitDistance()
+    depth_slack = sigma * 1e-5 * t_far
+    bound = CHAIN * UNIT_ROUNDOFF * (1.0 + cells) + depth_slack
+    over = error > bound
+    assert over.sum() <= 0.005 * stopped.sum(), f"{over.sum()} pixels off, worst {error.max():.3g}"
+    # And the sphere does stop them: without it the pixel would be brighter.
+    full = scene.reference()[0]
+    assert (full[..., 3][stopped] >= cpu[..., 3][stopped] - 1e-9).all()
+    assert (full[..., 3][stopped] - cpu[..., 3][stopped]).max() > 0.05
+
+
+def test_window_shows_the_capture_over_the_scene():
+    scene = mesh_scene("bluntfin")
+    gpu = scene.render()
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(scene.window)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    shown = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(HEIGHT, WIDTH, 3)
+    expected = np.clip(gpu[..., :3], 0.0, 1.0) * 255.0  # black background
+    assert np.abs(shown - expected).max() <= 1.0
+
+
+def test_uploads_follow_changes_only():
+    scene = mesh_scene("hexa")
+    mapper = scene.mapper
+    scene.render()
+    builds = mapper.GetNumberOfShaderBuilds()
+    assert (mapper.GetNumberOfCellUploads(), mapper.GetNumberOfTransferFunctionUploads()) == (1, 1)
+    scene.camera.Azimuth(25.0)
+    scene.render()
+    assert (mapper.GetNumberOfCellUploads(), mapper.GetNumberOfTransferFunctionUploads()) == (1, 1)
+    scene.volume.GetProperty().GetScalarOpacity().AddPoint(
+        sum(scene.grid.GetPointData().GetScalars().GetRange()) / 2, 0.8)
+    scene.render()
+    assert (mapper.GetNumberOfCellUploads(), mapper.GetNumberOfTransferFunctionUploads()) == (1, 2)
+    scene.grid.GetPointData().GetScalars().Modified()
+    scene.render()
+    assert mapper.GetNumberOfCellUploads() == 2
+    assert mapper.GetNumberOfShaderBuilds() == builds, "no option changed"
+    mapper.SetNumberOfGaussPoints(4)
+    scene.render()
+    assert mapper.GetNumberOfShaderBuilds() == builds + 1
+
+
+def test_step_bound_stops_rays_and_warns():
+    scene = mesh_scene("hexa")
+    scene.mapper.SetMaximumStepsPerRay(3)
+    warnings = []
+    scene.mapper.AddObserver(vtkCommand.WarningEvent, lambda obj, event: warnings.append(event))
+    gpu = scene.render()
+    assert scene.mapper.GetLastNumberOfTruncatedRays() > 0
+    assert len(warnings) == 1, "one warning per frame"
+    assert np.isfinite(gpu).all()
