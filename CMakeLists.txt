@@ -16,7 +16,7 @@ find_package(VTK 9.2 REQUIRED
   COMPONENTS
     CommonCore CommonDataModel CommonExecutionModel CommonMath CommonSystem CommonTransforms
     RenderingCore RenderingVolume RenderingOpenGL2 RenderingVolumeOpenGL2 glew
-    FiltersCore FiltersGeneral
+    FiltersCore FiltersGeneral FiltersModeling TestingRendering
     IOLegacy IOXML IOParallel IOImage
     Python WrappingPythonCore)
 

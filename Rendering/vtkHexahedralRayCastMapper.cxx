@@ -545,6 +545,11 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   vtkOpenGLState::ScopedglEnableDisable savedDepthTest(state, GL_DEPTH_TEST);
   vtkOpenGLState::ScopedglEnableDisable savedCulling(state, GL_CULL_FACE);
 
+  // The renderer's scissor box is in window coordinates; the passes draw
+  // into their own targets from (0, 0).
+  vtkOpenGLState::ScopedglEnableDisable savedScissor(state, GL_SCISSOR_TEST);
+  vtkOpenGLState::ScopedglScissor savedScissorBox(state);
+  state->vtkglDisable(GL_SCISSOR_TEST);
   in.Framebuffer->SaveCurrentBindingsAndBuffers();
   in.Framebuffer->Bind();
   in.Framebuffer->AddColorAttachment(1, in.Exits[1]);
@@ -670,8 +675,10 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
     in.FloatImage->GetPointData()->SetScalars(rgba);
   }
 
-  // Over the scene, premultiplied; no depth written.
+  // Over the scene, premultiplied, inside the renderer's viewport; no depth written.
   state->vtkglViewport(x0, y0, width, height);
+  state->vtkglScissor(x0, y0, width, height);
+  state->vtkglEnable(GL_SCISSOR_TEST);
   state->vtkglDisable(GL_DEPTH_TEST);
   state->vtkglDepthMask(GL_FALSE);
   state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);

@@ -1,25 +1,25 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Renders the built-in scene (a curvilinear three-quarter annulus of
-// hexahedra with an analytic field) with the reference mapper to a PNG.
+// hexahedra with an analytic field) with the GPU mapper to a PNG, and prints
+// the frame time. It needs an OpenGL 3.2 context (a display or Xvfb).
 //
 //   RenderDefaultScene [output.png] [size]
 #include "vtkCamera.h"
 #include "vtkColorTransferFunction.h"
-#include "vtkDataArray.h"
 #include "vtkHexahedralLatticeSource.h"
-#include "vtkHexahedralReferenceMapper.h"
-#include "vtkImageData.h"
+#include "vtkHexahedralRayCastMapper.h"
 #include "vtkNew.h"
 #include "vtkPNGWriter.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkPointData.h"
+#include "vtkRenderWindow.h"
+#include "vtkRenderer.h"
 #include "vtkTimerLog.h"
-#include "vtkUnsignedCharArray.h"
+#include "vtkWindowToImageFilter.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
-#include <algorithm>
 #include <cstdlib>
 #include <iostream>
 
@@ -56,35 +56,36 @@ int main(int argc, char* argv[])
   camera->SetViewUp(0.0, 0.0, 1.0);
   camera->SetClippingRange(1.0, 20.0);
 
-  vtkNew<vtkHexahedralReferenceMapper> mapper;
+  vtkNew<vtkHexahedralRayCastMapper> mapper;
   mapper->SetInputConnection(source->GetOutputPort());
-  vtkNew<vtkImageData> image;
-  vtkNew<vtkTimerLog> timer;
-  timer->StartTimer();
-  mapper->RenderImage(volume, camera, size, size, image);
-  timer->StopTimer();
-  std::cout << "rendered " << size << "x" << size << " in " << timer->GetElapsedTime() << " s"
-            << std::endl;
+  volume->SetMapper(mapper);
+  vtkNew<vtkRenderer> renderer;
+  renderer->AddVolume(volume);
+  renderer->SetActiveCamera(camera);
+  vtkNew<vtkRenderWindow> window;
+  window->SetOffScreenRendering(1);
+  window->SetMultiSamples(0);
+  window->SetSize(size, size);
+  window->AddRenderer(renderer);
 
-  // Premultiplied RGBA over black, to 8-bit RGB.
-  vtkDataArray* rgba = image->GetPointData()->GetScalars();
-  vtkNew<vtkUnsignedCharArray> rgb;
-  rgb->SetNumberOfComponents(3);
-  rgb->SetNumberOfTuples(rgba->GetNumberOfTuples());
-  for (vtkIdType i = 0; i < rgba->GetNumberOfTuples(); ++i)
+  vtkNew<vtkTimerLog> timer;
+  for (int frame = 0; frame < 2; ++frame)
   {
-    for (int c = 0; c < 3; ++c)
-    {
-      const double v = std::min(std::max(rgba->GetComponent(i, c), 0.0), 1.0);
-      rgb->SetComponent(i, c, static_cast<unsigned char>(v * 255.0 + 0.5));
-    }
+    timer->StartTimer();
+    window->Render();
+    window->WaitForCompletion();
+    timer->StopTimer();
+    std::cout << (frame == 0 ? "first frame (packing and upload included) " : "frame ")
+              << timer->GetElapsedTime() << " s, " << size << "x" << size << ", "
+              << mapper->GetLastNumberOfPasses() << " peeling passes" << std::endl;
   }
-  vtkNew<vtkImageData> picture;
-  picture->SetDimensions(size, size, 1);
-  picture->GetPointData()->SetScalars(rgb);
+
+  vtkNew<vtkWindowToImageFilter> grab;
+  grab->SetInput(window);
+  grab->ReadFrontBufferOff();
   vtkNew<vtkPNGWriter> writer;
   writer->SetFileName(output);
-  writer->SetInputData(picture);
+  writer->SetInputConnection(grab->GetOutputPort());
   writer->Write();
   return EXIT_SUCCESS;
 }

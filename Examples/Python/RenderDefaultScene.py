@@ -1,17 +1,45 @@
 #!/usr/bin/env python3
 """Render the built-in scene (a curvilinear three-quarter annulus of hexahedra
-with an analytic field) to a PNG and print how long the frame took.
+with an analytic field) with the GPU mapper to a PNG, and print the frame time.
 
     /usr/bin/python3 Examples/Python/RenderDefaultScene.py [--output default.png] [--size 512]
+
+It needs an OpenGL 3.2 context: a display, or Xvfb (the README's command
+starts one). --reference renders with the CPU reference instead (no window).
 """
 
 import argparse
+import statistics
 import time
 
 import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba, write_png
 from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkIOImage import vtkPNGWriter
+from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkWindowToImageFilter
+
+
+def render_gpu(grid, volume, camera, size, gauss_points, frames):
+    mapper = hexraycast.vtkHexahedralRayCastMapper()
+    mapper.SetInputData(grid)
+    mapper.SetNumberOfGaussPoints(gauss_points)
+    volume.SetMapper(mapper)
+    renderer = vtkRenderer()
+    renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
+    window = vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.SetMultiSamples(0)
+    window.SetSize(size, size)
+    window.AddRenderer(renderer)
+    times = []
+    for _ in range(frames):
+        start = time.perf_counter()
+        window.Render()
+        window.WaitForCompletion()
+        times.append(time.perf_counter() - start)
+    return window, mapper, times
 
 
 def main():
@@ -19,25 +47,40 @@ def main():
     parser.add_argument("--output", default="default.png")
     parser.add_argument("--size", type=int, default=512)
     parser.add_argument("--gauss-points", type=int, default=3)
+    parser.add_argument("--frames", type=int, default=5)
+    parser.add_argument("--reference", action="store_true", help="use the CPU reference")
     args = parser.parse_args()
 
     grid, volume, camera = scenes.default_scene()
-    mapper = hexraycast.vtkHexahedralReferenceMapper()
-    mapper.SetInputData(grid)
-    mapper.SetNumberOfGaussPoints(args.gauss_points)
+    if args.reference:
+        mapper = hexraycast.vtkHexahedralReferenceMapper()
+        mapper.SetInputData(grid)
+        mapper.SetNumberOfGaussPoints(args.gauss_points)
+        mapper.UpdateMesh()
+        image = vtkImageData()
+        start = time.perf_counter()
+        mapper.RenderImage(volume, camera, args.size, args.size, image)
+        times = [time.perf_counter() - start]
+        write_png(image_to_rgba(image), args.output)
+        what = "CPU reference"
+    else:
+        window, mapper, times = render_gpu(
+            grid, volume, camera, args.size, args.gauss_points, args.frames)
+        grab = vtkWindowToImageFilter()
+        grab.SetInput(window)
+        grab.ReadFrontBufferOff()
+        writer = vtkPNGWriter()
+        writer.SetFileName(args.output)
+        writer.SetInputConnection(grab.GetOutputPort())
+        writer.Write()
+        what = f"GPU mapper, {mapper.GetLastNumberOfPasses()} peeling passes"
 
-    start = time.perf_counter()
-    mesh = mapper.UpdateMesh()
-    packed = time.perf_counter()
-    image = vtkImageData()
-    mapper.RenderImage(volume, camera, args.size, args.size, image)
-    rendered = time.perf_counter()
-    write_png(image_to_rgba(image), args.output)
-
+    mesh = mapper.GetMesh()
     print(f"default scene: {mesh.GetNumberOfCells()} hexahedra, "
           f"{mesh.GetBytesPerCell():.0f} B per cell")
-    print(f"packing {packed - start:.3f} s, frame {rendered - packed:.3f} s "
-          f"({args.size}x{args.size}, CPU reference, {args.gauss_points} Gauss points)")
+    print(f"first frame {times[0]:.3f} s (packing and upload included), "
+          f"median frame {statistics.median(times[1:] or times):.3f} s "
+          f"({args.size}x{args.size}, {what}, {args.gauss_points} Gauss points)")
     print(f"wrote {args.output}")
 
 
