@@ -634,6 +634,7 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
     glDisablei(GL_BLEND, 1);
     in.BindBoundary(in.IntegrationPass);
     setUniforms(in.IntegrationPass.Program);
+    in.IntegrationPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
     in.DrawBoundary(in.IntegrationPass);
     glEnablei(GL_BLEND, 1);
     deactivate();

@@ -27,8 +27,9 @@
  * cell steps stops there, and the number of such rays is reported once per
  * frame as a warning.
  *
- * A camera inside the mesh is not handled yet: rays then start at the next
- * boundary entry.
+ * The camera may be inside the mesh: a ray whose first boundary crossing is
+ * an exit starts in the cell that holds its near-plane point, found by
+ * walking back from that exit.
  *
  * The scalars are chosen as by every VTK mapper (SetScalarMode,
  * SelectScalarArray) and must be point data; a multi-component array is

@@ -154,6 +154,45 @@ hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, inout hrc_real tError,
   return max(best, tEnter);
 }
 
+// The cell that holds the ray's origin (t = 0), walking backwards from the
+// cell where it first leaves the mesh through the planes it entered by;
+// -1 if that walk leaves the mesh first.
+int hrcLocateBackwards(int cell, hrcRay ray)
+{
+  for (int step = 0; step < maximumSteps && cell >= 0; ++step)
+  {
+    ivec3 first = texelFetch(cellFaces, 2 * cell).xyz;
+    ivec3 second = texelFetch(cellFaces, 2 * cell + 1).xyz;
+    int refs[6] = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
+    hrc_real latest = hrc_real(-3.0e38);
+    int entryRef = -1;
+    for (int f = 0; f < 6; ++f)
+    {
+      hrc_real side = (refs[f] & 1) != 0 ? -1.0 : 1.0;
+      for (int k = 0; k < 2; ++k)
+      {
+        hrc_vec4 plane = hrcFacePlane(refs[f] >> 1, k);
+        hrc_real rate = dot(plane.xyz, ray.Direction);
+        if (side * rate < 0.0)
+        {
+          hrc_real tPlane = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
+          if (tPlane > latest)
+          {
+            latest = tPlane;
+            entryRef = refs[f];
+          }
+        }
+      }
+    }
+    if (latest <= 0.0 || entryRef < 0)
+    {
+      return cell;
+    }
+    cell = hrcAcross(entryRef);
+  }
+  return -1;
+}
+
 void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc)
 {
   hrc_vec4 a0 = hrc_vec4(texelFetch(cells, 5 * cell));
@@ -176,9 +215,12 @@ void main()
   int triangle = texelFetch(triangleFaces, gl_PrimitiveID).r;
   hrc_vec4 plane = hrcFacePlane(triangle >> 1, triangle & 1);
   hrc_real rate = dot(plane.xyz, ray.Direction);
-  if (!(rate < 0.0))
+  // A triangle the ray leaves through counts only in the first pass, where
+  // it is the first crossing of a ray that starts inside the mesh.
+  bool startsInside = !(rate < 0.0);
+  if (startsInside && (firstPass == 0 || rate == 0.0))
   {
-    discard; // the ray leaves the mesh here
+    discard;
   }
   hrc_real tEntry = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
   ivec2 pixel = ivec2(gl_FragCoord.xy);
@@ -192,10 +234,21 @@ void main()
   gl_FragData[0] = vec4(0.0);
 #else
   int cell = texelFetch(faceCells, triangle >> 1).x;
+  hrc_real t = max(tEntry, hrc_real(0.0));
+  if (startsInside)
+  {
+    cell = hrcLocateBackwards(cell, ray);
+    t = 0.0;
+    if (cell < 0)
+    {
+      gl_FragData[0] = vec4(0.0);
+      gl_FragData[1] = vec4(float(tEntry));
+      return;
+    }
+  }
   hrcRayAccumulator acc;
   acc.Color = hrc_vec3(0.0);
   acc.Transmittance = 1.0;
-  hrc_real t = max(tEntry, hrc_real(0.0));
   float exitT = -1.0; // stays -1 if the ray reaches the step bound
   int stalled = 0;     // zero-length steps in a row
   hrc_real tError = HRC_PLANE_ROUNDING *

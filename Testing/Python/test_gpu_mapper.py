@@ -238,3 +238,18 @@ def test_step_bound_stops_rays_and_warns():
     assert scene.mapper.GetLastNumberOfTruncatedRays() > 0
     assert len(warnings) == 1, "one warning per frame"
     assert np.isfinite(gpu).all()
+
+
+def test_camera_inside_the_mesh():
+    scene = mesh_scene("bluntfin")
+    bounds = scene.grid.GetBounds()
+    centre = [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)]
+    # Inside the fin's grid, looking along its length.
+    scene.camera.SetPosition(bounds[0] + 0.3 * (bounds[1] - bounds[0]), centre[1], centre[2])
+    scene.camera.SetFocalPoint(bounds[1], centre[1], centre[2])
+    scene.camera.SetViewUp(0.0, 0.0, 1.0)
+    scene.camera.SetViewAngle(60.0)
+    scene.camera.SetClippingRange(1e-3, 100.0)
+    gpu = scene.render()
+    error = check_against_reference(scene, gpu, "camera inside")
+    assert gpu[..., 3].min() > 0.0, "every ray starts inside the mesh and sees some of it"

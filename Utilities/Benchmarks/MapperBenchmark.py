@@ -1,0 +1,195 @@
+#!/usr/bin/env python3
+"""Frame time and error of the GPU mapper next to VTK's own unstructured-grid
+volume mappers, measured side by side in one run, on one mesh, camera and
+transfer function.
+
+    VTK_SMP_BACKEND_IN_USE=STDThread /usr/bin/python3 \\
+        Utilities/Benchmarks/MapperBenchmark.py [--mesh bluntfin] [--size 256] [--output report.md]
+
+Needs an X display (or Xvfb). Every mapper renders into the same 8-bit window
+over black; the error is measured on that window against the exact
+reference (the CPU reference, adaptive, tolerance 1e-10), as RGB RMSE and
+maximum. The GPU mapper's own float capture is measured as well. Peers that
+need tetrahedra get the vtkDataSetTriangleFilter output; the resampling peer
+gets vtkResampleToImage and an opacity table converted so that it integrates
+the same extinction (VTK's image mappers read opacity as a per-unit-distance
+alpha, 1 - exp(-sigma d), where the unstructured-grid model reads sigma d).
+Times are medians after one warm-up frame; the first frame is reported apart.
+"""
+
+import argparse
+import platform
+import statistics
+import subprocess
+import time
+
+import numpy as np
+
+import hexraycast
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
+from vtkmodules.vtkFiltersCore import vtkResampleToImage
+from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
+from vtkmodules.vtkRenderingCore import (vtkRenderer, vtkRenderWindow, vtkVolume,
+                                         vtkVolumeProperty, vtkWindowToImageFilter)
+from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,
+                                           vtkUnstructuredGridVolumeRayCastMapper,
+                                           vtkUnstructuredGridVolumeZSweepMapper)
+from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+
+
+def window_rgb(window, size):
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    pixels = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
+    return pixels.reshape(size, size, 3).astype(np.float64) / 255.0
+
+
+def run(window, renderer, volume, size, frames):
+    renderer.RemoveAllViewProps()
+    renderer.AddVolume(volume)
+    times = []
+    for _ in range(frames):
+        start = time.perf_counter()
+        window.Render()
+        window.WaitForCompletion()
+        times.append(time.perf_counter() - start)
+    return times[0], statistics.median(times[1:]), window_rgb(window, size)
+
+
+def image_property(prop):
+    """The same extinction for a mapper that reads opacity as per-unit-distance alpha."""
+    converted = vtkVolumeProperty()
+    converted.DeepCopy(prop)
+    opacity = vtkPiecewiseFunction()
+    source = prop.GetScalarOpacity()
+    node = [0.0] * 4
+    for i in range(source.GetSize()):
+        source.GetNodeValue(i, node)
+        opacity.AddPoint(node[0], 1.0 - np.exp(-node[1]))
+    converted.SetScalarOpacity(opacity)
+    converted.SetScalarOpacityUnitDistance(prop.GetScalarOpacityUnitDistance())
+    return converted
+
+
+def errors(image, truth):
+    difference = image - truth[..., :3]
+    return np.sqrt(np.mean(difference ** 2)), np.abs(difference).max()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--mesh", default="bluntfin")
+    parser.add_argument("--size", type=int, default=256)
+    parser.add_argument("--frames", type=int, default=6)
+    parser.add_argument("--resample", type=int, nargs="*", default=[128, 256])
+    parser.add_argument("--output", default=None, help="also write the table here (Markdown)")
+    args = parser.parse_args()
+
+    grid = scenes.load(args.mesh)
+    volume = scenes.data_volume(grid)
+    prop = volume.GetProperty()
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    size = args.size
+
+    exact = hexraycast.vtkHexahedralReferenceMapper()
+    exact.SetInputData(grid)
+    exact.SetIntegrationModeToAdaptive()
+    image = vtkImageData()
+    start = time.perf_counter()
+    exact.RenderImage(volume, camera, size, size, image)
+    exact_time = time.perf_counter() - start
+    truth = image_to_rgba(image)
+
+    renderer = vtkRenderer()
+    renderer.SetActiveCamera(camera)
+    window = vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.SetMultiSamples(0)
+    window.SetSize(size, size)
+    window.AddRenderer(renderer)
+    rows = []
+
+    for n in range(1, 6):
+        mapper = hexraycast.vtkHexahedralRayCastMapper()
+        mapper.SetInputData(grid)
+        mapper.SetNumberOfGaussPoints(n)
+        mapper.CaptureFloatImageOn()
+        v = vtkVolume()
+        v.SetProperty(prop)
+        v.SetMapper(mapper)
+        first, median, rgb = run(window, renderer, v, size, args.frames)
+        captured = image_to_rgba(mapper.GetFloatImage())
+        rms, worst = errors(rgb, truth)
+        frms, fworst = errors(captured[..., :3], truth)
+        rows.append((f"this mapper, fp32, {n} Gauss points", first, median, rms, worst,
+                     f"float capture: {frms:.1e} / {fworst:.1e}; "
+                     f"{mapper.GetLastNumberOfPasses()} passes"))
+
+    tets = vtkDataSetTriangleFilter()
+    tets.SetInputData(grid)
+    tets.Update()
+    peers = [("vtkProjectedTetrahedraMapper", vtkProjectedTetrahedraMapper()),
+             ("vtkUnstructuredGridVolumeRayCastMapper (Bunyk)",
+              vtkUnstructuredGridVolumeRayCastMapper()),
+             ("vtkUnstructuredGridVolumeZSweepMapper", vtkUnstructuredGridVolumeZSweepMapper())]
+    for name, mapper in peers:
+        mapper.SetInputConnection(tets.GetOutputPort())
+        v = vtkVolume()
+        v.SetProperty(prop)
+        v.SetMapper(mapper)
+        first, median, rgb = run(window, renderer, v, size, max(3, args.frames // 2))
+        rms, worst = errors(rgb, truth)
+        rows.append((name, first, median, rms, worst,
+                     f"{tets.GetOutput().GetNumberOfCells()} tetrahedra"))
+
+    for resolution in args.resample:
+        resample = vtkResampleToImage()
+        resample.SetInputDataObject(grid)
+        resample.SetSamplingDimensions(resolution, resolution, resolution)
+        start = time.perf_counter()
+        resample.Update()
+        resample_time = time.perf_counter() - start
+        mapper = vtkOpenGLGPUVolumeRayCastMapper()
+        mapper.SetInputConnection(resample.GetOutputPort())
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectScalarArray(grid.GetPointData().GetScalars().GetName())
+        v = vtkVolume()
+        v.SetProperty(image_property(prop))
+        v.SetMapper(mapper)
+        first, median, rgb = run(window, renderer, v, size, args.frames)
+        rms, worst = errors(rgb, truth)
+        rows.append((f"vtkResampleToImage {resolution}^3 + vtkGPUVolumeRayCastMapper",
+                     first + resample_time, median, rms, worst,
+                     f"resampling {resample_time:.2f} s (in first frame)"))
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip()
+    renderer_name = window.ReportCapabilities().split("OpenGL renderer string:")[-1].split("\n")[0]
+    lines = [
+        f"{args.mesh}, {grid.GetNumberOfCells()} hexahedra, {size}x{size}; exact reference "
+        f"(CPU, adaptive 1e-10) {exact_time:.2f} s; {platform.node()}, "
+        f"OpenGL renderer{renderer_name.rstrip()}, commit {commit}. Errors on the 8-bit window "
+        "over black against the exact float image (8-bit rounding alone gives an RMSE of "
+        "about 1.1e-3).",
+        "",
+        "| mapper | first frame s | median frame s | RGB RMSE | RGB max | notes |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, first, median, rms, worst, notes in rows:
+        lines.append(f"| {name} | {first:.3f} | {median:.3f} | {rms:.2e} | {worst:.2e} | {notes} |")
+    text = "\n".join(lines)
+    print(text)
+    if args.output:
+        with open(args.output, "w") as out:
+            out.write(text + "\n")
+
+
+if __name__ == "__main__":
+    main()
