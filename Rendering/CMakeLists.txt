@@ -16,6 +16,8 @@ set(private_headers
 set(shader_files
   shaders/vtkHexahedralBoundaryVS.glsl
   shaders/vtkHexahedralCompositeFS.glsl
+  shaders/vtkHexahedralPrecisionDouble.glsl
+  shaders/vtkHexahedralPrecisionSingle.glsl
   shaders/vtkHexahedralRayCastFS.glsl
   shaders/vtkHexahedralTruncatedFS.glsl)
 foreach (shader_file IN LISTS shader_files)

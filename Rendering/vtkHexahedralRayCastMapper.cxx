@@ -29,12 +29,15 @@
 
 #include "vtkHexahedralBoundaryVS.h"
 #include "vtkHexahedralCompositeFS.h"
+#include "vtkHexahedralPrecisionDouble.h"
+#include "vtkHexahedralPrecisionSingle.h"
 #include "vtkHexahedralRayCastFS.h"
 #include "vtkHexahedralRayIntegrationGLSL.h"
 #include "vtkHexahedralTruncatedFS.h"
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <sstream>
 #include <unordered_map>
@@ -66,12 +69,28 @@ struct TextureBuffer
       return false;
     }
     this->Texture->SetContext(window);
-    if (vtkType == VTK_INT)
+    if (vtkType == VTK_INT || vtkType == VTK_UNSIGNED_INT)
     {
-      this->Texture->GetInternalFormat(VTK_INT, components, true);
+      this->Texture->GetInternalFormat(vtkType, components, true);
     }
     return this->Texture->CreateTextureBuffer(
       static_cast<unsigned int>(data.size() / components), components, vtkType, this->Buffer);
+  }
+
+  // Real values, 4 per vec4: as floats, or as doubles split into 32-bit
+  // words, two doubles per RGBA32UI texel (read by hrcFetch).
+  bool UploadReal(vtkOpenGLRenderWindow* window, std::vector<double> values, bool fp64)
+  {
+    values.resize((values.size() + 3) / 4 * 4, 0.0);
+    if (!fp64)
+    {
+      return this->Upload(window, std::vector<float>(values.begin(), values.end()), 4, VTK_FLOAT);
+    }
+    std::vector<unsigned int> words(2 * values.size());
+    std::memcpy(words.data(), values.data(), values.size() * sizeof(double));
+    this->Texture->SetContext(window);
+    this->Texture->GetInternalFormat(VTK_UNSIGNED_INT, 4, true);
+    return this->Upload(window, words, 4, VTK_UNSIGNED_INT);
   }
 
   void Release(vtkWindow* window)
@@ -89,10 +108,29 @@ void SetMatrixUniform(vtkShaderProgram* program, const char* name, const vtkMatr
   program->SetUniformMatrix(name, transposed);
 }
 
-std::string GaussTable(const vtkHexahedralRayIntegration::GaussLegendreRule& rule)
+// A matrix the ray-cast shader reads in its precision (hrc_mat4).
+void SetRealMatrixUniform(vtkShaderProgram* program, const char* name, const vtkMatrix4x4* m, bool fp64)
+{
+  if (!fp64)
+  {
+    SetMatrixUniform(program, name, m);
+    return;
+  }
+  double columns[16];
+  for (int i = 0; i < 4; ++i)
+  {
+    for (int j = 0; j < 4; ++j)
+    {
+      columns[4 * j + i] = m->GetElement(i, j);
+    }
+  }
+  glUniformMatrix4dv(glGetUniformLocation(program->GetHandle(), name), 1, GL_FALSE, columns);
+}
+
+std::string GaussTable(const vtkHexahedralRayIntegration::GaussLegendreRule& rule, bool fp64)
 {
   std::ostringstream out;
-  out.precision(9);
+  out.precision(fp64 ? 17 : 9);
   const int n = static_cast<int>(rule.Nodes.size());
   out << "#define HRC_GAUSS_POINTS " << n << "\n";
   for (int table = 0; table < 2; ++table)
@@ -102,7 +140,7 @@ std::string GaussTable(const vtkHexahedralRayIntegration::GaussLegendreRule& rul
         << "] = hrc_real[" << n << "](";
     for (int j = 0; j < n; ++j)
     {
-      out << std::showpoint << values[j] << (j + 1 < n ? ", " : ");\n");
+      out << std::showpoint << values[j] << (fp64 ? "lf" : "") << (j + 1 < n ? ", " : ");\n");
     }
   }
   return out.str();
@@ -113,6 +151,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 {
   vtkNew<vtkHexahedralMesh> Mesh;
   int UploadedPackCount = -1;
+  bool UploadedDouble = false;
   vtkOpenGLRenderWindow* Window = nullptr;
 
   // The packed mesh and the transfer function, as the shader reads them.
@@ -144,44 +183,44 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 
   vtkNew<vtkImageData> FloatImage;
 
-  void UploadMesh(vtkHexahedralRayCastMapper* self)
+  void UploadMesh(vtkHexahedralRayCastMapper* self, bool fp64)
   {
     const vtkHexahedralMesh* mesh = this->Mesh;
     const vtkIdType nCells = mesh->GetNumberOfCells();
     const vtkIdType nFaces = mesh->GetNumberOfFaces();
     const vtkIdType nTriangles = mesh->GetNumberOfBoundaryTriangles();
-    std::vector<float> cells(20 * nCells);
+    std::vector<double> cells(20 * nCells);
     std::vector<int> cellFaces(6 * nCells);
     for (vtkIdType c = 0; c < nCells; ++c)
     {
       const vtkHexahedralMesh::Cell& cell = mesh->GetCells()[c];
-      float* t = cells.data() + 20 * c;
+      double* t = cells.data() + 20 * c;
       for (int i = 0; i < 3; ++i)
       {
-        t[i] = static_cast<float>(cell.Origin[i]);
+        t[i] = cell.Origin[i];
         for (int j = 0; j < 3; ++j)
         {
-          t[4 * (i + 1) + j] = static_cast<float>(cell.ToLocal[i][j]);
+          t[4 * (i + 1) + j] = cell.ToLocal[i][j];
         }
       }
       for (int k = 0; k < 4; ++k)
       {
-        t[4 * k + 3] = static_cast<float>(cell.Coefficients[k]);
-        t[16 + k] = static_cast<float>(cell.Coefficients[4 + k]);
+        t[4 * k + 3] = cell.Coefficients[k];
+        t[16 + k] = cell.Coefficients[4 + k];
       }
       for (int f = 0; f < 6; ++f)
       {
         cellFaces[6 * c + f] = cell.FaceRefs[f];
       }
     }
-    std::vector<float> planes(8 * nFaces);
+    std::vector<double> planes(8 * nFaces);
     std::vector<int> faceCells(2 * nFaces);
     for (vtkIdType f = 0; f < nFaces; ++f)
     {
       const vtkHexahedralMesh::Face& face = mesh->GetFaces()[f];
       for (int k = 0; k < 8; ++k)
       {
-        planes[8 * f + k] = static_cast<float>(face.Plane[k / 4][k % 4]);
+        planes[8 * f + k] = face.Plane[k / 4][k % 4];
       }
       faceCells[2 * f] = face.Cells[0];
       faceCells[2 * f + 1] = face.Cells[1];
@@ -210,9 +249,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       triangleFaces[t] = 2 * triangle.Face + triangle.Triangle;
     }
     vtkOpenGLRenderWindow* w = this->Window;
-    bool ok = this->Cells.Upload(w, cells, 4, VTK_FLOAT) &&
+    bool ok = this->Cells.UploadReal(w, cells, fp64) &&
       this->CellFaces.Upload(w, cellFaces, 3, VTK_INT) &&
-      this->FacePlanes.Upload(w, planes, 4, VTK_FLOAT) &&
+      this->FacePlanes.UploadReal(w, planes, fp64) &&
       this->FaceCells.Upload(w, faceCells, 2, VTK_INT) &&
       this->TriangleFaces.Upload(w, triangleFaces, 1, VTK_INT);
     this->BoundaryPoints->ReleaseGraphicsResources();
@@ -235,22 +274,22 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     ++self->NumberOfCellUploads;
   }
 
-  void UploadTransferFunction(vtkHexahedralRayCastMapper* self, vtkVolumeProperty* property)
+  void UploadTransferFunction(
+    vtkHexahedralRayCastMapper* self, vtkVolumeProperty* property, bool fp64)
   {
     const vtkHexahedralRayIntegration::TransferFunctionTable table =
       vtkHexahedralRayIntegration::MakeTransferFunctionTable(property);
-    std::vector<float> scalars, optics;
+    std::vector<double> optics;
     for (int i = 0; i < table.Size(); ++i)
     {
-      scalars.push_back(static_cast<float>(table.Scalar[i]));
       for (int c = 0; c < 3; ++c)
       {
-        optics.push_back(static_cast<float>(table.Color[i][c]));
+        optics.push_back(table.Color[i][c]);
       }
-      optics.push_back(static_cast<float>(table.Extinction[i]));
+      optics.push_back(table.Extinction[i]);
     }
-    this->NodeScalars.Upload(this->Window, scalars, 1, VTK_FLOAT);
-    this->NodeOptics.Upload(this->Window, optics, 4, VTK_FLOAT);
+    this->NodeScalars.UploadReal(this->Window, table.Scalar, fp64);
+    this->NodeOptics.UploadReal(this->Window, optics, fp64);
     this->NodeCount = table.Size();
     this->UploadedProperty = property;
     this->UploadedPropertyTime = property->GetMTime();
@@ -261,19 +300,21 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   bool ReadyPrograms(vtkHexahedralRayCastMapper* self)
   {
     const int n = self->GetNumberOfGaussPoints();
-    const std::string key = std::to_string(n);
+    const bool fp64 = self->GetUseDoublePrecision();
+    const std::string key = std::to_string(n) + (fp64 ? "d" : "f");
     if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)
     {
       return true;
     }
-    std::string declarations = "#define hrc_real float\n#define hrc_vec3 vec3\n"
-                               "#define hrc_vec4 vec4\n#define HRC_EPSILON 1.1920929e-07\n"
-                               "#define hrcExp(x) exp(x)\n";
-    declarations += GaussTable(vtkHexahedralRayIntegration::MakeGaussLegendreRule(n));
+    std::string declarations =
+      fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+    declarations += GaussTable(vtkHexahedralRayIntegration::MakeGaussLegendreRule(n), fp64);
     for (int entry = 0; entry < 2; ++entry)
     {
       std::string fs = vtkHexahedralRayCastFS;
-      bool ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Extensions", "");
+      // The extension must directly follow the #version line.
+      bool ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Extensions",
+        fp64 ? "#extension GL_ARB_gpu_shader_fp64 : enable" : "");
       ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Dec",
              declarations + (entry ? "#define HRC_ENTRY_PASS\n" : "")) &&
         ok;
@@ -493,16 +534,19 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
 
   vtkHexahedralMapperSupport::UpdateMesh(
     this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
-  if (in.UploadedPackCount != in.Mesh->GetPackCount())
+  const bool fp64 = this->UseDoublePrecision;
+  if (in.UploadedPackCount != in.Mesh->GetPackCount() || in.UploadedDouble != fp64)
   {
-    in.UploadMesh(this);
+    in.UploadMesh(this, fp64);
     in.UploadedPackCount = in.Mesh->GetPackCount();
   }
   vtkVolumeProperty* property = volume->GetProperty();
-  if (in.UploadedProperty != property || in.UploadedPropertyTime != property->GetMTime())
+  if (in.UploadedProperty != property || in.UploadedPropertyTime != property->GetMTime() ||
+    in.UploadedDouble != fp64)
   {
-    in.UploadTransferFunction(this, property);
+    in.UploadTransferFunction(this, property, fp64);
   }
+  in.UploadedDouble = fp64;
   if (in.BoundaryIndexCount == 0 || in.NodeCount == 0 || !in.ReadyPrograms(this))
   {
     return;
@@ -560,14 +604,14 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   state->vtkglClearColor(0.0, 0.0, 0.0, 0.0);
   state->vtkglClear(GL_COLOR_BUFFER_BIT);
 
-  const float inverseSize[2] = { 1.0f / width, 1.0f / height };
+  const float viewportSize[2] = { static_cast<float>(width), static_cast<float>(height) };
   const float stop =
     this->EarlyTerminationOpacity >= 1.0 ? 2.0f : static_cast<float>(this->EarlyTerminationOpacity);
   auto setUniforms = [&](vtkShaderProgram* program) {
     SetMatrixUniform(program, "MCDCMatrix", shiftToClip);
-    SetMatrixUniform(program, "DCMCMatrix", clipToShift);
-    SetMatrixUniform(program, "MCWCMatrix", shiftToWorld);
-    program->SetUniform2f("inverseViewportSize", inverseSize);
+    SetRealMatrixUniform(program, "DCMCMatrix", clipToShift, fp64);
+    SetRealMatrixUniform(program, "MCWCMatrix", shiftToWorld, fp64);
+    program->SetUniform2f("viewportSize", viewportSize);
     program->SetUniformf("stopOpacity", stop);
     program->SetUniformi("maximumSteps", this->MaximumStepsPerRay);
     program->SetUniformi("nodeCount", in.NodeCount);
@@ -728,6 +772,7 @@ void vtkHexahedralRayCastMapper::PrintSelf(ostream& os, vtkIndent indent)
      << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "CaptureFloatImage: " << this->CaptureFloatImage << "\n";
+  os << indent << "UseDoublePrecision: " << this->UseDoublePrecision << "\n";
   os << indent << "LastNumberOfPasses: " << this->LastNumberOfPasses << "\n";
   os << indent << "LastNumberOfTruncatedRays: " << this->LastNumberOfTruncatedRays << "\n";
   os << indent << "NumberOfCellUploads: " << this->NumberOfCellUploads << "\n";

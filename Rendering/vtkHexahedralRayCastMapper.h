@@ -100,6 +100,17 @@ public:
   ///@}
 
   ///@{
+  /**
+   * Compute in double precision (GL_ARB_gpu_shader_fp64; default off). The
+   * packed mesh and transfer function are then uploaded as doubles (twice
+   * the bytes of their real parts). Off: single precision throughout.
+   */
+  vtkSetMacro(UseDoublePrecision, bool);
+  vtkGetMacro(UseDoublePrecision, bool);
+  vtkBooleanMacro(UseDoublePrecision, bool);
+  ///@}
+
+  ///@{
   /// Keep the volume's float RGBA of each frame (default off).
   vtkSetMacro(CaptureFloatImage, bool);
   vtkGetMacro(CaptureFloatImage, bool);
@@ -138,6 +149,7 @@ protected:
   int VectorMode = MAGNITUDE;
   int VectorComponent = 0;
   bool CaptureFloatImage = false;
+  bool UseDoublePrecision = false;
   int LastNumberOfPasses = 0;
   vtkIdType LastNumberOfTruncatedRays = 0;
   int NumberOfCellUploads = 0;

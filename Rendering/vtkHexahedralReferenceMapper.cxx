@@ -406,8 +406,10 @@ private:
     int& lastCell) const
   {
     const Mesh::Face* faces = this->Packed->GetFaces();
-    int stalled = 0;      // zero-length steps in a row
-    double tError = 0.0;  // rounding of t
+    int stalled = 0; // zero-length steps in a row
+    // The entry triangle is found with a tolerance on its edges, so the ray
+    // may miss it slightly: in the first cell every leaving plane counts.
+    double tError = std::numeric_limits<double>::infinity();
     while (cell >= 0)
     {
       lastCell = cell;

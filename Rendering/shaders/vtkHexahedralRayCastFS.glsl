@@ -13,27 +13,25 @@
 // Zero-length steps (a ray through an edge or vertex visits the cells around
 // it at one t) allowed before the walk insists on moving forward.
 #define HRC_STALL_LIMIT 4
-// Rounding of a plane's t, in units of its operands. The planes are unit
-// normals and offsets rounded to this precision after the fact, and the rays
-// come from an unprojection in it: 16 roundings (the CPU reference's count
-// in double) proved too few in single precision on the shared meshes, 256
-// are enough (TestGPUMapper).
-#define HRC_PLANE_ROUNDING (256.0 * HRC_EPSILON)
+// Rounding of a plane's t, in units of its operands (as in the CPU reference).
+#define HRC_PLANE_ROUNDING (16.0 * HRC_EPSILON)
 
-uniform samplerBuffer cells;         // 5 texels per cell: frame, coefficients
-uniform isamplerBuffer cellFaces;    // 2 texels per cell: 6 face references
-uniform samplerBuffer facePlanes;    // 2 texels per face: its triangle planes
-uniform isamplerBuffer faceCells;    // 1 texel per face: its two cells
+// Real-valued buffers hold vec4s (single precision) or dvec4s packed as two
+// uvec4 texels (double precision): hrcFetch reads the i-th vec4 either way.
+uniform HRC_REAL_SAMPLER cells;       // 5 vec4 per cell: frame, coefficients
+uniform isamplerBuffer cellFaces;     // 2 texels per cell: 6 face references
+uniform HRC_REAL_SAMPLER facePlanes;  // 2 vec4 per face: its triangle planes
+uniform isamplerBuffer faceCells;     // 1 texel per face: its two cells
 uniform isamplerBuffer triangleFaces; // 1 texel per boundary triangle: 2 face + triangle
-uniform samplerBuffer nodeScalars;   // transfer-function nodes, sorted
-uniform samplerBuffer nodeOptics;    // their colour and extinction
+uniform HRC_REAL_SAMPLER nodeScalars; // transfer-function nodes, sorted (vec4: 4 nodes)
+uniform HRC_REAL_SAMPLER nodeOptics;  // their colour and extinction
 uniform int nodeCount;
 uniform sampler2D sceneDepth;
 uniform sampler2D previousExits;
 uniform int firstPass;
-uniform mat4 DCMCMatrix;   // clip to shifted data coordinates
-uniform mat4 MCWCMatrix;   // shifted data to world coordinates
-uniform vec2 inverseViewportSize;
+uniform hrc_mat4 DCMCMatrix; // clip to shifted data coordinates
+uniform hrc_mat4 MCWCMatrix; // shifted data to world coordinates
+uniform vec2 viewportSize;
 uniform float stopOpacity;
 uniform int maximumSteps;
 
@@ -44,17 +42,17 @@ int hrcNodeCount()
 
 hrc_real hrcNodeScalar(int i)
 {
-  return hrc_real(texelFetch(nodeScalars, i).r);
+  return hrcFetch(nodeScalars, i / 4)[i % 4];
 }
 
 hrc_vec3 hrcNodeColor(int i)
 {
-  return hrc_vec3(texelFetch(nodeOptics, i).rgb);
+  return hrcFetch(nodeOptics, i).rgb;
 }
 
 hrc_real hrcNodeExtinction(int i)
 {
-  return hrc_real(texelFetch(nodeOptics, i).a);
+  return hrcFetch(nodeOptics, i).a;
 }
 
 //VTK::HexRayCast::Kernels
@@ -67,38 +65,38 @@ struct hrcRay
   hrc_real Length;    // to the far plane
 };
 
-vec3 hrcUnproject(vec2 ndc, float z)
+hrc_vec3 hrcUnproject(hrc_vec2 ndc, hrc_real z)
 {
-  vec4 p = DCMCMatrix * vec4(ndc, z, 1.0);
+  hrc_vec4 p = DCMCMatrix * hrc_vec4(ndc, z, 1.0);
   return p.xyz / p.w;
 }
 
-hrcRay hrcPixelRay(vec2 ndc)
+hrcRay hrcPixelRay(hrc_vec2 ndc)
 {
-  vec3 origin = hrcUnproject(ndc, -1.0);
-  vec3 span = hrcUnproject(ndc, 1.0) - origin;
-  float spanLength = length(mat3(MCWCMatrix) * span);
+  hrc_vec3 origin = hrcUnproject(ndc, -1.0);
+  hrc_vec3 span = hrcUnproject(ndc, 1.0) - origin;
+  hrc_real spanLength = length(hrc_mat3(MCWCMatrix) * span);
   hrcRay ray;
-  ray.Origin = hrc_vec3(origin);
-  ray.Direction = hrc_vec3(span / spanLength);
-  ray.Length = hrc_real(spanLength);
+  ray.Origin = origin;
+  ray.Direction = span / spanLength;
+  ray.Length = spanLength;
   return ray;
 }
 
 // Where the ray meets the opaque scene (window depth in [0, 1]).
-hrc_real hrcSceneT(hrcRay ray, vec2 ndc, float depth)
+hrc_real hrcSceneT(hrcRay ray, hrc_vec2 ndc, float depth)
 {
   if (depth >= 1.0)
   {
     return ray.Length;
   }
-  vec3 p = hrcUnproject(ndc, 2.0 * depth - 1.0);
-  return hrc_real(length(mat3(MCWCMatrix) * (p - vec3(ray.Origin))));
+  hrc_vec3 p = hrcUnproject(ndc, 2.0 * hrc_real(depth) - 1.0);
+  return length(hrc_mat3(MCWCMatrix) * (p - ray.Origin));
 }
 
 hrc_vec4 hrcFacePlane(int face, int k)
 {
-  return hrc_vec4(texelFetch(facePlanes, 2 * face + k));
+  return hrcFetch(facePlanes, 2 * face + k);
 }
 
 // The cell across a face reference (2 face + side).
@@ -195,11 +193,11 @@ int hrcLocateBackwards(int cell, hrcRay ray)
 
 void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc)
 {
-  hrc_vec4 a0 = hrc_vec4(texelFetch(cells, 5 * cell));
-  hrc_vec4 a1 = hrc_vec4(texelFetch(cells, 5 * cell + 1));
-  hrc_vec4 a2 = hrc_vec4(texelFetch(cells, 5 * cell + 2));
-  hrc_vec4 a3 = hrc_vec4(texelFetch(cells, 5 * cell + 3));
-  hrc_vec4 a4 = hrc_vec4(texelFetch(cells, 5 * cell + 4));
+  hrc_vec4 a0 = hrcFetch(cells, 5 * cell);
+  hrc_vec4 a1 = hrcFetch(cells, 5 * cell + 1);
+  hrc_vec4 a2 = hrcFetch(cells, 5 * cell + 2);
+  hrc_vec4 a3 = hrcFetch(cells, 5 * cell + 3);
+  hrc_vec4 a4 = hrcFetch(cells, 5 * cell + 4);
   hrc_vec3 x = ray.Origin + t0 * ray.Direction - a0.xyz;
   hrc_vec3 q0 = hrc_vec3(dot(a1.xyz, x), dot(a2.xyz, x), dot(a3.xyz, x));
   hrc_vec3 dq = hrc_vec3(dot(a1.xyz, ray.Direction), dot(a2.xyz, ray.Direction),
@@ -210,7 +208,7 @@ void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcR
 
 void main()
 {
-  vec2 ndc = gl_FragCoord.xy * inverseViewportSize * 2.0 - 1.0;
+  hrc_vec2 ndc = hrc_vec2(gl_FragCoord.xy) / hrc_vec2(viewportSize) * 2.0 - 1.0;
   hrcRay ray = hrcPixelRay(ndc);
   int triangle = texelFetch(triangleFaces, gl_PrimitiveID).r;
   hrc_vec4 plane = hrcFacePlane(triangle >> 1, triangle & 1);
@@ -251,8 +249,10 @@ void main()
   acc.Transmittance = 1.0;
   float exitT = -1.0; // stays -1 if the ray reaches the step bound
   int stalled = 0;     // zero-length steps in a row
-  hrc_real tError = HRC_PLANE_ROUNDING *
-    (abs(plane.w) + length(ray.Origin) + abs(tEntry) * length(ray.Direction)) / abs(rate);
+  // The entry comes from rasterisation, whose coverage is decided on a
+  // sub-pixel grid: the ray may miss the entry triangle by a fraction of a
+  // pixel, so in the first cell every leaving plane counts.
+  hrc_real tError = hrc_real(3.0e38);
   for (int step = 0; step < maximumSteps; ++step)
   {
     int exitRef;

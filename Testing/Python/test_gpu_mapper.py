@@ -16,6 +16,10 @@ boundary cell in float32 than in double; the test allows that on at most
 (condition numbers near 3000): there the plane walk can take another path in
 float32 than in double, and up to 5 % of its pixels may differ (a known
 limitation of walking through planes rather than triangles).
+
+In double precision (UseDoublePrecision) the arithmetic bound uses u = 2^-53,
+but the result is still stored in a float32 render target and blended there
+once per peeling pass, which adds 2^-24 per pass; that term dominates.
 """
 
 import math
@@ -42,12 +46,13 @@ CHAIN = 64
 
 
 class Scene:
-    def __init__(self, grid, volume, camera):
+    def __init__(self, grid, volume, camera, double=False):
         self.grid, self.volume, self.camera = grid, volume, camera
         self.mapper = hexraycast.vtkHexahedralRayCastMapper()
         self.mapper.SetInputData(grid)
         self.mapper.SetEarlyTerminationOpacity(1.0)
         self.mapper.CaptureFloatImageOn()
+        self.mapper.SetUseDoublePrecision(double)
         self.volume.SetMapper(self.mapper)
         self.renderer = vtkRenderer()
         self.renderer.AddVolume(self.volume)
@@ -73,16 +78,20 @@ class Scene:
         return image_to_rgba(image), cells
 
 
-def mesh_scene(name, azimuth=40.0, elevation=25.0, zoom=1.2):
+def mesh_scene(name, azimuth=40.0, elevation=25.0, zoom=1.2, double=False):
     grid = scenes.load(name)
     camera = scenes.make_camera(grid.GetBounds(), azimuth, elevation, zoom)
-    return Scene(grid, scenes.data_volume(grid), camera)
+    return Scene(grid, scenes.data_volume(grid), camera, double)
 
 
 def check_against_reference(scene, gpu, what, other_paths=0.005):
     cpu, cells = scene.reference()
     error = np.abs(gpu - cpu).max(axis=2)
-    bound = CHAIN * UNIT_ROUNDOFF * (1.0 + cells)
+    if scene.mapper.GetUseDoublePrecision():
+        passes = scene.mapper.GetLastNumberOfPasses()
+        bound = CHAIN * 2.0 ** -53 * (1.0 + cells) + 2.0 ** -24 * (1 + passes)
+    else:
+        bound = CHAIN * UNIT_ROUNDOFF * (1.0 + cells)
     covered = (cpu[..., 3] > 0) | (gpu[..., 3] > 0)
     over = error > bound
     assert covered.sum() > 0.03 * covered.size, f"{what}: the mesh should be in view"
@@ -102,6 +111,12 @@ def test_shared_meshes_match_reference(name):
     if name == "can":
         assert scene.mapper.GetLastNumberOfPasses() >= 2, "the crushed can is not convex"
     assert scene.mapper.GetLastNumberOfTruncatedRays() == 0
+
+
+@pytest.mark.parametrize("name", ["hexa", "bluntfin", "disk"])
+def test_double_precision_matches_reference(name):
+    scene = mesh_scene(name, double=True)
+    check_against_reference(scene, scene.render(), name + " (fp64)")
 
 
 def test_default_scene_needs_peeling():
