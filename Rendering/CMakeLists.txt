@@ -1,4 +1,5 @@
 set(classes
+  vtkHexahedralEXRWriter
   vtkHexahedralLatticeSource
   vtkHexahedralMesh
   vtkHexahedralRayCastMapper
@@ -45,3 +46,6 @@ vtk_module_add_module(HexRayCast::RenderingHexRayCast
 
 vtk_module_include(HexRayCast::RenderingHexRayCast
   PRIVATE "${HEXRAYCAST_GLM_INCLUDE_DIR}")
+
+find_package(OpenEXR CONFIG REQUIRED)
+vtk_module_link(HexRayCast::RenderingHexRayCast PRIVATE OpenEXR::OpenEXR)

@@ -3,6 +3,7 @@ set(cxx_tests
   TestHexahedralIntegration.cxx
   TestHexahedralReferenceData.cxx
   TestHexahedralBadInput.cxx
+  TestHexahedralEXRWriter.cxx
   TestHexahedralRayCastMapperImage.cxx)
 
 create_test_sourcelist(cxx_test_sources HexRayCastCxxTests.cxx ${cxx_tests})
@@ -13,6 +14,8 @@ target_link_libraries(HexRayCastCxxTests
     VTK::CommonCore VTK::CommonDataModel VTK::CommonTransforms VTK::FiltersCore
     VTK::FiltersGeneral VTK::FiltersModeling VTK::IOLegacy VTK::IOXML VTK::IOParallel
     VTK::RenderingCore VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::TestingRendering)
+find_package(OpenEXR CONFIG REQUIRED)
+target_link_libraries(HexRayCastCxxTests PRIVATE OpenEXR::OpenEXR)
 vtk_module_autoinit(TARGETS HexRayCastCxxTests MODULES VTK::RenderingOpenGL2)
 target_include_directories(HexRayCastCxxTests
   PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${HEXRAYCAST_GLM_INCLUDE_DIR}")
@@ -20,9 +23,11 @@ target_compile_definitions(HexRayCastCxxTests
   PRIVATE HEXRAYCAST_DATA_DIR="${HEXRAYCAST_DATA_DIR}")
 
 set(baseline_dir "${PROJECT_SOURCE_DIR}/Testing/Data/Baseline")
+file(MAKE_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
 foreach (test_file IN LISTS cxx_tests)
   get_filename_component(test_name "${test_file}" NAME_WE)
   add_test(NAME "HexRayCast.Cxx.${test_name}"
     COMMAND HexRayCastCxxTests ${test_name} -D "${HEXRAYCAST_DATA_DIR}"
-            -V "${baseline_dir}/${test_name}.png" -T "${CMAKE_BINARY_DIR}/Testing/Temporary")
+            -V "${baseline_dir}/${test_name}.png" -T "${CMAKE_BINARY_DIR}/Testing/Temporary"
+    WORKING_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
 endforeach ()

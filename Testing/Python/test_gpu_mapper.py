@@ -37,6 +37,7 @@ from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkFiltersSources import vtkSphereSource
 from vtkmodules.vtkRenderingCore import (vtkActor, vtkPolyDataMapper, vtkRenderer,
                                          vtkRenderWindow, vtkWindowToImageFilter)
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
 
@@ -171,6 +172,8 @@ def test_opaque_sphere_stops_rays():
     actor.SetMapper(mapper)
     scene.renderer.AddActor(actor)
     gpu = scene.render()
+    with_volume = vtkFloatArray()
+    scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, with_volume)
 
     # The sphere's depth, from a window that draws it alone.
     scene.renderer.RemoveVolume(scene.volume)
@@ -178,6 +181,7 @@ def test_opaque_sphere_stops_rays():
     zbuffer = vtkFloatArray()
     scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, zbuffer)
     depth = vtk_to_numpy(zbuffer).astype(np.float64).reshape(HEIGHT, WIDTH)
+    assert (vtk_to_numpy(with_volume) == vtk_to_numpy(zbuffer)).all(), "the volume writes no depth"
     near, direction, t_scene, t_far = depth_to_t(scene.camera, depth)
     reference = hexraycast.vtkHexahedralReferenceMapper()
     reference.SetInputData(scene.grid)
@@ -268,3 +272,51 @@ def test_camera_inside_the_mesh():
     gpu = scene.render()
     error = check_against_reference(scene, gpu, "camera inside")
     assert gpu[..., 3].min() > 0.0, "every ray starts inside the mesh and sees some of it"
+
+
+BASELINES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Data", "Baseline")
+
+
+def regression_test(window, name, tmp_path):
+    """VTK's image comparison against Testing/Data/Baseline/<name>.png."""
+    from vtkmodules.vtkTestingRendering import vtkTesting
+
+    testing = vtkTesting()
+    for argument in ("-V", os.path.join(BASELINES, name + ".png"), "-T", str(tmp_path)):
+        testing.AddArgument(argument)
+    testing.SetRenderWindow(window)
+    return testing.RegressionTest(10.0) == vtkTesting.PASSED
+
+
+def test_regression_images(tmp_path):
+    # The crushed can (peeling), and hexa.vtk cut by an opaque sphere.
+    can = mesh_scene("can", zoom=1.5)
+    can.mapper.SetEarlyTerminationOpacity(0.99)
+    can.render()
+    assert regression_test(can.window, "TestGPUMapperCan", tmp_path)
+    hexa = mesh_scene("hexa", azimuth=-30.0)
+    bounds = hexa.grid.GetBounds()
+    sphere = vtkSphereSource()
+    sphere.SetCenter(bounds[1], bounds[3], bounds[5])
+    sphere.SetRadius(0.5 * (bounds[1] - bounds[0]))
+    sphere.SetThetaResolution(48)
+    sphere.SetPhiResolution(48)
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputConnection(sphere.GetOutputPort())
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    hexa.renderer.AddActor(actor)
+    hexa.render()
+    assert regression_test(hexa.window, "TestGPUMapperSphere", tmp_path)
+
+
+def test_capture_writes_openexr(tmp_path):
+    scene = mesh_scene("hexa")
+    scene.render()
+    writer = hexraycast.vtkHexahedralEXRWriter()
+    path = tmp_path / "capture.exr"
+    writer.SetFileName(str(path))
+    assert writer.Write(scene.mapper.GetFloatImage())
+    # 4 float channels, uncompressed: at least the pixels' bytes.
+    assert path.read_bytes()[:4] == b"\x76\x2f\x31\x01"
+    assert path.stat().st_size >= WIDTH * HEIGHT * 16

@@ -5,6 +5,8 @@ wrapped C++ classes:
 
 - ``vtkHexahedralMesh``: hexahedra packed for ray casting.
 - ``vtkHexahedralReferenceMapper``: the double-precision CPU reference.
+- ``vtkHexahedralRayCastMapper``: the GPU mapper.
+- ``vtkHexahedralEXRWriter``: float images as 32-bit OpenEXR.
 - ``vtkHexahedralLatticeSource``: synthetic hexahedral grids with analytic fields.
 """
 
@@ -17,7 +19,9 @@ from vtkmodules import vtkRenderingOpenGL2, vtkRenderingVolumeOpenGL2  # noqa: F
 from .vtkRenderingHexRayCast import *  # noqa: F401,F403
 
 __all__ = [
+    "vtkHexahedralEXRWriter",
     "vtkHexahedralLatticeSource",
     "vtkHexahedralMesh",
+    "vtkHexahedralRayCastMapper",
     "vtkHexahedralReferenceMapper",
 ]
