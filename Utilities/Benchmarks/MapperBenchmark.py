@@ -116,10 +116,14 @@ def main():
     window.AddRenderer(renderer)
     rows = []
 
-    for n in range(1, 6):
+    configurations = [(n, False, 0.99) for n in range(1, 6)] + [(3, True, 0.99), (5, True, 0.99)]
+    configurations += [(3, False, 0.0)]  # stops at the first span: the cost of everything else
+    for n, double, stop in configurations:
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         mapper.SetInputData(grid)
         mapper.SetNumberOfGaussPoints(n)
+        mapper.SetUseDoublePrecision(double)
+        mapper.SetEarlyTerminationOpacity(stop)
         mapper.CaptureFloatImageOn()
         v = vtkVolume()
         v.SetProperty(prop)
@@ -128,7 +132,10 @@ def main():
         captured = image_to_rgba(mapper.GetFloatImage())
         rms, worst = errors(rgb, truth)
         frms, fworst = errors(captured[..., :3], truth)
-        rows.append((f"this mapper, fp32, {n} Gauss points", first, median, rms, worst,
+        label = f"this mapper, {'fp64' if double else 'fp32'}, {n} Gauss points"
+        if stop == 0.0:
+            label += ", rays stopped after their first span (overhead)"
+        rows.append((label, first, median, rms, worst,
                      f"float capture: {frms:.1e} / {fworst:.1e}; "
                      f"{mapper.GetLastNumberOfPasses()} passes"))
 
