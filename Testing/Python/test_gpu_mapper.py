@@ -129,13 +129,7 @@ def test_default_scene_needs_peeling():
 
 
 def test_turned_scaled_and_moved_volume():
-    scene = mesh_scene("bluntfin")
-    scene.volume.SetScale(1.5, 1.0, 0.7)
-    scene.volume.RotateZ(30.0)
-    scene.volume.SetPosition(0.3, -0.2, 0.1)
-    bounds = scene.volume.GetBounds()
-    scene.renderer.SetActiveCamera(scenes.make_camera(bounds, 40.0, 25.0, 1.2))
-    scene.camera = scene.renderer.GetActiveCamera()
+    scene = moved_volume_scene()
     check_against_reference(scene, scene.render(), "turned volume")
 
 
@@ -260,15 +254,7 @@ def test_step_bound_stops_rays_and_warns():
 
 
 def test_camera_inside_the_mesh():
-    scene = mesh_scene("bluntfin")
-    bounds = scene.grid.GetBounds()
-    centre = [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)]
-    # Inside the fin's grid, looking along its length.
-    scene.camera.SetPosition(bounds[0] + 0.3 * (bounds[1] - bounds[0]), centre[1], centre[2])
-    scene.camera.SetFocalPoint(bounds[1], centre[1], centre[2])
-    scene.camera.SetViewUp(0.0, 0.0, 1.0)
-    scene.camera.SetViewAngle(60.0)
-    scene.camera.SetClippingRange(1e-3, 100.0)
+    scene = camera_inside_scene()  # inside the fin's grid, looking along its length
     gpu = scene.render()
     error = check_against_reference(scene, gpu, "camera inside")
     assert gpu[..., 3].min() > 0.0, "every ray starts inside the mesh and sees some of it"
@@ -320,3 +306,38 @@ def test_capture_writes_openexr(tmp_path):
     # 4 float channels, uncompressed: at least the pixels' bytes.
     assert path.read_bytes()[:4] == b"\x76\x2f\x31\x01"
     assert path.stat().st_size >= WIDTH * HEIGHT * 16
+
+
+def camera_inside_scene():
+    scene = mesh_scene("bluntfin")
+    bounds = scene.grid.GetBounds()
+    centre = [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)]
+    scene.camera.SetPosition(bounds[0] + 0.3 * (bounds[1] - bounds[0]), centre[1], centre[2])
+    scene.camera.SetFocalPoint(bounds[1], centre[1], centre[2])
+    scene.camera.SetViewUp(0.0, 0.0, 1.0)
+    scene.camera.SetViewAngle(60.0)
+    scene.camera.SetClippingRange(1e-3, 100.0)
+    return scene
+
+
+def moved_volume_scene():
+    scene = mesh_scene("bluntfin")
+    scene.volume.SetScale(1.5, 1.0, 0.7)
+    scene.volume.RotateZ(30.0)
+    scene.volume.SetPosition(0.3, -0.2, 0.1)
+    scene.renderer.SetActiveCamera(scenes.make_camera(scene.volume.GetBounds(), 40.0, 25.0, 1.2))
+    scene.camera = scene.renderer.GetActiveCamera()
+    return scene
+
+
+@pytest.mark.parametrize("name", ["hexa", "bluntfin", "comb", "disk", "inside", "moved"])
+def test_regression_images_of_scenes(name, tmp_path):
+    if name == "inside":
+        scene = camera_inside_scene()
+    elif name == "moved":
+        scene = moved_volume_scene()
+    else:
+        scene = mesh_scene(name)
+    scene.mapper.SetEarlyTerminationOpacity(0.99)
+    scene.render()
+    assert regression_test(scene.window, "TestGPUMapper_" + name, tmp_path)
