@@ -5,6 +5,10 @@
 #define HexRayCastTestUtilities_h
 
 #include "vtkAppendFilter.h"
+#include "vtkColorTransferFunction.h"
+#include "vtkPiecewiseFunction.h"
+#include "vtkVolume.h"
+#include "vtkVolumeProperty.h"
 #include "vtkCommand.h"
 #include "vtkDataSet.h"
 #include "vtkMultiBlockDataSet.h"
@@ -111,6 +115,29 @@ inline vtkSmartPointer<vtkUnstructuredGrid> ReadPlot3D(int argc, char* argv[], c
   vtkSmartPointer<vtkUnstructuredGrid> grid = append->GetOutput();
   grid->GetPointData()->SetActiveScalars("Density");
   return grid;
+}
+
+/// A volume with a blue-white-red colour map and an opacity ramp over the
+/// grid's active scalars.
+inline vtkSmartPointer<vtkVolume> RampVolume(vtkUnstructuredGrid* grid, double unitDistance)
+{
+  double range[2];
+  grid->GetPointData()->GetScalars()->GetRange(range);
+  const double span = range[1] - range[0];
+  vtkNew<vtkColorTransferFunction> color;
+  color->AddRGBPoint(range[0], 0.23, 0.30, 0.75);
+  color->AddRGBPoint(range[0] + 0.5 * span, 0.87, 0.87, 0.87);
+  color->AddRGBPoint(range[1], 0.71, 0.02, 0.15);
+  vtkNew<vtkPiecewiseFunction> opacity;
+  opacity->AddPoint(range[0], 0.0);
+  opacity->AddPoint(range[0] + 0.3 * span, 0.2);
+  opacity->AddPoint(range[0] + 0.7 * span, 0.5);
+  opacity->AddPoint(range[1], 0.9);
+  auto volume = vtkSmartPointer<vtkVolume>::New();
+  volume->GetProperty()->SetColor(color);
+  volume->GetProperty()->SetScalarOpacity(opacity);
+  volume->GetProperty()->SetScalarOpacityUnitDistance(unitDistance);
+  return volume;
 }
 
 inline int Result(const char* name)

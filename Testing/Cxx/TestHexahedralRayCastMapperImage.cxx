@@ -9,41 +9,23 @@
 
 #include "vtkActor.h"
 #include "vtkCamera.h"
-#include "vtkColorTransferFunction.h"
 #include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralRayCastMapper.h"
 #include "vtkOutlineFilter.h"
-#include "vtkPiecewiseFunction.h"
 #include "vtkPolyDataMapper.h"
 #include "vtkProperty.h"
 #include "vtkRegressionTestImage.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkVolume.h"
-#include "vtkVolumeProperty.h"
 
 using namespace hexraycast_test;
 
 namespace
 {
-vtkSmartPointer<vtkVolume> RampVolume(vtkUnstructuredGrid* grid, double unitDistance)
+vtkSmartPointer<vtkVolume> MappedVolume(vtkUnstructuredGrid* grid, double unitDistance)
 {
-  double range[2];
-  grid->GetPointData()->GetScalars()->GetRange(range);
-  const double span = range[1] - range[0];
-  vtkNew<vtkColorTransferFunction> color;
-  color->AddRGBPoint(range[0], 0.23, 0.30, 0.75);
-  color->AddRGBPoint(range[0] + 0.5 * span, 0.87, 0.87, 0.87);
-  color->AddRGBPoint(range[1], 0.71, 0.02, 0.15);
-  vtkNew<vtkPiecewiseFunction> opacity;
-  opacity->AddPoint(range[0], 0.0);
-  opacity->AddPoint(range[0] + 0.3 * span, 0.2);
-  opacity->AddPoint(range[0] + 0.7 * span, 0.5);
-  opacity->AddPoint(range[1], 0.9);
-  auto volume = vtkSmartPointer<vtkVolume>::New();
-  volume->GetProperty()->SetColor(color);
-  volume->GetProperty()->SetScalarOpacity(opacity);
-  volume->GetProperty()->SetScalarOpacityUnitDistance(unitDistance);
+  vtkSmartPointer<vtkVolume> volume = RampVolume(grid, unitDistance);
   vtkNew<vtkHexahedralRayCastMapper> mapper;
   mapper->SetInputData(grid);
   volume->SetMapper(mapper);
@@ -63,7 +45,7 @@ int TestHexahedralRayCastMapperImage(int argc, char* argv[])
   fin->GetBounds(bounds);
   vtkNew<vtkRenderer> left;
   left->SetViewport(0.0, 0.0, 0.5, 1.0);
-  left->AddVolume(RampVolume(fin, 0.05 * (bounds[1] - bounds[0])));
+  left->AddVolume(MappedVolume(fin, 0.05 * (bounds[1] - bounds[0])));
   vtkNew<vtkOutlineFilter> outline;
   outline->SetInputData(fin);
   vtkNew<vtkPolyDataMapper> outlineMapper;
@@ -84,7 +66,7 @@ int TestHexahedralRayCastMapperImage(int argc, char* argv[])
   annulus->Update();
   vtkNew<vtkRenderer> right;
   right->SetViewport(0.5, 0.0, 1.0, 1.0);
-  right->AddVolume(RampVolume(annulus->GetOutput(), 0.5));
+  right->AddVolume(MappedVolume(annulus->GetOutput(), 0.5));
   right->GetActiveCamera()->SetPosition(5.0, -6.0, 6.0);
   right->GetActiveCamera()->SetViewUp(0.0, 0.0, 1.0);
   right->ResetCamera();

@@ -5,13 +5,9 @@
 // quadrature (ComputeGaussErrorBound) plus the adaptive tolerance.
 #include "HexRayCastTestUtilities.h"
 
-#include "vtkColorTransferFunction.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralReferenceMapper.h"
 #include "vtkMinimalStandardRandomSequence.h"
-#include "vtkPiecewiseFunction.h"
-#include "vtkVolume.h"
-#include "vtkVolumeProperty.h"
 
 #include <algorithm>
 #include <vector>
@@ -20,33 +16,11 @@ using namespace hexraycast_test;
 
 namespace
 {
-vtkSmartPointer<vtkVolume> RangeVolume(vtkUnstructuredGrid* grid)
-{
-  double range[2], bounds[6];
-  grid->GetPointData()->GetScalars()->GetRange(range);
-  grid->GetBounds(bounds);
-  const double span = range[1] - range[0];
-  vtkNew<vtkColorTransferFunction> color;
-  color->AddRGBPoint(range[0], 0.23, 0.30, 0.75);
-  color->AddRGBPoint(range[0] + 0.5 * span, 0.87, 0.87, 0.87);
-  color->AddRGBPoint(range[1], 0.71, 0.02, 0.15);
-  vtkNew<vtkPiecewiseFunction> opacity;
-  opacity->AddPoint(range[0], 0.0);
-  opacity->AddPoint(range[0] + 0.3 * span, 0.2);
-  opacity->AddPoint(range[0] + 0.7 * span, 0.5);
-  opacity->AddPoint(range[1], 0.9);
-  vtkNew<vtkVolumeProperty> property;
-  property->SetColor(color);
-  property->SetScalarOpacity(opacity);
-  property->SetScalarOpacityUnitDistance(0.1 * (bounds[1] - bounds[0]));
-  auto volume = vtkSmartPointer<vtkVolume>::New();
-  volume->SetProperty(property);
-  return volume;
-}
-
 void CompareModes(vtkUnstructuredGrid* grid, const char* name, int rays)
 {
-  vtkSmartPointer<vtkVolume> volume = RangeVolume(grid);
+  double gridBounds[6];
+  grid->GetBounds(gridBounds);
+  vtkSmartPointer<vtkVolume> volume = RampVolume(grid, 0.1 * (gridBounds[1] - gridBounds[0]));
   vtkNew<vtkHexahedralReferenceMapper> exact, gauss;
   exact->SetInputData(grid);
   exact->SetIntegrationModeToAdaptive();

@@ -133,6 +133,19 @@ def test_turned_scaled_and_moved_volume():
     check_against_reference(scene, scene.render(), "turned volume")
 
 
+def sphere_actor(centre, radius):
+    sphere = vtkSphereSource()
+    sphere.SetCenter(centre)
+    sphere.SetRadius(radius)
+    sphere.SetThetaResolution(48)
+    sphere.SetPhiResolution(48)
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputConnection(sphere.GetOutputPort())
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    return actor
+
+
 def depth_to_t(camera, depth):
     """The world distance from each pixel's near-plane point to its depth."""
     matrix = camera.GetCompositeProjectionTransformMatrix(WIDTH / HEIGHT, -1.0, 1.0)
@@ -155,16 +168,8 @@ def depth_to_t(camera, depth):
 def test_opaque_sphere_stops_rays():
     scene = mesh_scene("hexa")
     bounds = scene.grid.GetBounds()
-    sphere = vtkSphereSource()
-    sphere.SetCenter([0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)])
-    sphere.SetRadius(0.3 * (bounds[1] - bounds[0]))
-    sphere.SetThetaResolution(48)
-    sphere.SetPhiResolution(48)
-    mapper = vtkPolyDataMapper()
-    mapper.SetInputConnection(sphere.GetOutputPort())
-    actor = vtkActor()
-    actor.SetMapper(mapper)
-    scene.renderer.AddActor(actor)
+    scene.renderer.AddActor(sphere_actor(
+        [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)], 0.3 * (bounds[1] - bounds[0])))
     gpu = scene.render()
     with_volume = vtkFloatArray()
     scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, with_volume)
@@ -282,16 +287,7 @@ def test_regression_images(tmp_path):
     assert regression_test(can.window, "TestGPUMapperCan", tmp_path)
     hexa = mesh_scene("hexa", azimuth=-30.0)
     bounds = hexa.grid.GetBounds()
-    sphere = vtkSphereSource()
-    sphere.SetCenter(bounds[1], bounds[3], bounds[5])
-    sphere.SetRadius(0.5 * (bounds[1] - bounds[0]))
-    sphere.SetThetaResolution(48)
-    sphere.SetPhiResolution(48)
-    mapper = vtkPolyDataMapper()
-    mapper.SetInputConnection(sphere.GetOutputPort())
-    actor = vtkActor()
-    actor.SetMapper(mapper)
-    hexa.renderer.AddActor(actor)
+    hexa.renderer.AddActor(sphere_actor((bounds[1], bounds[3], bounds[5]), 0.5 * (bounds[1] - bounds[0])))
     hexa.render()
     assert regression_test(hexa.window, "TestGPUMapperSphere", tmp_path)
 
