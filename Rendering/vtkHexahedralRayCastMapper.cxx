@@ -127,24 +127,6 @@ void SetRealMatrixUniform(vtkShaderProgram* program, const char* name, const vtk
   glUniformMatrix4dv(glGetUniformLocation(program->GetHandle(), name), 1, GL_FALSE, columns);
 }
 
-std::string GaussTable(const vtkHexahedralRayIntegration::GaussLegendreRule& rule, bool fp64)
-{
-  std::ostringstream out;
-  out.precision(fp64 ? 17 : 9);
-  const int n = static_cast<int>(rule.Nodes.size());
-  out << "#define HRC_GAUSS_POINTS " << n << "\n";
-  for (int table = 0; table < 2; ++table)
-  {
-    const std::vector<double>& values = table == 0 ? rule.Nodes : rule.Weights;
-    out << "const hrc_real " << (table == 0 ? "hrcGaussNodes" : "hrcGaussWeights") << "[" << n
-        << "] = hrc_real[" << n << "](";
-    for (int j = 0; j < n; ++j)
-    {
-      out << std::showpoint << values[j] << (fp64 ? "lf" : "") << (j + 1 < n ? ", " : ");\n");
-    }
-  }
-  return out.str();
-}
 } // namespace
 
 struct vtkHexahedralRayCastMapper::vtkInternals
@@ -308,7 +290,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     }
     std::string declarations =
       fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
-    declarations += GaussTable(vtkHexahedralRayIntegration::MakeGaussLegendreRule(n), fp64);
+    declarations += vtkHexahedralRayIntegration::GaussLegendreGLSL(n, fp64);
     for (int entry = 0; entry < 2; ++entry)
     {
       std::string fs = vtkHexahedralRayCastFS;

@@ -6,6 +6,7 @@
 #include "vtkVolumeProperty.h"
 
 #include <complex>
+#include <sstream>
 
 namespace vtkHexahedralRayIntegration
 {
@@ -97,6 +98,26 @@ TransferFunctionTable MakeTransferFunctionTable(vtkVolumeProperty* property)
       opacity ? std::max(opacity->GetValue(x), 0.0) / std::max(unitDistance, 1e-300) : 0.0);
   }
   return tf;
+}
+
+std::string GaussLegendreGLSL(int n, bool fp64)
+{
+  const GaussLegendreRule rule = MakeGaussLegendreRule(n);
+  n = static_cast<int>(rule.Nodes.size());
+  std::ostringstream out;
+  out.precision(fp64 ? 17 : 9);
+  out << "#define HRC_GAUSS_POINTS " << n << "\n";
+  for (int table = 0; table < 2; ++table)
+  {
+    const std::vector<double>& values = table == 0 ? rule.Nodes : rule.Weights;
+    out << "const hrc_real " << (table == 0 ? "hrcGaussNodes" : "hrcGaussWeights") << "[" << n
+        << "] = hrc_real[" << n << "](";
+    for (int j = 0; j < n; ++j)
+    {
+      out << std::showpoint << values[j] << (fp64 ? "lf" : "") << (j + 1 < n ? ", " : ");\n");
+    }
+  }
+  return out.str();
 }
 
 SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)

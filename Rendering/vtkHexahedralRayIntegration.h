@@ -41,6 +41,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 class vtkVolumeProperty;
@@ -217,6 +218,13 @@ struct GaussLegendreRule
 };
 
 VTKRENDERINGHEXRAYCAST_EXPORT GaussLegendreRule MakeGaussLegendreRule(int n);
+
+/**
+ * The same rule as GLSL for the kernels: HRC_GAUSS_POINTS and the constant
+ * arrays hrcGaussNodes and hrcGaussWeights, in hrc_real, printed to the
+ * precision of the shader (double literals with the lf suffix).
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT std::string GaussLegendreGLSL(int n, bool fp64);
 
 /**
  * Transfer function as a table of its nodes, sorted by scalar. Between two

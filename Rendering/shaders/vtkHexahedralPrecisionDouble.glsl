@@ -11,10 +11,10 @@
 #define HRC_EPSILON 2.220446049250313e-16lf
 #define HRC_REAL_SAMPLER usamplerBuffer
 
-dvec4 hrcFetch(usamplerBuffer buffer, int i)
+dvec4 hrcFetch(usamplerBuffer source, int i)
 {
-  uvec4 low = texelFetch(buffer, 2 * i);
-  uvec4 high = texelFetch(buffer, 2 * i + 1);
+  uvec4 low = texelFetch(source, 2 * i);
+  uvec4 high = texelFetch(source, 2 * i + 1);
   return dvec4(packDouble2x32(low.xy), packDouble2x32(low.zw), packDouble2x32(high.xy),
     packDouble2x32(high.zw));
 }

@@ -10,7 +10,7 @@
 #define HRC_REAL_SAMPLER samplerBuffer
 #define hrcExp(x) exp(x)
 
-vec4 hrcFetch(samplerBuffer buffer, int i)
+vec4 hrcFetch(samplerBuffer source, int i)
 {
-  return texelFetch(buffer, i);
+  return texelFetch(source, i);
 }

@@ -31,3 +31,27 @@ foreach (test_file IN LISTS cxx_tests)
             -V "${baseline_dir}/${test_name}.png" -T "${CMAKE_BINARY_DIR}/Testing/Temporary"
     WORKING_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
 endforeach ()
+
+# The GLSL kernels against their C++ twin, in an OSMesa context: a program of
+# its own, apart from VTK's OpenGL (libOSMesa provides the GL entry points).
+find_library(HEXRAYCAST_OSMESA_LIBRARY NAMES OSMesa REQUIRED)
+set(generated "${CMAKE_BINARY_DIR}/Rendering")
+add_executable(HexRayCastKernelTests
+  TestHexahedralKernels.cxx
+  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralRayIntegration.cxx"
+  "${generated}/vtkHexahedralRayIntegrationGLSL.cxx"
+  "${generated}/vtkHexahedralPrecisionDouble.cxx"
+  "${generated}/vtkHexahedralPrecisionSingle.cxx")
+set_source_files_properties(
+  "${generated}/vtkHexahedralRayIntegrationGLSL.cxx"
+  "${generated}/vtkHexahedralPrecisionDouble.cxx"
+  "${generated}/vtkHexahedralPrecisionSingle.cxx"
+  PROPERTIES GENERATED TRUE)
+add_dependencies(HexRayCastKernelTests RenderingHexRayCast)
+target_include_directories(HexRayCastKernelTests
+  PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${generated}" "${HEXRAYCAST_GLM_INCLUDE_DIR}")
+# The C++ twin is compiled in, not imported from the module's library.
+target_compile_definitions(HexRayCastKernelTests PRIVATE VTKRENDERINGHEXRAYCAST_STATIC_DEFINE)
+target_link_libraries(HexRayCastKernelTests
+  PRIVATE "${HEXRAYCAST_OSMESA_LIBRARY}" VTK::CommonCore VTK::RenderingCore)
+add_test(NAME HexRayCast.Cxx.TestHexahedralKernels COMMAND HexRayCastKernelTests 100000)

@@ -1,0 +1,407 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The GLSL integration kernels on their own, against their C++ twin.
+//
+// Compiles Rendering/shaders/vtkHexahedralRayIntegration.glsl (the file the
+// GPU mapper uses) into a compute shader in an OSMesa 4.5 core context (no X
+// server, no VTK window), runs hrcIntegrateSegment on random and adversarial
+// segments (cubics, lengths, transfer-function tables), and compares the
+// colour and transmittance of each with the C++ reference's (SplitSegment,
+// OpticsAt, IntegrateSpanGauss), in single and in double precision.
+//
+// Bound. The C++ side gets the inputs as the shader sees them (rounded to
+// the shader's precision), so the two differ by the shader's arithmetic
+// only. Every span's result comes out of a chain of at most m = 64 dependent
+// roundings of relative size u (2^-24 or 2^-53), and accumulating S spans
+// adds one chain per span. The optical depth is a sum of polynomial terms:
+// its rounding error is at most m u times the sum of their absolute values,
+// |tau| (the same quartic with every term taken positive), and exp(-tau)
+// turns an absolute error of tau into the same relative error of the
+// transmittance; colours are at most 1. So
+//   |GLSL - C++| <= m u (1 + S) (1 + |tau|) max(1, |value|),
+// with S and |tau| from the C++ side. A crossing found by Newton's method
+// can sit off by ds = m u (1 + |f|) / |f'| (|f'| at the crossing, at least
+// m u). Where colour and extinction are continuous in f this changes the
+// result only at second order; at a step of the transfer function (two
+// nodes at one scalar) it changes tau by the jump of extinction times ds and
+// the colour by the jump of colour times the extinction times ds, which the
+// bound adds. Early termination stops the ray at the end of a span, so where
+// it stops, the whole extinction (and colour times extinction) at that
+// crossing times its ds is added too.
+//
+//   HexRayCastKernelTests [number of cases, default 100000]
+#include "vtkHexahedralRayIntegration.h"
+
+#include <glm/glm.hpp>
+
+#include "vtkHexahedralPrecisionDouble.h"
+#include "vtkHexahedralPrecisionSingle.h"
+#include "vtkHexahedralRayIntegrationGLSL.h"
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <GL/osmesa.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace hri = vtkHexahedralRayIntegration;
+
+namespace
+{
+constexpr int CaseSize = 8;   // a0..a3, length, stop opacity, table offset, table size
+constexpr int ResultSize = 4; // r, g, b, transmittance
+
+const char* ComputeHeader = R"(#version 430
+//VTK::Extensions
+layout(local_size_x = 64) in;
+)";
+
+const char* ComputeMain = R"(
+layout(std430, binding = 0) readonly buffer Nodes { hrc_real nodes[]; };
+layout(std430, binding = 1) readonly buffer Cases { hrc_real cases[]; };
+layout(std430, binding = 2) writeonly buffer Results { hrc_real results[]; };
+uniform int caseCount;
+int tableOffset;
+int tableSize;
+int hrcNodeCount() { return tableSize; }
+hrc_real hrcNodeScalar(int i) { return nodes[5 * (tableOffset + i)]; }
+hrc_vec3 hrcNodeColor(int i)
+{
+  int k = 5 * (tableOffset + i);
+  return hrc_vec3(nodes[k + 1], nodes[k + 2], nodes[k + 3]);
+}
+hrc_real hrcNodeExtinction(int i) { return nodes[5 * (tableOffset + i) + 4]; }
+//VTK::Kernels
+void main()
+{
+  int id = int(gl_GlobalInvocationID.x);
+  if (id >= caseCount)
+  {
+    return;
+  }
+  int c = 8 * id;
+  hrc_vec4 f = hrc_vec4(cases[c], cases[c + 1], cases[c + 2], cases[c + 3]);
+  tableOffset = int(cases[c + 6]);
+  tableSize = int(cases[c + 7]);
+  hrcRayAccumulator acc;
+  acc.Color = hrc_vec3(0.0);
+  acc.Transmittance = 1.0;
+  hrcIntegrateSegment(f, cases[c + 4], cases[c + 5], acc);
+  results[4 * id] = acc.Color.r;
+  results[4 * id + 1] = acc.Color.g;
+  results[4 * id + 2] = acc.Color.b;
+  results[4 * id + 3] = acc.Transmittance;
+}
+)";
+
+void Replace(std::string& text, const std::string& tag, const std::string& with)
+{
+  const size_t at = text.find(tag);
+  if (at != std::string::npos)
+  {
+    text.replace(at, tag.size(), with);
+  }
+}
+
+struct Table
+{
+  int Offset;
+  hri::TransferFunctionTable Nodes;
+};
+
+// Transfer functions of every kind the kernels must take: few and many
+// nodes, a step (two nodes at one scalar), zero extinction, steep ramps.
+std::vector<Table> MakeTables(std::mt19937_64& random)
+{
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<Table> tables;
+  int offset = 0;
+  for (int t = 0; t < 24; ++t)
+  {
+    const int count = t < 4 ? 2 + t : (t < 20 ? 2 + static_cast<int>(unit(random) * 40) : 200);
+    hri::TransferFunctionTable tf;
+    for (int i = 0; i < count; ++i)
+    {
+      tf.Scalar.push_back(-2.0 + 4.0 * unit(random));
+    }
+    std::sort(tf.Scalar.begin(), tf.Scalar.end());
+    if (t % 5 == 1 && count > 2)
+    {
+      tf.Scalar[1] = tf.Scalar[2]; // a step
+    }
+    for (int i = 0; i < count; ++i)
+    {
+      tf.Color.push_back(hri::dvec3(unit(random), unit(random), unit(random)));
+      tf.Extinction.push_back(t % 7 == 3 ? 0.0 : (t % 3 == 0 ? 50.0 : 2.0) * unit(random));
+    }
+    tables.push_back({ offset, tf });
+    offset += count;
+  }
+  return tables;
+}
+
+double RoundTo(double value, bool fp64)
+{
+  return fp64 ? value : static_cast<double>(static_cast<float>(value));
+}
+
+GLuint Compile(const std::string& source)
+{
+  const GLuint shader = glCreateShader(GL_COMPUTE_SHADER);
+  const char* text = source.c_str();
+  glShaderSource(shader, 1, &text, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok)
+  {
+    char log[4096];
+    glGetShaderInfoLog(shader, sizeof(log), nullptr, log);
+    std::cerr << "compute shader did not compile:\n" << log << std::endl;
+    return 0;
+  }
+  const GLuint program = glCreateProgram();
+  glAttachShader(program, shader);
+  glLinkProgram(program);
+  glGetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok)
+  {
+    std::cerr << "compute shader did not link" << std::endl;
+    return 0;
+  }
+  return program;
+}
+
+template <class Real>
+GLuint Buffer(int binding, const std::vector<double>& values)
+{
+  std::vector<Real> data(values.begin(), values.end());
+  if (data.empty())
+  {
+    data.push_back(Real(0));
+  }
+  GLuint buffer;
+  glGenBuffers(1, &buffer);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffer);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, data.size() * sizeof(Real), data.data(), GL_STATIC_DRAW);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, buffer);
+  return buffer;
+}
+
+// Runs every case through the GLSL kernel in one precision and checks it.
+template <class Real>
+int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& random)
+{
+  std::string source = ComputeHeader;
+  Replace(source, "//VTK::Extensions", fp64 ? "#extension GL_ARB_gpu_shader_fp64 : enable" : "");
+  source += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+  source += hri::GaussLegendreGLSL(gaussPoints, fp64);
+  std::string main = ComputeMain;
+  Replace(main, "//VTK::Kernels", vtkHexahedralRayIntegrationGLSL);
+  source += main;
+  const GLuint program = Compile(source);
+  if (!program)
+  {
+    return 1;
+  }
+
+  // The tables and cases, rounded to the shader's precision for both sides.
+  std::vector<Table> tables = MakeTables(random);
+  std::vector<double> nodes;
+  for (Table& table : tables)
+  {
+    hri::TransferFunctionTable& tf = table.Nodes;
+    for (int i = 0; i < tf.Size(); ++i)
+    {
+      tf.Scalar[i] = RoundTo(tf.Scalar[i], fp64);
+      for (int c = 0; c < 3; ++c)
+      {
+        tf.Color[i][c] = RoundTo(tf.Color[i][c], fp64);
+      }
+      tf.Extinction[i] = RoundTo(tf.Extinction[i], fp64);
+      nodes.insert(nodes.end(),
+        { tf.Scalar[i], tf.Color[i].r, tf.Color[i].g, tf.Color[i].b, tf.Extinction[i] });
+    }
+  }
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<double> cases(CaseSize * static_cast<size_t>(caseCount));
+  for (int k = 0; k < caseCount; ++k)
+  {
+    double* c = cases.data() + CaseSize * k;
+    const int kind = k % 8;
+    for (int i = 0; i < 4; ++i)
+    {
+      c[i] = (4.0 * unit(random) - 2.0) / (i + 1);
+    }
+    if (kind == 1)
+    {
+      c[3] = 0.0; // a quadratic
+    }
+    else if (kind == 2)
+    {
+      c[3] = 1e-9 * c[3]; // a cubic that nearly degenerates
+    }
+    else if (kind == 3)
+    {
+      c[1] = c[2] = c[3] = 0.0; // constant
+    }
+    c[4] = kind == 4 ? 1e-6 * unit(random) : 3.0 * unit(random); // length
+    c[5] = kind == 5 ? 0.5 : 2.0;                                   // early termination
+    const Table& table = tables[static_cast<size_t>(unit(random) * tables.size()) % tables.size()];
+    if (kind == 6)
+    {
+      c[0] = table.Nodes.Scalar[0]; // starts exactly on a node
+    }
+    c[6] = table.Offset;
+    c[7] = table.Nodes.Size();
+    for (int i = 0; i < 6; ++i)
+    {
+      c[i] = RoundTo(c[i], fp64);
+    }
+  }
+
+  const GLuint nodeBuffer = Buffer<Real>(0, nodes);
+  const GLuint caseBuffer = Buffer<Real>(1, cases);
+  const GLuint resultBuffer =
+    Buffer<Real>(2, std::vector<double>(ResultSize * static_cast<size_t>(caseCount), 0.0));
+  glUseProgram(program);
+  glUniform1i(glGetUniformLocation(program, "caseCount"), caseCount);
+  glDispatchCompute((caseCount + 63) / 64, 1, 1);
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  std::vector<Real> results(ResultSize * static_cast<size_t>(caseCount));
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, resultBuffer);
+  glGetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, results.size() * sizeof(Real), results.data());
+  glDeleteBuffers(1, &nodeBuffer);
+  glDeleteBuffers(1, &caseBuffer);
+  glDeleteBuffers(1, &resultBuffer);
+  glDeleteProgram(program);
+
+  // The C++ twin on the same inputs.
+  const hri::GaussLegendreRule rule = hri::MakeGaussLegendreRule(gaussPoints);
+  const double u = fp64 ? std::ldexp(1.0, -53) : std::ldexp(1.0, -24);
+  std::vector<double> breaks;
+  int failures = 0;
+  double worstRatio = 0.0, worstError = 0.0;
+  for (int k = 0; k < caseCount; ++k)
+  {
+    const double* c = cases.data() + CaseSize * k;
+    const hri::Cubic f(c[0], c[1], c[2], c[3]);
+    const Table* table = nullptr;
+    for (const Table& t : tables)
+    {
+      table = t.Offset == static_cast<int>(c[6]) ? &t : table;
+    }
+    hri::SplitSegment(f, c[4], table->Nodes, breaks);
+    hri::RayAccumulator acc;
+    int spans = 0;
+    double absoluteTau = 0.0, stepError = 0.0;
+    bool previous = false;
+    hri::SpanOptics before, lastOptics;
+    double lastBreak = 0.0;
+    for (size_t i = 0; i + 1 < breaks.size() && acc.Alpha() < c[5]; ++i)
+    {
+      const double h = breaks[i + 1] - breaks[i];
+      if (h > 0.0)
+      {
+        const hri::SpanOptics o =
+          hri::OpticsAt(table->Nodes, hri::EvaluateCubic(f, 0.5 * (breaks[i] + breaks[i + 1])));
+        if (previous)
+        {
+          // The jumps of extinction and colour across this crossing.
+          const double v = hri::EvaluateCubic(f, breaks[i]);
+          auto sigma = [v](const hri::SpanOptics& x) {
+            return x.ExtinctionBase + x.ExtinctionSlope * (v - x.ScalarBase);
+          };
+          auto color = [v](const hri::SpanOptics& x) {
+            return x.ColorBase + x.ColorSlope * (v - x.ScalarBase);
+          };
+          const hri::dvec3 colorJump = glm::abs(color(o) - color(before));
+          const double ds = std::min(h, 64.0 * u * (1.0 + std::abs(v)) /
+              std::max(std::abs(hri::EvaluateCubicDerivative(f, breaks[i])), 64.0 * u));
+          stepError += ds *
+            (std::abs(sigma(o) - sigma(before)) +
+              std::max(colorJump.x, std::max(colorJump.y, colorJump.z)) *
+                std::max(sigma(o), sigma(before)));
+        }
+        previous = true;
+        before = o;
+        lastBreak = breaks[i + 1];
+        lastOptics = o;
+        const hri::Cubic local = hri::ShiftCubic(f, breaks[i]);
+        acc.Add(hri::IntegrateSpanGauss(local, o, h, rule));
+        absoluteTau += h * (std::abs(o.ExtinctionBase) +
+                             std::abs(o.ExtinctionSlope) *
+                               (std::abs(local.x - o.ScalarBase) + std::abs(local.y) * h / 2 +
+                                 std::abs(local.z) * h * h / 3 + std::abs(local.w) * h * h * h / 4));
+        ++spans;
+      }
+    }
+    if (acc.Alpha() >= c[5] && lastBreak < c[4])
+    {
+      // Stopped early at lastBreak: the result moves with that crossing.
+      const double v = hri::EvaluateCubic(f, lastBreak);
+      const double sigma = lastOptics.ExtinctionBase + lastOptics.ExtinctionSlope * (v - lastOptics.ScalarBase);
+      const double ds = 64.0 * u * (1.0 + std::abs(v)) /
+        std::max(std::abs(hri::EvaluateCubicDerivative(f, lastBreak)), 64.0 * u);
+      stepError += 2.0 * std::abs(sigma) * std::min(ds, c[4]);
+    }
+    const double expected[4] = { acc.Color.r, acc.Color.g, acc.Color.b, acc.Transmittance };
+    for (int i = 0; i < 4; ++i)
+    {
+      const double got = results[ResultSize * k + i];
+      const double error = std::abs(got - expected[i]);
+      const double bound =
+        64.0 * u * (1.0 + spans) * (1.0 + absoluteTau) * std::max(1.0, std::abs(expected[i])) +
+        stepError;
+      worstError = std::max(worstError, error);
+      worstRatio = std::max(worstRatio, error / bound);
+      if (!(error <= bound))
+      {
+        if (failures++ < 5)
+        {
+          std::cerr << (fp64 ? "fp64" : "fp32") << " case " << k << " channel " << i << ": GLSL "
+                    << got << ", C++ " << expected[i] << ", bound " << bound << " (" << spans
+                    << " spans)" << std::endl;
+
+        }
+      }
+    }
+  }
+  std::cout << (fp64 ? "double" : "single") << " precision, " << gaussPoints
+            << " Gauss points, " << caseCount << " segments: largest error " << worstError
+            << ", largest error / bound " << worstRatio << ", " << failures << " over"
+            << std::endl;
+  return failures == 0 ? 0 : 1;
+}
+} // namespace
+
+int main(int argc, char* argv[])
+{
+  const int caseCount = argc > 1 ? std::max(1, std::atoi(argv[1])) : 100000;
+  const int attributes[] = { OSMESA_FORMAT, OSMESA_RGBA, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
+    OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0 };
+  OSMesaContext context = OSMesaCreateContextAttribs(attributes, nullptr);
+  std::vector<unsigned char> pixels(4 * 16 * 16);
+  if (!context || !OSMesaMakeCurrent(context, pixels.data(), GL_UNSIGNED_BYTE, 16, 16))
+  {
+    std::cerr << "no OSMesa 4.5 core context" << std::endl;
+    return EXIT_FAILURE;
+  }
+  std::cout << "OpenGL " << glGetString(GL_VERSION) << ", " << glGetString(GL_RENDERER) << std::endl;
+  std::mt19937_64 random(20261213);
+  int failed = 0;
+  for (int n : { 1, 3, 5 })
+  {
+    failed += RunPrecision<float>(false, n, caseCount, random);
+    failed += RunPrecision<double>(true, n, caseCount, random);
+  }
+  OSMesaDestroyContext(context);
+  std::cout << (failed ? "kernel checks failed" : "kernel checks passed") << std::endl;
+  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
