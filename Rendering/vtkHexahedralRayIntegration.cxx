@@ -134,11 +134,14 @@ SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)
   o.ScalarBase = tf.Scalar[base];
   o.ColorBase = tf.Color[base];
   o.ExtinctionBase = tf.Extinction[base];
+  o.ColorLow = o.ColorHigh = o.ColorBase;
   if (k >= 0 && k < n - 1)
   {
     const double width = tf.Scalar[k + 1] - tf.Scalar[k];
     o.ColorSlope = (tf.Color[k + 1] - tf.Color[k]) / width;
     o.ExtinctionSlope = (tf.Extinction[k + 1] - tf.Extinction[k]) / width;
+    o.ColorLow = glm::min(tf.Color[k], tf.Color[k + 1]);
+    o.ColorHigh = glm::max(tf.Color[k], tf.Color[k + 1]);
   }
   return o;
 }
@@ -197,7 +200,11 @@ SpanResult FinishSpan(const Cubic& fLocal, const SpanOptics& o, double length, c
   SpanResult r;
   r.OpticalDepth = OpticalDepth(fLocal, o, length);
   const dvec3 colorEnd = o.ColorBase + o.ColorSlope * (EvaluateCubic(fLocal, length) - o.ScalarBase);
-  r.Color = colorEnd * Opacity(r.OpticalDepth) - remainder;
+  const double opacity = Opacity(r.OpticalDepth);
+  // The colour stays between the table's two nodes, so the emission stays
+  // between their colours times the opacity; this holds the result there
+  // where rounding or a tangled cell's field would leave it.
+  r.Color = glm::clamp(colorEnd * opacity - remainder, o.ColorLow * opacity, o.ColorHigh * opacity);
   return r;
 }
 

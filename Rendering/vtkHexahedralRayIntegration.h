@@ -255,6 +255,8 @@ struct SpanOptics
   dvec3 ColorSlope = dvec3(0.0);
   double ExtinctionBase = 0.0;
   double ExtinctionSlope = 0.0;
+  dvec3 ColorLow = dvec3(0.0);  ///< the colour's range on this piece of the table
+  dvec3 ColorHigh = dvec3(0.0);
 };
 
 /// The linear piece of the table that holds `scalar`.

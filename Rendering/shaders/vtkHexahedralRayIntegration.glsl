@@ -153,6 +153,8 @@ struct hrcSpanOptics
   hrc_vec3 ColorSlope;
   hrc_real ExtinctionBase;
   hrc_real ExtinctionSlope;
+  hrc_vec3 ColorLow; // the colour's range on this piece of the table
+  hrc_vec3 ColorHigh;
 };
 
 // Index of the first node above `value` (upper bound), by bisection.
@@ -204,11 +206,16 @@ hrcSpanOptics hrcOpticsAt(hrc_real scalar)
   o.ExtinctionBase = hrcNodeExtinction(base);
   o.ColorSlope = hrc_vec3(0.0);
   o.ExtinctionSlope = 0.0;
+  o.ColorLow = o.ColorBase;
+  o.ColorHigh = o.ColorBase;
   if (k >= 0 && k < n - 1)
   {
     hrc_real width = hrcNodeScalar(k + 1) - o.ScalarBase;
-    o.ColorSlope = (hrcNodeColor(k + 1) - o.ColorBase) / width;
+    hrc_vec3 next = hrcNodeColor(k + 1);
+    o.ColorSlope = (next - o.ColorBase) / width;
     o.ExtinctionSlope = (hrcNodeExtinction(k + 1) - o.ExtinctionBase) / width;
+    o.ColorLow = min(o.ColorBase, next);
+    o.ColorHigh = max(o.ColorBase, next);
   }
   return o;
 }
@@ -264,7 +271,11 @@ hrcSpanResult hrcIntegrateSpanGauss(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real l
   r.OpticalDepth = hrcOpticalDepth(fLocal, o, length);
   hrc_vec3 colorEnd =
     o.ColorBase + o.ColorSlope * (hrcEvaluateCubic(fLocal, length) - o.ScalarBase);
-  r.Color = colorEnd * hrcOpacity(r.OpticalDepth) - remainder;
+  hrc_real opacity = hrcOpacity(r.OpticalDepth);
+  // The colour stays between the table's two nodes, so the emission stays
+  // between their colours times the opacity; this holds the result there
+  // where rounding or a tangled cell's field would leave it.
+  r.Color = clamp(colorEnd * opacity - remainder, o.ColorLow * opacity, o.ColorHigh * opacity);
   return r;
 }
 

@@ -14,6 +14,14 @@ set_tests_properties(HexRayCast.Python.GPUMapper PROPERTIES
 set_tests_properties(HexRayCast.Python.Reference PROPERTIES
   ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
 
+# Random valid and invalid meshes through both mappers (a sample; the README
+# gives the long run).
+add_test(NAME HexRayCast.Python.Fuzz
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py")
+set_tests_properties(HexRayCast.Python.Fuzz PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR};HEXRAYCAST_FUZZ_COUNT=40")
+
 # The installed package and CMake package, as a user gets them after the
 # README's setup: a clean environment, nothing set by hand.
 add_test(NAME HexRayCast.Installed.PythonImport

@@ -337,3 +337,42 @@ def test_regression_images_of_scenes(name, tmp_path):
     scene.mapper.SetEarlyTerminationOpacity(0.99)
     scene.render()
     assert regression_test(scene.window, "TestGPUMapper_" + name, tmp_path)
+
+
+def test_new_state_after_changes_between_frames():
+    scene = mesh_scene("hexa")
+    scene.render()
+    # Another grid.
+    fin = scenes.load("bluntfin")
+    scene.grid = fin
+    scene.mapper.SetInputData(fin)
+    scene.volume.SetProperty(scenes.data_volume(fin).GetProperty())
+    scene.renderer.SetActiveCamera(scenes.make_camera(fin.GetBounds(), 40.0, 25.0, 1.2))
+    scene.camera = scene.renderer.GetActiveCamera()
+    check_against_reference(scene, scene.render(), "new grid")
+    # Another array of the same grid, selected the VTK way.
+    disk = scenes.load("disk")
+    scene.grid = disk
+    scene.mapper.SetInputData(disk)
+    scene.mapper.SetScalarModeToUsePointFieldData()
+    scene.mapper.SelectScalarArray("Pres")
+    disk.GetPointData().SetActiveScalars("Pres")
+    scene.volume.SetProperty(scenes.data_volume(disk).GetProperty())
+    scene.renderer.SetActiveCamera(scenes.make_camera(disk.GetBounds(), 40.0, 25.0, 1.2))
+    scene.camera = scene.renderer.GetActiveCamera()
+    before = scene.render()
+    check_against_reference(scene, before, "new array")
+    # Another transfer function.
+    uploads = scene.mapper.GetNumberOfTransferFunctionUploads()
+    scene.volume.GetProperty().GetRGBTransferFunction().AddRGBPoint(
+        sum(disk.GetPointData().GetArray("Pres").GetRange()) / 2, 0.1, 0.9, 0.1)
+    after = scene.render()
+    assert scene.mapper.GetNumberOfTransferFunctionUploads() == uploads + 1
+    assert np.abs(after - before).max() > 0.05, "the new colours show"
+    check_against_reference(scene, after, "new colours")
+    # The volume removed, its resources released, and added back.
+    scene.renderer.RemoveVolume(scene.volume)
+    scene.window.Render()
+    scene.mapper.ReleaseGraphicsResources(scene.window)
+    scene.renderer.AddVolume(scene.volume)
+    check_against_reference(scene, scene.render(), "added back")
