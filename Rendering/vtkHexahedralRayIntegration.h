@@ -328,20 +328,23 @@ VTKRENDERINGHEXRAYCAST_EXPORT SpanResult IntegrateSpanAdaptive(
 VTKRENDERINGHEXRAYCAST_EXPORT dvec3 GaussErrorBound(const Cubic& fLocal, const SpanOptics& o, double length, int n);
 
 /**
- * Front-to-back accumulation of premultiplied colour and transmittance along
- * one ray.
+ * Front-to-back accumulation of premultiplied colour and opacity along one
+ * ray. It accumulates the opacity, not the transmittance, so that a ray
+ * through optical depths far below the precision of 1 keeps them.
  */
 struct RayAccumulator
 {
   dvec3 Color = dvec3(0.0);
-  double Transmittance = 1.0;
+  double Opacity = 0.0;
 
   void Add(const SpanResult& span)
   {
-    this->Color += this->Transmittance * span.Color;
-    this->Transmittance *= std::exp(-span.OpticalDepth);
+    const double transmittance = 1.0 - this->Opacity;
+    this->Color += transmittance * span.Color;
+    this->Opacity += transmittance * vtkHexahedralRayIntegration::Opacity(span.OpticalDepth);
   }
-  double Alpha() const { return 1.0 - this->Transmittance; }
+  double Alpha() const { return this->Opacity; }
+  double Transmittance() const { return 1.0 - this->Opacity; }
 };
 
 } // namespace vtkHexahedralRayIntegration

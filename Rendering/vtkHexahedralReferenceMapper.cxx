@@ -653,7 +653,7 @@ double vtkHexahedralReferenceMapper::ComputeGaussErrorBound(vtkVolume* volume,
     in.MakeRay(origin, direction), tMin, tMax,
     [&](const Cubic& f, const SpanOptics& o, double length, const RayAccumulator& acc) {
       const dvec3 b = GaussErrorBound(f, o, length, n);
-      bound += acc.Transmittance * std::max(b.x, std::max(b.y, b.z));
+      bound += acc.Transmittance() * std::max(b.x, std::max(b.y, b.z));
       return IntegrateSpanGauss(f, o, length, in.Rule);
     },
     stats, breaks);

@@ -13,6 +13,8 @@
 // Zero-length steps (a ray through an edge or vertex visits the cells around
 // it at one t) allowed before the walk insists on moving forward.
 #define HRC_STALL_LIMIT 4
+// How far exits are pushed back in window depth in the first pass.
+#define HRC_EXIT_DEPTH_BIAS 1.0e-5
 // Rounding of a plane's t, in units of its operands (as in the CPU reference).
 #define HRC_PLANE_ROUNDING (16.0 * HRC_EPSILON)
 
@@ -221,6 +223,10 @@ void main()
     discard;
   }
   hrc_real tEntry = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
+  // An exit drawn at (nearly) the depth of an entry, as through a very thin
+  // cell, must not win the depth test over it: push exits back a little.
+  // Both passes write the same depth, so the second pass's EQUAL test holds.
+  gl_FragDepth = startsInside ? min(gl_FragCoord.z + HRC_EXIT_DEPTH_BIAS, 1.0) : gl_FragCoord.z;
   ivec2 pixel = ivec2(gl_FragCoord.xy);
   hrc_real tScene = hrcSceneT(ray, ndc, texelFetch(sceneDepth, pixel, 0).r);
 #ifdef HRC_ENTRY_PASS
@@ -246,7 +252,7 @@ void main()
   }
   hrcRayAccumulator acc;
   acc.Color = hrc_vec3(0.0);
-  acc.Transmittance = 1.0;
+  acc.Opacity = 0.0;
   float exitT = -1.0; // stays -1 if the ray reaches the step bound
   int stalled = 0;     // zero-length steps in a row
   // The entry comes from rasterisation, whose coverage is decided on a
@@ -263,7 +269,7 @@ void main()
     {
       hrcIntegrateCell(cell, ray, t, tEnd, acc);
     }
-    if (1.0 - acc.Transmittance >= stopOpacity || tExit >= tScene)
+    if (acc.Opacity >= stopOpacity || tExit >= tScene)
     {
       exitT = 3.0e38; // done: nothing behind counts
       break;
@@ -277,7 +283,7 @@ void main()
     }
     cell = next;
   }
-  gl_FragData[0] = vec4(vec3(acc.Color), float(1.0 - acc.Transmittance));
+  gl_FragData[0] = vec4(vec3(acc.Color), float(acc.Opacity));
   gl_FragData[1] = vec4(exitT);
 #endif
 }

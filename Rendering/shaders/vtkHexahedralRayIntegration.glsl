@@ -279,17 +279,19 @@ hrcSpanResult hrcIntegrateSpanGauss(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real l
   return r;
 }
 
-// Front-to-back accumulation along a ray.
+// Front-to-back accumulation along a ray, of the opacity rather than the
+// transmittance, so that optical depths far below the precision of 1 count.
 struct hrcRayAccumulator
 {
   hrc_vec3 Color;
-  hrc_real Transmittance;
+  hrc_real Opacity;
 };
 
 void hrcAccumulate(inout hrcRayAccumulator acc, hrcSpanResult span)
 {
-  acc.Color += acc.Transmittance * span.Color;
-  acc.Transmittance *= hrcExp(-span.OpticalDepth);
+  hrc_real transmittance = 1.0 - acc.Opacity;
+  acc.Color += transmittance * span.Color;
+  acc.Opacity += transmittance * hrcOpacity(span.OpticalDepth);
 }
 
 void hrcIntegrateSpan(hrc_vec4 f, hrc_real a, hrc_real b, inout hrcRayAccumulator acc)
@@ -330,7 +332,7 @@ void hrcIntegrateSegment(
       s = min(max(s, max(s0, spanStart)), s1);
       hrcIntegrateSpan(f, spanStart, s, acc);
       spanStart = s;
-      if (1.0 - acc.Transmittance >= stopOpacity)
+      if (acc.Opacity >= stopOpacity)
       {
         return;
       }

@@ -55,7 +55,7 @@ namespace hri = vtkHexahedralRayIntegration;
 namespace
 {
 constexpr int CaseSize = 8;   // a0..a3, length, stop opacity, table offset, table size
-constexpr int ResultSize = 4; // r, g, b, transmittance
+constexpr int ResultSize = 4; // r, g, b, opacity
 
 const char* ComputeHeader = R"(#version 430
 //VTK::Extensions
@@ -91,12 +91,12 @@ void main()
   tableSize = int(cases[c + 7]);
   hrcRayAccumulator acc;
   acc.Color = hrc_vec3(0.0);
-  acc.Transmittance = 1.0;
+  acc.Opacity = 0.0;
   hrcIntegrateSegment(f, cases[c + 4], cases[c + 5], acc);
   results[4 * id] = acc.Color.r;
   results[4 * id + 1] = acc.Color.g;
   results[4 * id + 2] = acc.Color.b;
-  results[4 * id + 3] = acc.Transmittance;
+  results[4 * id + 3] = acc.Opacity;
 }
 )";
 
@@ -351,7 +351,7 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
         std::max(std::abs(hri::EvaluateCubicDerivative(f, lastBreak)), 64.0 * u);
       stepError += 2.0 * std::abs(sigma) * std::min(ds, c[4]);
     }
-    const double expected[4] = { acc.Color.r, acc.Color.g, acc.Color.b, acc.Transmittance };
+    const double expected[4] = { acc.Color.r, acc.Color.g, acc.Color.b, acc.Alpha() };
     for (int i = 0; i < 4; ++i)
     {
       const double got = results[ResultSize * k + i];

@@ -1,0 +1,274 @@
+"""Hard cases for hexahedral ray casting, each with its expected image (a
+closed form, or the CPU reference in adaptive mode) and the measured error of
+the CPU reference's Gauss mode, the GPU in single precision and the GPU in
+double precision.
+
+    DISPLAY=... /usr/bin/python3 Testing/Python/test_hard_cases.py   # prints the table
+
+Bounds: the CPU's Gauss mode against its adaptive mode is held to its a
+priori Gauss bound (checked ray by ray elsewhere; here 1e-6 with 5 points),
+the GPU to m u (1 + N) with m = 64, u = 2^-24 (fp32) or 2^-53 plus 2^-24 per
+peeling pass for its float32 target (fp64), N the cells on the ray, as in
+test_gpu_mapper.py; silhouette and edge pixels may differ on at most 0.5 %.
+"""
+
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+import hexraycast
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.util.numpy_support import vtk_to_numpy
+from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
+from vtkmodules.vtkRenderingCore import (vtkCamera, vtkColorTransferFunction, vtkRenderer,
+                                         vtkRenderWindow, vtkVolume, vtkVolumeProperty)
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+
+SIZE = 48
+
+
+def lattice(n=6, rotation=0.0, offset=0.0, field=hexraycast.vtkHexahedralLatticeSource.WAVE,
+            length=(1.0, 1.0, 1.0)):
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(n, n, n)
+    source.SetLength(*length)
+    source.SetRotationZ(rotation)
+    source.SetTranslation(offset, offset, offset)
+    source.SetField(field)
+    source.Update()
+    return source.GetOutput()
+
+
+def volume_with(nodes, unit_distance=0.2):
+    """nodes: (scalar, (r, g, b), opacity)."""
+    color = vtkColorTransferFunction()
+    opacity = vtkPiecewiseFunction()
+    opacity.AllowDuplicateScalarsOn()
+    for scalar, rgb, alpha in nodes:
+        color.AddRGBPoint(scalar, *rgb)
+        opacity.AddPoint(scalar, alpha)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(unit_distance)
+    volume = vtkVolume()
+    volume.SetProperty(prop)
+    return volume
+
+
+def ramp(low=0.0, high=1.0, opacity=0.6):
+    return volume_with([(low, (0.2, 0.3, 0.9), 0.05), (0.5 * (low + high), (0.9, 0.9, 0.9), opacity),
+                        (high, (0.9, 0.1, 0.1), 0.3)])
+
+
+def camera_looking_at(centre, direction, distance=3.0, up=(0.0, 0.0, 1.0), parallel=None):
+    camera = vtkCamera()
+    camera.SetFocalPoint(centre)
+    camera.SetPosition([c - distance * d for c, d in zip(centre, direction)])
+    camera.SetViewUp(up)
+    camera.SetClippingRange(0.05 * distance, 3.0 * distance)
+    if parallel:
+        camera.ParallelProjectionOn()
+        camera.SetParallelScale(parallel)
+    return camera
+
+
+def cpu(grid, volume, camera, adaptive=False, points=5):
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetEarlyTerminationOpacity(1.0)
+    mapper.SetNumberOfGaussPoints(points)
+    if adaptive:
+        mapper.SetIntegrationModeToAdaptive()
+    image = vtkImageData()
+    mapper.RenderImage(volume, camera, SIZE, SIZE, image)
+    cells = vtk_to_numpy(image.GetPointData().GetArray("Cells")).reshape(SIZE, SIZE)
+    return image_to_rgba(image), cells
+
+
+def gpu(grid, volume, camera, double, points=5):
+    mapper = hexraycast.vtkHexahedralRayCastMapper()
+    mapper.SetInputData(grid)
+    mapper.SetEarlyTerminationOpacity(1.0)
+    mapper.SetNumberOfGaussPoints(points)
+    mapper.SetUseDoublePrecision(double)
+    mapper.CaptureFloatImageOn()
+    volume.SetMapper(mapper)
+    renderer = vtkRenderer()
+    renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
+    window = vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.SetMultiSamples(0)
+    window.SetSize(SIZE, SIZE)
+    window.AddRenderer(renderer)
+    window.Render()
+    result = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+    passes = mapper.GetLastNumberOfPasses()
+    window.Finalize()
+    return result, passes
+
+
+def case_rotated_matches_plain():
+    """The 45-degree lattice seen by a camera turned with it equals the plain one."""
+    plain = lattice()
+    camera = camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39))
+    expected, _ = cpu(plain, ramp(), camera, adaptive=True)
+    c, s = math.cos(math.radians(45.0)), math.sin(math.radians(45.0))
+    d = (0.6, 0.7, -0.39)
+    turned = camera_looking_at((0.5, 0.5, 0.5), (c * d[0] - s * d[1], s * d[0] + c * d[1], d[2]))
+    return lattice(rotation=45.0), ramp(), turned, expected
+
+
+def case_offset():
+    """The lattice moved by 1e6 on every axis, camera moved with it."""
+    plain = lattice()
+    camera = camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39))
+    expected, _ = cpu(plain, ramp(), camera, adaptive=True)
+    moved = camera_looking_at((0.5 + 1e6, 0.5 + 1e6, 0.5 + 1e6), (0.6, 0.7, -0.39))
+    return lattice(offset=1e6), ramp(), moved, expected
+
+
+def case_flat():
+    """Cells of aspect 1e-6 (a slab 1e-6 thick in z), seen at an angle."""
+    grid = lattice(n=5, length=(1.0, 1.0, 1e-6))
+    return grid, ramp(0.0, 1.0, opacity=1.0), camera_looking_at((0.5, 0.5, 0.0), (0.3, 0.2, -0.93)), None
+
+
+def case_grid_lines():
+    """Axis-aligned parallel rays, every pixel centre on a grid line of a
+    constant-field lattice: each must see exactly the box's depth once."""
+    n = 8
+    grid = lattice(n=n, field=hexraycast.vtkHexahedralLatticeSource.CONSTANT)
+    volume = volume_with([(0.0, (0.3, 0.6, 0.9), 0.4), (2.0, (0.3, 0.6, 0.9), 0.4)], 0.5)
+    # Parallel scale s spans 2 s over SIZE pixels; pixel centres at (i + 1/2) 2 s / SIZE - s.
+    # With s = SIZE / (2 n) ... choose s so that the spacing is 1 / (2 n): centres on lines
+    # and half-way between them.
+    scale = SIZE / (4.0 * n)
+    camera = camera_looking_at((0.5 + 0.5 / SIZE * 2 * scale, 0.5 + 0.5 / SIZE * 2 * scale, 0.5),
+                               (0.0, 0.0, -1.0), up=(0.0, 1.0, 0.0), parallel=scale)
+    sigma = 0.4 / 0.5
+    expected = np.zeros((SIZE, SIZE, 4))
+    y, x = np.mgrid[0:SIZE, 0:SIZE]
+    px = (x + 0.5) * 2 * scale / SIZE - scale + 0.5 + 0.5 / SIZE * 2 * scale
+    py = (y + 0.5) * 2 * scale / SIZE - scale + 0.5 + 0.5 / SIZE * 2 * scale
+    inside = (px > 1e-9) & (px < 1 - 1e-9) & (py > 1e-9) & (py < 1 - 1e-9)
+    alpha = 1.0 - math.exp(-sigma * 1.0)
+    expected[inside] = [0.3 * alpha, 0.6 * alpha, 0.9 * alpha, alpha]
+    # A ray along the box's own outer faces may count as in or out: not compared.
+    on_boundary = np.isclose(px, 0.0) | np.isclose(px, 1.0) | np.isclose(py, 0.0) | np.isclose(py, 1.0)
+    expected[on_boundary & (px > -1e-9) & (px < 1 + 1e-9) & (py > -1e-9) & (py < 1 + 1e-9)] = np.nan
+    return grid, volume, camera, expected
+
+
+def case_thick():
+    """Optical depth above 1e3: saturates to alpha 1 with no NaN."""
+    grid = lattice(field=hexraycast.vtkHexahedralLatticeSource.CONSTANT)
+    volume = volume_with([(0.0, (0.5, 0.5, 0.5), 1.0), (2.0, (0.5, 0.5, 0.5), 1.0)], 1e-3)
+    return grid, volume, camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+def case_thin():
+    """Optical depth under 1e-8: the small contribution is kept."""
+    grid = lattice(field=hexraycast.vtkHexahedralLatticeSource.CONSTANT)
+    volume = volume_with([(0.0, (0.5, 0.5, 0.5), 1e-9), (2.0, (0.5, 0.5, 0.5), 1e-9)], 1.0)
+    return grid, volume, camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+def case_step():
+    """A transfer function with a step (two nodes at one scalar)."""
+    volume = volume_with([(0.0, (0.1, 0.1, 0.8), 0.05), (0.5, (0.1, 0.1, 0.8), 0.05),
+                          (0.5, (0.9, 0.4, 0.1), 0.8), (1.0, (0.9, 0.4, 0.1), 0.8)])
+    return lattice(), volume, camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+def case_many_nodes():
+    """300 transfer-function nodes, many inside each cell's range."""
+    rng = np.random.default_rng(7)
+    nodes = [(v, tuple(rng.random(3)), 0.5 * rng.random()) for v in np.linspace(0.0, 1.0, 300)]
+    return lattice(), volume_with(nodes), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+CASES = {
+    "lattice turned 45 degrees (vs plain, camera turned)": case_rotated_matches_plain,
+    "lattice offset by 1e6 (vs plain, camera moved)": case_offset,
+    "cells of aspect 1e-6": case_flat,
+    "rays along grid lines (closed form)": case_grid_lines,
+    "optical depth over 1e3": case_thick,
+    "optical depth under 1e-8": case_thin,
+    "transfer function with a step": case_step,
+    "300 transfer-function nodes": case_many_nodes,
+}
+
+
+def measure(name):
+    grid, volume, camera, expected = CASES[name]()
+    gauss, cells = cpu(grid, volume, camera)
+    truth = expected if expected is not None else cpu(grid, volume, camera, adaptive=True)[0]
+    judged = ~np.isnan(truth).any(axis=2)  # pixels the case does not judge are NaN
+    truth = np.where(np.isnan(truth), gauss, truth)
+    rows = {"CPU reference, Gauss 5": (np.abs(gauss - truth).max(axis=2), None)}
+    if os.environ.get("DISPLAY"):
+        for double in (False, True):
+            image, passes = gpu(grid, volume, camera, double)
+            u = 2.0 ** -53 if double else 2.0 ** -24
+            bound = 64 * u * (1 + cells) + (2.0 ** -24 * (1 + passes) if double else 0.0)
+            error = np.where(judged, np.abs(image - gauss).max(axis=2), 0.0)
+            rows["GPU fp64" if double else "GPU fp32"] = (error, bound)
+    return truth, rows
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_hard_case(name):
+    truth, rows = measure(name)
+    assert np.isfinite(truth).all()
+    error, _ = rows["CPU reference, Gauss 5"]
+    assert error.max() < 1e-6, f"{name}: the Gauss mode is off by {error.max()}"
+    for label, (error, bound) in rows.items():
+        if bound is None:
+            continue
+        assert np.isfinite(error).all(), f"{name}, {label}: NaN"
+        over = (error > bound).sum()
+        assert over <= 0.005 * error.size, (
+            f"{name}, {label}: {over} pixels over the bound, worst {error.max():.3g}")
+    if "under 1e-8" in name:
+        # The tiny contribution is kept, to relative accuracy. In single
+        # precision a span's length is a difference of two t of the order of
+        # the camera distance D, so it carries a relative error of u D / h for
+        # cells of size h, on top of the chain of roundings.
+        # (Silhouette pixels may differ, as everywhere: 0.5 % of them.)
+        covered = truth[..., 3] > 0
+        assert truth[..., 3].max() > 1e-10
+        for label in ("GPU fp32", "GPU fp64"):
+            if label in rows:
+                u = 2.0 ** -24  # both end in a float32 render target
+                relative = rows[label][0][covered] / truth[..., 3][covered]
+                over = (relative > 64 * u * (1 + 6 * 3 ** 0.5) * 3.0 * 6).sum()
+                assert over <= 0.005 * covered.sum(), (label, over, relative.max())
+
+
+def main():
+    print(f"Errors over {SIZE} x {SIZE} pixels: maximum, and for the GPU also the 99.5th")
+    print("percentile (silhouette pixels aside). Regenerate with")
+    print("`DISPLAY=... /usr/bin/python3 Testing/Python/test_hard_cases.py`.")
+    print()
+    print("| case | CPU Gauss 5 vs expected | GPU fp32 vs CPU (99.5 % / max) | GPU fp64 vs CPU (99.5 % / max) |")
+    print("|---|---|---|---|")
+    for name in CASES:
+        truth, rows = measure(name)
+        cells = [f"{rows['CPU reference, Gauss 5'][0].max():.1e}"]
+        for key in ("GPU fp32", "GPU fp64"):
+            if key in rows:
+                error = rows[key][0]
+                cells.append(f"{np.percentile(error, 99.5):.1e} / {error.max():.1e}")
+            else:
+                cells.append("n/a")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
