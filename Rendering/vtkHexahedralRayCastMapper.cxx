@@ -35,6 +35,7 @@
 #include "vtkHexahedralRayIntegrationGLSL.h"
 #include "vtkHexahedralTruncatedFS.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -498,6 +499,16 @@ vtkImageData* vtkHexahedralRayCastMapper::GetFloatImage()
 }
 
 //------------------------------------------------------------------------------
+vtkIdType vtkHexahedralRayCastMapper::GetLargestTextureBuffer(vtkHexahedralMesh* mesh, bool fp64)
+{
+  // vec4 per texel in single precision, half a dvec4 in double.
+  const vtkIdType perVec4 = fp64 ? 2 : 1;
+  return std::max({ 5 * mesh->GetNumberOfCells() * perVec4,
+    2 * mesh->GetNumberOfFaces() * perVec4, 2 * mesh->GetNumberOfCells(),
+    mesh->GetNumberOfBoundaryTriangles() });
+}
+
+//------------------------------------------------------------------------------
 void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume)
 {
   vtkInternals& in = *this->Internals;
@@ -517,6 +528,18 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   vtkHexahedralMapperSupport::UpdateMesh(
     this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
   const bool fp64 = this->UseDoublePrecision;
+  GLint maximumTexels = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maximumTexels);
+  const vtkIdType needed = GetLargestTextureBuffer(in.Mesh, fp64);
+  if (needed > maximumTexels)
+  {
+    vtkErrorMacro(<< "The mesh (" << in.Mesh->GetNumberOfCells() << " cells) needs " << needed
+                  << " texels in one texture buffer, more than this OpenGL's "
+                     "GL_MAX_TEXTURE_BUFFER_SIZE of "
+                  << maximumTexels << "; it is not rendered."
+                  << (fp64 ? " Single precision needs half as many." : ""));
+    return;
+  }
   if (in.UploadedPackCount != in.Mesh->GetPackCount() || in.UploadedDouble != fp64)
   {
     in.UploadMesh(this, fp64);

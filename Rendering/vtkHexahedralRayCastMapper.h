@@ -135,6 +135,14 @@ public:
   vtkGetMacro(NumberOfShaderBuilds, int);
   ///@}
 
+  /**
+   * The most texels the packed `mesh` needs in one texture buffer (its face
+   * planes, or its cells), in the given precision. Render() refuses, with an
+   * error, a mesh that needs more than the context's
+   * GL_MAX_TEXTURE_BUFFER_SIZE.
+   */
+  static vtkIdType GetLargestTextureBuffer(vtkHexahedralMesh* mesh, bool doublePrecision);
+
   void Render(vtkRenderer* renderer, vtkVolume* volume) override;
   void ReleaseGraphicsResources(vtkWindow* window) override;
 

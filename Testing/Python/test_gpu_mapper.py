@@ -376,3 +376,18 @@ def test_new_state_after_changes_between_frames():
     scene.mapper.ReleaseGraphicsResources(scene.window)
     scene.renderer.AddVolume(scene.volume)
     check_against_reference(scene, scene.render(), "added back")
+
+
+def test_texture_buffer_sizes_follow_the_layout():
+    # The check Render() makes against GL_MAX_TEXTURE_BUFFER_SIZE: the largest
+    # buffer is the face planes (2 texels a face), doubled in double precision.
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(20, 20, 20)
+    source.Update()
+    mesh = hexraycast.vtkHexahedralMesh()
+    mesh.Update(source.GetOutput(), source.GetOutput().GetPointData().GetScalars(), 0)
+    faces = mesh.GetNumberOfFaces()
+    assert faces == 3 * 20 * 20 * 21
+    largest = hexraycast.vtkHexahedralRayCastMapper.GetLargestTextureBuffer
+    assert largest(mesh, False) == 2 * faces
+    assert largest(mesh, True) == 4 * faces

@@ -193,6 +193,52 @@ def case_many_nodes():
     return lattice(), volume_with(nodes), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
 
 
+def case_twisted():
+    """Twisted cells with strongly non-planar faces (interior points moved by
+    up to 0.4 of a cell)."""
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(6, 6, 6)
+    source.SetJitter(0.4)
+    source.Update()
+    return source.GetOutput(), ramp(), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+def case_parallel_to_faces():
+    """Rays parallel to the x faces (direction in the y-z plane), through a
+    lattice whose x grid planes fall between and on pixel centres."""
+    return lattice(n=8), ramp(), camera_looking_at((0.5, 0.5, 0.5), (0.0, 0.6, -0.8), up=(1.0, 0.0, 0.0),
+                                                  parallel=0.75), None
+
+
+def case_camera_on_face():
+    """The camera exactly on the top boundary face, looking down into the mesh.
+    (In single precision the pixel rays come from unprojecting the near and
+    far planes, whose error grows with far / near: 300 here. With a near
+    plane at 1e-4 of the far one, errors reach 1e-4 in single precision; use
+    double precision for such cameras.)"""
+    camera = camera_looking_at((0.5, 0.5, 0.0), (0.1, 0.05, -1.0), distance=1.0)
+    camera.SetPosition(0.4, 0.45, 1.0)
+    camera.SetClippingRange(1e-2, 3.0)
+    camera.SetViewAngle(50.0)
+    return lattice(), ramp(), camera, None
+
+
+def case_near_plane_cuts():
+    """The camera outside, its near plane inside the mesh."""
+    camera = camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39), distance=1.6)
+    camera.SetClippingRange(1.2, 4.0)
+    return lattice(), ramp(), camera, None
+
+
+def case_node_at_vertex_values():
+    """Transfer-function nodes exactly at vertex scalars (the LINEAR field on a
+    4-lattice takes the values (i + 2 j + 3 k) / 4)."""
+    nodes = [(v / 4.0, (0.2 + 0.1 * (v % 7), 0.5, 0.9 - 0.1 * (v % 5)), 0.1 + 0.05 * (v % 3))
+             for v in range(0, 25)]
+    grid = lattice(n=4, field=hexraycast.vtkHexahedralLatticeSource.LINEAR)
+    return grid, volume_with(nodes), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
 CASES = {
     "lattice turned 45 degrees (vs plain, camera turned)": case_rotated_matches_plain,
     "lattice offset by 1e6 (vs plain, camera moved)": case_offset,
@@ -202,6 +248,11 @@ CASES = {
     "optical depth under 1e-8": case_thin,
     "transfer function with a step": case_step,
     "300 transfer-function nodes": case_many_nodes,
+    "twisted cells, non-planar faces": case_twisted,
+    "rays parallel to faces": case_parallel_to_faces,
+    "camera exactly on a boundary face": case_camera_on_face,
+    "near plane cutting the mesh": case_near_plane_cuts,
+    "nodes exactly at vertex values": case_node_at_vertex_values,
 }
 
 
