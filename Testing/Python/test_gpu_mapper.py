@@ -391,3 +391,26 @@ def test_texture_buffer_sizes_follow_the_layout():
     largest = hexraycast.vtkHexahedralRayCastMapper.GetLargestTextureBuffer
     assert largest(mesh, False) == 2 * faces
     assert largest(mesh, True) == 4 * faces
+
+
+def resident_bytes():
+    with open("/proc/self/statm") as statm:
+        return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def test_repeated_uploads_release_what_they_replace():
+    # llvmpipe keeps buffers and textures in this process's memory, so a
+    # leaked upload shows as resident memory: each one of this mesh is about
+    # 2.6 MB, and 25 of them leaked would add 65 MB.
+    scene = mesh_scene("hexa")
+    scalars = scene.grid.GetPointData().GetScalars()
+    for _ in range(5):
+        scalars.Modified()
+        scene.render()
+    before = resident_bytes()
+    for _ in range(25):
+        scalars.Modified()
+        scene.render()
+    assert scene.mapper.GetNumberOfCellUploads() == 30
+    growth = resident_bytes() - before
+    assert growth < 16e6, f"resident memory grew by {growth / 1e6:.1f} MB over 25 uploads"
