@@ -21,8 +21,6 @@ from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
 from vtkmodules.vtkCommonCore import vtkCommand, vtkPoints
 from vtkmodules.vtkCommonDataModel import (VTK_HEXAHEDRON, VTK_TETRA, vtkCellArray, vtkImageData,
                                            vtkUnstructuredGrid)
-from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
-import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
 COUNT = int(os.environ.get("HEXRAYCAST_FUZZ_COUNT", "40"))
 KINDS = ["lattice", "twisted", "single", "pieces", "offset", "random", "empty", "bad ids",
@@ -140,14 +138,7 @@ def test_random_mesh(index):
         mapper.CaptureFloatImageOn()
         gpu_messages = Messages(mapper, mapper.GetMesh())
         volume.SetMapper(mapper)
-        renderer = vtkRenderer()
-        renderer.AddVolume(volume)
-        renderer.SetActiveCamera(camera)
-        window = vtkRenderWindow()
-        window.SetOffScreenRendering(1)
-        window.SetMultiSamples(0)
-        window.SetSize(16, 16)
-        window.AddRenderer(renderer)
+        window, _ = scenes.offscreen_window(volume, camera, 16, 16)
         window.Render()
         captured = mapper.GetFloatImage()
         if captured.GetNumberOfPoints():

@@ -35,8 +35,7 @@ from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray
 from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkFiltersSources import vtkSphereSource
-from vtkmodules.vtkRenderingCore import (vtkActor, vtkPolyDataMapper, vtkRenderer,
-                                         vtkRenderWindow, vtkWindowToImageFilter)
+from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper, vtkWindowToImageFilter
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
@@ -55,14 +54,7 @@ class Scene:
         self.mapper.CaptureFloatImageOn()
         self.mapper.SetUseDoublePrecision(double)
         self.volume.SetMapper(self.mapper)
-        self.renderer = vtkRenderer()
-        self.renderer.AddVolume(self.volume)
-        self.renderer.SetActiveCamera(camera)
-        self.window = vtkRenderWindow()
-        self.window.SetMultiSamples(0)
-        self.window.SetOffScreenRendering(1)
-        self.window.SetSize(WIDTH, HEIGHT)
-        self.window.AddRenderer(self.renderer)
+        self.window, self.renderer = scenes.offscreen_window(self.volume, camera, WIDTH, HEIGHT)
 
     def render(self):
         self.window.Render()

@@ -24,9 +24,8 @@ from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
-from vtkmodules.vtkRenderingCore import (vtkCamera, vtkColorTransferFunction, vtkRenderer,
-                                         vtkRenderWindow, vtkVolume, vtkVolumeProperty)
-import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+from vtkmodules.vtkRenderingCore import vtkCamera, vtkColorTransferFunction, vtkVolume
+from vtkmodules.vtkRenderingCore import vtkVolumeProperty
 
 SIZE = 48
 
@@ -98,14 +97,7 @@ def gpu(grid, volume, camera, double, points=5):
     mapper.SetUseDoublePrecision(double)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    renderer = vtkRenderer()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(SIZE, SIZE)
-    window.AddRenderer(renderer)
+    window, _ = scenes.offscreen_window(volume, camera, SIZE, SIZE)
     window.Render()
     result = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
     passes = mapper.GetLastNumberOfPasses()

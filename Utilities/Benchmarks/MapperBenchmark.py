@@ -32,8 +32,7 @@ from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
 from vtkmodules.vtkFiltersCore import vtkResampleToImage
 from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
-from vtkmodules.vtkRenderingCore import (vtkRenderer, vtkRenderWindow, vtkVolume,
-                                         vtkVolumeProperty, vtkWindowToImageFilter)
+from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter
 from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,
                                            vtkUnstructuredGridVolumeRayCastMapper,
                                            vtkUnstructuredGridVolumeZSweepMapper)
@@ -107,13 +106,7 @@ def main():
     exact_time = time.perf_counter() - start
     truth = image_to_rgba(image)
 
-    renderer = vtkRenderer()
-    renderer.SetActiveCamera(camera)
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(size, size)
-    window.AddRenderer(renderer)
+    window, renderer = scenes.offscreen_window(None, camera, size, size)
     rows = []
 
     configurations = [(n, False, 0.99) for n in range(1, 6)] + [(3, True, 0.99), (5, True, 0.99)]

@@ -175,3 +175,22 @@ def data_volume(grid, unit_fraction=0.05):
     volume = vtkVolume()
     volume.SetProperty(make_property((low, high), unit_fraction * extent if math.isfinite(extent) else 1.0))
     return volume
+
+
+def offscreen_window(volume, camera, width, height):
+    """(window, renderer): an off-screen vtkRenderWindow without multisampling
+    (so that pixels read back are the ones rendered) that shows `volume`
+    through `camera`."""
+    from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
+    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+
+    renderer = vtkRenderer()
+    if volume is not None:
+        renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
+    window = vtkRenderWindow()
+    window.SetOffScreenRendering(1)
+    window.SetMultiSamples(0)
+    window.SetSize(width, height)
+    window.AddRenderer(renderer)
+    return window, renderer
