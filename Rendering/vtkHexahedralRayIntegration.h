@@ -270,6 +270,35 @@ VTKRENDERINGHEXRAYCAST_EXPORT SpanOptics OpticsAt(const TransferFunctionTable& t
 VTKRENDERINGHEXRAYCAST_EXPORT void SplitSegment(
   const Cubic& f, double length, const TransferFunctionTable& tf, std::vector<double>& breaks);
 
+/**
+ * Where to read the scalar that picks a span's piece of the transfer
+ * function: the middle of the span, or, if the span holds an extremum of f,
+ * the middle of its longer side. At an extremum f can touch a node without
+ * crossing it (a double root): there the scalar is within rounding of the
+ * node and could pick the piece on its other side.
+ */
+inline double SpanSample(const Cubic& f, double length, double a, double b)
+{
+  double extrema[2];
+  const int n = CubicExtrema(f, length, extrema);
+  double lo = a, hi = b;
+  for (int i = 0; i < n; ++i)
+  {
+    if (extrema[i] > lo && extrema[i] < hi)
+    {
+      if (extrema[i] - lo > hi - extrema[i])
+      {
+        hi = extrema[i];
+      }
+      else
+      {
+        lo = extrema[i];
+      }
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
 /// Optical depth from the start of a span to h, with f written about the span start.
 inline double OpticalDepth(const Cubic& fLocal, const SpanOptics& o, double h)
 {

@@ -463,7 +463,7 @@ private:
         continue;
       }
       const SpanOptics optics =
-        OpticsAt(*this->Table, EvaluateCubic(f, 0.5 * (breaks[i] + breaks[i + 1])));
+        OpticsAt(*this->Table, EvaluateCubic(f, SpanSample(f, length, breaks[i], breaks[i + 1])));
       acc.Add(integrate(ShiftCubic(f, breaks[i]), optics, spanLength, acc));
       ++stats.Spans;
       if (acc.Alpha() >= this->StopOpacity)

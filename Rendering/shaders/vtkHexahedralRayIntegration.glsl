@@ -294,11 +294,38 @@ void hrcAccumulate(inout hrcRayAccumulator acc, hrcSpanResult span)
   acc.Opacity += transmittance * hrcOpacity(span.OpticalDepth);
 }
 
-void hrcIntegrateSpan(hrc_vec4 f, hrc_real a, hrc_real b, inout hrcRayAccumulator acc)
+// Where to read the scalar that picks a span's piece of the transfer
+// function: the middle of the span, or, if the span holds an extremum of f,
+// the middle of its longer side (at an extremum f can touch a node without
+// crossing it, and there the scalar could pick the piece beyond the node).
+hrc_real hrcSpanSample(hrc_vec4 f, hrc_real length, hrc_real a, hrc_real b)
+{
+  hrc_real extrema[2];
+  int n = hrcCubicExtrema(f, length, extrema);
+  hrc_real lo = a, hi = b;
+  for (int i = 0; i < n; ++i)
+  {
+    if (extrema[i] > lo && extrema[i] < hi)
+    {
+      if (extrema[i] - lo > hi - extrema[i])
+      {
+        hi = extrema[i];
+      }
+      else
+      {
+        lo = extrema[i];
+      }
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
+void hrcIntegrateSpan(
+  hrc_vec4 f, hrc_real length, hrc_real a, hrc_real b, inout hrcRayAccumulator acc)
 {
   if (b > a)
   {
-    hrcSpanOptics o = hrcOpticsAt(hrcEvaluateCubic(f, 0.5 * (a + b)));
+    hrcSpanOptics o = hrcOpticsAt(hrcEvaluateCubic(f, hrcSpanSample(f, length, a, b)));
     hrcAccumulate(acc, hrcIntegrateSpanGauss(hrcShiftCubic(f, a), o, b - a));
   }
 }
@@ -330,7 +357,7 @@ void hrcIntegrateSegment(
       hrc_real value = hrcNodeScalar(f1 >= f0 ? first + i : last - 1 - i);
       hrc_real s = hrcFindCrossing(f, value, s0, s1, f0, f1);
       s = min(max(s, max(s0, spanStart)), s1);
-      hrcIntegrateSpan(f, spanStart, s, acc);
+      hrcIntegrateSpan(f, length, spanStart, s, acc);
       spanStart = s;
       if (acc.Opacity >= stopOpacity)
       {
@@ -338,5 +365,5 @@ void hrcIntegrateSegment(
       }
     }
   }
-  hrcIntegrateSpan(f, spanStart, length, acc);
+  hrcIntegrateSpan(f, length, spanStart, length, acc);
 }

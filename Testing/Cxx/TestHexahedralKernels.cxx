@@ -310,7 +310,7 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
       if (h > 0.0)
       {
         const hri::SpanOptics o =
-          hri::OpticsAt(table->Nodes, hri::EvaluateCubic(f, 0.5 * (breaks[i] + breaks[i + 1])));
+          hri::OpticsAt(table->Nodes, hri::EvaluateCubic(f, hri::SpanSample(f, c[4], breaks[i], breaks[i + 1])));
         if (previous)
         {
           // The jumps of extinction and colour across this crossing.
