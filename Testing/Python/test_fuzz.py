@@ -138,7 +138,10 @@ def test_random_mesh(index):
         mapper.CaptureFloatImageOn()
         gpu_messages = Messages(mapper, mapper.GetMesh())
         volume.SetMapper(mapper)
-        window, _ = scenes.offscreen_window(volume, camera, 16, 16)
+        window, renderer = scenes.shared_offscreen_window(16, 16)
+        renderer.RemoveAllViewProps()
+        renderer.AddVolume(volume)
+        renderer.SetActiveCamera(camera)
         window.Render()
         captured = mapper.GetFloatImage()
         if captured.GetNumberOfPoints():
@@ -147,6 +150,5 @@ def test_random_mesh(index):
             assert (gpu[..., 3] <= 1.0 + 1e-6).all() and (gpu >= -1e-6).all(), kind
         if kind in BAD:
             assert gpu_messages.count > 0, f"{kind}: the GPU mapper said nothing"
-        window.Finalize()
     if kind in BAD:
         assert reference_messages.count > 0, f"{kind}: the reference said nothing"

@@ -54,7 +54,10 @@ class Scene:
         self.mapper.CaptureFloatImageOn()
         self.mapper.SetUseDoublePrecision(double)
         self.volume.SetMapper(self.mapper)
-        self.window, self.renderer = scenes.offscreen_window(self.volume, camera, WIDTH, HEIGHT)
+        self.window, self.renderer = scenes.shared_offscreen_window(WIDTH, HEIGHT)
+        self.renderer.RemoveAllViewProps()
+        self.renderer.AddVolume(self.volume)
+        self.renderer.SetActiveCamera(camera)
 
     def render(self):
         self.window.Render()

@@ -97,11 +97,13 @@ def gpu(grid, volume, camera, double, points=5):
     mapper.SetUseDoublePrecision(double)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, _ = scenes.offscreen_window(volume, camera, SIZE, SIZE)
+    window, renderer = scenes.shared_offscreen_window(SIZE, SIZE)
+    renderer.RemoveAllViewProps()
+    renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
     window.Render()
     result = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
     passes = mapper.GetLastNumberOfPasses()
-    window.Finalize()
     return result, passes
 
 

@@ -194,3 +194,16 @@ def offscreen_window(volume, camera, width, height):
     window.SetSize(width, height)
     window.AddRenderer(renderer)
     return window, renderer
+
+
+_SHARED_WINDOWS = {}
+
+
+def shared_offscreen_window(width, height):
+    """(window, renderer) of one off-screen window per size, kept for the
+    process: VTK 9.2's X window creation aborts the process now and then when
+    many windows are created and destroyed in turn (seen under Xvfb), so tests
+    that render many scenes reuse one. Clear the renderer's props before use."""
+    if (width, height) not in _SHARED_WINDOWS:
+        _SHARED_WINDOWS[(width, height)] = offscreen_window(None, vtkCamera(), width, height)
+    return _SHARED_WINDOWS[(width, height)]
