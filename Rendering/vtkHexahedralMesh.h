@@ -46,8 +46,8 @@
  * negative Jacobian are packed as they are; each kind is reported once per
  * packing with its count and the first offending input cell id.
  *
- * GPU layout (GetBytesPerCell), the buffers the GPU mapper is to upload: per
- * cell 5 RGBA32F texels (frame origin, frame inverse axes, 8 coefficients:
+ * GPU layout (GetBytesPerCell), the buffers vtkHexahedralRayCastMapper
+ * uploads: per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8 coefficients:
  * 80 B) and 2 RGB32I texels (6 face references 2*face+side: 24 B); per face 2
  * RGBA32F texels (its two triangle planes: 32 B) and 1 RG32I texel (its two
  * cells: 8 B); per boundary triangle 3 point indices and its face (16 B); per
