@@ -37,10 +37,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <limits>
-#include <sstream>
 #include <unordered_map>
 #include <vector>
 
