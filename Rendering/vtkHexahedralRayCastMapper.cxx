@@ -2,6 +2,7 @@
 #include "vtkHexahedralRayCastMapper.h"
 
 #include "vtkCamera.h"
+#include "vtkDoubleArray.h"
 #include "vtkFloatArray.h"
 #include "vtkHexahedralMapperSupport.h"
 #include "vtkHexahedralMesh.h"
@@ -139,6 +140,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   TextureBuffer Cells, CellFaces, FacePlanes, FaceCells, TriangleFaces;
   TextureBuffer NodeScalars, NodeOptics;
   int NodeCount = 0;
+  TextureBuffer IsoValues, IsoOptics;
+  int IsoCount = 0;
   vtkVolumeProperty* UploadedProperty = nullptr;
   vtkMTimeType UploadedPropertyTime = 0;
 
@@ -158,6 +161,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   vtkNew<vtkTextureObject> Exits[2];
   vtkNew<vtkTextureObject> EntryDepth;
   vtkNew<vtkTextureObject> SceneDepth;
+  // The first surface crossing of each ray, for CaptureFloatImage: its
+  // normal and its t, each with a coverage flag in alpha.
+  vtkNew<vtkTextureObject> SurfaceNormals;
+  vtkNew<vtkTextureObject> SurfaceDepths;
   int Size[2] = { 0, 0 };
   int SceneDepthFormat = -1;
   GLuint Query = 0;
@@ -272,17 +279,37 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->NodeScalars.UploadReal(this->Window, table.Scalar, fp64);
     this->NodeOptics.UploadReal(this->Window, optics, fp64);
     this->NodeCount = table.Size();
+    const vtkHexahedralRayIntegration::IsoSurfaceTable iso =
+      vtkHexahedralRayIntegration::MakeIsoSurfaceTable(property);
+    std::vector<float> isoOptics;
+    for (int i = 0; i < iso.Size(); ++i)
+    {
+      isoOptics.insert(isoOptics.end(), { static_cast<float>(iso.Color[i].r),
+        static_cast<float>(iso.Color[i].g), static_cast<float>(iso.Color[i].b),
+        static_cast<float>(iso.Opacity[i]) });
+    }
+    this->IsoValues.UploadReal(this->Window, iso.Value, fp64);
+    this->IsoOptics.Upload(this->Window, isoOptics, 4, VTK_FLOAT);
+    this->IsoCount = iso.Size();
     this->UploadedProperty = property;
     this->UploadedPropertyTime = property->GetMTime();
     ++self->NumberOfTransferFunctionUploads;
   }
 
   // The two programs for the current options; rebuilt only when they change.
-  bool ReadyPrograms(vtkHexahedralRayCastMapper* self)
+  bool ReadyPrograms(vtkHexahedralRayCastMapper* self, const vtkHexahedralMapperSupport::BlendParts& parts,
+    bool capture)
   {
     const int n = self->GetNumberOfGaussPoints();
     const bool fp64 = self->GetUseDoublePrecision();
-    const std::string key = std::to_string(n) + (fp64 ? "d" : "f");
+    std::string variant;
+    if (parts.Surfaces)
+    {
+      variant += "#define HRC_ISOSURFACES\n";
+      variant += parts.Volume ? "" : "#define HRC_SURFACES_ONLY\n";
+      variant += capture ? "#define HRC_CAPTURE_SURFACES\n" : "";
+    }
+    const std::string key = std::to_string(n) + (fp64 ? "d" : "f") + variant;
     if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)
     {
       return true;
@@ -290,6 +317,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     std::string declarations =
       fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
     declarations += vtkHexahedralRayIntegration::GaussLegendreGLSL(n, fp64);
+    declarations += variant;
     for (int entry = 0; entry < 2; ++entry)
     {
       std::string fs = vtkHexahedralRayCastFS;
@@ -352,9 +380,58 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->Framebuffer->AddColorAttachment(1, this->Exits[0]);
     this->Framebuffer->AddDepthAttachment(this->EntryDepth);
     this->Framebuffer->RestorePreviousBindingsAndBuffers();
+    for (vtkTextureObject* texture : { this->SurfaceNormals.Get(), this->SurfaceDepths.Get() })
+    {
+      texture->ReleaseGraphicsResources(this->Window);
+    }
     this->Size[0] = width;
     this->Size[1] = height;
     this->SceneDepthFormat = -1;
+  }
+
+  // The surface-capture targets, allocated on first use at the targets' size.
+  void ReadySurfaceTargets()
+  {
+    for (vtkTextureObject* texture : { this->SurfaceNormals.Get(), this->SurfaceDepths.Get() })
+    {
+      if (!texture->GetHandle())
+      {
+        texture->SetContext(this->Window);
+        texture->SetMinificationFilter(vtkTextureObject::Nearest);
+        texture->SetMagnificationFilter(vtkTextureObject::Nearest);
+        texture->Allocate2D(this->Size[0], this->Size[1], 4, VTK_FLOAT);
+      }
+    }
+  }
+
+  // "SurfaceDepth" (-1 where a ray crossed none) and "SurfaceNormal" into
+  // FloatImage from the capture targets.
+  void DownloadSurfaceCapture(int width, int height)
+  {
+    const vtkIdType n = static_cast<vtkIdType>(width) * height;
+    vtkNew<vtkDoubleArray> depth;
+    vtkNew<vtkFloatArray> normal;
+    depth->SetName("SurfaceDepth");
+    depth->SetNumberOfTuples(n);
+    normal->SetName("SurfaceNormal");
+    normal->SetNumberOfComponents(3);
+    normal->SetNumberOfTuples(n);
+    vtkPixelBufferObject* normals = this->SurfaceNormals->Download();
+    vtkPixelBufferObject* depths = this->SurfaceDepths->Download();
+    const float* nv = static_cast<const float*>(normals->MapPackedBuffer());
+    const float* dv = static_cast<const float*>(depths->MapPackedBuffer());
+    for (vtkIdType i = 0; i < n; ++i)
+    {
+      const bool hit = dv[4 * i + 3] > 0.5f;
+      depth->SetValue(i, hit ? static_cast<double>(dv[4 * i]) + dv[4 * i + 1] : -1.0);
+      normal->SetTypedTuple(i, nv + 4 * i);
+    }
+    normals->UnmapPackedBuffer();
+    depths->UnmapPackedBuffer();
+    normals->Delete();
+    depths->Delete();
+    this->FloatImage->GetPointData()->AddArray(depth);
+    this->FloatImage->GetPointData()->AddArray(normal);
   }
 
   // Copies the scene's depth (the opaque geometry drawn so far) into SceneDepth.
@@ -443,7 +520,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   void Release(vtkWindow* window)
   {
     for (TextureBuffer* b : { &this->Cells, &this->CellFaces, &this->FacePlanes, &this->FaceCells,
-           &this->TriangleFaces, &this->NodeScalars, &this->NodeOptics })
+           &this->TriangleFaces, &this->NodeScalars, &this->NodeOptics, &this->IsoValues,
+           &this->IsoOptics })
     {
       b->Release(window);
     }
@@ -455,7 +533,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     delete this->Truncated;
     this->Truncated = nullptr;
     for (vtkTextureObject* texture : { this->Accumulation.Get(), this->Exits[0].Get(),
-           this->Exits[1].Get(), this->EntryDepth.Get(), this->SceneDepth.Get() })
+           this->Exits[1].Get(), this->EntryDepth.Get(), this->SceneDepth.Get(),
+           this->SurfaceNormals.Get(), this->SurfaceDepths.Get() })
     {
       texture->ReleaseGraphicsResources(window);
     }
@@ -550,7 +629,12 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
     in.UploadTransferFunction(this, property, fp64);
   }
   in.UploadedDouble = fp64;
-  if (in.BoundaryIndexCount == 0 || in.NodeCount == 0 || !in.ReadyPrograms(this))
+  vtkHexahedralMapperSupport::BlendParts parts =
+    vtkHexahedralMapperSupport::GetBlendParts(this, COMPOSITE_ISOSURFACE_BLEND);
+  parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
+  const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;
+  if (in.BoundaryIndexCount == 0 || (!parts.Volume && !parts.Surfaces) ||
+    (parts.Volume && in.NodeCount == 0) || !in.ReadyPrograms(this, parts, captureSurfaces))
   {
     return;
   }
@@ -600,7 +684,20 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   in.Framebuffer->SaveCurrentBindingsAndBuffers();
   in.Framebuffer->Bind();
   in.Framebuffer->AddColorAttachment(1, in.Exits[1]);
-  in.Framebuffer->ActivateDrawBuffers(2);
+  if (captureSurfaces)
+  {
+    in.ReadySurfaceTargets();
+    in.Framebuffer->AddColorAttachment(2, in.SurfaceNormals);
+    in.Framebuffer->AddColorAttachment(3, in.SurfaceDepths);
+    in.Framebuffer->ActivateDrawBuffers(4);
+    const float none[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
+    glClearBufferfv(GL_COLOR, 2, none);
+    glClearBufferfv(GL_COLOR, 3, none);
+  }
+  else
+  {
+    in.Framebuffer->ActivateDrawBuffers(2);
+  }
   state->vtkglViewport(0, 0, width, height);
   state->vtkglDisable(GL_CULL_FACE);
   state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
@@ -610,6 +707,69 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   const float viewportSize[2] = { static_cast<float>(width), static_cast<float>(height) };
   const float stop =
     this->EarlyTerminationOpacity >= 1.0 ? 2.0f : static_cast<float>(this->EarlyTerminationOpacity);
+  // Iso-surfaces: normals to world space, the material and the lights.
+  vtkNew<vtkMatrix4x4> normalToWorld;
+  vtkMatrix4x4::Invert(volume->GetMatrix(), normalToWorld);
+  float normalMatrix[9]; // column-major inverse transpose of the matrix's 3x3
+  for (int i = 0; i < 3; ++i)
+  {
+    for (int j = 0; j < 3; ++j)
+    {
+      normalMatrix[3 * i + j] = static_cast<float>(normalToWorld->GetElement(i, j));
+    }
+  }
+  double viewDirection[3];
+  renderer->GetActiveCamera()->GetDirectionOfProjection(viewDirection);
+  const vtkHexahedralRayIntegration::SurfaceLighting lighting =
+    vtkHexahedralMapperSupport::MakeSurfaceLighting(
+      property, vtkHexahedralMapperSupport::CollectLights(renderer, viewDirection));
+  const int maximumLights = 8; // HRC_MAX_LIGHTS
+  const int lightCount = std::min(static_cast<int>(lighting.Lights.size()), maximumLights);
+  if (parts.Surfaces && lighting.Shade && static_cast<int>(lighting.Lights.size()) > maximumLights)
+  {
+    vtkWarningMacro(<< "Iso-surfaces are lit by the first " << maximumLights << " of "
+                    << lighting.Lights.size() << " lights.");
+  }
+  float lightPosition[8][4] = {}, lightDirection[8][3] = {}, lightDiffuse[8][3] = {},
+        lightSpecular[8][3] = {}, lightAttenuation[8][3] = {}, lightCone[8][2] = {};
+  for (int i = 0; i < lightCount; ++i)
+  {
+    const vtkHexahedralRayIntegration::SurfaceLight& l = lighting.Lights[i];
+    for (int c = 0; c < 3; ++c)
+    {
+      lightPosition[i][c] = static_cast<float>(l.Position[c]);
+      lightDirection[i][c] = static_cast<float>(l.Direction[c]);
+      lightDiffuse[i][c] = static_cast<float>(l.Diffuse[c]);
+      lightSpecular[i][c] = static_cast<float>(l.Specular[c]);
+      lightAttenuation[i][c] = static_cast<float>(l.Attenuation[c]);
+    }
+    lightPosition[i][3] = l.Positional ? 1.0f : 0.0f;
+    lightCone[i][0] = static_cast<float>(l.ConeCosine);
+    lightCone[i][1] = static_cast<float>(l.Exponent);
+  }
+  const float material[4] = { static_cast<float>(lighting.Ambient),
+    static_cast<float>(lighting.Diffuse), static_cast<float>(lighting.Specular),
+    static_cast<float>(lighting.SpecularPower) };
+  auto setSurfaceUniforms = [&](vtkShaderProgram* program) {
+    program->SetUniformi("isoCount", in.IsoCount);
+    program->SetUniformMatrix3x3("normalMatrix", normalMatrix);
+    program->SetUniformi("shade", lighting.Shade ? 1 : 0);
+    program->SetUniform4f("material", material);
+    program->SetUniformi("lightCount", lightCount);
+    program->SetUniform4fv("lightPosition", maximumLights, lightPosition);
+    program->SetUniform3fv("lightDirection", maximumLights, lightDirection);
+    program->SetUniform3fv("lightDiffuse", maximumLights, lightDiffuse);
+    program->SetUniform3fv("lightSpecular", maximumLights, lightSpecular);
+    program->SetUniform3fv("lightAttenuation", maximumLights, lightAttenuation);
+    program->SetUniform2fv("lightCone", maximumLights, lightCone);
+    for (const auto& b : { std::make_pair("isoValues", &in.IsoValues),
+           std::make_pair("isoOptics", &in.IsoOptics) })
+    {
+      b.second->Texture->Activate();
+      program->SetUniformi(b.first, b.second->Texture->GetTextureUnit());
+    }
+  };
+
   auto setUniforms = [&](vtkShaderProgram* program) {
     SetMatrixUniform(program, "MCDCMatrix", shiftToClip);
     SetRealMatrixUniform(program, "DCMCMatrix", clipToShift, fp64);
@@ -629,6 +789,10 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
     }
     in.SceneDepth->Activate();
     program->SetUniformi("sceneDepth", in.SceneDepth->GetTextureUnit());
+    if (parts.Surfaces)
+    {
+      setSurfaceUniforms(program);
+    }
   };
   auto deactivate = [&]() {
     for (TextureBuffer* b : { &in.Cells, &in.CellFaces, &in.FacePlanes, &in.FaceCells,
@@ -637,6 +801,11 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
       b->Texture->Deactivate();
     }
     in.SceneDepth->Deactivate();
+    if (parts.Surfaces)
+    {
+      in.IsoValues.Texture->Deactivate();
+      in.IsoOptics.Texture->Deactivate();
+    }
   };
 
   int read = 0; // Exits[read] holds the previous pass's exits
@@ -720,7 +889,12 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
     pixels->UnmapPackedBuffer();
     pixels->Delete();
     in.FloatImage->SetDimensions(width, height, 1);
+    in.FloatImage->GetPointData()->Initialize();
     in.FloatImage->GetPointData()->SetScalars(rgba);
+    if (captureSurfaces)
+    {
+      in.DownloadSurfaceCapture(width, height);
+    }
   }
 
   // Over the scene, premultiplied, inside the renderer's viewport; no depth written.

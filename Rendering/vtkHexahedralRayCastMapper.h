@@ -35,6 +35,19 @@
  * SelectScalarArray) and must be point data; a multi-component array is
  * reduced by VectorMode. The optical model is vtkHexahedralReferenceMapper's.
  *
+ * **Iso-surfaces.** SetBlendModeToIsoSurface() (VTK's ISOSURFACE_BLEND)
+ * shows only the iso-surfaces of the volume property's iso-surface values
+ * (vtkVolumeProperty::GetIsoSurfaceValues, any number of them);
+ * SetBlendModeToCompositeIsoSurface() composites them inside the volume at
+ * their exact depth; COMPOSITE_BLEND (the default) ignores them. They are
+ * found, shaded and counted exactly as vtkHexahedralReferenceMapper does:
+ * every crossing in every cell, in order, from the monotone pieces of the
+ * cubic; colour from the colour transfer function and opacity from the
+ * scalar opacity function at the value; Blinn-Phong with the property's
+ * ambient, diffuse, specular and power and up to 8 of the renderer's lights
+ * when the property's Shade is on, unlit otherwise. Shader variants are
+ * built for the parts in use only.
+ *
  * SetCaptureFloatImage(true) keeps the volume's own RGBA of the last frame,
  * in 32-bit floats and before blending over the scene, for accuracy work
  * (GetFloatImage).
@@ -66,6 +79,21 @@ public:
     MAGNITUDE = 0,
     COMPONENT = 1
   };
+
+  /**
+   * What the rays show, set with SetBlendMode: the volume (COMPOSITE_BLEND,
+   * the default), its iso-surfaces alone (ISOSURFACE_BLEND, vtkVolumeMapper's
+   * value), or the surfaces inside the volume (COMPOSITE_ISOSURFACE_BLEND).
+   * Other modes render as COMPOSITE_BLEND, with an error.
+   */
+  enum BlendModes
+  {
+    COMPOSITE_BLEND = 0,
+    ISOSURFACE_BLEND = 5,
+    COMPOSITE_ISOSURFACE_BLEND = 32
+  };
+  void SetBlendModeToIsoSurface() { this->SetBlendMode(ISOSURFACE_BLEND); }
+  void SetBlendModeToCompositeIsoSurface() { this->SetBlendMode(COMPOSITE_ISOSURFACE_BLEND); }
 
   ///@{
   /// Gauss-Legendre points per span (1 to 8, default 3).
@@ -119,7 +147,11 @@ public:
 
   /**
    * The volume's premultiplied RGBA of the last frame as a float point array
-   * "RGBA" the size of the renderer's viewport (CaptureFloatImage on).
+   * "RGBA" the size of the renderer's viewport (CaptureFloatImage on). When
+   * iso-surfaces are shown it also holds each ray's first surface crossing:
+   * "SurfaceDepth" (its t, world distance from the near plane; -1 where
+   * none) and "SurfaceNormal" (the unit field gradient there, world
+   * coordinates), as vtkHexahedralReferenceMapper::RenderImage gives them.
    */
   vtkImageData* GetFloatImage();
 

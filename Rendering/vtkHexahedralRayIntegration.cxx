@@ -2,6 +2,7 @@
 #include "vtkHexahedralRayIntegration.h"
 
 #include "vtkColorTransferFunction.h"
+#include "vtkContourValues.h"
 #include "vtkPiecewiseFunction.h"
 #include "vtkVolumeProperty.h"
 
@@ -146,11 +147,118 @@ SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)
   return o;
 }
 
-void SplitSegment(
-  const Cubic& f, double length, const TransferFunctionTable& tf, std::vector<double>& breaks)
+
+IsoSurfaceTable MakeIsoSurfaceTable(vtkVolumeProperty* property)
+{
+  IsoSurfaceTable iso;
+  if (!property)
+  {
+    return iso;
+  }
+  vtkContourValues* contours = property->GetIsoSurfaceValues();
+  std::vector<double> values(contours->GetValues(), contours->GetValues() + contours->GetNumberOfContours());
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+  vtkPiecewiseFunction* opacity = property->GetScalarOpacity(0);
+  for (double v : values)
+  {
+    if (!std::isfinite(v))
+    {
+      continue;
+    }
+    dvec3 rgb(1.0);
+    if (property->GetColorChannels(0) == 3)
+    {
+      property->GetRGBTransferFunction(0)->GetColor(v, &rgb.x);
+    }
+    else
+    {
+      rgb = dvec3(property->GetGrayTransferFunction(0)->GetValue(v));
+    }
+    iso.Value.push_back(v);
+    iso.Color.push_back(glm::clamp(rgb, 0.0, 1.0));
+    iso.Opacity.push_back(opacity ? std::min(std::max(opacity->GetValue(v), 0.0), 1.0) : 1.0);
+  }
+  return iso;
+}
+
+namespace
+{
+// Indices [first, last) of the sorted values strictly inside (lo, hi).
+void ValuesInside(const std::vector<double>& values, double lo, double hi, int& first, int& last)
+{
+  first = static_cast<int>(std::upper_bound(values.begin(), values.end(), lo) - values.begin());
+  last = std::max(first,
+    static_cast<int>(std::lower_bound(values.begin(), values.end(), hi) - values.begin()));
+}
+
+// Indices [first, last) of the sorted values in [lo, hi].
+void ValuesWithin(const std::vector<double>& values, double lo, double hi, int& first, int& last)
+{
+  first = static_cast<int>(std::lower_bound(values.begin(), values.end(), lo) - values.begin());
+  last = std::max(first,
+    static_cast<int>(std::upper_bound(values.begin(), values.end(), hi) - values.begin()));
+}
+
+// Whether a crossing of surface i counts, and records it: not if the ray
+// has stayed near that surface since it last counted it, where rounding
+// between two cells' fields, or a near-tangent ray, would count it twice.
+bool CountCrossing(IsoSurfaceTrack& track, int i)
+{
+  if (i == track.Surface && track.Near)
+  {
+    return false;
+  }
+  track.Surface = i;
+  track.Near = true;
+  return true;
+}
+
+// The ray arrives at the field value `f` (band `band`) at s: the surfaces it
+// reaches there (comes within the band of) and had not reached, and, at a
+// face (`atFace`, where the field may jump from one cell to the next), those
+// it jumps over, in order along the ray; then `track` moves to this point.
+void ArriveAt(const std::vector<double>& iso, IsoSurfaceTrack& track, double f, double band,
+  double s, bool atFace, std::vector<SegmentBreak>& breaks)
+{
+  const bool known = track.Band >= 0.0;
+  const bool rising = !known || f >= track.Value;
+  const double previous = known ? track.Value : f;
+  // Candidates with a margin of a band: each is then decided by the same
+  // tests as in the pieces, so that rounding cannot drop it between the two.
+  const double margin = 2.0 * std::max(band, track.Band);
+  int first, last;
+  ValuesWithin(iso, std::min(f, previous) - margin, std::max(f, previous) + margin, first, last);
+  for (int k = 0; k < last - first; ++k)
+  {
+    const int i = rising ? first + k : last - 1 - k;
+    const double v = iso[i];
+    const bool wasReached = known && std::abs(v - track.Value) <= track.Band;
+    const bool reached = std::abs(v - f) <= band;
+    const bool jumped =
+      atFace && known && !reached && !wasReached && (v - previous) * (v - f) < 0.0;
+    if (((reached && !wasReached) || jumped) && CountCrossing(track, i))
+    {
+      breaks.push_back({ s, i });
+    }
+  }
+  track.Value = f;
+  track.Band = band;
+  if (track.Surface >= 0 && std::abs(f - iso[track.Surface]) > IsoSurfaceNear * band)
+  {
+    track.Near = false;
+  }
+}
+} // namespace
+
+void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf,
+  const std::vector<double>& iso, IsoSurfaceTrack& track, std::vector<SegmentBreak>& breaks)
 {
   breaks.clear();
-  breaks.push_back(0.0);
+  const double band = IsoSurfaceBand(f, length, std::numeric_limits<double>::epsilon());
+  const double fStart = EvaluateCubic(f, 0.0);
+  ArriveAt(iso, track, fStart, band, 0.0, true, breaks);
+
   double ends[4] = { 0.0 };
   double extrema[2];
   const int nExtrema = CubicExtrema(f, length, extrema);
@@ -160,25 +268,63 @@ void SplitSegment(
     ends[nEnds++] = extrema[i];
   }
   ends[nEnds++] = length;
-
+  const std::vector<double> noNodes;
+  const std::vector<double>& nodes = tf ? tf->Scalar : noNodes;
+  double last = 0.0;
   for (int piece = 0; piece + 1 < nEnds; ++piece)
   {
     const double s0 = ends[piece], s1 = ends[piece + 1];
     const double f0 = EvaluateCubic(f, s0), f1 = EvaluateCubic(f, s1);
+    const bool rising = f1 >= f0;
     const double lo = std::min(f0, f1), hi = std::max(f0, f1);
-    // Nodes strictly inside (lo, hi), found by searching the sorted table.
-    const auto first = std::upper_bound(tf.Scalar.begin(), tf.Scalar.end(), lo);
-    const auto last = std::lower_bound(first, tf.Scalar.end(), hi);
-    const int count = static_cast<int>(last - first);
-    for (int i = 0; i < count; ++i)
+    // Nodes and iso values strictly inside (lo, hi); iso values within the
+    // band of an end are reached there instead.
+    int nodeFirst, nodeLast, isoFirst, isoLast;
+    ValuesInside(nodes, lo, hi, nodeFirst, nodeLast);
+    ValuesInside(iso, lo, hi, isoFirst, isoLast);
+    int i = 0, j = 0;
+    while (i < nodeLast - nodeFirst || j < isoLast - isoFirst)
     {
-      const double value = (f1 >= f0) ? *(first + i) : *(last - 1 - i);
+      const int node = rising ? nodeFirst + i : nodeLast - 1 - i;
+      const int surface = rising ? isoFirst + j : isoLast - 1 - j;
+      if (j < isoLast - isoFirst &&
+        (std::abs(iso[surface] - f0) <= track.Band || std::abs(iso[surface] - f1) <= band))
+      {
+        ++j;
+        continue;
+      }
+      const bool takeNode = j >= isoLast - isoFirst ||
+        (i < nodeLast - nodeFirst && (rising ? nodes[node] <= iso[surface] : nodes[node] >= iso[surface]));
+      i += takeNode ? 1 : 0;
+      j += takeNode ? 0 : 1;
+      if (!takeNode && !CountCrossing(track, surface))
+      {
+        continue;
+      }
+      const double value = takeNode ? nodes[node] : iso[surface];
       double s = FindCrossing(f, value, s0, s1, f0, f1);
-      s = std::min(std::max(s, std::max(s0, breaks.back())), s1);
-      breaks.push_back(s);
+      s = std::min(std::max(s, std::max(s0, last)), s1);
+      breaks.push_back({ s, takeNode ? -1 : surface });
+      last = s;
     }
+    const size_t before = breaks.size();
+    ArriveAt(iso, track, f1, band, s1, false, breaks);
+    last = breaks.size() > before ? s1 : last;
   }
-  breaks.push_back(std::max(length, breaks.back()));
+  breaks.push_back({ std::max(length, last), -1 });
+}
+
+void SplitSegment(
+  const Cubic& f, double length, const TransferFunctionTable& tf, std::vector<double>& breaks)
+{
+  IsoSurfaceTrack track;
+  std::vector<SegmentBreak> all;
+  SplitSegment(f, length, &tf, std::vector<double>(), track, all);
+  breaks.assign(1, 0.0);
+  for (const SegmentBreak& b : all)
+  {
+    breaks.push_back(b.S);
+  }
 }
 
 namespace

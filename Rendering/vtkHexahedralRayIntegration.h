@@ -271,6 +271,145 @@ VTKRENDERINGHEXRAYCAST_EXPORT void SplitSegment(
   const Cubic& f, double length, const TransferFunctionTable& tf, std::vector<double>& breaks);
 
 /**
+ * The iso-surfaces of a volume property's first component: its iso-surface
+ * values (vtkVolumeProperty::GetIsoSurfaceValues), sorted, each with the
+ * colour of the colour (or gray) transfer function and the opacity of the
+ * scalar opacity function at that value.
+ */
+struct IsoSurfaceTable
+{
+  std::vector<double> Value;
+  std::vector<dvec3> Color;
+  std::vector<double> Opacity;
+  int Size() const { return static_cast<int>(this->Value.size()); }
+};
+
+VTKRENDERINGHEXRAYCAST_EXPORT IsoSurfaceTable MakeIsoSurfaceTable(vtkVolumeProperty* property);
+
+/**
+ * The field at the last point a ray passed (the end of the previous cell or
+ * piece), with its rounding band; Band < 0 until the ray has entered a cell.
+ * A surface is crossed where the field goes from one side of its value to
+ * the other, or reaches it (comes within the band): a root at a face or a
+ * vertex, shared by two cells, or a tangent (double) root at an extremum of
+ * the field, is then counted once, and rounding between two cells' fields
+ * at their face neither hides nor doubles a crossing (see IsoSurfaceNear).
+ */
+struct IsoSurfaceTrack
+{
+  double Value = 0.0;
+  double Band = -1.0;
+  int Surface = -1;  ///< the surface counted last
+  bool Near = false; ///< the field has stayed within IsoSurfaceNear bands of it since
+};
+
+/// Rounding, in units of the cubic's terms, within which f counts as equal to a value.
+constexpr double IsoSurfaceRounding = 16.0;
+
+/**
+ * Bands within which the field must stay of the surface counted last for a
+ * new crossing of it not to count: two cells' fields disagree at their face
+ * by rounding, and a crossing counted just before a face must not count
+ * again just after it. Two crossings of one surface closer in value than this
+ * (a ray nearly tangent to it) count as one.
+ */
+constexpr double IsoSurfaceNear = 4.0;
+
+/// The band |f - value| <= band of one segment's cubic, in precision `epsilon`.
+inline double IsoSurfaceBand(const Cubic& f, double length, double epsilon)
+{
+  const double l = std::abs(length);
+  return IsoSurfaceRounding * epsilon *
+    (std::abs(f.x) + l * (std::abs(f.y) + l * (std::abs(f.z) + l * std::abs(f.w))));
+}
+
+/// A split point of a segment; Surface is the iso-surface crossed there, or -1.
+struct SegmentBreak
+{
+  double S = 0.0;
+  int Surface = -1;
+};
+
+/**
+ * Split [0, length] of the cubic as SplitSegment does (at the crossings of
+ * the nodes of `tf`, if given), and also at every crossing of an iso value
+ * (sorted `isoValues`), in order along the ray. `track` carries the field
+ * from the previous cell and is updated to this segment's end. `breaks`
+ * receives the split points after 0, the last one at `length`.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT void SplitSegment(const Cubic& f, double length,
+  const TransferFunctionTable* tf, const std::vector<double>& isoValues, IsoSurfaceTrack& track,
+  std::vector<SegmentBreak>& breaks);
+
+/// One of the renderer's lights, in world coordinates, as the shading sees it.
+struct SurfaceLight
+{
+  dvec3 Position = dvec3(0.0); ///< positional lights: where it is
+  dvec3 Direction = dvec3(0.0, 0.0, 1.0); ///< towards the light (directional), or its axis (positional)
+  bool Positional = false;
+  dvec3 Diffuse = dvec3(1.0);  ///< colour times intensity
+  dvec3 Specular = dvec3(1.0);
+  dvec3 Attenuation = dvec3(1.0, 0.0, 0.0); ///< constant, linear, quadratic
+  double ConeCosine = -1.0; ///< cosine of the cone angle; -1: no cone
+  double Exponent = 0.0;
+};
+
+/// Blinn-Phong material and lights of iso-surfaces (vtkVolumeProperty's).
+struct SurfaceLighting
+{
+  bool Shade = false; ///< off: the surface takes its colour unlit
+  double Ambient = 0.1;
+  double Diffuse = 0.7;
+  double Specular = 0.2;
+  double SpecularPower = 10.0;
+  std::vector<SurfaceLight> Lights;
+};
+
+/**
+ * The colour of a surface point at `position` with unit `normal` (towards
+ * the eye) seen along unit `toEye`, Blinn-Phong: ambient + diffuse times the
+ * colour, plus a white specular highlight, summed over the lights.
+ */
+inline dvec3 ShadeSurface(const dvec3& color, const dvec3& normal, const dvec3& toEye,
+  const dvec3& position, const SurfaceLighting& lighting)
+{
+  if (!lighting.Shade)
+  {
+    return color;
+  }
+  dvec3 diffuse(0.0), specular(0.0);
+  for (const SurfaceLight& light : lighting.Lights)
+  {
+    dvec3 toLight = light.Direction;
+    double strength = 1.0;
+    if (light.Positional)
+    {
+      const dvec3 offset = light.Position - position;
+      const double distance = glm::length(offset);
+      toLight = distance > 0.0 ? offset / distance : normal;
+      strength /= std::max(light.Attenuation.x +
+          distance * (light.Attenuation.y + distance * light.Attenuation.z),
+        1e-300);
+      if (light.ConeCosine > -1.0)
+      {
+        const double axis = -glm::dot(toLight, light.Direction);
+        strength *= axis < light.ConeCosine ? 0.0 : std::pow(std::max(axis, 0.0), light.Exponent);
+      }
+    }
+    const double lambert = std::max(glm::dot(normal, toLight), 0.0);
+    const dvec3 sum = toLight + toEye;
+    const double sumLength = glm::length(sum);
+    const dvec3 half = sumLength > 0.0 ? sum / sumLength : normal;
+    const double highlight =
+      lambert > 0.0 ? std::pow(std::max(glm::dot(normal, half), 0.0), lighting.SpecularPower) : 0.0;
+    diffuse += strength * lambert * light.Diffuse;
+    specular += strength * highlight * light.Specular;
+  }
+  return lighting.Ambient * color + lighting.Diffuse * diffuse * color +
+    lighting.Specular * specular;
+}
+
+/**
  * Where to read the scalar that picks a span's piece of the transfer
  * function: the middle of the span, or, if the span holds an extremum of f,
  * the middle of its longer side. At an extremum f can touch a node without
@@ -366,6 +505,13 @@ struct RayAccumulator
   dvec3 Color = dvec3(0.0);
   double Opacity = 0.0;
 
+  /// An iso-surface of premultiplied `color` and opacity `alpha` at the current point.
+  void AddSurface(const dvec3& color, double alpha)
+  {
+    const double transmittance = 1.0 - this->Opacity;
+    this->Color += transmittance * color;
+    this->Opacity += transmittance * alpha;
+  }
   void Add(const SpanResult& span)
   {
     const double transmittance = 1.0 - this->Opacity;

@@ -243,6 +243,21 @@ struct RayStatistics
   int Spans = 0;
   int Entries = 0;
   bool Truncated = false;
+  double SurfaceT = -1.0;            // the first iso-surface crossing, if any
+  dvec3 SurfaceNormal = dvec3(0.0);  // its unit field gradient, world coordinates
+  double SurfaceSlope = 0.0;         // |df/dt| there
+  double SurfaceGradient = 0.0;      // |grad f| there (world)
+};
+
+// What the iso-surfaces need beyond the packed mesh: their table, the
+// lighting, and the volume's matrix for positions and normals.
+struct SurfaceShading
+{
+  IsoSurfaceTable Iso;
+  SurfaceLighting Lighting;
+  glm::dmat4 DataToWorld = glm::dmat4(1.0);
+  glm::dmat3 NormalToWorld = glm::dmat3(1.0); // inverse transpose of the matrix's 3x3
+  dvec3 Shift = dvec3(0.0);
 };
 
 // Walks one ray through the packed mesh; `integrate(fLocal, optics, length)`
@@ -253,6 +268,8 @@ public:
   const Mesh* Packed = nullptr;
   const BoundaryHierarchy* Boundary = nullptr;
   const TransferFunctionTable* Table = nullptr;
+  const SurfaceShading* Shading = nullptr; // iso-surfaces, or none
+  bool Volume = true;                      // integrate the emission
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
   // Zero-length steps (a ray through an edge or vertex visits the cells
@@ -264,7 +281,7 @@ public:
 
   template <class Integrate>
   RayAccumulator Walk(const Ray& ray, double tMin, double tMax, Integrate&& integrate,
-    RayStatistics& stats, std::vector<double>& breaks) const
+    RayStatistics& stats, std::vector<SegmentBreak>& breaks) const
   {
     RayAccumulator acc;
     const Mesh::Face* faces = this->Packed->GetFaces();
@@ -402,7 +419,7 @@ private:
 
   template <class Integrate>
   double WalkCells(int cell, const Ray& ray, double t, double tMax, Integrate& integrate,
-    RayAccumulator& acc, RayStatistics& stats, std::vector<double>& breaks, int& steps,
+    RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks, int& steps,
     int& lastCell) const
   {
     const Mesh::Face* faces = this->Packed->GetFaces();
@@ -410,6 +427,7 @@ private:
     // The entry triangle is found with a tolerance on its edges, so the ray
     // may miss it slightly: in the first cell every leaving plane counts.
     double tError = std::numeric_limits<double>::infinity();
+    IsoSurfaceTrack track; // the field is not continuous from one entry to the next
     while (cell >= 0)
     {
       lastCell = cell;
@@ -420,7 +438,7 @@ private:
       ++stats.Cells;
       if (tEnd > t)
       {
-        this->IntegrateCell(cell, ray, t, tEnd, integrate, acc, stats, breaks);
+        this->IntegrateCell(cell, ray, t, tEnd, integrate, acc, stats, breaks, track);
         if (acc.Alpha() >= this->StopOpacity)
         {
           return tEnd;
@@ -443,7 +461,8 @@ private:
 
   template <class Integrate>
   void IntegrateCell(int cell, const Ray& ray, double t0, double t1, Integrate& integrate,
-    RayAccumulator& acc, RayStatistics& stats, std::vector<double>& breaks) const
+    RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks,
+    IsoSurfaceTrack& track) const
   {
     const Mesh::Cell& c = this->Packed->GetCells()[cell];
     const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
@@ -454,23 +473,55 @@ private:
     const dvec3 dq = toLocal * ray.Direction;
     const Cubic f = RayCubic(c.Coefficients, q0, dq);
     const double length = t1 - t0;
-    SplitSegment(f, length, *this->Table, breaks);
-    for (size_t i = 0; i + 1 < breaks.size(); ++i)
+    static const std::vector<double> noSurfaces;
+    SplitSegment(f, length, this->Volume ? this->Table : nullptr,
+      this->Shading ? this->Shading->Iso.Value : noSurfaces, track, breaks);
+    double s = 0.0;
+    for (const SegmentBreak& b : breaks)
     {
-      const double spanLength = breaks[i + 1] - breaks[i];
-      if (!(spanLength > 0.0))
+      if (this->Volume && b.S > s)
       {
-        continue;
+        const SpanOptics optics =
+          OpticsAt(*this->Table, EvaluateCubic(f, SpanSample(f, length, s, b.S)));
+        acc.Add(integrate(ShiftCubic(f, s), optics, b.S - s, acc));
+        ++stats.Spans;
       }
-      const SpanOptics optics =
-        OpticsAt(*this->Table, EvaluateCubic(f, SpanSample(f, length, breaks[i], breaks[i + 1])));
-      acc.Add(integrate(ShiftCubic(f, breaks[i]), optics, spanLength, acc));
-      ++stats.Spans;
+      s = std::max(s, b.S);
+      if (b.Surface >= 0)
+      {
+        const dvec3 gradient = glm::transpose(toLocal) * TrilinearGradient(c.Coefficients, q0 + s * dq);
+        this->AddSurface(b.Surface, ray, t0 + s, gradient, EvaluateCubicDerivative(f, s), acc, stats);
+      }
       if (acc.Alpha() >= this->StopOpacity)
       {
         return;
       }
     }
+  }
+
+  // Composites iso-surface `iso` where the ray crosses it at t, with the
+  // field's data-space `gradient` and slope df/dt there.
+  void AddSurface(int iso, const Ray& ray, double t, const dvec3& gradient, double slope,
+    RayAccumulator& acc, RayStatistics& stats) const
+  {
+    const SurfaceShading& shading = *this->Shading;
+    const dvec3 direction = glm::normalize(dvec3(shading.DataToWorld * glm::dvec4(ray.Direction, 0.0)));
+    const dvec3 g = shading.NormalToWorld * gradient;
+    const double size = glm::length(g);
+    const dvec3 normal = size > 0.0 ? g / size : -direction;
+    if (stats.SurfaceT < 0.0)
+    {
+      stats.SurfaceT = t;
+      stats.SurfaceNormal = normal;
+      stats.SurfaceSlope = std::abs(slope);
+      stats.SurfaceGradient = size;
+    }
+    const dvec3 facing = glm::dot(normal, direction) > 0.0 ? -normal : normal;
+    const dvec3 position =
+      dvec3(shading.DataToWorld * glm::dvec4(ray.Origin + t * ray.Direction + shading.Shift, 1.0));
+    const double alpha = shading.Iso.Opacity[iso];
+    const dvec3 color = ShadeSurface(shading.Iso.Color[iso], facing, -direction, position, shading.Lighting);
+    acc.AddSurface(alpha * color, alpha);
   }
 };
 } // namespace
@@ -485,6 +536,9 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   vtkVolumeProperty* TableProperty = nullptr;
   GaussLegendreRule Rule;
   glm::dmat4 WorldToData = glm::dmat4(1.0);
+  vtkHexahedralMapperSupport::BlendParts Parts;
+  SurfaceShading Shading;
+  std::vector<SurfaceLight> Lights; // for the next PrepareScene
   vtkNew<vtkImageData> Image;
   vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
 
@@ -494,6 +548,8 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Packed = this->Mesh;
     w.Boundary = &this->Boundary;
     w.Table = &this->Table;
+    w.Volume = this->Parts.Volume;
+    w.Shading = this->Parts.Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
     w.MaximumSteps = self->GetMaximumStepsPerRay();
     w.StopOpacity = self->GetIntegrationMode() == GAUSS ? self->GetEarlyTerminationOpacity() : 2.0;
     if (w.StopOpacity >= 1.0)
@@ -519,7 +575,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
 
   // Integrates one ray with the mapper's mode.
   RayAccumulator Trace(vtkHexahedralReferenceMapper* self, const Ray& ray, double tMin,
-    double tMax, RayStatistics& stats, std::vector<double>& breaks) const
+    double tMax, RayStatistics& stats, std::vector<SegmentBreak>& breaks) const
   {
     const RayWalker walker = this->Walker(self);
     if (self->GetIntegrationMode() == ADAPTIVE)
@@ -603,6 +659,13 @@ bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
     }
   }
   in.WorldToData = glm::inverse(m);
+  in.Parts = vtkHexahedralMapperSupport::GetBlendParts(this, COMPOSITE_ISOSURFACE_BLEND);
+  in.Shading.Iso = MakeIsoSurfaceTable(property);
+  in.Shading.Lighting = vtkHexahedralMapperSupport::MakeSurfaceLighting(property, in.Lights);
+  in.Shading.DataToWorld = m;
+  in.Shading.NormalToWorld = glm::inverse(glm::transpose(glm::dmat3(m)));
+  const double* shift = in.Mesh->GetShift();
+  in.Shading.Shift = dvec3(shift[0], shift[1], shift[2]);
   return in.Mesh->GetNumberOfCells() > 0;
 }
 
@@ -610,14 +673,31 @@ bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
 void vtkHexahedralReferenceMapper::IntegrateRay(vtkVolume* volume, const double origin[3],
   const double direction[3], double tMin, double tMax, double rgba[4])
 {
+  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(nullptr, direction);
+  this->TraceRay(volume, origin, direction, tMin, tMax, rgba);
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::IntegrateRay(vtkRenderer* renderer, vtkVolume* volume,
+  const double origin[3], const double direction[3], double tMin, double tMax, double rgba[4])
+{
+  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(renderer, direction);
+  this->TraceRay(volume, origin, direction, tMin, tMax, rgba);
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::TraceRay(vtkVolume* volume, const double origin[3],
+  const double direction[3], double tMin, double tMax, double rgba[4])
+{
   rgba[0] = rgba[1] = rgba[2] = rgba[3] = 0.0;
   this->LastRayNumberOfCells = this->LastRayNumberOfSpans = this->LastRayNumberOfEntries = 0;
+  this->LastRaySurfaceDistance = -1.0;
   if (!this->PrepareScene(volume))
   {
     return;
   }
   RayStatistics stats;
-  std::vector<double> breaks;
+  std::vector<SegmentBreak> breaks;
   const RayAccumulator acc = this->Internals->Trace(
     this, this->Internals->MakeRay(origin, direction), tMin, tMax, stats, breaks);
   rgba[0] = acc.Color.r;
@@ -627,6 +707,11 @@ void vtkHexahedralReferenceMapper::IntegrateRay(vtkVolume* volume, const double 
   this->LastRayNumberOfCells = stats.Cells;
   this->LastRayNumberOfSpans = stats.Spans;
   this->LastRayNumberOfEntries = stats.Entries;
+  this->LastRaySurfaceDistance = stats.SurfaceT;
+  for (int i = 0; i < 3; ++i)
+  {
+    this->LastRaySurfaceNormal[i] = stats.SurfaceNormal[i];
+  }
   if (stats.Truncated)
   {
     vtkWarningMacro(<< "The ray stopped at MaximumStepsPerRay (" << this->MaximumStepsPerRay
@@ -646,7 +731,7 @@ double vtkHexahedralReferenceMapper::ComputeGaussErrorBound(vtkVolume* volume,
   RayWalker walker = in.Walker(this);
   walker.StopOpacity = 2.0;
   RayStatistics stats;
-  std::vector<double> breaks;
+  std::vector<SegmentBreak> breaks;
   double bound = 0.0;
   const int n = this->NumberOfGaussPoints;
   walker.Walk(
@@ -669,6 +754,36 @@ void vtkHexahedralReferenceMapper::RenderImage(
     vtkErrorMacro(<< "RenderImage needs a camera, an output image and a positive size.");
     return;
   }
+  double direction[3];
+  camera->GetDirectionOfProjection(direction);
+  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(nullptr, direction);
+  this->RenderRays(volume, camera, width, height, output);
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::RenderImage(
+  vtkRenderer* renderer, vtkVolume* volume, vtkImageData* output)
+{
+  if (!renderer || !renderer->GetActiveCamera() || !output)
+  {
+    vtkErrorMacro(<< "RenderImage needs a renderer with a camera and an output image.");
+    return;
+  }
+  double direction[3];
+  renderer->GetActiveCamera()->GetDirectionOfProjection(direction);
+  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(renderer, direction);
+  int* size = renderer->GetSize();
+  this->RenderRays(volume, renderer->GetActiveCamera(), size[0], size[1], output);
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::RenderRays(
+  vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output)
+{
+  if (width <= 0 || height <= 0)
+  {
+    return;
+  }
   output->SetDimensions(width, height, 1);
   vtkNew<vtkDoubleArray> rgba;
   rgba->SetName("RGBA");
@@ -681,10 +796,30 @@ void vtkHexahedralReferenceMapper::RenderImage(
   cellsPerRay->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
   cellsPerRay->Fill(0);
   output->GetPointData()->AddArray(cellsPerRay);
+  output->GetPointData()->RemoveArray("SurfaceDepth");
+  output->GetPointData()->RemoveArray("SurfaceNormal");
+  output->GetPointData()->RemoveArray("SurfaceSlope");
+  output->GetPointData()->RemoveArray("SurfaceGradient");
   this->NumberOfTruncatedRays = 0;
   if (!this->PrepareScene(volume))
   {
     return;
+  }
+  const bool surfaces = this->Internals->Parts.Surfaces;
+  vtkNew<vtkDoubleArray> surfaceDepth, surfaceNormal, surfaceSlope, surfaceGradient;
+  if (surfaces)
+  {
+    for (vtkDoubleArray* a :
+      { surfaceDepth.Get(), surfaceNormal.Get(), surfaceSlope.Get(), surfaceGradient.Get() })
+    {
+      a->SetNumberOfComponents(a == surfaceNormal ? 3 : 1);
+      a->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+      output->GetPointData()->AddArray(a);
+    }
+    surfaceDepth->SetName("SurfaceDepth");
+    surfaceNormal->SetName("SurfaceNormal");
+    surfaceSlope->SetName("SurfaceSlope");
+    surfaceGradient->SetName("SurfaceGradient");
   }
   // Pixel centres between the near and far planes, through the inverse of
   // the camera's world-to-NDC matrix.
@@ -696,7 +831,7 @@ void vtkHexahedralReferenceMapper::RenderImage(
   double* pixels = rgba->GetPointer(0);
   int* cellCounts = cellsPerRay->GetPointer(0);
   vtkSMPTools::For(0, height, [&](vtkIdType rowBegin, vtkIdType rowEnd) {
-    std::vector<double> breaks;
+    std::vector<SegmentBreak> breaks;
     vtkIdType rowTruncated = 0;
     for (vtkIdType y = rowBegin; y < rowEnd; ++y)
     {
@@ -725,6 +860,14 @@ void vtkHexahedralReferenceMapper::RenderImage(
         pixel[2] = acc.Color.b;
         pixel[3] = acc.Alpha();
         cellCounts[y * width + x] = stats.Cells;
+        if (surfaces)
+        {
+          const vtkIdType id = y * width + x;
+          surfaceDepth->SetValue(id, stats.SurfaceT);
+          surfaceSlope->SetValue(id, stats.SurfaceSlope);
+          surfaceGradient->SetValue(id, stats.SurfaceGradient);
+          surfaceNormal->SetTypedTuple(id, &stats.SurfaceNormal.x);
+        }
         rowTruncated += stats.Truncated ? 1 : 0;
       }
     }
@@ -748,7 +891,7 @@ void vtkHexahedralReferenceMapper::Render(vtkRenderer* renderer, vtkVolume* volu
   {
     return;
   }
-  this->RenderImage(volume, renderer->GetActiveCamera(), width, height, in.Image);
+  this->RenderImage(renderer, volume, in.Image);
   vtkDoubleArray* rgba = vtkDoubleArray::SafeDownCast(in.Image->GetPointData()->GetScalars());
   std::vector<unsigned char> bytes(4 * static_cast<size_t>(width) * height);
   for (size_t i = 0; i < bytes.size(); ++i)

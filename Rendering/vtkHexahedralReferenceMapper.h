@@ -39,6 +39,22 @@
  * SelectScalarArray); they must be point data. A multi-component array is
  * reduced by VectorMode (magnitude by default, or one component).
  *
+ * **Iso-surfaces.** With the blend mode ISOSURFACE_BLEND (VTK's value) the
+ * rays show only the iso-surfaces of the volume property's iso-surface values
+ * (vtkVolumeProperty::GetIsoSurfaceValues); with COMPOSITE_ISOSURFACE_BLEND
+ * the surfaces are composited inside the volume's emission at their exact
+ * depth; COMPOSITE_BLEND (the default) ignores them. Every crossing of every
+ * value in every cell counts, in order: the monotone pieces of the cubic are
+ * searched with the same bracketed Newton as the transfer-function nodes,
+ * and a root at a face, a vertex or a tangent (double) root is counted once
+ * (see vtkHexahedralRayIntegration::IsoSurfaceTrack). A surface takes the
+ * colour of the colour transfer function at its value and, as its opacity
+ * per crossing, the scalar opacity function's value there. With the
+ * property's Shade on it is lit with Blinn-Phong (the property's ambient,
+ * diffuse, specular and specular power, the renderer's lights, two-sided),
+ * using the normal of the trilinear field's gradient carried from the
+ * cell's frame to world space; with Shade off it takes its colour unlit.
+ *
  * Render() draws the CPU image into the renderer through VTK's ray-cast image
  * display helper (which resamples it bilinearly by up to half a pixel), so
  * the class also serves as a (slow) mapper; RenderImage() and IntegrateRay()
@@ -59,6 +75,7 @@ class vtkCamera;
 class vtkDataArray;
 class vtkHexahedralMesh;
 class vtkImageData;
+class vtkRenderer;
 class vtkVolume;
 
 class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralReferenceMapper
@@ -80,6 +97,21 @@ public:
     MAGNITUDE = 0,
     COMPONENT = 1
   };
+
+  /**
+   * What the rays show: the volume (COMPOSITE_BLEND, the default), its
+   * iso-surfaces alone (ISOSURFACE_BLEND, vtkVolumeMapper's value), or the
+   * surfaces inside the volume (COMPOSITE_ISOSURFACE_BLEND). Set with
+   * SetBlendMode; other modes render as COMPOSITE_BLEND, with an error.
+   */
+  enum BlendModes
+  {
+    COMPOSITE_BLEND = 0,
+    ISOSURFACE_BLEND = 5,
+    COMPOSITE_ISOSURFACE_BLEND = 32
+  };
+  void SetBlendModeToIsoSurface() { this->SetBlendMode(ISOSURFACE_BLEND); }
+  void SetBlendModeToCompositeIsoSurface() { this->SetBlendMode(COMPOSITE_ISOSURFACE_BLEND); }
 
   ///@{
   /// GAUSS (the GPU's method, default) or ADAPTIVE (the ground truth).
@@ -133,11 +165,21 @@ public:
   /**
    * Render the image seen by `camera` at width x height pixels into `output`:
    * a double point array "RGBA" (premultiplied colour, alpha), one ray through
-   * each pixel centre, and an int array "Cells" (cells each ray visited). The camera's clipping range bounds the rays. Pixels
-   * are computed in parallel with vtkSMPTools (whose backend Debian's VTK
-   * sets to Sequential: set VTK_SMP_BACKEND_IN_USE=STDThread to use all cores).
+   * each pixel centre, and an int array "Cells" (cells each ray visited).
+   * The camera's clipping range bounds the rays. Pixels are computed in
+   * parallel with vtkSMPTools (whose backend Debian's VTK sets to
+   * Sequential: set VTK_SMP_BACKEND_IN_USE=STDThread to use all cores).
+   * Iso-surfaces are lit by a white headlight. When the blend mode shows
+   * iso-surfaces the output also has, per pixel, the first surface
+   * crossing: "SurfaceDepth" (its t, world distance from the near plane; -1
+   * where none), "SurfaceNormal" (the unit gradient of the field there, world
+   * coordinates), "SurfaceSlope" (|df/dt| there) and "SurfaceGradient"
+   * (|grad f| there, world coordinates).
    */
   void RenderImage(vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output);
+
+  /// The same, seen by the renderer's camera at its size, lit by its lights.
+  void RenderImage(vtkRenderer* renderer, vtkVolume* volume, vtkImageData* output);
 
   /**
    * Integrate one ray origin + t direction (world coordinates, t in world
@@ -146,6 +188,13 @@ public:
    */
   void IntegrateRay(vtkVolume* volume, const double origin[3], const double direction[3],
     double tMin, double tMax, double rgba[4]);
+
+  /**
+   * The same, with iso-surfaces lit by the renderer's lights (the other
+   * form lights them by a white headlight along the ray).
+   */
+  void IntegrateRay(vtkRenderer* renderer, vtkVolume* volume, const double origin[3],
+    const double direction[3], double tMin, double tMax, double rgba[4]);
 
   /**
    * A priori bound on |GAUSS - exact| of the colour of this ray (maximum over
@@ -161,6 +210,15 @@ public:
   vtkGetMacro(LastRayNumberOfCells, int);
   vtkGetMacro(LastRayNumberOfSpans, int);
   vtkGetMacro(LastRayNumberOfEntries, int);
+  ///@}
+
+  ///@{
+  /**
+   * The last IntegrateRay's first iso-surface crossing: its t (-1 if none)
+   * and the unit field gradient there (world coordinates).
+   */
+  vtkGetMacro(LastRaySurfaceDistance, double);
+  vtkGetVector3Macro(LastRaySurfaceNormal, double);
   ///@}
 
   /// Rays of the last RenderImage or Render that hit MaximumStepsPerRay.
@@ -183,6 +241,8 @@ protected:
   int LastRayNumberOfCells = 0;
   int LastRayNumberOfSpans = 0;
   int LastRayNumberOfEntries = 0;
+  double LastRaySurfaceDistance = -1.0;
+  double LastRaySurfaceNormal[3] = { 0.0, 0.0, 0.0 };
   vtkIdType NumberOfTruncatedRays = 0;
 
 private:
@@ -190,6 +250,9 @@ private:
   void operator=(const vtkHexahedralReferenceMapper&) = delete;
 
   bool PrepareScene(vtkVolume* volume);
+  void TraceRay(vtkVolume* volume, const double origin[3], const double direction[3], double tMin,
+    double tMax, double rgba[4]);
+  void RenderRays(vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output);
 
   struct vtkInternals;
   std::unique_ptr<vtkInternals> Internals;

@@ -5,7 +5,9 @@
 // One fragment per boundary triangle that faces the camera. Compiled twice:
 // with HRC_ENTRY_PASS it only keeps the entries behind the pixel's previous
 // exit and in front of the scene (the depth test then keeps the nearest);
-// without, it walks that ray from cell to cell and integrates it.
+// without, it walks that ray from cell to cell and integrates it. Variants:
+// HRC_ISOSURFACES (iso-surfaces), HRC_SURFACES_ONLY (no emission),
+// HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3).
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
@@ -57,7 +59,103 @@ hrc_real hrcNodeExtinction(int i)
   return hrcFetch(nodeOptics, i).a;
 }
 
+#ifdef HRC_ISOSURFACES
+#define HRC_MAX_LIGHTS 8
+uniform HRC_REAL_SAMPLER isoValues; // sorted (vec4: 4 values)
+uniform samplerBuffer isoOptics;    // colour and opacity of each
+uniform int isoCount;
+uniform mat3 normalMatrix;          // data to world, for gradients
+uniform int shade;
+uniform vec4 material;              // ambient, diffuse, specular, specular power
+uniform int lightCount;
+uniform vec4 lightPosition[HRC_MAX_LIGHTS]; // w = 1: positional
+uniform vec3 lightDirection[HRC_MAX_LIGHTS]; // towards the light, or the cone's axis
+uniform vec3 lightDiffuse[HRC_MAX_LIGHTS];
+uniform vec3 lightSpecular[HRC_MAX_LIGHTS];
+uniform vec3 lightAttenuation[HRC_MAX_LIGHTS];
+uniform vec2 lightCone[HRC_MAX_LIGHTS]; // cosine of the angle (-1: none), exponent
+
+int hrcIsoCount()
+{
+  return isoCount;
+}
+
+hrc_real hrcIsoValue(int i)
+{
+  return hrcFetch(isoValues, i / 4)[i % 4];
+}
+
+#endif
+
 //VTK::HexRayCast::Kernels
+
+#ifdef HRC_ISOSURFACES
+// The cell being integrated, for the surfaces crossed in it.
+hrc_vec4 hrcCellK0, hrcCellK1;        // its coefficients
+hrc_vec3 hrcCellRows[3];              // its frame: q = rows * (x - origin)
+hrc_vec3 hrcCellQ0, hrcCellDq;        // the segment's start and direction in it
+hrc_real hrcCellT0;                   // the segment's start on the ray
+hrc_vec3 hrcRayOrigin, hrcRayDirection;
+// The ray's first surface crossing.
+hrc_real hrcFirstSurfaceT = -1.0;
+vec3 hrcFirstSurfaceNormal = vec3(0.0);
+
+// Blinn-Phong, as vtkHexahedralRayIntegration::ShadeSurface.
+vec3 hrcShadeSurface(vec3 color, vec3 normal, vec3 toEye, vec3 position)
+{
+  if (shade == 0)
+  {
+    return color;
+  }
+  vec3 diffuse = vec3(0.0), specular = vec3(0.0);
+  for (int i = 0; i < lightCount && i < HRC_MAX_LIGHTS; ++i)
+  {
+    vec3 toLight = lightDirection[i];
+    float strength = 1.0;
+    if (lightPosition[i].w != 0.0)
+    {
+      vec3 offset = lightPosition[i].xyz - position;
+      float distance = length(offset);
+      toLight = distance > 0.0 ? offset / distance : normal;
+      vec3 a = lightAttenuation[i];
+      strength /= max(a.x + distance * (a.y + distance * a.z), 1.0e-30);
+      if (lightCone[i].x > -1.0)
+      {
+        float axis = -dot(toLight, lightDirection[i]);
+        strength *= axis < lightCone[i].x ? 0.0 : pow(max(axis, 0.0), lightCone[i].y);
+      }
+    }
+    float lambert = max(dot(normal, toLight), 0.0);
+    vec3 sum = toLight + toEye;
+    vec3 halfway = length(sum) > 0.0 ? normalize(sum) : normal;
+    float highlight = lambert > 0.0 ? pow(max(dot(normal, halfway), 0.0), material.w) : 0.0;
+    diffuse += strength * lambert * lightDiffuse[i];
+    specular += strength * highlight * lightSpecular[i];
+  }
+  return material.x * color + material.y * diffuse * color + material.z * specular;
+}
+
+// Composites surface `iso` where the segment of the current cell crosses it.
+void hrcSurfaceHit(int iso, hrc_real s, inout hrcRayAccumulator acc)
+{
+  hrc_vec3 gq = hrcTrilinearGradient(hrcCellK0, hrcCellK1, hrcCellQ0 + s * hrcCellDq);
+  hrc_vec3 gData = hrcCellRows[0] * gq.x + hrcCellRows[1] * gq.y + hrcCellRows[2] * gq.z;
+  vec3 g = normalMatrix * vec3(gData);
+  vec3 direction = normalize(vec3(hrc_mat3(MCWCMatrix) * hrcRayDirection));
+  vec3 normal = length(g) > 0.0 ? normalize(g) : -direction;
+  hrc_real t = hrcCellT0 + s;
+  if (hrcFirstSurfaceT < 0.0)
+  {
+    hrcFirstSurfaceT = t;
+    hrcFirstSurfaceNormal = normal;
+  }
+  vec3 facing = dot(normal, direction) > 0.0 ? -normal : normal;
+  vec3 position = vec3((MCWCMatrix * hrc_vec4(hrcRayOrigin + t * hrcRayDirection, 1.0)).xyz);
+  vec4 optics = texelFetch(isoOptics, iso);
+  vec3 color = hrcShadeSurface(optics.rgb, facing, -direction, position);
+  hrcAccumulateSurface(acc, hrc_vec3(optics.a * color), hrc_real(optics.a));
+}
+#endif
 
 // The pixel's ray from the near plane, parameterised by world distance.
 struct hrcRay
@@ -193,7 +291,8 @@ int hrcLocateBackwards(int cell, hrcRay ray)
   return -1;
 }
 
-void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc)
+void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc,
+  inout hrcIsoTrack track)
 {
   hrc_vec4 a0 = hrcFetch(cells, 5 * cell);
   hrc_vec4 a1 = hrcFetch(cells, 5 * cell + 1);
@@ -205,7 +304,17 @@ void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcR
   hrc_vec3 dq = hrc_vec3(dot(a1.xyz, ray.Direction), dot(a2.xyz, ray.Direction),
     dot(a3.xyz, ray.Direction));
   hrc_vec4 f = hrcRayCubic(hrc_vec4(a0.w, a1.w, a2.w, a3.w), a4, q0, dq);
-  hrcIntegrateSegment(f, t1 - t0, hrc_real(stopOpacity), acc);
+#ifdef HRC_ISOSURFACES
+  hrcCellK0 = hrc_vec4(a0.w, a1.w, a2.w, a3.w);
+  hrcCellK1 = a4;
+  hrcCellRows = hrc_vec3[3](a1.xyz, a2.xyz, a3.xyz);
+  hrcCellQ0 = q0;
+  hrcCellDq = dq;
+  hrcCellT0 = t0;
+  hrcRayOrigin = ray.Origin;
+  hrcRayDirection = ray.Direction;
+#endif
+  hrcIntegrateSegment(f, t1 - t0, hrc_real(stopOpacity), acc, track);
 }
 
 void main()
@@ -247,6 +356,10 @@ void main()
     {
       gl_FragData[0] = vec4(0.0);
       gl_FragData[1] = vec4(float(tEntry));
+#ifdef HRC_CAPTURE_SURFACES
+      gl_FragData[2] = vec4(0.0);
+      gl_FragData[3] = vec4(0.0);
+#endif
       return;
     }
   }
@@ -255,6 +368,11 @@ void main()
   acc.Opacity = 0.0;
   float exitT = -1.0; // stays -1 if the ray reaches the step bound
   int stalled = 0;     // zero-length steps in a row
+  hrcIsoTrack track;   // the field is not continuous from one entry to the next
+  track.Value = 0.0;
+  track.Band = -1.0;
+  track.Surface = -1;
+  track.Near = false;
   // The entry comes from rasterisation, whose coverage is decided on a
   // sub-pixel grid: the ray may miss the entry triangle by a fraction of a
   // pixel, so in the first cell every leaving plane counts.
@@ -267,7 +385,7 @@ void main()
     hrc_real tEnd = min(tExit, tScene);
     if (tEnd > t)
     {
-      hrcIntegrateCell(cell, ray, t, tEnd, acc);
+      hrcIntegrateCell(cell, ray, t, tEnd, acc, track);
     }
     if (acc.Opacity >= stopOpacity || tExit >= tScene)
     {
@@ -285,5 +403,15 @@ void main()
   }
   gl_FragData[0] = vec4(vec3(acc.Color), float(acc.Opacity));
   gl_FragData[1] = vec4(exitT);
+#ifdef HRC_CAPTURE_SURFACES
+  // Blended front to back like the colour: a pass keeps an earlier pass's
+  // crossing and adds its own only where there was none.
+  float hit = hrcFirstSurfaceT >= 0.0 ? 1.0 : 0.0;
+  gl_FragData[2] = vec4(hit * hrcFirstSurfaceNormal, hit);
+  // t as the sum of two floats, to keep the double precision variant's.
+  float tHigh = float(hrcFirstSurfaceT);
+  float tLow = float(hrcFirstSurfaceT - hrc_real(tHigh));
+  gl_FragData[3] = vec4(hit * tHigh, hit * tLow, 0.0, hit);
+#endif
 #endif
 }

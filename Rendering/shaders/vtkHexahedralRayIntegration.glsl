@@ -10,6 +10,15 @@
 //   hrcGaussNodes[], hrcGaussWeights[] of its nodes on [-1, 1] and weights
 //   hrcNodeCount(), hrcNodeScalar(i), hrcNodeColor(i), hrcNodeExtinction(i)
 //                                      the transfer-function table, sorted
+//
+// and, for iso-surfaces (HRC_ISOSURFACES defined),
+//
+//   hrcIsoCount(), hrcIsoValue(i)      the iso values, sorted
+//   hrcSurfaceHit(i, s, acc)           composites surface i where the
+//                                      segment crosses it, at s (declared
+//                                      here, defined after this file)
+//
+// With HRC_SURFACES_ONLY the emission is left out (surfaces alone).
 
 // f(s) = c.x + c.y s + c.z s^2 + c.w s^3
 hrc_real hrcEvaluateCubic(hrc_vec4 c, hrc_real s)
@@ -44,6 +53,15 @@ hrc_vec4 hrcRayCubic(hrc_vec4 k0, hrc_vec4 k1, hrc_vec3 q0, hrc_vec3 dq)
     k1.w * (du * dv * w + du * v * dw + u * dv * dw);
   a.w = k1.w * du * dv * dw;
   return a;
+}
+
+// Gradient of the trilinear field (k0 = c0..c3, k1 = c4..c7) at q, in the
+// cell's local frame (the seed's eq. 3-10).
+hrc_vec3 hrcTrilinearGradient(hrc_vec4 k0, hrc_vec4 k1, hrc_vec3 q)
+{
+  return hrc_vec3(k0.y + k1.x * q.y + k1.z * q.z + k1.w * q.y * q.z,
+    k0.z + k1.x * q.x + k1.y * q.z + k1.w * q.x * q.z,
+    k0.w + k1.y * q.y + k1.z * q.x + k1.w * q.x * q.y);
 }
 
 // Roots of f'(s) strictly inside (0, length), sorted; returns how many.
@@ -287,6 +305,18 @@ struct hrcRayAccumulator
   hrc_real Opacity;
 };
 
+#ifdef HRC_ISOSURFACES
+void hrcSurfaceHit(int iso, hrc_real s, inout hrcRayAccumulator acc);
+#endif
+
+// An iso-surface of premultiplied `color` and opacity `alpha` at the current point.
+void hrcAccumulateSurface(inout hrcRayAccumulator acc, hrc_vec3 color, hrc_real alpha)
+{
+  hrc_real transmittance = 1.0 - acc.Opacity;
+  acc.Color += transmittance * color;
+  acc.Opacity += transmittance * alpha;
+}
+
 void hrcAccumulate(inout hrcRayAccumulator acc, hrcSpanResult span)
 {
   hrc_real transmittance = 1.0 - acc.Opacity;
@@ -323,19 +353,148 @@ hrc_real hrcSpanSample(hrc_vec4 f, hrc_real length, hrc_real a, hrc_real b)
 void hrcIntegrateSpan(
   hrc_vec4 f, hrc_real length, hrc_real a, hrc_real b, inout hrcRayAccumulator acc)
 {
+#ifndef HRC_SURFACES_ONLY
   if (b > a)
   {
     hrcSpanOptics o = hrcOpticsAt(hrcEvaluateCubic(f, hrcSpanSample(f, length, a, b)));
     hrcAccumulate(acc, hrcIntegrateSpanGauss(hrcShiftCubic(f, a), o, b - a));
   }
+#endif
 }
 
+// The field at the last point a ray passed, with its rounding band (Band < 0
+// until the ray has entered a cell); see vtkHexahedralRayIntegration.h,
+// IsoSurfaceTrack: a surface counts where the field crosses its value or
+// reaches it (comes within the band), so a root at a face, a vertex or an
+// extremum counts once.
+struct hrcIsoTrack
+{
+  hrc_real Value;
+  hrc_real Band;
+  int Surface; // the surface counted last
+  bool Near;   // the field has stayed within HRC_ISO_NEAR bands of it since
+};
+
+#ifdef HRC_ISOSURFACES
+// Rounding, in units of the cubic's terms, within which f equals a value.
+#define HRC_ISO_ROUNDING 16.0
+// Bands the field must leave the surface counted last by before a new
+// crossing of it counts (vtkHexahedralRayIntegration::IsoSurfaceNear).
+#define HRC_ISO_NEAR 4.0
+
+hrc_real hrcIsoBand(hrc_vec4 f, hrc_real length)
+{
+  hrc_real l = abs(length);
+  return HRC_ISO_ROUNDING * HRC_EPSILON *
+    (abs(f.x) + l * (abs(f.y) + l * (abs(f.z) + l * abs(f.w))));
+}
+
+// Index of the first iso value above `value`.
+int hrcIsoUpperBound(hrc_real value)
+{
+  int lo = 0, hi = hrcIsoCount();
+  while (lo < hi)
+  {
+    int mid = (lo + hi) / 2;
+    if (hrcIsoValue(mid) <= value)
+    {
+      lo = mid + 1;
+    }
+    else
+    {
+      hi = mid;
+    }
+  }
+  return lo;
+}
+
+// Index of the first iso value at or above `value`.
+int hrcIsoLowerBound(hrc_real value)
+{
+  int lo = 0, hi = hrcIsoCount();
+  while (lo < hi)
+  {
+    int mid = (lo + hi) / 2;
+    if (hrcIsoValue(mid) < value)
+    {
+      lo = mid + 1;
+    }
+    else
+    {
+      hi = mid;
+    }
+  }
+  return lo;
+}
+
+// Whether a crossing of surface i counts, and records it: not if the ray
+// has stayed near that surface since it last counted it, where rounding
+// between two cells' fields, or a near-tangent ray, would count it twice.
+bool hrcCountCrossing(inout hrcIsoTrack track, int i)
+{
+  if (i == track.Surface && track.Near)
+  {
+    return false;
+  }
+  track.Surface = i;
+  track.Near = true;
+  return true;
+}
+
+// The ray arrives at the field value `value` (band `band`) at s: the
+// surfaces it reaches there and had not reached and, at a face (where the
+// field may jump from one cell to the next), those it jumps over, in order
+// along the ray, each after the span in front of it; then `track` moves to
+// this point. Returns true if the ray is then opaque enough to stop.
+bool hrcArriveAt(hrc_vec4 f, hrc_real length, inout hrcIsoTrack track, hrc_real value,
+  hrc_real band, hrc_real s, bool atFace, hrc_real stopOpacity, inout hrc_real spanStart,
+  inout hrcRayAccumulator acc)
+{
+  bool known = track.Band >= 0.0;
+  bool rising = !known || value >= track.Value;
+  hrc_real previous = known ? track.Value : value;
+  hrc_real previousBand = track.Band;
+  // Candidates with a margin of a band: each is then decided by the same
+  // tests as in the pieces, so that rounding cannot drop it between the two.
+  hrc_real margin = 2.0 * max(band, track.Band);
+  int first = hrcIsoLowerBound(min(value, previous) - margin);
+  int last = max(first, hrcIsoUpperBound(max(value, previous) + margin));
+  for (int k = 0; k < last - first; ++k)
+  {
+    int i = rising ? first + k : last - 1 - k;
+    hrc_real v = hrcIsoValue(i);
+    bool wasReached = known && abs(v - previous) <= previousBand;
+    bool reached = abs(v - value) <= band;
+    bool jumped = atFace && known && !reached && !wasReached && (v - previous) * (v - value) < 0.0;
+    if (((reached && !wasReached) || jumped) && hrcCountCrossing(track, i))
+    {
+      hrcIntegrateSpan(f, length, spanStart, s, acc);
+      spanStart = max(spanStart, s);
+      hrcSurfaceHit(i, s, acc);
+      if (acc.Opacity >= stopOpacity)
+      {
+        return true;
+      }
+    }
+  }
+  track.Value = value;
+  track.Band = band;
+  if (track.Surface >= 0 && abs(value - hrcIsoValue(track.Surface)) > HRC_ISO_NEAR * band)
+  {
+    track.Near = false;
+  }
+  return false;
+}
+#endif
+
 // The segment [0, length] of one cell: split at the extrema of f into
-// monotone pieces, and at every node crossing inside them; each span between
-// crossings is integrated as soon as it is known. Stops early once the
-// opacity reaches stopOpacity.
-void hrcIntegrateSegment(
-  hrc_vec4 f, hrc_real length, hrc_real stopOpacity, inout hrcRayAccumulator acc)
+// monotone pieces, and at every node crossing (and iso-surface crossing)
+// inside them, in order; each span between crossings is integrated as soon
+// as it is known, each surface composited where it is crossed. `track`
+// carries the field from the previous cell to this one's end. Stops early
+// once the opacity reaches stopOpacity.
+void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
+  inout hrcRayAccumulator acc, inout hrcIsoTrack track)
 {
   hrc_real ends[4];
   hrc_real extrema[2];
@@ -346,24 +505,86 @@ void hrcIntegrateSegment(
   int nEnds = nExtrema + 1;
   ends[nEnds++] = length;
   hrc_real spanStart = 0.0;
+#ifdef HRC_ISOSURFACES
+  hrc_real band = hrcIsoBand(f, length);
+  hrc_real fStart = hrcEvaluateCubic(f, 0.0);
+  if (hrcArriveAt(f, length, track, fStart, band, 0.0, true, stopOpacity, spanStart, acc))
+  {
+    return;
+  }
+#endif
   for (int piece = 0; piece + 1 < nEnds; ++piece)
   {
     hrc_real s0 = ends[piece], s1 = ends[piece + 1];
     hrc_real f0 = hrcEvaluateCubic(f, s0), f1 = hrcEvaluateCubic(f, s1);
+    bool rising = f1 >= f0;
+#ifdef HRC_SURFACES_ONLY
+    int first = 0, nNodes = 0;
+#else
     int first = hrcUpperBound(min(f0, f1));
-    int last = hrcLowerBound(max(f0, f1));
-    for (int i = 0; i < last - first; ++i)
+    int nNodes = max(hrcLowerBound(max(f0, f1)) - first, 0);
+#endif
+#ifdef HRC_ISOSURFACES
+    // Iso values strictly inside; those within the band of an end are
+    // reached there instead.
+    int isoFirst = hrcIsoUpperBound(min(f0, f1));
+    int nIso = max(hrcIsoLowerBound(max(f0, f1)) - isoFirst, 0);
+#else
+    int isoFirst = 0, nIso = 0;
+#endif
+    int i = 0, j = 0;
+    while (i < nNodes || j < nIso)
     {
-      hrc_real value = hrcNodeScalar(f1 >= f0 ? first + i : last - 1 - i);
+      int node = rising ? first + i : first + nNodes - 1 - i;
+      int surface = rising ? isoFirst + j : isoFirst + nIso - 1 - j;
+      bool takeNode = j >= nIso;
+      hrc_real value = 0.0;
+#ifdef HRC_ISOSURFACES
+      if (!takeNode)
+      {
+        value = hrcIsoValue(surface);
+        if (abs(value - f0) <= track.Band || abs(value - f1) <= band)
+        {
+          ++j;
+          continue;
+        }
+        if (i < nNodes)
+        {
+          hrc_real nodeValue = hrcNodeScalar(node);
+          takeNode = rising ? nodeValue <= value : nodeValue >= value;
+        }
+      }
+#endif
+      i += takeNode ? 1 : 0;
+      j += takeNode ? 0 : 1;
+#ifdef HRC_ISOSURFACES
+      if (!takeNode && !hrcCountCrossing(track, surface))
+      {
+        continue;
+      }
+#endif
+      value = takeNode ? hrcNodeScalar(node) : value;
       hrc_real s = hrcFindCrossing(f, value, s0, s1, f0, f1);
       s = min(max(s, max(s0, spanStart)), s1);
       hrcIntegrateSpan(f, length, spanStart, s, acc);
       spanStart = s;
+#ifdef HRC_ISOSURFACES
+      if (!takeNode)
+      {
+        hrcSurfaceHit(surface, s, acc);
+      }
+#endif
       if (acc.Opacity >= stopOpacity)
       {
         return;
       }
     }
+#ifdef HRC_ISOSURFACES
+    if (hrcArriveAt(f, length, track, f1, band, s1, false, stopOpacity, spanStart, acc))
+    {
+      return;
+    }
+#endif
   }
   hrcIntegrateSpan(f, length, spanStart, length, acc);
 }

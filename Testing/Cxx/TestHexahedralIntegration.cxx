@@ -3,7 +3,8 @@
 // bracketed Newton), then whole rays through the reference mapper against
 // closed forms: a constant field in a box, linear colour, linear extinction,
 // a ray crossing one transfer-function node, a ray that starts inside the
-// mesh, a mesh with a hole, and a scaled and turned vtkVolume.
+// mesh, a mesh with a hole, and a scaled and turned vtkVolume; and the
+// iso-surface crossings of SplitSegment on hard roots.
 #include "HexRayCastTestUtilities.h"
 
 #include "vtkColorTransferFunction.h"
@@ -17,6 +18,9 @@
 #include "vtkVolumeProperty.h"
 
 #include <functional>
+#include <limits>
+#include <utility>
+#include <vector>
 
 using namespace hexraycast_test;
 namespace hri = vtkHexahedralRayIntegration;
@@ -309,12 +313,129 @@ void TestClosedForms()
     CheckRay(grid, volume, -1.0, expected, 1e-10, "one node crossing, colour");
   }
 }
+// The iso-surface crossings of a sequence of segments (cells along a ray),
+// as (t, surface) pairs, t from the start of the first.
+std::vector<std::pair<double, int>> SurfaceCrossings(
+  const std::vector<std::pair<hri::Cubic, double>>& segments, const std::vector<double>& values)
+{
+  std::vector<std::pair<double, int>> crossings;
+  hri::IsoSurfaceTrack track;
+  std::vector<hri::SegmentBreak> breaks;
+  double t0 = 0.0;
+  for (const auto& segment : segments)
+  {
+    hri::SplitSegment(segment.first, segment.second, nullptr, values, track, breaks);
+    for (const hri::SegmentBreak& b : breaks)
+    {
+      if (b.Surface >= 0)
+      {
+        crossings.emplace_back(t0 + b.S, b.Surface);
+      }
+    }
+    t0 += segment.second;
+  }
+  return crossings;
+}
+
+bool SameCrossings(const std::vector<std::pair<double, int>>& found,
+  const std::vector<std::pair<double, int>>& expected, double tolerance)
+{
+  if (found.size() != expected.size())
+  {
+    return false;
+  }
+  for (size_t i = 0; i < found.size(); ++i)
+  {
+    if (found[i].second != expected[i].second ||
+      std::abs(found[i].first - expected[i].first) > tolerance)
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+void TestIsoSurfaceCrossings()
+{
+  const double eps = std::numeric_limits<double>::epsilon();
+  // (s - 1)(s - 2)(s - 4): three roots of one cubic, in order.
+  HRC_CHECK(SameCrossings(SurfaceCrossings({ { hri::Cubic(-8.0, 14.0, -7.0, 1.0), 5.0 } }, { 0.0 }),
+              { { 1.0, 0 }, { 2.0, 0 }, { 4.0, 0 } }, 1e-14),
+    "three roots in one segment");
+  // 0.25 - (s - 0.5)^2 = s - s^2 touches 0.25 at its maximum: once.
+  HRC_CHECK(SameCrossings(SurfaceCrossings({ { hri::Cubic(0.0, 1.0, -1.0, 0.0), 1.0 } }, { 0.25 }),
+              { { 0.5, 0 } }, 1e-14),
+    "tangent root counted once");
+  // A value just above the maximum is not crossed; just below it, twice.
+  HRC_CHECK(SurfaceCrossings({ { hri::Cubic(0.0, 1.0, -1.0, 0.0), 1.0 } }, { 0.25 + 1e-9 }).empty(),
+    "value above the maximum");
+  HRC_CHECK(SurfaceCrossings({ { hri::Cubic(0.0, 1.0, -1.0, 0.0), 1.0 } }, { 0.25 - 1e-6 }).size() == 2,
+    "value below the maximum crossed twice");
+  // f = s over two cells, the value on their shared face: once, at the face.
+  const std::vector<std::pair<hri::Cubic, double>> linear = { { hri::Cubic(0.0, 1.0, 0.0, 0.0), 1.0 },
+    { hri::Cubic(1.0, 1.0, 0.0, 0.0), 1.0 } };
+  HRC_CHECK(SameCrossings(SurfaceCrossings(linear, { 1.0 }), { { 1.0, 0 } }, 0.0),
+    "root on a shared face counted once");
+  HRC_CHECK(SameCrossings(SurfaceCrossings(linear, { 0.0 }), { { 0.0, 0 } }, 0.0),
+    "root at the entry");
+  // The two cells disagree at their face by rounding, on either side of the
+  // value: still once.
+  for (double gap : { 3.0 * eps, -3.0 * eps, 20.0 * eps, -20.0 * eps })
+  {
+    const std::vector<std::pair<hri::Cubic, double>> split = {
+      { hri::Cubic(0.0, 1.0, 0.0, 0.0), 1.0 }, { hri::Cubic(1.0 + gap, 1.0, 0.0, 0.0), 1.0 }
+    };
+    HRC_CHECK(SurfaceCrossings(split, { 1.0 }).size() == 1,
+      "face value off by " << gap / eps << " epsilon: counted once");
+    HRC_CHECK(SurfaceCrossings(split, { 1.0 - 1e-13 }).size() == 1 &&
+        SurfaceCrossings(split, { 1.0 + 1e-13 }).size() == 1,
+      "crossing next to a face off by " << gap / eps << " epsilon: counted once");
+  }
+  // A crossing just before a face, where the next cell's field starts back
+  // within its rounding band of the value (they disagree by more than a
+  // band): counted in the first cell only.
+  const std::vector<std::pair<hri::Cubic, double>> behind = {
+    { hri::Cubic(0.0, 1.0, 0.0, 0.0), 1.0 }, { hri::Cubic(1.0 - 45.0 * eps, 1.0, 0.0, 0.0), 1.0 }
+  };
+  HRC_CHECK(SurfaceCrossings(behind, { 1.0 - 40.0 * eps }).size() == 1,
+    "crossing just before a face counted again after it");
+  // A field that jumps over the value between two cells (a broken mesh): once.
+  HRC_CHECK(SameCrossings(SurfaceCrossings({ { hri::Cubic(0.0, 0.0, 0.0, 0.0), 1.0 },
+                                             { hri::Cubic(2.0, 0.0, 0.0, 0.0), 1.0 } },
+                            { 1.0 }),
+              { { 1.0, 0 } }, 0.0),
+    "jump over the value at a face");
+  // A constant field equal to the value: once, where the ray enters.
+  HRC_CHECK(SameCrossings(SurfaceCrossings({ { hri::Cubic(0.5, 0.0, 0.0, 0.0), 1.0 },
+                                             { hri::Cubic(0.5, 0.0, 0.0, 0.0), 1.0 } },
+                            { 0.5 }),
+              { { 0.0, 0 } }, 0.0),
+    "constant field at the value");
+  // Several values and transfer-function nodes, merged in order along the ray.
+  hri::TransferFunctionTable tf;
+  tf.Scalar = { 0.5, 1.5, 2.5 };
+  tf.Color.assign(3, hri::dvec3(1.0));
+  tf.Extinction.assign(3, 1.0);
+  hri::IsoSurfaceTrack track;
+  std::vector<hri::SegmentBreak> breaks;
+  hri::SplitSegment(hri::Cubic(3.0, -1.0, 0.0, 0.0), 3.0, &tf, { 1.0, 2.0 }, track, breaks);
+  const double expected[][2] = { { 0.5, -1 }, { 1.0, 1 }, { 1.5, -1 }, { 2.0, 0 }, { 2.5, -1 },
+    { 3.0, -1 } };
+  bool inOrder = breaks.size() == 6;
+  for (size_t i = 0; inOrder && i < breaks.size(); ++i)
+  {
+    inOrder = std::abs(breaks[i].S - expected[i][0]) < 1e-14 &&
+      breaks[i].Surface == static_cast<int>(expected[i][1]);
+  }
+  HRC_CHECK(inOrder, "nodes and surfaces merged in order on a falling field");
+}
 } // namespace
 
 int TestHexahedralIntegration(int, char*[])
 {
   TestGaussLegendreRules();
   TestCubicExtremaAndCrossings();
+  TestIsoSurfaceCrossings();
   TestClosedForms();
   return Result("TestHexahedralIntegration");
 }

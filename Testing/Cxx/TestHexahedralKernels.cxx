@@ -92,7 +92,12 @@ void main()
   hrcRayAccumulator acc;
   acc.Color = hrc_vec3(0.0);
   acc.Opacity = 0.0;
-  hrcIntegrateSegment(f, cases[c + 4], cases[c + 5], acc);
+  hrcIsoTrack track;
+  track.Value = 0.0;
+  track.Band = -1.0;
+  track.Surface = -1;
+  track.Near = false;
+  hrcIntegrateSegment(f, cases[c + 4], cases[c + 5], acc, track);
   results[4 * id] = acc.Color.r;
   results[4 * id + 1] = acc.Color.g;
   results[4 * id + 2] = acc.Color.b;
