@@ -69,6 +69,36 @@ vtk_module_wrap_python(
 
 add_subdirectory(Wrapping/Python)
 
+# The ParaView plugin (Module/): the "Hexahedral Volume" representation. Built
+# when ParaView's development files are found (Debian: paraview-dev). The
+# components are named: without them ParaView's package asks for Qt.
+find_package(ParaView 5.11 QUIET COMPONENTS RemotingViews RemotingServerManager)
+option(HEXRAYCAST_BUILD_PARAVIEW_PLUGIN "Build the ParaView plugin (Module/)" "${ParaView_FOUND}")
+if (HEXRAYCAST_BUILD_PARAVIEW_PLUGIN)
+  if (NOT ParaView_FOUND)
+    find_package(ParaView 5.11 REQUIRED COMPONENTS RemotingViews RemotingServerManager)
+  endif ()
+  # Where ParaView's own plugins go, relative to the library folder
+  # (paraview-5.11/plugins); the plugin lands in HexRayCastPlugin/ below it, in the
+  # build tree as in the install.
+  set(HEXRAYCAST_PLUGIN_SUBDIR "${PARAVIEW_PLUGIN_SUBDIR}")
+  paraview_plugin_scan(
+    PLUGIN_FILES      "${CMAKE_CURRENT_SOURCE_DIR}/Module/paraview.plugin"
+    ENABLE_BY_DEFAULT ON
+    PROVIDES_PLUGINS  hexraycast_plugins)
+  paraview_plugin_build(
+    PLUGINS              ${hexraycast_plugins}
+    TARGET               HexRayCast::ParaViewPlugins
+    RUNTIME_DESTINATION  "${CMAKE_INSTALL_BINDIR}"
+    LIBRARY_DESTINATION  "${CMAKE_INSTALL_LIBDIR}"
+    LIBRARY_SUBDIRECTORY "${HEXRAYCAST_PLUGIN_SUBDIR}"
+    INSTALL_EXPORT       HexRayCastParaViewPlugins
+    CMAKE_DESTINATION    "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast"
+    INSTALL_HEADERS      OFF)
+  set(HEXRAYCAST_PLUGIN_DIR
+    "${CMAKE_BINARY_DIR}/${CMAKE_INSTALL_LIBDIR}/${HEXRAYCAST_PLUGIN_SUBDIR}/HexRayCastPlugin")
+endif ()
+
 # CMake package for C++ users: find_package(HexRayCast) then link
 # HexRayCast::RenderingHexRayCast.
 include(CMakePackageConfigHelpers)

@@ -1,0 +1,141 @@
+<ServerManagerConfiguration>
+  <ProxyGroup name="representations">
+    <RepresentationProxy name="HexahedralVolumeRepresentation"
+                         class="vtkHexahedralVolumeRepresentation"
+                         processes="client|renderserver|dataserver"
+                         base_proxygroup="representations"
+                         base_proxyname="UnstructuredGridVolumeRepresentation">
+      <Documentation
+        short_help="Exact volume rendering of hexahedral meshes on the GPU.">
+        The unstructured-grid volume representation drawn by
+        vtkHexahedralRayCastMapper: every hexahedron keeps its trilinear
+        field, and the emission-absorption integral along each ray is computed
+        from that field's cubic, cell after cell, on the GPU. The colour
+        array must be point data (apply Cell Data to Point Data to a cell
+        array); non-hexahedral cells are not drawn.
+      </Documentation>
+
+      <!-- Redefined: the superclass lists its own mappers, which need
+           tetrahedra; this representation keeps the hexahedra and has one
+           mapper. -->
+      <StringVectorProperty name="SelectMapper"
+                            command="SetActiveVolumeMapper"
+                            default_values="Hexahedral ray cast"
+                            number_of_elements="1"
+                            panel_visibility="never"
+                            override="1">
+        <StringListDomain name="list">
+          <String value="Hexahedral ray cast" />
+        </StringListDomain>
+        <Documentation>The volume mapper: always the hexahedral ray caster.</Documentation>
+      </StringVectorProperty>
+
+      <IntVectorProperty name="NumberOfGaussPoints"
+                         label="Gauss Points"
+                         command="SetNumberOfGaussPoints"
+                         default_values="3"
+                         number_of_elements="1">
+        <IntRangeDomain name="range" min="1" max="8" />
+        <Documentation>
+          Gauss-Legendre points per span of a ray between two
+          transfer-function crossings (1 to 8). The optical depth is exact
+          whatever this value, and so is the colour where the colour map is
+          constant; the rule integrates the part of the emission that comes
+          from the colour changing along the span. More points: closer to the
+          exact integral where the colour map varies fast within a cell,
+          slower.
+        </Documentation>
+      </IntVectorProperty>
+
+      <IntVectorProperty name="UseDoublePrecision"
+                         label="Double Precision"
+                         command="SetUseDoublePrecision"
+                         default_values="0"
+                         number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          Compute the ray integral in double precision
+          (GL_ARB_gpu_shader_fp64). Off: single precision, faster, with
+          larger errors on thin cells and steep transfer functions.
+        </Documentation>
+      </IntVectorProperty>
+
+      <IntVectorProperty name="MaximumNumberOfPasses"
+                         label="Maximum Passes"
+                         command="SetMaximumNumberOfPasses"
+                         default_values="32"
+                         number_of_elements="1"
+                         panel_visibility="advanced">
+        <IntRangeDomain name="range" min="1" max="1024" />
+        <Documentation>
+          Bound on the depth-peeling passes of one frame. A ray leaving a
+          non-convex mesh (or a rank's piece of a distributed one) re-enters
+          it in the next pass; rays still re-entering after this many passes
+          are cut short.
+        </Documentation>
+      </IntVectorProperty>
+
+      <DoubleVectorProperty name="EarlyTerminationOpacity"
+                            command="SetEarlyTerminationOpacity"
+                            default_values="0.99"
+                            number_of_elements="1"
+                            panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>
+          A ray stops once its opacity reaches this value (1: never stops
+          early).
+        </Documentation>
+      </DoubleVectorProperty>
+
+      <IntVectorProperty name="MaximumStepsPerRay"
+                         command="SetMaximumStepsPerRay"
+                         default_values="10000"
+                         number_of_elements="1"
+                         panel_visibility="advanced">
+        <IntRangeDomain name="range" min="1" />
+        <Documentation>
+          Bound on the cells one ray crosses in one pass; rays that reach it
+          stop there and are counted in a warning.
+        </Documentation>
+      </IntVectorProperty>
+      <!-- End of HexahedralVolumeRepresentation -->
+    </RepresentationProxy>
+
+    <Extension name="UnstructuredGridRepresentation">
+      <Documentation>
+        Adds "Hexahedral Volume" to the representation types of unstructured
+        grids.
+      </Documentation>
+      <RepresentationType subproxy="HexahedralVolumeRepresentation"
+                          text="Hexahedral Volume" />
+      <SubProxy>
+        <Proxy name="HexahedralVolumeRepresentation"
+               proxygroup="representations"
+               proxyname="HexahedralVolumeRepresentation" />
+        <!-- Colour array, colour map, opacity function, unit distance,
+             transform... follow the standard volume representation. -->
+        <ShareProperties subproxy="VolumeRepresentation">
+          <Exception name="Input" />
+          <Exception name="Visibility" />
+          <Exception name="Representation" />
+          <Exception name="SelectMapper" />
+        </ShareProperties>
+        <ExposedProperties>
+          <PropertyGroup label="Hexahedral Volume">
+            <Property name="NumberOfGaussPoints" />
+            <Property name="UseDoublePrecision" />
+            <Property name="MaximumNumberOfPasses" />
+            <Property name="EarlyTerminationOpacity" />
+            <Property name="MaximumStepsPerRay" />
+            <Hints>
+              <PropertyWidgetDecorator type="GenericDecorator"
+                                       mode="visibility"
+                                       property="Representation"
+                                       value="Hexahedral Volume" />
+            </Hints>
+          </PropertyGroup>
+        </ExposedProperties>
+      </SubProxy>
+    </Extension>
+  </ProxyGroup>
+</ServerManagerConfiguration>

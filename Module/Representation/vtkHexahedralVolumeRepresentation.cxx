@@ -1,0 +1,207 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkHexahedralVolumeRepresentation.h"
+
+#include "vtkColorTransferFunction.h"
+#include "vtkDataObject.h"
+#include "vtkHexahedralRayCastMapper.h"
+#include "vtkInformation.h"
+#include "vtkInformationVector.h"
+#include "vtkMath.h"
+#include "vtkUnstructuredGrid.h"
+#include "vtkObjectFactory.h"
+#include "vtkPVLODVolume.h"
+#include "vtkScalarsToColors.h"
+#include "vtkVolumeProperty.h"
+
+vtkStandardNewMacro(vtkHexahedralVolumeRepresentation);
+
+//------------------------------------------------------------------------------
+vtkHexahedralVolumeRepresentation::vtkHexahedralVolumeRepresentation()
+  : HexahedralMapper(vtkHexahedralRayCastMapper::New())
+{
+  this->AddVolumeMapper(GetMapperName(), this->HexahedralMapper);
+  this->SetActiveVolumeMapper(GetMapperName());
+}
+
+//------------------------------------------------------------------------------
+vtkHexahedralVolumeRepresentation::~vtkHexahedralVolumeRepresentation()
+{
+  this->HexahedralMapper->Delete();
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralVolumeRepresentation::SetActiveAssembly(const char* name)
+{
+  this->HexahedralPreprocessor->SetAssemblyName(name);
+  this->MarkModified();
+}
+
+void vtkHexahedralVolumeRepresentation::AddBlockSelector(const char* selector)
+{
+  this->HexahedralPreprocessor->AddSelector(selector);
+  this->MarkModified();
+}
+
+void vtkHexahedralVolumeRepresentation::RemoveAllBlockSelectors()
+{
+  this->HexahedralPreprocessor->ClearSelectors();
+  this->MarkModified();
+}
+
+//------------------------------------------------------------------------------
+// vtkUnstructuredGridVolumeRepresentation::RequestData, less its
+// "Resample To Image" branch (not offered here), with this class's
+// preprocessor.
+int vtkHexahedralVolumeRepresentation::RequestData(
+  vtkInformation* request, vtkInformationVector** inputVector, vtkInformationVector* outputVector)
+{
+  vtkMath::UninitializeBounds(this->DataBounds);
+  if (inputVector[0]->GetNumberOfInformationObjects() == 1)
+  {
+    this->HexahedralPreprocessor->SetInputConnection(this->GetInternalOutputPort());
+    this->HexahedralPreprocessor->Modified();
+    this->HexahedralPreprocessor->Update();
+    vtkDataSet* ds = vtkDataSet::SafeDownCast(this->HexahedralPreprocessor->GetOutputDataObject(0));
+    if (ds)
+    {
+      ds->GetBounds(this->DataBounds);
+      if (this->UseSeparateOpacityArray)
+      {
+        this->AppendOpacityComponent(ds);
+      }
+    }
+  }
+  else
+  {
+    // No input on this process (the client of a client-server session).
+    this->HexahedralPreprocessor->RemoveAllInputs();
+    vtkNew<vtkUnstructuredGrid> placeholder;
+    this->HexahedralPreprocessor->SetInputData(0, placeholder);
+    this->HexahedralPreprocessor->Update();
+  }
+
+  // The superclass's ProcessViewRequest hands the view its preprocessor's
+  // output: that output is made the hexahedra. The preprocessor runs once on
+  // an empty grid, so that it has an output, and never again (its input and
+  // selectors do not change).
+  if (this->Preprocessor->GetNumberOfInputConnections(0) == 0)
+  {
+    vtkNew<vtkUnstructuredGrid> empty;
+    this->Preprocessor->SetInputData(0, empty);
+  }
+  this->Preprocessor->Update();
+  vtkUnstructuredGrid::SafeDownCast(this->Preprocessor->GetOutputDataObject(0))
+    ->ShallowCopy(this->HexahedralPreprocessor->GetOutputDataObject(0));
+
+  // Past the superclass's RequestData, which would re-run its preprocessor.
+  return this->vtkVolumeRepresentation::RequestData(request, inputVector, outputVector);
+}
+
+//------------------------------------------------------------------------------
+vtkAbstractVolumeMapper* vtkHexahedralVolumeRepresentation::GetHexahedralMapper()
+{
+  return this->HexahedralMapper;
+}
+
+//------------------------------------------------------------------------------
+// The mapper's options change the image, not the data: they touch the mapper
+// only, so that a change re-renders without re-executing (or, in parallel,
+// redistributing) the pipeline.
+void vtkHexahedralVolumeRepresentation::SetNumberOfGaussPoints(int value)
+{
+  this->HexahedralMapper->SetNumberOfGaussPoints(value);
+}
+
+int vtkHexahedralVolumeRepresentation::GetNumberOfGaussPoints()
+{
+  return this->HexahedralMapper->GetNumberOfGaussPoints();
+}
+
+void vtkHexahedralVolumeRepresentation::SetUseDoublePrecision(bool value)
+{
+  this->HexahedralMapper->SetUseDoublePrecision(value);
+}
+
+bool vtkHexahedralVolumeRepresentation::GetUseDoublePrecision()
+{
+  return this->HexahedralMapper->GetUseDoublePrecision();
+}
+
+void vtkHexahedralVolumeRepresentation::SetMaximumNumberOfPasses(int value)
+{
+  this->HexahedralMapper->SetMaximumNumberOfPasses(value);
+}
+
+int vtkHexahedralVolumeRepresentation::GetMaximumNumberOfPasses()
+{
+  return this->HexahedralMapper->GetMaximumNumberOfPasses();
+}
+
+void vtkHexahedralVolumeRepresentation::SetEarlyTerminationOpacity(double value)
+{
+  this->HexahedralMapper->SetEarlyTerminationOpacity(value);
+}
+
+double vtkHexahedralVolumeRepresentation::GetEarlyTerminationOpacity()
+{
+  return this->HexahedralMapper->GetEarlyTerminationOpacity();
+}
+
+void vtkHexahedralVolumeRepresentation::SetMaximumStepsPerRay(int value)
+{
+  this->HexahedralMapper->SetMaximumStepsPerRay(value);
+}
+
+int vtkHexahedralVolumeRepresentation::GetMaximumStepsPerRay()
+{
+  return this->HexahedralMapper->GetMaximumStepsPerRay();
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralVolumeRepresentation::UpdateMapperParameters()
+{
+  this->Superclass::UpdateMapperParameters();
+
+  // The superclass passes the colour map's vector mode to VTK's smart and
+  // multi-block mappers only.
+  vtkColorTransferFunction* ctf =
+    this->Property ? this->Property->GetRGBTransferFunction(0) : nullptr;
+  if (ctf && ctf->GetVectorMode() != vtkScalarsToColors::MAGNITUDE)
+  {
+    this->HexahedralMapper->SetVectorMode(vtkHexahedralRayCastMapper::COMPONENT);
+    this->HexahedralMapper->SetVectorComponent(ctf->GetVectorComponent());
+  }
+  else
+  {
+    this->HexahedralMapper->SetVectorMode(vtkHexahedralRayCastMapper::MAGNITUDE);
+  }
+
+  // A cell array: draw nothing and say so once, in ParaView's words, rather
+  // than let the mapper repeat its error every frame.
+  vtkInformation* info = this->GetInputArrayInformation(0);
+  if (info && info->Has(vtkDataObject::FIELD_ASSOCIATION()) &&
+    info->Get(vtkDataObject::FIELD_ASSOCIATION()) == vtkDataObject::FIELD_ASSOCIATION_CELLS)
+  {
+    const char* name =
+      info->Has(vtkDataObject::FIELD_NAME()) ? info->Get(vtkDataObject::FIELD_NAME()) : "";
+    if (this->ReportedCellArray != name)
+    {
+      this->ReportedCellArray = name;
+      vtkErrorMacro(<< "Hexahedral Volume renders point data, and '" << name
+                    << "' is cell data. Apply the Cell Data to Point Data filter "
+                       "(Filters > Alphabetical > Cell Data to Point Data) and colour "
+                       "its output by the point array of that name.");
+    }
+    this->Actor->SetMapper(nullptr);
+    return;
+  }
+  this->ReportedCellArray.clear();
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralVolumeRepresentation::PrintSelf(ostream& os, vtkIndent indent)
+{
+  this->Superclass::PrintSelf(os, indent);
+  os << indent << "HexahedralMapper:\n";
+  this->HexahedralMapper->PrintSelf(os, indent.GetNextIndent());
+}

@@ -1,0 +1,120 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @class   vtkHexahedralVolumeRepresentation
+ * @brief   ParaView's unstructured-grid volume representation with
+ *          vtkHexahedralRayCastMapper.
+ *
+ * vtkHexahedralVolumeRepresentation is the "Hexahedral Volume"
+ * representation of the HexRayCast plugin. It is
+ * vtkUnstructuredGridVolumeRepresentation (colour array selection, colour
+ * map, scalar opacity function and unit distance, the LOD surface while
+ * interacting, ordered compositing in parallel) with two changes:
+ *
+ * - its active mapper is a vtkHexahedralRayCastMapper, registered with
+ *   AddVolumeMapper under the name "Hexahedral ray cast";
+ * - the data go through vtkHexahedralVolumePreprocessor, which keeps the
+ *   cells as they are: the superclass's preprocessor splits every cell into
+ *   tetrahedra, which this mapper does not draw.
+ *
+ * The mapper's own options are forwarded (NumberOfGaussPoints,
+ * UseDoublePrecision, MaximumNumberOfPasses, EarlyTerminationOpacity,
+ * MaximumStepsPerRay). A multi-component array is reduced as the colour
+ * map says (magnitude or one component).
+ *
+ * The mapper integrates point data only. When a cell array is chosen for
+ * colouring, the representation draws nothing and says once, as an error,
+ * that the array should be converted with the Cell Data to Point Data
+ * filter.
+ *
+ * In parallel (pvbatch or pvserver under MPI) the superclass asks the view
+ * to redistribute the cells so that every cell is on exactly one rank
+ * (vtkRedistributeDataSetFilter, boundary cells assigned uniquely) and to
+ * composite the ranks' images in visibility order (IceT); each rank's
+ * mapper packs and renders only its own cells.
+ *
+ * @sa vtkHexahedralRayCastMapper vtkUnstructuredGridVolumeRepresentation
+ */
+
+#ifndef vtkHexahedralVolumeRepresentation_h
+#define vtkHexahedralVolumeRepresentation_h
+
+#include "vtkHexahedralVolumePreprocessor.h" // For the member
+#include "vtkNew.h"                            // For vtkNew
+#include "vtkParaViewHexRayCastModule.h"       // For export macro
+#include "vtkUnstructuredGridVolumeRepresentation.h"
+
+#include <string> // For std::string
+
+class vtkHexahedralRayCastMapper;
+
+class VTKPARAVIEWHEXRAYCAST_EXPORT vtkHexahedralVolumeRepresentation
+  : public vtkUnstructuredGridVolumeRepresentation
+{
+public:
+  static vtkHexahedralVolumeRepresentation* New();
+  vtkTypeMacro(vtkHexahedralVolumeRepresentation, vtkUnstructuredGridVolumeRepresentation);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  /// The name under which the mapper is registered (AddVolumeMapper).
+  static const char* GetMapperName() { return "Hexahedral ray cast"; }
+
+  ///@{
+  /// Forwarded to vtkHexahedralRayCastMapper.
+  void SetNumberOfGaussPoints(int value);
+  int GetNumberOfGaussPoints();
+  void SetUseDoublePrecision(bool value);
+  bool GetUseDoublePrecision();
+  void SetMaximumNumberOfPasses(int value);
+  int GetMaximumNumberOfPasses();
+  void SetEarlyTerminationOpacity(double value);
+  double GetEarlyTerminationOpacity();
+  void SetMaximumStepsPerRay(int value);
+  int GetMaximumStepsPerRay();
+  ///@}
+
+  /**
+   * Block selection of a composite input, forwarded to this class's
+   * preprocessor. They hide the superclass's methods of the same names
+   * (which are not virtual), so that ParaView's Assembly and BlockSelectors
+   * properties reach the preprocessor that is used.
+   */
+  void SetActiveAssembly(const char* name);
+  void AddBlockSelector(const char* selector);
+  void RemoveAllBlockSelectors();
+
+  /**
+   * The mapper, for scripts that read what it did (passes, uploads, the
+   * float image). In pvpython, import hexraycast first so that it comes back
+   * with its own type.
+   */
+  vtkAbstractVolumeMapper* GetHexahedralMapper();
+
+protected:
+  vtkHexahedralVolumeRepresentation();
+  ~vtkHexahedralVolumeRepresentation() override;
+
+  /**
+   * The superclass's parameters, then the colour map's vector mode, and the
+   * cell-data check.
+   */
+  void UpdateMapperParameters() override;
+
+  /**
+   * The superclass's, with vtkHexahedralVolumePreprocessor in place of the
+   * tetrahedralising preprocessor.
+   */
+  int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+
+  vtkNew<vtkHexahedralVolumePreprocessor> HexahedralPreprocessor;
+
+  vtkHexahedralRayCastMapper* HexahedralMapper;
+
+  /// The cell array last reported, so that the message is given once.
+  std::string ReportedCellArray;
+
+private:
+  vtkHexahedralVolumeRepresentation(const vtkHexahedralVolumeRepresentation&) = delete;
+  void operator=(const vtkHexahedralVolumeRepresentation&) = delete;
+};
+
+#endif
