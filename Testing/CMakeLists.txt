@@ -1,2 +1,5 @@
 add_subdirectory(Cxx)
 add_subdirectory(Python)
+if (HEXRAYCAST_BUILD_PARAVIEW_PLUGIN)
+  add_subdirectory(ParaView)
+endif ()

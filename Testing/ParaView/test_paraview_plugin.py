@@ -1,0 +1,214 @@
+"""The ParaView plugin in pvbatch: serial against the VTK mapper and a
+baseline, cell data, and two MPI ranks against one.
+
+Environment (set by ctest): HEXRAYCAST_PLUGIN (the plugin library),
+HEXRAYCAST_DATA_DIR, PYTHONPATH (the build tree's hexraycast), PVBATCH,
+MPIEXEC; HEXRAYCAST_TEST_OUTPUT, a folder for the images.
+"""
+
+import glob
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import hexraycast
+from hexraycast import scenes
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCRIPT = os.path.join(HERE, "render_disk.py")
+BASELINES = os.path.join(HERE, "..", "Data", "Baseline")
+PLUGIN = os.environ["HEXRAYCAST_PLUGIN"]
+DATA_DIR = os.environ.get("HEXRAYCAST_DATA_DIR") or scenes.default_data_dir()
+PVBATCH = os.environ.get("PVBATCH", "pvbatch")
+MPIEXEC = os.environ.get("MPIEXEC", "mpiexec")
+OUTPUT = os.environ.get("HEXRAYCAST_TEST_OUTPUT") or os.getcwd()
+
+
+def run(command, env=None, timeout=300):
+    result = subprocess.run(command, capture_output=True, text=True, timeout=timeout,
+                            env=dict(os.environ, **(env or {})))
+    log = result.stdout + result.stderr
+    assert result.returncode == 0, "%s failed (%d):\n%s" % (command[0], result.returncode, log)
+    return log
+
+
+def read_png(path):
+    """RGB rows of a PNG, bottom row first (as VTK reads it), as uint8."""
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    reader = vtkPNGReader()
+    reader.SetFileName(path)
+    reader.Update()
+    image = reader.GetOutput()
+    width, height, _ = image.GetDimensions()
+    pixels = vtk_to_numpy(image.GetPointData().GetScalars())
+    return pixels.reshape(height, width, -1)[..., :3].copy()
+
+
+def regression_test(path, name):
+    """VTK's image comparison of a PNG against Testing/Data/Baseline/<name>.png."""
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.vtkTestingRendering import vtkTesting
+
+    reader = vtkPNGReader()
+    reader.SetFileName(path)
+    testing = vtkTesting()
+    for argument in ("-V", os.path.join(BASELINES, name + ".png"), "-T", OUTPUT):
+        testing.AddArgument(argument)
+    return testing.RegressionTest(reader, 10.0) == vtkTesting.PASSED
+
+
+@pytest.fixture(scope="module")
+def serial():
+    """One pvbatch run, the plugin loaded with LoadPlugin."""
+    stem = os.path.join(OUTPUT, "paraview_serial")
+    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN,
+               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy",
+               "--screenshot", os.path.join(OUTPUT, "ParaViewHexahedralVolume.png")])
+    with open(stem + ".json") as f:
+        record = json.load(f)
+    return {"png": stem + ".png", "record": record, "float": np.load(stem + ".npy"), "log": log}
+
+
+def render_vtk(record):
+    """The scene of the pvbatch run, in plain VTK with the same mapper."""
+    grid = scenes.load("disk", DATA_DIR)
+    assert list(grid.GetBounds()) == pytest.approx(record["bounds"])
+    volume = scenes.data_volume(grid)
+    prop = scenes.make_property(record["scalar_range"], record["unit_distance"])
+    volume.SetProperty(prop)
+    mapper = hexraycast.vtkHexahedralRayCastMapper()
+    mapper.SetInputData(grid)
+    mapper.SetNumberOfGaussPoints(3)
+    mapper.CaptureFloatImageOn()
+    volume.SetMapper(mapper)
+    camera = scenes.vtkCamera()
+    camera.SetPosition(record["camera"]["position"])
+    camera.SetFocalPoint(record["camera"]["focal_point"])
+    camera.SetViewUp(record["camera"]["view_up"])
+    camera.SetViewAngle(record["camera"]["view_angle"])
+    window, renderer = scenes.offscreen_window(volume, camera, 400, 300)
+    renderer.SetBackground(0.0, 0.0, 0.0)
+    renderer.ResetCameraClippingRange()
+    window.Render()
+    from hexraycast.numpy_support import image_to_rgba
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    image = grab.GetOutput()
+    width, height, _ = image.GetDimensions()
+    rgb = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(height, width, 3).copy()
+    return rgb, image_to_rgba(mapper.GetFloatImage())
+
+
+def test_serial_uses_the_mapper(serial):
+    record = serial["record"]
+    assert record["mapper"] == "vtkHexahedralRayCastMapper"
+    assert record["packed_cells"] == record["input_cells"] == 7472
+    assert record["gauss_points"] == 3 and record["double_precision"] is False
+    assert "ERR" not in serial["log"], serial["log"]
+
+
+def test_serial_matches_the_vtk_mapper(serial):
+    rgb, rgba = render_vtk(serial["record"])
+    paraview = read_png(serial["png"])
+    assert paraview.shape == rgb.shape
+    # Same mapper, same GPU, same transfer-function nodes, same camera. The
+    # float images are not bit-identical: measured max 3.1e-3, mean 3.3e-4
+    # (smooth, over the whole volume, so a small difference in the optical
+    # parameters ParaView hands the mapper, not in the rays; not yet traced).
+    # Bound: 5e-3, under 2/255, so that it stays within the 8-bit check.
+    float_error = np.abs(serial["float"] - rgba)
+    print("float RGBA, ParaView vs VTK: max |difference| %.3g, mean %.3g"
+          % (float_error.max(), float_error.mean()))
+    assert float_error.max() <= 5e-3
+    # The 8-bit windows: ParaView's screenshot is the same premultiplied
+    # colour over black, quantised once; allow one step of quantisation.
+    difference = np.abs(paraview.astype(int) - rgb.astype(int))
+    print("8-bit RGB, ParaView vs VTK: max %d, mean %.4f, pixels over 1: %d"
+          % (difference.max(), difference.mean(), int((difference > 1).sum())))
+    assert difference.max() <= 1
+    assert rgba[..., 3].max() > 0.5, "the scene shows the volume"
+
+
+def test_serial_baseline(serial):
+    assert regression_test(serial["png"], "TestParaViewHexahedralVolume")
+    shot = os.path.join(OUTPUT, "ParaViewHexahedralVolume.png")
+    assert regression_test(shot, "ParaViewHexahedralVolume")
+
+
+def test_gauss_points_property():
+    stem = os.path.join(OUTPUT, "paraview_gauss")
+    run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--gauss", "6",
+         "--output", stem + ".png", "--json", stem + ".json"])
+    with open(stem + ".json") as f:
+        assert json.load(f)["gauss_points"] == 6
+
+
+def test_cell_data_is_refused_with_a_message():
+    stem = os.path.join(OUTPUT, "paraview_cells")
+    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--cell-data",
+               "--output", stem + ".png", "--json", stem + ".json"])
+    assert "Cell Data to Point Data" in log, log
+    assert log.count("is cell data") == 1, "said once"
+    assert read_png(stem + ".png").max() == 0, "nothing drawn over the black background"
+
+
+def test_two_ranks_match_serial(serial):
+    """mpiexec -n 2 pvbatch --symmetric, the plugin found through PV_PLUGIN_PATH."""
+    stem = os.path.join(OUTPUT, "paraview_mpi")
+    for old in glob.glob(stem + "*.json"):
+        os.remove(old)
+    mpi = [MPIEXEC, "-n", "2"]
+    if os.geteuid() == 0:
+        mpi += ["--allow-run-as-root", "--oversubscribe"]
+    command = mpi + [PVBATCH, "--symmetric", SCRIPT, "--data-dir", DATA_DIR,
+                     "--output", stem + ".png", "--json", stem + ".json"]
+    env = {"PV_PLUGIN_PATH": os.path.dirname(PLUGIN)}
+    for attempt in range(3):
+        try:
+            run(command, env=env)
+            break
+        except AssertionError as failure:
+            # Two ranks opening their windows at once under Xvfb: VTK's
+            # window creation sometimes finds no X connection and aborts
+            # (the project's known Xvfb flake); anything else fails at once.
+            if "bad X server connection" not in str(failure) or attempt == 2:
+                raise
+            print("retrying: an X window could not be created")
+    records = []
+    for rank in (0, 1):
+        with open("%s.rank%d.json" % (stem, rank)) as f:
+            records.append(json.load(f))
+    cells = [r["packed_cells"] for r in records]
+    print("cells packed per rank:", cells)
+    assert all(r["mapper"] == "vtkHexahedralRayCastMapper" and r["ranks"] == 2 for r in records)
+    # Every cell on exactly one rank, each rank packing only its own.
+    assert sum(cells) == 7472 and all(0 < c < 7472 for c in cells)
+    parallel, one = read_png(stem + ".png").astype(int), read_png(serial["png"]).astype(int)
+    difference = np.abs(parallel - one).max(axis=2)
+    over = int((difference > 2).sum())
+    print("8-bit RGB, 2 ranks vs 1: max %d, mean %.4f, 99.9th percentile %d, pixels over 2: %d of %d"
+          % (difference.max(), difference.mean(), np.percentile(difference, 99.9), over,
+             difference.size))
+    # Each rank's image is quantised to 8 bits before IceT blends it over the
+    # other's, and a ray split between ranks is composited from two partial
+    # integrals (early termination falls on another cell): one or two steps of
+    # 1/255 where the split crosses the volume, and along the silhouette.
+    # Isolated pixels on the disk's axis differ more: the serial image has
+    # bright speckles there (rays grazing the axis's thin cells), which the
+    # split mesh does not reproduce; they are bounded by count, not size.
+    # Bounds set above the measured 2 and 0.10 (per pixel, its largest
+    # channel).
+    assert np.percentile(difference, 99.9) <= 2
+    assert difference.mean() <= 0.2
+    assert over <= 0.001 * difference.size
