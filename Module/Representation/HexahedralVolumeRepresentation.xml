@@ -98,6 +98,89 @@
           stop there and are counted in a warning.
         </Documentation>
       </IntVectorProperty>
+      <IntVectorProperty name="HexahedralBlendMode"
+                         label="Blend Mode"
+                         command="SetBlendMode"
+                         default_values="0"
+                         number_of_elements="1">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Composite" />
+          <Entry value="5" text="Isosurfaces" />
+          <Entry value="32" text="Composite and Isosurfaces" />
+        </EnumerationDomain>
+        <Documentation>
+          What the rays show: the volume (Composite), the iso-surfaces of the
+          Isosurfaces values alone, or the surfaces inside the volume at their
+          exact depth. A surface takes the colour map's colour at its value
+          and, as its opacity, the opacity function's value there.
+        </Documentation>
+      </IntVectorProperty>
+
+      <DoubleVectorProperty name="HexahedralIsosurfaceValues"
+                            label="Isosurfaces"
+                            command="SetIsoSurfaceValue"
+                            set_number_command="SetNumberOfIsoSurfaces"
+                            number_of_elements="0"
+                            number_of_elements_per_command="1"
+                            repeat_command="1"
+                            use_index="1">
+        <Documentation>
+          The iso-surface values (any number), found in every cell from the
+          exact roots of its trilinear field along each ray.
+        </Documentation>
+      </DoubleVectorProperty>
+
+      <IntVectorProperty name="HexahedralShade"
+                         label="Shade"
+                         command="SetShade"
+                         default_values="0"
+                         number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          Light the iso-surfaces (Blinn-Phong with the view's lights and the
+          material below); off: their colour unlit.
+        </Documentation>
+      </IntVectorProperty>
+
+      <DoubleVectorProperty name="HexahedralAmbient"
+                            label="Ambient"
+                            command="SetAmbient"
+                            default_values="0.1"
+                            number_of_elements="1"
+                            panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Ambient coefficient of the iso-surfaces' lighting.</Documentation>
+      </DoubleVectorProperty>
+
+      <DoubleVectorProperty name="HexahedralDiffuse"
+                            label="Diffuse"
+                            command="SetDiffuse"
+                            default_values="0.7"
+                            number_of_elements="1"
+                            panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Diffuse coefficient of the iso-surfaces' lighting.</Documentation>
+      </DoubleVectorProperty>
+
+      <DoubleVectorProperty name="HexahedralSpecular"
+                            label="Specular"
+                            command="SetSpecular"
+                            default_values="0.2"
+                            number_of_elements="1"
+                            panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="1" />
+        <Documentation>Specular coefficient of the iso-surfaces' lighting.</Documentation>
+      </DoubleVectorProperty>
+
+      <DoubleVectorProperty name="HexahedralSpecularPower"
+                            label="Specular Power"
+                            command="SetSpecularPower"
+                            default_values="10"
+                            number_of_elements="1"
+                            panel_visibility="advanced">
+        <DoubleRangeDomain name="range" min="0" max="128" />
+        <Documentation>Specular exponent of the iso-surfaces' lighting.</Documentation>
+      </DoubleVectorProperty>
       <!-- End of HexahedralVolumeRepresentation -->
     </RepresentationProxy>
 
@@ -127,6 +210,13 @@
             <Property name="MaximumNumberOfPasses" />
             <Property name="EarlyTerminationOpacity" />
             <Property name="MaximumStepsPerRay" />
+            <Property name="HexahedralBlendMode" />
+            <Property name="HexahedralIsosurfaceValues" />
+            <Property name="HexahedralShade" />
+            <Property name="HexahedralAmbient" />
+            <Property name="HexahedralDiffuse" />
+            <Property name="HexahedralSpecular" />
+            <Property name="HexahedralSpecularPower" />
             <Hints>
               <PropertyWidgetDecorator type="GenericDecorator"
                                        mode="visibility"

@@ -2,6 +2,7 @@
 #include "vtkHexahedralVolumeRepresentation.h"
 
 #include "vtkColorTransferFunction.h"
+#include "vtkContourValues.h"
 #include "vtkDataObject.h"
 #include "vtkHexahedralRayCastMapper.h"
 #include "vtkInformation.h"
@@ -155,6 +156,52 @@ void vtkHexahedralVolumeRepresentation::SetMaximumStepsPerRay(int value)
 int vtkHexahedralVolumeRepresentation::GetMaximumStepsPerRay()
 {
   return this->HexahedralMapper->GetMaximumStepsPerRay();
+}
+
+void vtkHexahedralVolumeRepresentation::SetBlendMode(int mode)
+{
+  this->HexahedralMapper->SetBlendMode(mode);
+}
+
+int vtkHexahedralVolumeRepresentation::GetBlendMode()
+{
+  return this->HexahedralMapper->GetBlendMode();
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralVolumeRepresentation::SetIsoSurfaceValue(int i, double value)
+{
+  this->Property->GetIsoSurfaceValues()->SetValue(i, value);
+}
+
+void vtkHexahedralVolumeRepresentation::SetNumberOfIsoSurfaces(int count)
+{
+  this->Property->GetIsoSurfaceValues()->SetNumberOfContours(count);
+}
+
+void vtkHexahedralVolumeRepresentation::SetShade(bool shade)
+{
+  this->Property->SetShade(shade ? 1 : 0);
+}
+
+void vtkHexahedralVolumeRepresentation::SetAmbient(double value)
+{
+  this->Property->SetAmbient(value);
+}
+
+void vtkHexahedralVolumeRepresentation::SetDiffuse(double value)
+{
+  this->Property->SetDiffuse(value);
+}
+
+void vtkHexahedralVolumeRepresentation::SetSpecular(double value)
+{
+  this->Property->SetSpecular(value);
+}
+
+void vtkHexahedralVolumeRepresentation::SetSpecularPower(double value)
+{
+  this->Property->SetSpecularPower(value);
 }
 
 //------------------------------------------------------------------------------

@@ -18,8 +18,12 @@
  *
  * The mapper's own options are forwarded (NumberOfGaussPoints,
  * UseDoublePrecision, MaximumNumberOfPasses, EarlyTerminationOpacity,
- * MaximumStepsPerRay). A multi-component array is reduced as the colour
- * map says (magnitude or one component).
+ * MaximumStepsPerRay, and the blend mode that shows the volume, its
+ * iso-surfaces or both). The iso-surface values and the surfaces' shading
+ * (Shade, Ambient, Diffuse, Specular, SpecularPower) go to the volume
+ * property, where the mapper reads them, as VTK's volume mappers do. A
+ * multi-component array is reduced as the colour map says (magnitude or one
+ * component).
  *
  * The mapper integrates point data only. When a cell array is chosen for
  * colouring, the representation draws nothing and says once, as an error,
@@ -70,6 +74,31 @@ public:
   double GetEarlyTerminationOpacity();
   void SetMaximumStepsPerRay(int value);
   int GetMaximumStepsPerRay();
+  ///@}
+
+  ///@{
+  /**
+   * What the rays show: the volume (vtkHexahedralRayCastMapper::COMPOSITE_BLEND,
+   * 0), its iso-surfaces alone (ISOSURFACE_BLEND, 5) or the surfaces inside
+   * the volume (COMPOSITE_ISOSURFACE_BLEND, 32).
+   */
+  void SetBlendMode(int mode);
+  int GetBlendMode();
+  ///@}
+
+  ///@{
+  /// The iso-surface values, set as ParaView sets a contour filter's values.
+  void SetIsoSurfaceValue(int i, double value);
+  void SetNumberOfIsoSurfaces(int count);
+  ///@}
+
+  ///@{
+  /// The iso-surfaces' lighting: the volume property's shading and material.
+  void SetShade(bool shade);
+  void SetAmbient(double value);
+  void SetDiffuse(double value);
+  void SetSpecular(double value);
+  void SetSpecularPower(double value);
   ///@}
 
   /**

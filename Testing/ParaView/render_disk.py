@@ -4,6 +4,7 @@ the "Hexahedral Volume" representation, coloured by Temp.
     pvbatch [--symmetric] render_disk.py --data-dir DIR --output OUT.png
             [--plugin PATH] [--json OUT.json] [--float OUT.npy]
             [--screenshot OUT.png] [--cell-data] [--gauss N]
+            [--blend MODE --iso V [V ...] --shade]
 
 The plugin is loaded from --plugin with LoadPlugin, or else found through
 PV_PLUGIN_PATH. The camera, colour map, opacity and unit distance are the
@@ -65,6 +66,37 @@ def global_bounds_and_range(reader, controller):
     return bounds, [low[3], high[3]]
 
 
+def iso_values(volume_property):
+    """The iso values of the volume property the representation renders with."""
+    contours = volume_property.GetIsoSurfaceValues()
+    return [contours.GetValue(i) for i in range(contours.GetNumberOfContours())]
+
+
+def view_lights(view):
+    """The render view's switched-on lights in world coordinates, as they lit
+    this frame, so that plain VTK can light the same surfaces."""
+    renderer = view.GetRenderer()
+    lights = []
+    collection = renderer.GetLights()
+    collection.InitTraversal()
+    light = collection.GetNextItem()
+    while light is not None:
+        if light.GetSwitch():
+            lights.append({
+                "position": list(light.GetTransformedPosition()),
+                "focal_point": list(light.GetTransformedFocalPoint()),
+                "positional": bool(light.GetPositional()),
+                "intensity": light.GetIntensity(),
+                "diffuse": list(light.GetDiffuseColor()),
+                "specular": list(light.GetSpecularColor()),
+                "attenuation": list(light.GetAttenuationValues()),
+                "cone_angle": light.GetConeAngle(),
+                "exponent": light.GetExponent(),
+            })
+        light = collection.GetNextItem()
+    return lights
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--data-dir", required=True)
@@ -75,6 +107,9 @@ def main():
     parser.add_argument("--screenshot")
     parser.add_argument("--cell-data", action="store_true")
     parser.add_argument("--gauss", type=int, default=3)
+    parser.add_argument("--blend", type=int, default=0, help="the mapper's blend mode")
+    parser.add_argument("--iso", type=float, nargs="*", default=[], help="iso-surface values")
+    parser.add_argument("--shade", action="store_true")
     args = parser.parse_args()
 
     pm = vtkProcessModule.GetProcessModule()
@@ -129,6 +164,9 @@ def main():
     display.ScalarOpacityFunction = opacity
     display.ScalarOpacityUnitDistance = unit_distance
     display.NumberOfGaussPoints = args.gauss
+    display.HexahedralBlendMode = args.blend
+    display.HexahedralIsosurfaceValues = args.iso
+    display.HexahedralShade = 1 if args.shade else 0
 
     # The representation gives the actor its mapper at the first render, and
     # paraview.simple resets the camera at the first render of a view: the
@@ -141,7 +179,8 @@ def main():
     view.CameraViewAngle = camera.GetViewAngle()
     view.CameraParallelProjection = 0
 
-    mapper = display.GetClientSideObject().GetActiveRepresentation().GetActor().GetMapper()
+    actor = display.GetClientSideObject().GetActiveRepresentation().GetActor()
+    mapper = actor.GetMapper()
     if args.float and isinstance(mapper, hexraycast.vtkHexahedralRayCastMapper):
         mapper.CaptureFloatImageOn()
     SaveScreenshot(args.output, view, ImageResolution=[WIDTH, HEIGHT], TransparentBackground=0)
@@ -174,6 +213,10 @@ def main():
             "input_cells": (mapper.GetInput().GetNumberOfCells()
                             if hexahedral and mapper.GetInput() else 0),
             "passes": mapper.GetLastNumberOfPasses() if hexahedral else 0,
+            "blend_mode": mapper.GetBlendMode() if hexahedral else None,
+            "shade": bool(actor.GetProperty().GetShade()),
+            "iso_values": iso_values(actor.GetProperty()),
+            "lights": view_lights(view),
         }
         stem, ext = os.path.splitext(args.json)
         with open(stem + (".rank%d" % rank if ranks > 1 else "") + ext, "w") as out:

@@ -85,6 +85,10 @@ def render_vtk(record):
     mapper.SetInputData(grid)
     mapper.SetNumberOfGaussPoints(3)
     mapper.CaptureFloatImageOn()
+    mapper.SetBlendMode(record.get("blend_mode") or 0)
+    for i, value in enumerate(record.get("iso_values", [])):
+        prop.GetIsoSurfaceValues().SetValue(i, value)
+    prop.SetShade(1 if record.get("shade") else 0)
     volume.SetMapper(mapper)
     camera = scenes.vtkCamera()
     camera.SetPosition(record["camera"]["position"])
@@ -93,6 +97,25 @@ def render_vtk(record):
     camera.SetViewAngle(record["camera"]["view_angle"])
     window, renderer = scenes.offscreen_window(volume, camera, 400, 300)
     renderer.SetBackground(0.0, 0.0, 0.0)
+    if record.get("lights"):
+        # ParaView's light kit as it lit the pvbatch frame, as scene lights.
+        from vtkmodules.vtkRenderingCore import vtkLight
+
+        renderer.AutomaticLightCreationOff()
+        renderer.RemoveAllLights()
+        for l in record["lights"]:
+            light = vtkLight()
+            light.SetLightTypeToSceneLight()
+            light.SetPosition(l["position"])
+            light.SetFocalPoint(l["focal_point"])
+            light.SetPositional(l["positional"])
+            light.SetIntensity(l["intensity"])
+            light.SetDiffuseColor(l["diffuse"])
+            light.SetSpecularColor(l["specular"])
+            light.SetAttenuationValues(l["attenuation"])
+            light.SetConeAngle(l["cone_angle"])
+            light.SetExponent(l["exponent"])
+            renderer.AddLight(light)
     renderer.ResetCameraClippingRange()
     window.Render()
     from hexraycast.numpy_support import image_to_rgba
@@ -144,6 +167,30 @@ def test_serial_baseline(serial):
     assert regression_test(serial["png"], "TestParaViewHexahedralVolume")
     shot = os.path.join(OUTPUT, "ParaViewHexahedralVolume.png")
     assert regression_test(shot, "ParaViewHexahedralVolume")
+
+
+def test_isosurfaces_match_the_vtk_mapper():
+    """Iso-surfaces alone, shaded by ParaView's light kit: the representation's
+    blend mode, values and shading reach the mapper and its volume property,
+    and the image is the plain VTK mapper's under the same lights."""
+    stem = os.path.join(OUTPUT, "paraview_iso")
+    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN,
+               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy",
+               "--blend", "5", "--iso", "400", "700", "--shade"])
+    assert "ERR" not in log, log
+    with open(stem + ".json") as f:
+        record = json.load(f)
+    assert record["blend_mode"] == hexraycast.vtkHexahedralRayCastMapper.ISOSURFACE_BLEND
+    assert record["iso_values"] == [400.0, 700.0]
+    assert record["shade"] is True and len(record["lights"]) > 1
+    rgb, rgba = render_vtk(record)
+    float_error = np.abs(np.load(stem + ".npy") - rgba)
+    print("iso-surfaces, float RGBA, ParaView vs VTK: max |difference| %.3g, mean %.3g"
+          % (float_error.max(), float_error.mean()))
+    assert rgba[..., 3].max() > 0.2, "the surfaces are in view"
+    assert float_error.max() <= 5e-3
+    difference = np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int))
+    assert difference.max() <= 1
 
 
 def test_gauss_points_property():
