@@ -28,7 +28,14 @@
 // it stops, the whole extinction (and colour times extinction) at that
 // crossing times its ds is added too.
 //
-//   HexRayCastKernelTests [number of cases, default 100000]
+// A case over its bound is accepted only if the twin reproduces it (within the
+// bound) with every node's scalar moved by m u (1 + |scalar|), or the stop
+// opacity by m u (1 + S), up or down: the kernel's result is then the exact
+// result of a table (or stop) within its rounding. That happens where an
+// extremum of f touches a node (rounding decides which piece of the table the
+// span reads) and where the ray stops (rounding decides at which span).
+//
+//   HexRayCastKernelTests [number of cases, default 100000] [random seed]
 #include "vtkHexahedralRayIntegration.h"
 
 #include <glm/glm.hpp>
@@ -199,6 +206,132 @@ GLuint Buffer(int binding, const std::vector<double>& values)
   return buffer;
 }
 
+// The C++ twin of one case: the segment's colour and opacity, and what its
+// bound needs (spans, the optical depth with every term positive, the
+// first-order effect of the crossings' rounding where the table steps or the
+// ray stops).
+struct TwinResult
+{
+  double Value[4] = { 0.0, 0.0, 0.0, 0.0 };
+  int Spans = 0;
+  double AbsoluteTau = 0.0;
+  double StepError = 0.0;
+};
+
+TwinResult Twin(const hri::Cubic& f, double length, double stop,
+  const hri::TransferFunctionTable& nodes, const hri::GaussLegendreRule& rule, double u)
+{
+  std::vector<double> breaks;
+  hri::SplitSegment(f, length, nodes, breaks);
+  hri::RayAccumulator acc;
+  TwinResult r;
+  bool previous = false;
+  hri::SpanOptics before, lastOptics;
+  double lastBreak = 0.0;
+  for (size_t i = 0; i + 1 < breaks.size() && acc.Alpha() < stop; ++i)
+  {
+    const double h = breaks[i + 1] - breaks[i];
+    if (!(h > 0.0))
+    {
+      continue;
+    }
+    const hri::SpanOptics o = hri::OpticsAt(
+      nodes, hri::EvaluateCubic(f, hri::SpanSample(f, length, breaks[i], breaks[i + 1])));
+    if (previous)
+    {
+      // The jumps of extinction and colour across this crossing.
+      const double v = hri::EvaluateCubic(f, breaks[i]);
+      auto sigma = [v](const hri::SpanOptics& x) {
+        return x.ExtinctionBase + x.ExtinctionSlope * (v - x.ScalarBase);
+      };
+      auto color = [v](const hri::SpanOptics& x) {
+        return x.ColorBase + x.ColorSlope * (v - x.ScalarBase);
+      };
+      const hri::dvec3 colorJump = glm::abs(color(o) - color(before));
+      const double ds = std::min(h,
+        64.0 * u * (1.0 + std::abs(v)) /
+          std::max(std::abs(hri::EvaluateCubicDerivative(f, breaks[i])), 64.0 * u));
+      r.StepError += ds *
+        (std::abs(sigma(o) - sigma(before)) +
+          std::max(colorJump.x, std::max(colorJump.y, colorJump.z)) *
+            std::max(sigma(o), sigma(before)));
+    }
+    previous = true;
+    before = o;
+    lastBreak = breaks[i + 1];
+    lastOptics = o;
+    const hri::Cubic local = hri::ShiftCubic(f, breaks[i]);
+    acc.Add(hri::IntegrateSpanGauss(local, o, h, rule));
+    r.AbsoluteTau += h *
+      (std::abs(o.ExtinctionBase) +
+        std::abs(o.ExtinctionSlope) *
+          (std::abs(local.x - o.ScalarBase) + std::abs(local.y) * h / 2 +
+            std::abs(local.z) * h * h / 3 + std::abs(local.w) * h * h * h / 4));
+    ++r.Spans;
+  }
+  if (acc.Alpha() >= stop && lastBreak < length)
+  {
+    // Stopped early at lastBreak: the result moves with that crossing.
+    const double v = hri::EvaluateCubic(f, lastBreak);
+    const double sigma =
+      lastOptics.ExtinctionBase + lastOptics.ExtinctionSlope * (v - lastOptics.ScalarBase);
+    const double ds = 64.0 * u * (1.0 + std::abs(v)) /
+      std::max(std::abs(hri::EvaluateCubicDerivative(f, lastBreak)), 64.0 * u);
+    r.StepError += 2.0 * std::abs(sigma) * std::min(ds, length);
+  }
+  const double value[4] = { acc.Color.r, acc.Color.g, acc.Color.b, acc.Alpha() };
+  std::copy(value, value + 4, r.Value);
+  return r;
+}
+
+// The largest error of the four channels and of error / bound, with
+//   |GLSL - C++| <= m u (1 + S) (1 + |tau|) max(1, |value|) + step error.
+template <class Real>
+void Compare(const Real* got, const TwinResult& twin, double u, double& error, double& ratio)
+{
+  error = ratio = 0.0;
+  for (int i = 0; i < 4; ++i)
+  {
+    const double e = std::abs(got[i] - twin.Value[i]);
+    const double bound = 64.0 * u * (1.0 + twin.Spans) * (1.0 + twin.AbsoluteTau) *
+        std::max(1.0, std::abs(twin.Value[i])) +
+      twin.StepError;
+    error = std::max(error, e);
+    ratio = std::max(ratio, std::isfinite(e) ? e / bound : HUGE_VAL);
+  }
+}
+
+// Whether the twin gives the GLSL result, within the bound, for the table's
+// scalars all moved by the shader's rounding of them (up or down), or the
+// stop opacity moved by the rounding of the accumulated opacity.
+template <class Real>
+bool ReproducedWithinRounding(const Real* got, const hri::Cubic& f, double length, double stop,
+  const hri::TransferFunctionTable& nodes, const hri::GaussLegendreRule& rule, double u)
+{
+  for (double sign : { 1.0, -1.0 })
+  {
+    hri::TransferFunctionTable moved = nodes;
+    for (double& x : moved.Scalar)
+    {
+      x += sign * 64.0 * u * (1.0 + std::abs(x));
+    }
+    double error, ratio;
+    Compare(got, Twin(f, length, stop, moved, rule, u), u, error, ratio);
+    if (ratio <= 1.0)
+    {
+      return true;
+    }
+    const TwinResult unmoved = Twin(f, length, stop, nodes, rule, u);
+    const double stopMoved = stop + sign * 64.0 * u * (1.0 + unmoved.Spans);
+    Compare(got, Twin(f, length, stopMoved, nodes, rule, u), u, error, ratio);
+    if (ratio <= 1.0)
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
 // Runs every case through the GLSL kernel in one precision and checks it.
 template <class Real>
 int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& random)
@@ -287,11 +420,14 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
   glDeleteBuffers(1, &resultBuffer);
   glDeleteProgram(program);
 
-  // The C++ twin on the same inputs.
+  // The C++ twin on the same inputs; a case over its bound is accepted only
+  // if the twin reproduces it with the table's scalars, or the stop opacity,
+  // moved within the shader's rounding (backward error): there rounding
+  // decides which piece of the table a span reads (an extremum that touches a
+  // node) or at which span the ray stops.
   const hri::GaussLegendreRule rule = hri::MakeGaussLegendreRule(gaussPoints);
   const double u = fp64 ? std::ldexp(1.0, -53) : std::ldexp(1.0, -24);
-  std::vector<double> breaks;
-  int failures = 0;
+  int failures = 0, decided = 0;
   double worstRatio = 0.0, worstError = 0.0;
   for (int k = 0; k < caseCount; ++k)
   {
@@ -302,86 +438,34 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
     {
       table = t.Offset == static_cast<int>(c[6]) ? &t : table;
     }
-    hri::SplitSegment(f, c[4], table->Nodes, breaks);
-    hri::RayAccumulator acc;
-    int spans = 0;
-    double absoluteTau = 0.0, stepError = 0.0;
-    bool previous = false;
-    hri::SpanOptics before, lastOptics;
-    double lastBreak = 0.0;
-    for (size_t i = 0; i + 1 < breaks.size() && acc.Alpha() < c[5]; ++i)
+    const Real* got = results.data() + ResultSize * k;
+    const TwinResult twin = Twin(f, c[4], c[5], table->Nodes, rule, u);
+    double error = 0.0, ratio = 0.0;
+    Compare(got, twin, u, error, ratio);
+    worstError = std::max(worstError, error);
+    if (ratio <= 1.0)
     {
-      const double h = breaks[i + 1] - breaks[i];
-      if (h > 0.0)
-      {
-        const hri::SpanOptics o =
-          hri::OpticsAt(table->Nodes, hri::EvaluateCubic(f, hri::SpanSample(f, c[4], breaks[i], breaks[i + 1])));
-        if (previous)
-        {
-          // The jumps of extinction and colour across this crossing.
-          const double v = hri::EvaluateCubic(f, breaks[i]);
-          auto sigma = [v](const hri::SpanOptics& x) {
-            return x.ExtinctionBase + x.ExtinctionSlope * (v - x.ScalarBase);
-          };
-          auto color = [v](const hri::SpanOptics& x) {
-            return x.ColorBase + x.ColorSlope * (v - x.ScalarBase);
-          };
-          const hri::dvec3 colorJump = glm::abs(color(o) - color(before));
-          const double ds = std::min(h, 64.0 * u * (1.0 + std::abs(v)) /
-              std::max(std::abs(hri::EvaluateCubicDerivative(f, breaks[i])), 64.0 * u));
-          stepError += ds *
-            (std::abs(sigma(o) - sigma(before)) +
-              std::max(colorJump.x, std::max(colorJump.y, colorJump.z)) *
-                std::max(sigma(o), sigma(before)));
-        }
-        previous = true;
-        before = o;
-        lastBreak = breaks[i + 1];
-        lastOptics = o;
-        const hri::Cubic local = hri::ShiftCubic(f, breaks[i]);
-        acc.Add(hri::IntegrateSpanGauss(local, o, h, rule));
-        absoluteTau += h * (std::abs(o.ExtinctionBase) +
-                             std::abs(o.ExtinctionSlope) *
-                               (std::abs(local.x - o.ScalarBase) + std::abs(local.y) * h / 2 +
-                                 std::abs(local.z) * h * h / 3 + std::abs(local.w) * h * h * h / 4));
-        ++spans;
-      }
+      worstRatio = std::max(worstRatio, ratio);
+      continue;
     }
-    if (acc.Alpha() >= c[5] && lastBreak < c[4])
+    if (ReproducedWithinRounding(got, f, c[4], c[5], table->Nodes, rule, u))
     {
-      // Stopped early at lastBreak: the result moves with that crossing.
-      const double v = hri::EvaluateCubic(f, lastBreak);
-      const double sigma = lastOptics.ExtinctionBase + lastOptics.ExtinctionSlope * (v - lastOptics.ScalarBase);
-      const double ds = 64.0 * u * (1.0 + std::abs(v)) /
-        std::max(std::abs(hri::EvaluateCubicDerivative(f, lastBreak)), 64.0 * u);
-      stepError += 2.0 * std::abs(sigma) * std::min(ds, c[4]);
+      ++decided;
+      continue;
     }
-    const double expected[4] = { acc.Color.r, acc.Color.g, acc.Color.b, acc.Alpha() };
-    for (int i = 0; i < 4; ++i)
+    worstRatio = std::max(worstRatio, ratio);
+    if (failures++ < 5)
     {
-      const double got = results[ResultSize * k + i];
-      const double error = std::abs(got - expected[i]);
-      const double bound =
-        64.0 * u * (1.0 + spans) * (1.0 + absoluteTau) * std::max(1.0, std::abs(expected[i])) +
-        stepError;
-      worstError = std::max(worstError, error);
-      worstRatio = std::max(worstRatio, error / bound);
-      if (!(error <= bound))
-      {
-        if (failures++ < 5)
-        {
-          std::cerr << (fp64 ? "fp64" : "fp32") << " case " << k << " channel " << i << ": GLSL "
-                    << got << ", C++ " << expected[i] << ", bound " << bound << " (" << spans
-                    << " spans)" << std::endl;
-
-        }
-      }
+      std::cerr << (fp64 ? "fp64" : "fp32") << " case " << k << ": GLSL " << got[0] << " "
+                << got[1] << " " << got[2] << " " << got[3] << ", C++ " << twin.Value[0] << " "
+                << twin.Value[1] << " " << twin.Value[2] << " " << twin.Value[3] << " ("
+                << twin.Spans << " spans), error / bound " << ratio << std::endl;
     }
   }
   std::cout << (fp64 ? "double" : "single") << " precision, " << gaussPoints
             << " Gauss points, " << caseCount << " segments: largest error " << worstError
-            << ", largest error / bound " << worstRatio << ", " << failures << " over"
-            << std::endl;
+            << ", largest error / bound " << worstRatio << ", " << decided
+            << " decided by rounding, " << failures << " over" << std::endl;
   return failures == 0 ? 0 : 1;
 }
 } // namespace
@@ -399,7 +483,7 @@ int main(int argc, char* argv[])
     return EXIT_FAILURE;
   }
   std::cout << "OpenGL " << glGetString(GL_VERSION) << ", " << glGetString(GL_RENDERER) << std::endl;
-  std::mt19937_64 random(20261213);
+  std::mt19937_64 random(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 20261213);
   int failed = 0;
   for (int n : { 1, 3, 5 })
   {
