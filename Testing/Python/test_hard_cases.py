@@ -85,6 +85,7 @@ def cpu(grid, volume, camera, adaptive=False, points=5):
         mapper.SetIntegrationModeToAdaptive()
     image = vtkImageData()
     mapper.RenderImage(volume, camera, SIZE, SIZE, image)
+    assert mapper.GetNumberOfTruncatedRays() == 0, "a ray was trapped"
     cells = vtk_to_numpy(image.GetPointData().GetArray("Cells")).reshape(SIZE, SIZE)
     return image_to_rgba(image), cells
 
@@ -104,7 +105,7 @@ def gpu(grid, volume, camera, double, points=5):
     window.Render()
     result = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
     passes = mapper.GetLastNumberOfPasses()
-    return result, passes
+    return result, passes, mapper.GetLastNumberOfTruncatedRays()
 
 
 def case_rotated_matches_plain():
@@ -233,6 +234,58 @@ def case_node_at_vertex_values():
     return grid, volume_with(nodes), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
 
 
+def with_field(grid, field):
+    """The grid with its point scalars replaced by field(x, y, z)."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+
+    xyz = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64)
+    scalars = numpy_to_vtk(np.ascontiguousarray(field(xyz[:, 0], xyz[:, 1], xyz[:, 2])), deep=True)
+    scalars.SetName("field")
+    grid.GetPointData().SetScalars(scalars)
+    return grid
+
+
+def case_zero_volume_and_inverted():
+    """A lattice with a layer of zero-volume cells (one plane of points moved
+    onto the next) and a layer of inverted cells (another plane moved past
+    its neighbour): no ray may be trapped (none reaches the step bound), and
+    the GPU integrates what the reference does."""
+    from vtkmodules.vtkCommonCore import vtkPoints
+
+    grid = lattice(n=6, field=hexraycast.vtkHexahedralLatticeSource.LINEAR)
+    xyz = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64).copy()
+    xyz[np.isclose(xyz[:, 0], 0.6), 0] = 0.4   # cells between x = 0.4 and 0.6: zero volume
+    xyz[np.isclose(xyz[:, 1], 0.4), 1] = 0.7   # cells between y = 0.4 and 0.6: inverted
+    points = vtkPoints()
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+
+    points.SetData(numpy_to_vtk(xyz, deep=True))
+    grid.SetPoints(points)
+    return grid, ramp(0.0, 1.0), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+def case_constant_between_nodes():
+    """A constant field between two colour and opacity nodes (the seed's
+    formulas divide by f(t_back) - f(t_front) there); the adaptive reference
+    is then C (1 - exp(-sigma L)) along each ray's length L in the box."""
+    grid = with_field(lattice(n=5), lambda x, y, z: 0.3 + 0.0 * x)
+    return grid, ramp(0.0, 1.0), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+def case_no_cubic_term():
+    """c7 = 0 (a bilinear field, f = xy + z): the cubic along every ray is a
+    quadratic."""
+    grid = with_field(lattice(n=5), lambda x, y, z: x * y + z)
+    return grid, ramp(0.0, 2.0), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
+def case_tiny_cubic_term():
+    """A leading coefficient 1e-9 of the others (f = x + y + z + 1e-9 xyz):
+    the cubic nearly degenerates, its extremum runs off to infinity."""
+    grid = with_field(lattice(n=5), lambda x, y, z: x + y + z + 1e-9 * x * y * z)
+    return grid, ramp(0.0, 3.0), camera_looking_at((0.5, 0.5, 0.5), (0.6, 0.7, -0.39)), None
+
+
 CASES = {
     "lattice turned 45 degrees (vs plain, camera turned)": case_rotated_matches_plain,
     "lattice offset by 1e6 (vs plain, camera moved)": case_offset,
@@ -247,6 +300,10 @@ CASES = {
     "camera exactly on a boundary face": case_camera_on_face,
     "near plane cutting the mesh": case_near_plane_cuts,
     "nodes exactly at vertex values": case_node_at_vertex_values,
+    "zero-volume and inverted cells": case_zero_volume_and_inverted,
+    "constant field between two nodes": case_constant_between_nodes,
+    "no cubic term (c7 = 0)": case_no_cubic_term,
+    "leading coefficient 1e-9": case_tiny_cubic_term,
 }
 
 
@@ -259,7 +316,8 @@ def measure(name):
     rows = {"CPU reference, Gauss 5": (np.abs(gauss - truth).max(axis=2), None)}
     if os.environ.get("DISPLAY"):
         for double in (False, True):
-            image, passes = gpu(grid, volume, camera, double)
+            image, passes, truncated = gpu(grid, volume, camera, double)
+            assert truncated == 0, f"{name}: {truncated} rays trapped"
             u = 2.0 ** -53 if double else 2.0 ** -24
             bound = 64 * u * (1 + cells) + (2.0 ** -24 * (1 + passes) if double else 0.0)
             error = np.where(judged, np.abs(image - gauss).max(axis=2), 0.0)
