@@ -3,9 +3,12 @@
 with an analytic field) with the GPU mapper to a PNG, and print the frame time.
 
     /usr/bin/python3 Examples/Python/RenderDefaultScene.py [--output default.png] [--size 512]
+        [--isosurfaces alone|inside] [--reference]
 
 It needs an OpenGL 3.2 context: a display, or Xvfb (the README's command
 starts one). --reference renders with the CPU reference instead (no window).
+--isosurfaces shows three shaded iso-surfaces (at a quarter, half and three
+quarters of the field's range) alone or inside the volume.
 """
 
 import argparse
@@ -20,10 +23,25 @@ from vtkmodules.vtkIOImage import vtkPNGWriter
 from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkWindowToImageFilter
 
 
-def render_gpu(grid, volume, camera, size, gauss_points, frames):
+BLEND_MODES = {None: hexraycast.vtkHexahedralRayCastMapper.COMPOSITE_BLEND,
+               "alone": hexraycast.vtkHexahedralRayCastMapper.ISOSURFACE_BLEND,
+               "inside": hexraycast.vtkHexahedralRayCastMapper.COMPOSITE_ISOSURFACE_BLEND}
+
+
+def add_isosurfaces(grid, volume):
+    """Three iso-surface values on the volume property, shaded."""
+    low, high = grid.GetPointData().GetScalars().GetRange()
+    prop = volume.GetProperty()
+    for i, fraction in enumerate((0.25, 0.5, 0.75)):
+        prop.GetIsoSurfaceValues().SetValue(i, low + fraction * (high - low))
+    prop.ShadeOn()
+
+
+def render_gpu(grid, volume, camera, size, gauss_points, frames, blend_mode):
     mapper = hexraycast.vtkHexahedralRayCastMapper()
     mapper.SetInputData(grid)
     mapper.SetNumberOfGaussPoints(gauss_points)
+    mapper.SetBlendMode(blend_mode)
     volume.SetMapper(mapper)
     renderer = vtkRenderer()
     renderer.AddVolume(volume)
@@ -49,13 +67,19 @@ def main():
     parser.add_argument("--gauss-points", type=int, default=3)
     parser.add_argument("--frames", type=int, default=5)
     parser.add_argument("--reference", action="store_true", help="use the CPU reference")
+    parser.add_argument("--isosurfaces", choices=["alone", "inside"],
+                        help="show iso-surfaces alone or inside the volume")
     args = parser.parse_args()
 
     grid, volume, camera = scenes.default_scene()
+    if args.isosurfaces:
+        add_isosurfaces(grid, volume)
+    blend_mode = BLEND_MODES[args.isosurfaces]
     if args.reference:
         mapper = hexraycast.vtkHexahedralReferenceMapper()
         mapper.SetInputData(grid)
         mapper.SetNumberOfGaussPoints(args.gauss_points)
+        mapper.SetBlendMode(blend_mode)
         mapper.UpdateMesh()
         image = vtkImageData()
         start = time.perf_counter()
@@ -65,7 +89,7 @@ def main():
         what = "CPU reference"
     else:
         window, mapper, times = render_gpu(
-            grid, volume, camera, args.size, args.gauss_points, args.frames)
+            grid, volume, camera, args.size, args.gauss_points, args.frames, blend_mode)
         grab = vtkWindowToImageFilter()
         grab.SetInput(window)
         grab.ReadFrontBufferOff()
