@@ -118,18 +118,9 @@ def render_vtk(record):
             renderer.AddLight(light)
     renderer.ResetCameraClippingRange()
     window.Render()
-    from hexraycast.numpy_support import image_to_rgba
-    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
-    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from hexraycast.numpy_support import image_to_rgba, window_to_rgb
 
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(window)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    image = grab.GetOutput()
-    width, height, _ = image.GetDimensions()
-    rgb = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(height, width, 3).copy()
+    rgb = window_to_rgb(window)
     return rgb, image_to_rgba(mapper.GetFloatImage())
 
 

@@ -29,6 +29,7 @@ import numpy as np
 import pytest
 
 import hexraycast
+from regression import regression_test
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import vtk_to_numpy
@@ -258,20 +259,6 @@ def test_camera_inside_the_mesh():
     gpu = scene.render()
     error = check_against_reference(scene, gpu, "camera inside")
     assert gpu[..., 3].min() > 0.0, "every ray starts inside the mesh and sees some of it"
-
-
-BASELINES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Data", "Baseline")
-
-
-def regression_test(window, name, tmp_path):
-    """VTK's image comparison against Testing/Data/Baseline/<name>.png."""
-    from vtkmodules.vtkTestingRendering import vtkTesting
-
-    testing = vtkTesting()
-    for argument in ("-V", os.path.join(BASELINES, name + ".png"), "-T", str(tmp_path)):
-        testing.AddArgument(argument)
-    testing.SetRenderWindow(window)
-    return testing.RegressionTest(10.0) == vtkTesting.PASSED
 
 
 def test_regression_images(tmp_path):

@@ -45,6 +45,7 @@ import numpy as np
 import pytest
 
 import hexraycast
+from regression import regression_test
 from hexraycast import scenes
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkPoints
@@ -62,7 +63,6 @@ CHAIN = 64
 ROUNDOFF = {False: 2.0 ** -24, True: 2.0 ** -53}
 ISO = hexraycast.vtkHexahedralRayCastMapper
 REF = hexraycast.vtkHexahedralReferenceMapper
-BASELINES = os.path.join(os.path.dirname(__file__), "..", "Data", "Baseline")
 
 
 # -- synthetic cells with hard roots -------------------------------------------
@@ -453,17 +453,6 @@ def test_normals_follow_the_gradient_through_the_volume_matrix():
     hit = depth >= 0
     assert hit.sum() > 100
     assert np.abs(normals[hit] - expected).max() < 1e-5
-
-
-def regression_test(window, name, tmp_path):
-    """VTK's image comparison against Testing/Data/Baseline/<name>.png."""
-    from vtkmodules.vtkTestingRendering import vtkTesting
-
-    testing = vtkTesting()
-    for argument in ("-V", os.path.join(BASELINES, name + ".png"), "-T", str(tmp_path)):
-        testing.AddArgument(argument)
-    testing.SetRenderWindow(window)
-    return testing.RegressionTest(10.0) == vtkTesting.PASSED
 
 
 @pytest.mark.parametrize("mode,baseline", [(ISO.ISOSURFACE_BLEND, "TestIsoSurfacesAlone"),

@@ -9,10 +9,9 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
-from hexraycast.numpy_support import image_to_rgba
-from vtkmodules.util.numpy_support import vtk_to_numpy
+from hexraycast.numpy_support import image_to_rgba, window_to_rgb
 from vtkmodules.vtkCommonDataModel import vtkImageData
-from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkWindowToImageFilter
+from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
 
@@ -48,12 +47,7 @@ def test_render_matches_float_image():
     window.AddRenderer(renderer)
     window.Render()
 
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(window)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    shown = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(60, 80, 3)
+    shown = window_to_rgb(window)
 
     image = vtkImageData()
     mapper.RenderImage(volume, camera, 80, 60, image)

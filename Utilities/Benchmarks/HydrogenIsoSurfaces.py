@@ -28,7 +28,7 @@ import numpy as np
 
 import hexraycast
 from hexraycast import scenes
-from hexraycast.numpy_support import image_to_rgba, write_png
+from hexraycast.numpy_support import image_to_rgba, window_to_rgb, write_png
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
 from vtkmodules.vtkFiltersCore import (vtkAppendFilter, vtkContourFilter,
@@ -37,7 +37,7 @@ from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
 from vtkmodules.vtkImagingCore import vtkExtractVOI
 from vtkmodules.vtkIOXML import vtkXMLImageDataReader
 from vtkmodules.vtkRenderingCore import (vtkActor, vtkColorTransferFunction, vtkPolyDataMapper,
-                                         vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter)
+                                         vtkVolume, vtkVolumeProperty)
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
 
@@ -258,12 +258,7 @@ def polygon_image(surfaces, ctf, camera, size):
         renderer.AddActor(actor)
     renderer.SetActiveCamera(camera)
     window.Render()
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(window)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    rgb = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars()).reshape(size, size, 3) / 255.0
+    rgb = window_to_rgb(window) / 255.0
     renderer.RemoveAllViewProps()
     return np.concatenate([rgb, np.ones((size, size, 1))], axis=2)
 

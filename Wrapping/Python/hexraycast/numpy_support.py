@@ -1,4 +1,4 @@
-"""NumPy views of the float images that the mappers produce."""
+"""NumPy views of the float images that the mappers produce, and of windows."""
 
 import numpy as np
 from vtkmodules.util.numpy_support import vtk_to_numpy
@@ -14,6 +14,21 @@ def image_to_rgba(image):
     if rgba is None:
         raise ValueError("the image has no RGBA array")
     return vtk_to_numpy(rgba).reshape(height, width, 4).copy()
+
+
+def window_to_rgb(window):
+    """The window's back buffer as 8-bit RGB, an (height, width, 3) uint8
+    array, row 0 at the bottom (as VTK reads it)."""
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    image = grab.GetOutput()
+    width, height, _ = image.GetDimensions()
+    return vtk_to_numpy(image.GetPointData().GetScalars()).reshape(height, width, 3).copy()
 
 
 def rgba_to_png_bytes(rgba):
