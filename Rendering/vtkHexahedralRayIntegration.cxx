@@ -87,7 +87,12 @@ TransferFunctionTable MakeTransferFunctionTable(vtkVolumeProperty* property)
     dvec3 rgb(1.0);
     if (color)
     {
-      color->GetColor(x, &rgb.x);
+      // GetTable, not the virtual GetColor: a vtkDiscretizableColorTransferFunction
+      // (ParaView's colour maps, Discretize on by default) answers GetColor from
+      // its 8-bit lookup table, which shifts each node's colour by up to a bin
+      // and rounds it to 1/255. VTK's own volume mappers read GetTable too
+      // (vtkOpenGLVolumeRGBTable), so Discretize does not apply to volumes.
+      color->GetTable(x, x, 1, &rgb.x);
     }
     else if (gray)
     {
@@ -169,7 +174,7 @@ IsoSurfaceTable MakeIsoSurfaceTable(vtkVolumeProperty* property)
     dvec3 rgb(1.0);
     if (property->GetColorChannels(0) == 3)
     {
-      property->GetRGBTransferFunction(0)->GetColor(v, &rgb.x);
+      property->GetRGBTransferFunction(0)->GetTable(v, v, 1, &rgb.x); // see above
     }
     else
     {

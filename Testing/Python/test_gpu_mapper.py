@@ -396,3 +396,31 @@ def test_repeated_uploads_release_what_they_replace():
     assert scene.mapper.GetNumberOfCellUploads() == 30
     growth = resident_bytes() - before
     assert growth < 16e6, f"resident memory grew by {growth / 1e6:.1f} MB over 25 uploads"
+
+
+def test_discretized_colour_map_is_read_continuously():
+    """A vtkDiscretizableColorTransferFunction (ParaView's colour maps, with
+    Discretize on by default) gives the same image as the same nodes in a
+    vtkColorTransferFunction: the node colours are read with GetTable, as
+    VTK's volume mappers read them, not through the 8-bit discrete table."""
+    from vtkmodules.vtkRenderingCore import vtkDiscretizableColorTransferFunction
+
+    scene = mesh_scene("hexa")
+    plain = scene.render()
+    prop = scene.volume.GetProperty()
+    continuous = prop.GetRGBTransferFunction(0)
+    discrete = vtkDiscretizableColorTransferFunction()
+    node = [0.0] * 6
+    for i in range(continuous.GetSize()):
+        continuous.GetNodeValue(i, node)
+        discrete.AddRGBPoint(*node)
+    discrete.DiscretizeOn()
+    discrete.SetNumberOfValues(256)
+    discrete.Build()
+    middle = 0.5 * sum(continuous.GetRange())
+    stepped, exact = [0.0] * 3, [0.0] * 3
+    discrete.GetColor(middle, stepped)
+    continuous.GetColor(middle, exact)
+    assert stepped != exact, "GetColor of the discrete map is its 8-bit table"
+    prop.SetColor(discrete)
+    assert np.array_equal(scene.render(), plain)
