@@ -120,8 +120,17 @@ def render_vtk(record):
     window.Render()
     from hexraycast.numpy_support import image_to_rgba, window_to_rgb
 
-    rgb = window_to_rgb(window)
-    return rgb, image_to_rgba(mapper.GetFloatImage())
+    # Cells on each ray, from the CPU reference: the float32 rounding bound.
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(grid)
+    reference.SetBlendMode(mapper.GetBlendMode())
+    traced = vtkImageData()
+    reference.RenderImage(renderer, volume, traced)
+    cells = vtk_to_numpy(traced.GetPointData().GetArray("Cells")).reshape(300, 400)
+    return window_to_rgb(window), image_to_rgba(mapper.GetFloatImage()), cells
 
 
 def test_serial_uses_the_mapper(serial):
@@ -133,18 +142,23 @@ def test_serial_uses_the_mapper(serial):
 
 
 def test_serial_matches_the_vtk_mapper(serial):
-    rgb, rgba = render_vtk(serial["record"])
+    rgb, rgba, cells = render_vtk(serial["record"])
     paraview = read_png(serial["png"])
     assert paraview.shape == rgb.shape
-    # Same mapper, same GPU, same transfer-function nodes, same camera. The
-    # float images are not bit-identical: measured max 3.1e-3, mean 3.3e-4
-    # (smooth, over the whole volume, so a small difference in the optical
-    # parameters ParaView hands the mapper, not in the rays; not yet traced).
-    # Bound: 5e-3, under 2/255, so that it stays within the 8-bit check.
-    float_error = np.abs(serial["float"] - rgba)
-    print("float RGBA, ParaView vs VTK: max |difference| %.3g, mean %.3g"
-          % (float_error.max(), float_error.mean()))
-    assert float_error.max() <= 5e-3
+    # Same mapper, same GPU, same nodes, unit distance, input and camera
+    # (the volume property, grid and camera the mapper sees in pvbatch are
+    # those of plain VTK). ParaView's colour map is a
+    # vtkDiscretizableColorTransferFunction with Discretize on; the mapper
+    # reads its nodes continuously (GetTable), as VTK's volume mappers do
+    # (through GetColor's 8-bit table the images differed by up to 3.1e-3).
+    # What is left is float32 rounding (measured max 8.3e-6, 0 when run
+    # outside pytest): the bound of test_gpu_mapper.py, 64 u (1 + N), N the
+    # cells on the ray.
+    float_error = np.abs(serial["float"] - rgba).max(axis=2)
+    bound = 64 * 2.0 ** -24 * (1.0 + cells)
+    print("float RGBA, ParaView vs VTK: max |difference| %.3g, mean %.3g, worst / bound %.3g"
+          % (float_error.max(), float_error.mean(), (float_error / bound).max()))
+    assert (float_error <= bound).all()
     # The 8-bit windows: ParaView's screenshot is the same premultiplied
     # colour over black, quantised once; allow one step of quantisation.
     difference = np.abs(paraview.astype(int) - rgb.astype(int))
@@ -174,12 +188,17 @@ def test_isosurfaces_match_the_vtk_mapper():
     assert record["blend_mode"] == hexraycast.vtkHexahedralRayCastMapper.ISOSURFACE_BLEND
     assert record["iso_values"] == [400.0, 700.0]
     assert record["shade"] is True and len(record["lights"]) > 1
-    rgb, rgba = render_vtk(record)
-    float_error = np.abs(np.load(stem + ".npy") - rgba)
-    print("iso-surfaces, float RGBA, ParaView vs VTK: max |difference| %.3g, mean %.3g"
-          % (float_error.max(), float_error.mean()))
+    rgb, rgba, cells = render_vtk(record)
+    # As for the volume: float32 rounding, 64 u (1 + N), plus the shading's
+    # own chain of roundings per surface, 64 u times the largest colour the
+    # material can give (ambient + diffuse + specular x lights).
+    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    lights = sum(l["intensity"] for l in record["lights"])
+    bound = 64 * 2.0 ** -24 * (1.0 + cells + 2 * (0.1 + (0.7 + 0.2) * lights))
+    print("iso-surfaces, float RGBA, ParaView vs VTK: max |difference| %.3g, mean %.3g, worst / bound %.3g"
+          % (float_error.max(), float_error.mean(), (float_error / bound).max()))
     assert rgba[..., 3].max() > 0.2, "the surfaces are in view"
-    assert float_error.max() <= 5e-3
+    assert (float_error <= bound).all()
     difference = np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int))
     assert difference.max() <= 1
 
