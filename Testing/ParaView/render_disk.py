@@ -4,7 +4,7 @@ the "Hexahedral Volume" representation, coloured by Temp.
     pvbatch [--symmetric] render_disk.py --data-dir DIR --output OUT.png
             [--plugin PATH] [--json OUT.json] [--float OUT.npy]
             [--screenshot OUT.png] [--cell-data] [--gauss N]
-            [--blend MODE --iso V [V ...] --shade]
+            [--blend MODE --iso V [V ...] --shade] [--early-termination OPACITY]
 
 The plugin is loaded from --plugin with LoadPlugin, or else found through
 PV_PLUGIN_PATH. The camera, colour map, opacity and unit distance are the
@@ -110,6 +110,7 @@ def main():
     parser.add_argument("--blend", type=int, default=0, help="the mapper's blend mode")
     parser.add_argument("--iso", type=float, nargs="*", default=[], help="iso-surface values")
     parser.add_argument("--shade", action="store_true")
+    parser.add_argument("--early-termination", type=float, default=0.99)
     args = parser.parse_args()
 
     pm = vtkProcessModule.GetProcessModule()
@@ -167,6 +168,7 @@ def main():
     display.HexahedralBlendMode = args.blend
     display.HexahedralIsosurfaceValues = args.iso
     display.HexahedralShade = 1 if args.shade else 0
+    display.EarlyTerminationOpacity = args.early_termination
 
     # The representation gives the actor its mapper at the first render, and
     # paraview.simple resets the camera at the first render of a view: the
