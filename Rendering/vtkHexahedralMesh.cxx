@@ -276,6 +276,84 @@ double ScalarOf(vtkDataArray* array, vtkIdType tuple, int component)
   }
   return std::sqrt(sum);
 }
+// A cell is not convex where one of its vertices lies outside one of its own
+// triangle planes: there the nearest plane a ray leaves through can lie
+// beyond the face, off the cell, and send the ray to the wrong neighbour.
+// Such cells keep their corners, so that the walk can test the triangles.
+// Returns how many cells are not convex.
+vtkIdType KeepNonConvexCorners(std::vector<vtkHexahedralMesh::Cell>& cells,
+  const std::vector<vtkHexahedralMesh::Face>& faces, const std::vector<dvec3>& points,
+  const std::vector<std::array<vtkIdType, 8>>& cellPoints, double relativeTolerance,
+  std::vector<int>& cornerIds, std::vector<double>& cornerPoints)
+{
+  const vtkIdType nCells = static_cast<vtkIdType>(cells.size());
+  std::vector<unsigned char> nonConvex(nCells, 0);
+  vtkSMPTools::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType c = begin; c < end; ++c)
+    {
+      dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
+      for (vtkIdType id : cellPoints[c])
+      {
+        lo = glm::min(lo, points[id]);
+        hi = glm::max(hi, points[id]);
+      }
+      const double tolerance = relativeTolerance * glm::length(hi - lo);
+      for (int lf = 0; lf < 6 && !nonConvex[c]; ++lf)
+      {
+        const int ref = cells[c].FaceRefs[lf];
+        const double side = (ref & 1) ? -1.0 : 1.0;
+        for (int k = 0; k < 2 && !nonConvex[c]; ++k)
+        {
+          const double* plane = faces[ref >> 1].Plane[k];
+          const dvec3 n(plane[0], plane[1], plane[2]);
+          for (vtkIdType id : cellPoints[c])
+          {
+            if (side * (glm::dot(n, points[id]) - plane[3]) > tolerance)
+            {
+              nonConvex[c] = 1;
+              break;
+            }
+          }
+        }
+      }
+    }
+  });
+  // Corner points numbered in the order of their input ids.
+  std::vector<int> compact(points.size(), -1);
+  for (vtkIdType c = 0; c < nCells; ++c)
+  {
+    cells[c].CornerBlock = -1;
+    if (nonConvex[c])
+    {
+      for (vtkIdType id : cellPoints[c])
+      {
+        compact[id] = 0;
+      }
+    }
+  }
+  int next = 0;
+  for (size_t id = 0; id < compact.size(); ++id)
+  {
+    if (compact[id] == 0)
+    {
+      compact[id] = next++;
+      cornerPoints.insert(cornerPoints.end(), { points[id].x, points[id].y, points[id].z });
+    }
+  }
+  for (vtkIdType c = 0; c < nCells; ++c)
+  {
+    if (nonConvex[c])
+    {
+      cells[c].CornerBlock = static_cast<int>(cornerIds.size() / 8);
+      for (vtkIdType id : cellPoints[c])
+      {
+        cornerIds.push_back(compact[id]);
+      }
+    }
+  }
+  return static_cast<vtkIdType>(cornerIds.size() / 8);
+}
+
 } // namespace
 
 struct vtkHexahedralMesh::vtkInternals
@@ -285,6 +363,8 @@ struct vtkHexahedralMesh::vtkInternals
   std::vector<BoundaryTriangle> Boundary;
   std::vector<vtkIdType> InputCellIds;
   std::vector<double> Condition;
+  std::vector<int> CornerIds;        // 8 per non-convex cell
+  std::vector<double> CornerPoints;  // 3 per point they use
 
   // What the last packing was made from.
   vtkUnstructuredGrid* Grid = nullptr;
@@ -301,6 +381,8 @@ struct vtkHexahedralMesh::vtkInternals
     this->Boundary.clear();
     this->InputCellIds.clear();
     this->Condition.clear();
+    this->CornerIds.clear();
+    this->CornerPoints.clear();
   }
 };
 
@@ -351,6 +433,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->NumberOfSkippedCells = this->NumberOfDegenerateCells = this->NumberOfInvertedCells = 0;
   this->NumberOfUnderdeterminedCells = this->NumberOfBoundaryPoints = 0;
   this->NumberOfNonManifoldFaces = this->NumberOfPartiallyMatchedFaces = 0;
+  this->NumberOfNonConvexCells = 0;
   this->ReportProgress(0.0);
 
   if (!grid || grid->GetNumberOfCells() == 0 || !grid->GetPoints())
@@ -800,6 +883,9 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       }
     }
   });
+  this->ReportProgress(0.8);
+  this->NumberOfNonConvexCells = KeepNonConvexCorners(
+    in.Cells, in.Faces, points, cellPoints, NonConvexTolerance, in.CornerIds, in.CornerPoints);
   this->ReportProgress(0.85);
 
   // Boundary triangles, and boundary faces that share three points with another.
@@ -870,6 +956,24 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
 }
 
 //------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetNumberOfCornerPoints() const
+{
+  return static_cast<vtkIdType>(this->Internals->CornerPoints.size() / 3);
+}
+
+//------------------------------------------------------------------------------
+const int* vtkHexahedralMesh::GetCornerIds() const
+{
+  return this->Internals->CornerIds.data();
+}
+
+//------------------------------------------------------------------------------
+const double* vtkHexahedralMesh::GetCornerPoints() const
+{
+  return this->Internals->CornerPoints.data();
+}
+
+//------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetNumberOfCells() const
 {
   return static_cast<vtkIdType>(this->Internals->Cells.size());
@@ -897,9 +1001,14 @@ double vtkHexahedralMesh::GetBytesPerCell() const
   }
   const double cellBytes = 5 * 16 + 6 * 4, faceBytes = 2 * 16 + 8;
   const double triangleBytes = 3 * 4 + 4, pointBytes = 3 * 4;
+  // Non-convex cells: a corner block index per cell, 8 indices per such
+  // cell, a vec4 per corner point.
+  const double cornerBytes = this->NumberOfNonConvexCells > 0
+    ? 4 * cells + 8 * 4 * this->NumberOfNonConvexCells + 16 * this->GetNumberOfCornerPoints()
+    : 0.0;
   return (cellBytes * cells + faceBytes * this->GetNumberOfFaces() +
            triangleBytes * this->GetNumberOfBoundaryTriangles() +
-           pointBytes * this->NumberOfBoundaryPoints) /
+           pointBytes * this->NumberOfBoundaryPoints + cornerBytes) /
     cells;
 }
 
@@ -909,7 +1018,8 @@ size_t vtkHexahedralMesh::GetReferenceBytes() const
   const vtkInternals& in = *this->Internals;
   return in.Cells.size() * sizeof(Cell) + in.Faces.size() * sizeof(Face) +
     in.Boundary.size() * sizeof(BoundaryTriangle) + in.InputCellIds.size() * sizeof(vtkIdType) +
-    in.Condition.size() * sizeof(double);
+    in.Condition.size() * sizeof(double) + in.CornerIds.size() * sizeof(int) +
+    in.CornerPoints.size() * sizeof(double);
 }
 
 //------------------------------------------------------------------------------
@@ -1036,4 +1146,5 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfBoundaryPoints: " << this->NumberOfBoundaryPoints << "\n";
   os << indent << "NumberOfNonManifoldFaces: " << this->NumberOfNonManifoldFaces << "\n";
   os << indent << "NumberOfPartiallyMatchedFaces: " << this->NumberOfPartiallyMatchedFaces << "\n";
+  os << indent << "NumberOfNonConvexCells: " << this->NumberOfNonConvexCells << "\n";
 }

@@ -142,6 +142,18 @@ public:
   vtkGetMacro(NumberOfPartiallyMatchedFaces, vtkIdType);
   ///@}
 
+  /**
+   * Cells that are not convex: a vertex lies outside one of the cell's own
+   * triangle planes by more than 1e-6 of the cell's size. Rays leave them
+   * through the triangle they cross rather than the nearest plane (see
+   * vtkHexahedralRayCastMapper), so their corners are kept
+   * (GetCornerIds, GetCornerPoints).
+   */
+  vtkGetMacro(NumberOfNonConvexCells, vtkIdType);
+
+  /// Points that the non-convex cells' corners use.
+  vtkIdType GetNumberOfCornerPoints() const;
+
   ///@{
   /// Access for tests and inspection, by packed cell index.
   vtkIdType GetInputCellId(vtkIdType cell) const;
@@ -162,6 +174,7 @@ public:
     double ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
     double Coefficients[8];
     int FaceRefs[6]; ///< 2 * face + side; side 1 sees the planes flipped
+    int CornerBlock; ///< -1 for a convex cell; else its 8 corners in GetCornerIds()
   };
   struct Face
   {
@@ -178,11 +191,23 @@ public:
   const Cell* GetCells() const;
   const Face* GetFaces() const;
   const BoundaryTriangle* GetBoundaryTriangles() const;
+  /**
+   * 8 per non-convex cell (Cell::CornerBlock): indices into GetCornerPoints()
+   * of its corners, in VTK_HEXAHEDRON order. The indices grow with the input
+   * point ids, so the lowest index of a face is its lowest point id (which
+   * picks its diagonal).
+   */
+  const int* GetCornerIds() const;
+  /// 3 per corner point, shifted coordinates.
+  const double* GetCornerPoints() const;
 #endif
 
 protected:
   vtkHexahedralMesh();
   ~vtkHexahedralMesh() override;
+
+  /// Relative to a cell's size: how far outside its own planes a vertex may be in a convex cell.
+  static constexpr double NonConvexTolerance = 1e-6;
 
   int CoefficientFrame = LOCAL_FRAME;
   int PackCount = 0;
@@ -191,6 +216,7 @@ protected:
   double Shift[3] = { 0.0, 0.0, 0.0 };
   double Length = 1.0;
   vtkIdType NumberOfSkippedCells = 0;
+  vtkIdType NumberOfNonConvexCells = 0;
   vtkIdType NumberOfDegenerateCells = 0;
   vtkIdType NumberOfInvertedCells = 0;
   vtkIdType NumberOfUnderdeterminedCells = 0;

@@ -142,6 +142,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   int NodeCount = 0;
   TextureBuffer IsoValues, IsoOptics;
   int IsoCount = 0;
+  // The non-convex cells' corners (a one-texel placeholder if there are none).
+  TextureBuffer CellCorners, CornerIds, CornerPoints;
+  bool NonConvex = false;
   vtkVolumeProperty* UploadedProperty = nullptr;
   vtkMTimeType UploadedPropertyTime = 0;
 
@@ -242,6 +245,22 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       this->FacePlanes.UploadReal(w, planes, fp64) &&
       this->FaceCells.Upload(w, faceCells, 2, VTK_INT) &&
       this->TriangleFaces.Upload(w, triangleFaces, 1, VTK_INT);
+    std::vector<int> cellCorners(this->Mesh->GetNumberOfNonConvexCells() > 0 ? nCells : 0);
+    for (size_t c = 0; c < cellCorners.size(); ++c)
+    {
+      cellCorners[c] = mesh->GetCells()[c].CornerBlock;
+    }
+    const int* ids = mesh->GetCornerIds();
+    const double* corners = mesh->GetCornerPoints();
+    std::vector<double> cornerPoints;
+    for (vtkIdType p = 0; p < mesh->GetNumberOfCornerPoints(); ++p)
+    {
+      cornerPoints.insert(cornerPoints.end(), { corners[3 * p], corners[3 * p + 1], corners[3 * p + 2], 0.0 });
+    }
+    ok = ok && this->CellCorners.Upload(w, cellCorners, 1, VTK_INT) &&
+      this->CornerIds.Upload(w, std::vector<int>(ids, ids + 8 * this->Mesh->GetNumberOfNonConvexCells()), 4, VTK_INT) &&
+      this->CornerPoints.UploadReal(w, cornerPoints, fp64);
+    this->NonConvex = this->Mesh->GetNumberOfNonConvexCells() > 0;
     this->BoundaryPoints->ReleaseGraphicsResources();
     ok = ok && (points.empty() || this->BoundaryPoints->Upload(points, vtkOpenGLBufferObject::ArrayBuffer));
     for (vtkOpenGLHelper* pass : { &this->EntryPass, &this->IntegrationPass })
@@ -303,6 +322,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     const int n = self->GetNumberOfGaussPoints();
     const bool fp64 = self->GetUseDoublePrecision();
     std::string variant;
+    if (this->NonConvex)
+    {
+      variant += "#define HRC_NONCONVEX\n";
+    }
     if (parts.Surfaces)
     {
       variant += "#define HRC_ISOSURFACES\n";
@@ -521,7 +544,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   {
     for (TextureBuffer* b : { &this->Cells, &this->CellFaces, &this->FacePlanes, &this->FaceCells,
            &this->TriangleFaces, &this->NodeScalars, &this->NodeOptics, &this->IsoValues,
-           &this->IsoOptics })
+           &this->IsoOptics, &this->CellCorners, &this->CornerIds, &this->CornerPoints })
     {
       b->Release(window);
     }
@@ -582,7 +605,7 @@ vtkIdType vtkHexahedralRayCastMapper::GetLargestTextureBuffer(vtkHexahedralMesh*
   const vtkIdType perVec4 = fp64 ? 2 : 1;
   return std::max({ 5 * mesh->GetNumberOfCells() * perVec4,
     2 * mesh->GetNumberOfFaces() * perVec4, 2 * mesh->GetNumberOfCells(),
-    mesh->GetNumberOfBoundaryTriangles() });
+    mesh->GetNumberOfBoundaryTriangles(), mesh->GetNumberOfCornerPoints() * perVec4 });
 }
 
 //------------------------------------------------------------------------------
@@ -781,7 +804,9 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
     const std::pair<const char*, TextureBuffer*> buffers[] = { { "cells", &in.Cells },
       { "cellFaces", &in.CellFaces }, { "facePlanes", &in.FacePlanes },
       { "faceCells", &in.FaceCells }, { "triangleFaces", &in.TriangleFaces },
-      { "nodeScalars", &in.NodeScalars }, { "nodeOptics", &in.NodeOptics } };
+      { "nodeScalars", &in.NodeScalars }, { "nodeOptics", &in.NodeOptics },
+      { "cellCorners", &in.CellCorners }, { "cornerIds", &in.CornerIds },
+      { "cornerPoints", &in.CornerPoints } };
     for (const auto& b : buffers)
     {
       b.second->Texture->Activate();
@@ -796,7 +821,8 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   };
   auto deactivate = [&]() {
     for (TextureBuffer* b : { &in.Cells, &in.CellFaces, &in.FacePlanes, &in.FaceCells,
-           &in.TriangleFaces, &in.NodeScalars, &in.NodeOptics })
+           &in.TriangleFaces, &in.NodeScalars, &in.NodeOptics, &in.CellCorners, &in.CornerIds,
+           &in.CornerPoints })
     {
       b->Texture->Deactivate();
     }

@@ -237,6 +237,59 @@ private:
 };
 
 // What one ray did.
+// The six faces of a VTK hexahedron by local vertex, as vtkHexahedralMesh
+// numbers them, and a quad's two triangles for its diagonal through corners
+// (0, 2) or (1, 3), with the corner off that diagonal of each.
+constexpr int HexFaces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
+  { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
+constexpr int QuadTriangles[2][2][3] = { { { 0, 1, 2 }, { 0, 2, 3 } }, { { 0, 1, 3 }, { 1, 2, 3 } } };
+constexpr int OffDiagonal[2][2] = { { 1, 3 }, { 0, 2 } };
+
+// Whether p, on the plane with normal n, lies in the triangle (a, b, c),
+// with a margin of 1e-4 of its perimeter squared, so that a ray through an
+// edge is in both triangles that share it.
+bool InTriangle(const dvec3& p, const dvec3& a, const dvec3& b, const dvec3& c, const dvec3& n)
+{
+  const double e0 = glm::dot(glm::cross(b - a, p - a), n);
+  const double e1 = glm::dot(glm::cross(c - b, p - b), n);
+  const double e2 = glm::dot(glm::cross(a - c, p - c), n);
+  const double perimeter = glm::length(b - a) + glm::length(c - b) + glm::length(a - c);
+  const double margin = 1e-4 * perimeter * perimeter;
+  return (e0 >= -margin && e1 >= -margin && e2 >= -margin) ||
+    (e0 <= margin && e1 <= margin && e2 <= margin);
+}
+
+// Whether p, where a ray meets `plane` (a triangle plane of local face f of
+// a non-convex cell with corners `ids` in `points`), lies on that triangle:
+// of the face's two triangles (split along the diagonal through its lowest
+// corner) the one whose off-diagonal corner lies on the plane; a flat face
+// takes either.
+bool OnFaceTriangle(const int ids[8], const double* points, int f, const double plane[4], const dvec3& p)
+{
+  int corner[4];
+  dvec3 q[4];
+  int lowest = 0;
+  for (int j = 0; j < 4; ++j)
+  {
+    corner[j] = ids[HexFaces[f][j]];
+    q[j] = dvec3(points[3 * corner[j]], points[3 * corner[j] + 1], points[3 * corner[j] + 2]);
+    lowest = corner[j] < corner[lowest] ? j : lowest;
+  }
+  const int split = lowest % 2;
+  const dvec3 n(plane[0], plane[1], plane[2]);
+  const double flatness = 1e-6 * (glm::length(q[2] - q[0]) + glm::length(q[3] - q[1]));
+  const double r0 = std::abs(glm::dot(n, q[OffDiagonal[split][0]]) - plane[3]);
+  const double r1 = std::abs(glm::dot(n, q[OffDiagonal[split][1]]) - plane[3]);
+  const int(*tri)[3] = QuadTriangles[split];
+  const bool in0 = InTriangle(p, q[tri[0][0]], q[tri[0][1]], q[tri[0][2]], n);
+  const bool in1 = InTriangle(p, q[tri[1][0]], q[tri[1][1]], q[tri[1][2]], n);
+  if (r0 <= flatness && r1 <= flatness)
+  {
+    return in0 || in1;
+  }
+  return r0 <= r1 ? in0 : in1;
+}
+
 struct RayStatistics
 {
   int Cells = 0;
@@ -355,6 +408,12 @@ private:
                           : -std::numeric_limits<double>::infinity();
     faceRef = -1;
     error = 0.0;
+    // A non-convex cell is left through the nearest triangle the ray
+    // crosses; the nearest plane only if it crosses none (rounding).
+    const int* corners =
+      leaving && c.CornerBlock >= 0 ? this->Packed->GetCornerIds() + 8 * c.CornerBlock : nullptr;
+    double bestOnTriangle = std::numeric_limits<double>::infinity(), errorOnTriangle = 0.0;
+    int refOnTriangle = -1;
     for (int f = 0; f < 6; ++f)
     {
       const int ref = c.FaceRefs[f];
@@ -376,8 +435,22 @@ private:
             faceRef = ref;
             error = rounding;
           }
+          if (corners && usable && tPlane < bestOnTriangle &&
+            OnFaceTriangle(corners, this->Packed->GetCornerPoints(), f, plane,
+              ray.Origin + tPlane * ray.Direction))
+          {
+            bestOnTriangle = tPlane;
+            refOnTriangle = ref;
+            errorOnTriangle = rounding;
+          }
         }
       }
+    }
+    if (refOnTriangle >= 0)
+    {
+      faceRef = refOnTriangle;
+      error = errorOnTriangle;
+      return bestOnTriangle;
     }
     return best;
   }

@@ -7,7 +7,8 @@
 // exit and in front of the scene (the depth test then keeps the nearest);
 // without, it walks that ray from cell to cell and integrates it. Variants:
 // HRC_ISOSURFACES (iso-surfaces), HRC_SURFACES_ONLY (no emission),
-// HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3).
+// HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3),
+// HRC_NONCONVEX (the mesh has non-convex cells, left by triangle).
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
@@ -206,6 +207,63 @@ int hrcAcross(int ref)
   return (ref & 1) != 0 ? pair.x : pair.y;
 }
 
+#ifdef HRC_NONCONVEX
+uniform isamplerBuffer cellCorners;   // 1 texel per cell: its corner block, or -1
+uniform isamplerBuffer cornerIds;     // 2 texels per block: 8 corner indices
+uniform HRC_REAL_SAMPLER cornerPoints; // 1 vec4 per corner point
+
+// The faces of a VTK hexahedron by local vertex, a quad's two triangles for
+// its diagonal through corners (0, 2) or (1, 3), and each one's corner off
+// the diagonal (as vtkHexahedralReferenceMapper has them).
+const int hrcHexFaces[24] = int[24](0, 4, 7, 3, 1, 2, 6, 5, 0, 1, 5, 4, 3, 7, 6, 2, 0, 3, 2, 1, 4, 5, 6, 7);
+const int hrcQuadTriangles[12] = int[12](0, 1, 2, 0, 2, 3, 0, 1, 3, 1, 2, 3);
+const int hrcOffDiagonal[4] = int[4](1, 3, 0, 2);
+
+// Whether p, on the plane with normal n, lies in the triangle (a, b, c),
+// with a margin of 1e-4 of its perimeter squared (a ray through an edge is
+// in both triangles that share it).
+bool hrcInTriangle(hrc_vec3 p, hrc_vec3 a, hrc_vec3 b, hrc_vec3 c, hrc_vec3 n)
+{
+  hrc_real e0 = dot(cross(b - a, p - a), n);
+  hrc_real e1 = dot(cross(c - b, p - b), n);
+  hrc_real e2 = dot(cross(a - c, p - c), n);
+  hrc_real perimeter = length(b - a) + length(c - b) + length(a - c);
+  hrc_real margin = 1.0e-4 * perimeter * perimeter;
+  return (e0 >= -margin && e1 >= -margin && e2 >= -margin) ||
+    (e0 <= margin && e1 <= margin && e2 <= margin);
+}
+
+// Whether p, where the ray meets `plane` (a triangle plane of local face f of
+// the non-convex cell with `corners` and their indices `ids`), lies on that
+// triangle: of the face's two triangles the one whose off-diagonal corner
+// lies on the plane; a flat face takes either.
+bool hrcOnFaceTriangle(hrc_vec3 corners[8], int ids[8], int f, hrc_vec4 plane, hrc_vec3 p)
+{
+  hrc_vec3 q[4];
+  int lowest = 0;
+  for (int j = 0; j < 4; ++j)
+  {
+    int v = hrcHexFaces[4 * f + j];
+    q[j] = corners[v];
+    lowest = ids[v] < ids[hrcHexFaces[4 * f + lowest]] ? j : lowest;
+  }
+  int split = lowest % 2;
+  hrc_real flatness = 1.0e-6 * (length(q[2] - q[0]) + length(q[3] - q[1]));
+  hrc_real r0 = abs(dot(plane.xyz, q[hrcOffDiagonal[2 * split]]) - plane.w);
+  hrc_real r1 = abs(dot(plane.xyz, q[hrcOffDiagonal[2 * split + 1]]) - plane.w);
+  int t0 = 6 * split, t1 = 6 * split + 3;
+  bool in0 = hrcInTriangle(p, q[hrcQuadTriangles[t0]], q[hrcQuadTriangles[t0 + 1]],
+    q[hrcQuadTriangles[t0 + 2]], plane.xyz);
+  bool in1 = hrcInTriangle(p, q[hrcQuadTriangles[t1]], q[hrcQuadTriangles[t1 + 1]],
+    q[hrcQuadTriangles[t1 + 2]], plane.xyz);
+  if (r0 <= flatness && r1 <= flatness)
+  {
+    return in0 || in1;
+  }
+  return r0 <= r1 ? in0 : in1;
+}
+#endif
+
 // Exit of `cell` for a ray inside it since tEnter: the nearest plane the ray
 // leaves through (tEnter, with no face, if none qualifies). A plane's t is the
 // same in both cells of a face. Planes behind tEnter by more than the rounding
@@ -221,6 +279,24 @@ hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, inout hrc_real tError,
   hrc_real originSize = length(ray.Origin), speed = length(ray.Direction);
   hrc_real best = hrc_real(3.0e38), bestError = 0.0;
   exitRef = -1;
+#ifdef HRC_NONCONVEX
+  // A non-convex cell is left through the nearest triangle the ray crosses;
+  // the nearest plane only if it crosses none (rounding).
+  int block = texelFetch(cellCorners, cell).r;
+  hrc_vec3 corners[8];
+  int ids[8];
+  if (block >= 0)
+  {
+    ivec4 low = texelFetch(cornerIds, 2 * block), high = texelFetch(cornerIds, 2 * block + 1);
+    ids = int[8](low.x, low.y, low.z, low.w, high.x, high.y, high.z, high.w);
+    for (int v = 0; v < 8; ++v)
+    {
+      corners[v] = hrcFetch(cornerPoints, ids[v]).xyz;
+    }
+  }
+  hrc_real bestOnTriangle = hrc_real(3.0e38), errorOnTriangle = 0.0;
+  int refOnTriangle = -1;
+#endif
   for (int f = 0; f < 6; ++f)
   {
     int ref = refs[f];
@@ -241,9 +317,26 @@ hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, inout hrc_real tError,
           bestError = rounding;
           exitRef = ref;
         }
+#ifdef HRC_NONCONVEX
+        if (block >= 0 && usable && tPlane < bestOnTriangle &&
+          hrcOnFaceTriangle(corners, ids, f, plane, ray.Origin + tPlane * ray.Direction))
+        {
+          bestOnTriangle = tPlane;
+          errorOnTriangle = rounding;
+          refOnTriangle = ref;
+        }
+#endif
       }
     }
   }
+#ifdef HRC_NONCONVEX
+  if (refOnTriangle >= 0)
+  {
+    best = bestOnTriangle;
+    bestError = errorOnTriangle;
+    exitRef = refOnTriangle;
+  }
+#endif
   if (exitRef < 0)
   {
     return tEnter;

@@ -264,14 +264,9 @@ def test_two_ranks_match_serial(serial):
           % (difference.max(), difference.mean(), np.percentile(difference, 99.9), over,
              difference.size))
     # Each rank's image is quantised to 8 bits before IceT blends it over the
-    # other's: half a step each, and half a step for the blend, so at most 2
-    # steps per pixel (early termination is off in both runs). Pixels near
-    # the disk's axis differ more: there the plane walk loses the ray in
-    # non-convex cells (it exits by the nearest leaving plane, not by the
-    # triangle crossed, and integrates cells off the ray: bright speckles in
-    # the serial image, wrong against a point-location brute force), and the
-    # x = 0 split cuts those walks short. A known defect of both mappers (see
-    # the README's limitations); until the walk is fixed such pixels are
-    # allowed by count, 0.1 % of the image.
-    assert np.percentile(difference, 99.9) <= 2
-    assert over <= 0.001 * difference.size
+    # other's (half a step for the front colour, half for the back colour and
+    # half for the front alpha that scales it), and IceT's 8-bit blend
+    # truncates (up to one step); the serial image rounds once more (half a
+    # step). Early termination is off in both runs, and every cell is on one
+    # rank, so the rays integrate the same cells: at most 3 steps per pixel.
+    assert difference.max() <= 3

@@ -13,9 +13,9 @@ opacities at most 1, a pixel's error is at most m u (1 + N), N from the
 reference. Rays that graze a silhouette can see a sliver more or less of a
 boundary cell in float32 than in double; the test allows that on at most
 0.5 % of the covered pixels. The crushed can's cells are far from convex
-(condition numbers near 3000): there the plane walk can take another path in
-float32 than in double, and up to 5 % of its pixels may differ (a known
-limitation of walking through planes rather than triangles).
+(condition numbers near 3000); both walks leave a non-convex cell through
+the triangle they cross, so that float32 and double take the same path there
+too.
 
 In double precision (UseDoublePrecision) the arithmetic bound uses u = 2^-53,
 but the result is still stored in a float32 render target and blended there
@@ -104,7 +104,7 @@ def check_against_reference(scene, gpu, what, other_paths=0.005):
 def test_shared_meshes_match_reference(name):
     scene = mesh_scene(name)
     gpu = scene.render()
-    check_against_reference(scene, gpu, name, 0.05 if name == "can" else 0.005)
+    check_against_reference(scene, gpu, name)
     if name == "can":
         assert scene.mapper.GetLastNumberOfPasses() >= 2, "the crushed can is not convex"
     assert scene.mapper.GetLastNumberOfTruncatedRays() == 0

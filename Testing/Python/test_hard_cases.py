@@ -375,3 +375,112 @@ def main():
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+# -- the walk in non-convex cells, against point location ----------------------
+
+def point_location_integral(grid, mesh, volume, origin, direction, length, samples):
+    """The ray's colour and opacity without a walk: the cell at each of
+    `samples` midpoints found by a cell locator, the packed cell's own field
+    there (vtkHexahedralMesh.EvaluateField), emission and absorption summed
+    by the midpoint rule."""
+    from vtkmodules.vtkCommonDataModel import vtkGenericCell, vtkStaticCellLocator
+
+    locator = vtkStaticCellLocator()
+    locator.SetDataSet(grid)
+    locator.BuildLocator()
+    packed = {mesh.GetInputCellId(c): c for c in range(mesh.GetNumberOfCells())}
+    prop = volume.GetProperty()
+    ctf, pwf = prop.GetRGBTransferFunction(0), prop.GetScalarOpacity(0)
+    unit = prop.GetScalarOpacityUnitDistance(0)
+    cell, pcoords, weights = vtkGenericCell(), [0.0] * 3, [0.0] * 8
+    dt = length / samples
+    color, transmittance = np.zeros(3), 1.0
+    rgb = [0.0] * 3
+    for i in range(samples):
+        p = origin + direction * ((i + 0.5) * dt)
+        found = locator.FindCell(p, 1e-12, cell, pcoords, weights)
+        if found < 0 or found not in packed:
+            continue
+        s = mesh.EvaluateField(packed[found], p)
+        alpha = 1.0 - math.exp(-pwf.GetValue(s) / unit * dt)
+        ctf.GetTable(s, s, 1, rgb)
+        color += transmittance * alpha * np.array(rgb)
+        transmittance *= 1.0 - alpha
+    return np.append(color, 1.0 - transmittance)
+
+
+def pixel_rays(camera, width, height, pixels):
+    from vtkmodules.vtkCommonMath import vtkMatrix4x4
+
+    matrix = camera.GetCompositeProjectionTransformMatrix(width / height, -1.0, 1.0)
+    inverse = vtkMatrix4x4()
+    vtkMatrix4x4.Invert(matrix, inverse)
+    for x, y in pixels:
+        ends = []
+        for z in (-1.0, 1.0):
+            p = inverse.MultiplyPoint([2.0 * (x + 0.5) / width - 1.0, 2.0 * (y + 0.5) / height - 1.0, z, 1.0])
+            ends.append(np.array(p[:3]) / p[3])
+        d = ends[1] - ends[0]
+        yield (x, y), ends[0], d / np.linalg.norm(d), np.linalg.norm(d)
+
+
+# Rays that the nearest-plane walk once sent off the mesh through non-convex
+# cells (the disk's inner block, 1791 of its cells, seen as in the ParaView
+# test at 400 x 300). Not the crushed can: its tangled cells overlap, so
+# that a point can lie in two cells, and VTK's cell location (isoparametric,
+# with bilinear faces) and the walk (every cell crossed, triangulated faces)
+# do not describe the same volume there.
+NON_CONVEX_RAYS = [
+    ("disk", (30.0, 20.0, 1.3), (400, 300), [(208, 210), (231, 197), (228, 209)]),
+]
+
+
+@pytest.mark.parametrize("name,view,size,pixels", NON_CONVEX_RAYS, ids=[r[0] for r in NON_CONVEX_RAYS])
+def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size, pixels):
+    """In a non-convex cell the nearest plane the ray leaves through can lie
+    beyond its face; the walk must leave through the triangle it crosses.
+    Each ray's reference integral (Gauss, 5 points, no early termination) is
+    compared with point location at n and 2n samples: the midpoint rule's
+    error, second order, is about |B(n) - B(2n)| / 3 at 2n, so the walk must be
+    within |B(n) - B(2n)| (plus rounding) of B(2n). The GPU, at the same
+    pixels, within m u (1 + N) of the reference."""
+    grid = scenes.load(name)
+    volume = scenes.data_volume(grid)
+    camera = scenes.make_camera(grid.GetBounds(), *view)
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(grid)
+    reference.SetEarlyTerminationOpacity(1.0)
+    reference.SetNumberOfGaussPoints(5)
+    mesh = reference.UpdateMesh()
+    assert mesh.GetNumberOfNonConvexCells() > 0
+    gpu_image = None
+    if os.environ.get("DISPLAY"):
+        mapper = hexraycast.vtkHexahedralRayCastMapper()
+        mapper.SetInputData(grid)
+        mapper.SetEarlyTerminationOpacity(1.0)
+        mapper.SetNumberOfGaussPoints(5)
+        mapper.CaptureFloatImageOn()
+        volume.SetMapper(mapper)
+        window, renderer = scenes.shared_offscreen_window(*size)
+        renderer.RemoveAllViewProps()
+        renderer.AddVolume(volume)
+        renderer.SetActiveCamera(camera)
+        window.Render()
+        gpu_image = image_to_rgba(mapper.GetFloatImage())
+    volume.SetMapper(reference)
+    for (x, y), origin, direction, length in pixel_rays(camera, size[0], size[1], pixels):
+        rgba = [0.0] * 4
+        reference.IntegrateRay(volume, origin, direction, 0.0, length, rgba)
+        cells = reference.GetLastRayNumberOfCells()
+        coarse = point_location_integral(grid, mesh, volume, origin, direction, length, 20000)
+        fine = point_location_integral(grid, mesh, volume, origin, direction, length, 40000)
+        tolerance = np.abs(coarse - fine).max() + 1e-6
+        error = np.abs(np.array(rgba) - fine).max()
+        print(f"{name} pixel {x},{y}: walk {np.round(rgba, 4)}, point location {np.round(fine, 4)}, "
+              f"difference {error:.1e} (midpoint rule's {tolerance:.1e})")
+        assert rgba[3] > 0.05, "the ray crosses the mesh"
+        assert error <= tolerance, f"{name} pixel {x},{y}: the walk is off the ray"
+        if gpu_image is not None:
+            gpu_error = np.abs(gpu_image[y, x] - np.array(rgba)).max()
+            assert gpu_error <= 64 * 2.0 ** -24 * (1 + cells), f"{name} pixel {x},{y}: GPU {gpu_error:.2e}"
