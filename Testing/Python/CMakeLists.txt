@@ -42,3 +42,13 @@ add_test(NAME HexRayCast.Installed.CxxExample
     -P "${CMAKE_CURRENT_SOURCE_DIR}/BuildInstalledExample.cmake")
 set_tests_properties(HexRayCast.Installed.PythonImport HexRayCast.Installed.CxxExample
   PROPERTIES LABELS installed)
+
+# The speed-against-error report, smoke version (one small lattice, 64^2, a few
+# configurations): the report's files exist and its numbers are finite and sane.
+add_test(NAME HexRayCast.Python.SpeedErrorReportSmoke
+  COMMAND "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Utilities/Benchmarks/SpeedErrorReport.py"
+          --smoke --output "${CMAKE_BINARY_DIR}/SpeedErrorReportSmoke"
+          --cache "${CMAKE_BINARY_DIR}/SpeedErrorReportSmoke/cache")
+set_tests_properties(HexRayCast.Python.SpeedErrorReportSmoke PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR};VTK_SMP_BACKEND_IN_USE=STDThread"
+  TIMEOUT 300)

@@ -148,14 +148,58 @@ def load_can(data_dir=None, array="DISPL"):
     return _active(reader.GetOutput(), array)
 
 
+def load_struct_grid(data_dir=None):
+    """SampleStructGrid.vtk (a legacy structured grid) as hexahedra, point `scalars` active."""
+    from vtkmodules.vtkIOLegacy import vtkStructuredGridReader
+
+    reader = vtkStructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "SampleStructGrid.vtk"))
+    reader.ReadAllScalarsOn()
+    reader.Update()
+    return _active(_to_unstructured(reader.GetOutput()), "scalars")
+
+
+def load_hydrogen(data_dir=None):
+    """hydrogen.vti (63^3 image data) as an unstructured grid of voxels,
+    point `probability_density` active."""
+    from vtkmodules.vtkIOXML import vtkXMLImageDataReader
+
+    reader = vtkXMLImageDataReader()
+    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "hydrogen.vti"))
+    reader.Update()
+    return _active(_to_unstructured(reader.GetOutput()), "probability_density")
+
+
+def load_notch(data_dir=None):
+    """notch_stress.vtk with its hexahedra only (its 4 wedges dropped, so that
+    every mapper renders the same cells), point `Nodal Stress-normed` active."""
+    from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON
+    from vtkmodules.vtkFiltersExtraction import vtkExtractCellsByType
+    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+
+    reader = vtkUnstructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "notch_stress.vtk"))
+    reader.ReadAllScalarsOn()
+    reader.Update()
+    hexahedra = vtkExtractCellsByType()
+    hexahedra.SetInputData(reader.GetOutput())
+    hexahedra.AddCellType(VTK_HEXAHEDRON)
+    hexahedra.Update()
+    return _active(_to_unstructured(hexahedra.GetOutput()), "Nodal Stress-normed")
+
+
 def load(name, data_dir=None):
-    """A shared mesh by short name: hexa, bluntfin, comb, disk, can."""
+    """A shared mesh by short name: hexa, bluntfin, comb, disk, can,
+    structgrid, hydrogen, notch."""
     loaders = {
         "hexa": load_hexa,
         "bluntfin": load_blunt_fin,
         "comb": lambda d=None: load_plot3d("comb", d),
         "disk": load_disk,
         "can": load_can,
+        "structgrid": load_struct_grid,
+        "hydrogen": load_hydrogen,
+        "notch": load_notch,
     }
     return loaders[name](data_dir)
 

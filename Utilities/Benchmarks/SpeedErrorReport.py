@@ -1,0 +1,1126 @@
+#!/usr/bin/env python3
+"""Speed against error: this mapper next to VTK's unstructured-grid volume
+mappers, on every hexahedral mesh of ../shared/data and a synthetic scale
+series, written as a Markdown report with plots.
+
+    DISPLAY=:92 VTK_SMP_BACKEND_IN_USE=STDThread \\
+    PYTHONPATH=build/lib/python3.11/dist-packages /usr/bin/python3 \\
+        Utilities/Benchmarks/SpeedErrorReport.py [--output Documentation/SpeedErrorReport]
+    ... SpeedErrorReport.py --smoke --output build/SpeedErrorReportSmoke   (CI: one small case, 64^2)
+
+Method
+- One case = one mesh, one image size, one camera (scenes.make_camera, 40/25
+  degrees, zoom 1.2) and one transfer function (scenes.data_volume).
+- The exact image is the CPU reference in ADAPTIVE mode (tolerance 1e-10),
+  computed once per case and size and cached under the cache folder.
+- Each method runs in its own subprocess (a "job"), so that the peak resident
+  memory it reports (ru_maxrss of the child) belongs to that method alone.
+  A job that crashes or passes its time limit is recorded as such.
+- Times: the first frame (a new mapper: packing, tetrahedralisation or
+  resampling included) and the median of the frames after it.
+- Errors on float images against the exact image, over all pixels: RGB RMSE,
+  RGB maximum, alpha RMSE. This mapper: its float capture (premultiplied RGBA
+  of the volume). CPU reference: its double image. Peers only draw into the
+  8-bit window: each is drawn over black (premultiplied colour) and once over
+  white, alpha = 1 - (white - black) averaged over the three channels. The
+  8-bit window of this mapper is measured as well, for a like-for-like view.
+- Peers that need tetrahedra get vtkDataSetTriangleFilter's output. Z-sweep
+  and Bunyk use vtkUnstructuredGridPartialPreIntegration, whose control
+  points are the colour nodes plus only the first opacity node: they run as
+  they are and with the workaround (every opacity node repeated in the colour
+  function, with the colour it already has there, so the transfer function is
+  unchanged). The resampling peer gets the opacity converted to VTK's image
+  convention (MapperBenchmark.image_property) so that all integrate the same
+  extinction.
+"""
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
+
+SEED_BYTES_PER_CELL = 248.0  # the original method's GPU layout
+TET_CELL_BYTES = 4 * 4 + 4 * 4  # linear field (4 f32) + 4 face references (i32)
+TET_FACE_BYTES = 4 * 4 + 2 * 4  # one plane (4 f32) + its two cells (i32)
+
+# Smallest first: a slow job on a small case predicts (and skips) it on the larger ones.
+DATA_CASES = ["notch", "can", "disk", "hexa", "structgrid", "bluntfin", "comb", "hydrogen"]
+SCALE_CASES = ["lattice22", "lattice46", "lattice100"]  # 10,648 / 97,336 / 1,000,000 cells
+CASE_TITLES = {
+    "hexa": "hexa.vtk", "bluntfin": "blunt fin (PLOT3D)", "comb": "combustor (PLOT3D)",
+    "disk": "disk_out_ref.ex2", "can": "can.vtu (|DISPL|)", "structgrid": "SampleStructGrid.vtk",
+    "hydrogen": "hydrogen.vti as voxels", "notch": "notch_stress.vtk (hexahedra only)",
+}
+
+GPU = "this mapper"
+CPU = "CPU reference"
+METHOD_ORDER = [GPU, CPU, "projected tetrahedra", "Bunyk", "Bunyk + workaround",
+                "Z-sweep", "Z-sweep + workaround", "resample + GPU ray cast"]
+# Configurations whose images are kept for the difference plots.
+KEEP = ["gpu-fp32-local-3", "gpu-fp32-global-3", "pt", "bunyk", "bunyk-fix", "zsweep-fix",
+        "resample-128", "resample-64"]
+
+
+# ---------------------------------------------------------------------------
+# Cases (run in the workers)
+
+def case_title(name):
+    if name.startswith("lattice"):
+        n = int(name[len("lattice"):])
+        return f"lattice {n}^3 ({n ** 3:,} cells)"
+    return CASE_TITLES.get(name, name)
+
+
+def load_case(name):
+    """The grid of a case with one single-component point array active (the
+    magnitude of a vector array), so that every mapper reads the same scalar."""
+    from hexraycast import scenes
+    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+    import hexraycast
+
+    if name.startswith("lattice"):
+        n = int(name[len("lattice"):])
+        source = hexraycast.vtkHexahedralLatticeSource()
+        source.SetDimensions(n, n, n)
+        source.Update()
+        grid = source.GetOutput()
+    else:
+        grid = scenes.load(name)
+    scalars = grid.GetPointData().GetScalars()
+    if scalars.GetNumberOfComponents() > 1:
+        magnitude = np.linalg.norm(vtk_to_numpy(scalars).astype(np.float64), axis=1)
+        array = numpy_to_vtk(magnitude, deep=True)
+        array.SetName(scalars.GetName() + "_magnitude")
+        grid.GetPointData().AddArray(array)
+        grid.GetPointData().SetActiveScalars(array.GetName())
+    return grid
+
+
+def scene(grid):
+    """(volume, camera) of a case: the same for every mapper."""
+    from hexraycast import scenes
+
+    volume = scenes.data_volume(grid)
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    return volume, camera
+
+
+def workaround_property(prop):
+    """A copy of `prop` whose colour function has a node at every opacity node
+    (with the colour it has there): vtkUnstructuredGridPartialPreIntegration
+    then sees every opacity node as a control point."""
+    from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolumeProperty
+
+    fixed = vtkVolumeProperty()
+    fixed.DeepCopy(prop)
+    color = vtkColorTransferFunction()
+    color.DeepCopy(prop.GetRGBTransferFunction())
+    opacity = prop.GetScalarOpacity()
+    node = [0.0] * 4
+    for i in range(opacity.GetSize()):
+        opacity.GetNodeValue(i, node)
+        color.AddRGBPoint(node[0], *prop.GetRGBTransferFunction().GetColor(node[0]))
+    fixed.SetColor(color)
+    return fixed
+
+
+# ---------------------------------------------------------------------------
+# Measurement helpers (run in the workers)
+
+def window_rgb(window, size):
+    """The window's RGB as floats in [0, 1] (rows bottom to top, as the float images)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(window)
+    grab.SetInputBufferTypeToRGB()
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    pixels = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
+    return pixels.reshape(size, size, 3).astype(np.float64) / 255.0
+
+
+def frame(window):
+    start = time.perf_counter()
+    window.Render()
+    window.WaitForCompletion()
+    return time.perf_counter() - start
+
+
+def more_frames(window, first, max_frames, budget):
+    """Frame times after the first: up to max_frames, fewer (at least one)
+    once they have taken `budget` seconds; slow configurations get fewer."""
+    times = []
+    while len(times) < max_frames:
+        times.append(frame(window))
+        if sum(times) > budget and len(times) >= 1:
+            break
+    return times
+
+
+def errors(image, truth):
+    """RGB RMSE, RGB maximum and alpha RMSE (None without alpha) of an RGB(A) image."""
+    rgb = image[..., :3] - truth[..., :3]
+    out = {"rmse": float(np.sqrt(np.mean(rgb ** 2))), "max": float(np.abs(rgb).max())}
+    out["alpha_rmse"] = (float(np.sqrt(np.mean((image[..., 3] - truth[..., 3]) ** 2)))
+                         if image.shape[-1] > 3 else None)
+    return out
+
+
+def keep_image(job, key, image):
+    if key in KEEP or job.get("keep_all"):
+        path = os.path.join(job["cache"], "images", f"{job['case']}-{job['size']}-{key}.npy")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        np.save(path, image.astype(np.float32))
+
+
+def truth_path(job):
+    return os.path.join(job["cache"], f"truth-{job['case']}-{job['size']}.npy")
+
+
+def bytes_per_cell(mesh, double):
+    """GPU bytes per cell of this mapper (vtkHexahedralMesh::GetBytesPerCell is
+    the fp32 layout; fp64 doubles the cell and face-plane floats)."""
+    fp32 = mesh.GetBytesPerCell()
+    if not double:
+        return fp32
+    cells = mesh.GetNumberOfCells()
+    return fp32 + (80.0 * cells + 32.0 * mesh.GetNumberOfFaces()) / cells
+
+
+# ---------------------------------------------------------------------------
+# Jobs (one subprocess each)
+
+def job_truth(job, grid, volume, camera):
+    """The exact image: CPU reference, adaptive, tolerance 1e-10."""
+    import hexraycast
+    from hexraycast.numpy_support import image_to_rgba
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+
+    size = job["size"]
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetIntegrationModeToAdaptive()
+    mapper.SetTolerance(1e-10)
+    mapper.SetEarlyTerminationOpacity(1.0)
+    image = vtkImageData()
+    start = time.perf_counter()
+    mapper.RenderImage(volume, camera, size, size, image)
+    seconds = time.perf_counter() - start
+    truth = image_to_rgba(image).astype(np.float64)
+    np.save(truth_path(job), truth)
+    return {"seconds": seconds, "covered": float((truth[..., 3] > 0).mean()),
+            "reference_bytes_per_cell": mapper.GetMesh().GetReferenceBytes() / grid.GetNumberOfCells()}
+
+
+def job_cpu(job, grid, volume, camera, truth):
+    """The CPU reference as a renderer: adaptive (against the cached exact
+    image, so ~0 measures only its repeatability) and Gauss-Legendre."""
+    import hexraycast
+    from hexraycast.numpy_support import image_to_rgba
+    from vtkmodules.vtkCommonDataModel import vtkImageData
+
+    size = job["size"]
+    rows = []
+    for key, mode, n in job["configs"]:
+        mapper = hexraycast.vtkHexahedralReferenceMapper()
+        mapper.SetInputData(grid)
+        if mode == "adaptive":
+            mapper.SetIntegrationModeToAdaptive()
+            mapper.SetTolerance(1e-10)
+            label = "CPU reference, adaptive 1e-10"
+        else:
+            mapper.SetIntegrationModeToGauss()
+            mapper.SetNumberOfGaussPoints(n)
+            label = f"CPU reference, Gauss {n}, local frame"
+        mapper.SetEarlyTerminationOpacity(1.0)  # as the exact image (adaptive mode runs to the end)
+        times, image = [], None
+        for _ in range(1 + job["max_frames"]):
+            picture = vtkImageData()
+            start = time.perf_counter()
+            mapper.RenderImage(volume, camera, size, size, picture)  # packs on the first
+            times.append(time.perf_counter() - start)
+            image = image_to_rgba(picture).astype(np.float64)
+            if sum(times[1:]) > job["budget"] or (len(times) > 1 and times[0] > job["budget"]):
+                break
+        keep_image(job, key, image)
+        rows.append(dict(key=key, method=CPU, label=label, first=times[0],
+                         median=statistics.median(times[1:]), frames=len(times) - 1,
+                         bytes_per_cell=mapper.GetMesh().GetReferenceBytes() / grid.GetNumberOfCells(),
+                         bytes_note="CPU, double", **errors(image, truth)))
+    return rows
+
+
+def job_gpu(job, grid, volume, camera, truth):
+    """This mapper: every (Gauss points, precision, frame) of the job, each a
+    new mapper (first frame = packing + upload + shader build + frame)."""
+    import hexraycast
+    from hexraycast import scenes
+    from hexraycast.numpy_support import image_to_rgba
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    size = job["size"]
+    window, renderer = scenes.shared_offscreen_window(size, size)
+    renderer.SetActiveCamera(camera)
+    renderer.SetBackground(0, 0, 0)
+    rows = []
+    mesh = hexraycast.vtkHexahedralMesh()
+    start = time.perf_counter()
+    mesh.Update(grid, grid.GetPointData().GetScalars(), 0)
+    packing = time.perf_counter() - start
+    for key, n, double, frame_name, stop in job["configs"]:
+        mapper = hexraycast.vtkHexahedralRayCastMapper()
+        mapper.SetInputData(grid)
+        mapper.SetNumberOfGaussPoints(n)
+        mapper.SetUseDoublePrecision(double)
+        mapper.SetEarlyTerminationOpacity(stop)
+        mapper.CaptureFloatImageOn()
+        if frame_name == "global":
+            mapper.GetMesh().SetCoefficientFrame(hexraycast.vtkHexahedralMesh.GLOBAL_FRAME)
+        v = vtkVolume()
+        v.SetProperty(volume.GetProperty())
+        v.SetMapper(mapper)
+        renderer.RemoveAllViewProps()
+        renderer.AddVolume(v)
+        first = frame(window)
+        times = more_frames(window, first, job["max_frames"], job["budget"])
+        image = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+        keep_image(job, key, image)
+        eight = errors(window_rgb(window, size), truth)
+        frame_label = "local frame" if frame_name == "local" else "global coefficients (seed)"
+        if stop < 1.0:
+            frame_label += f", early termination {stop:g}"
+        rows.append(dict(key=key, method=GPU,
+                         label=f"this mapper, {'fp64' if double else 'fp32'}, {n} Gauss, {frame_label}",
+                         first=first, median=statistics.median(times), frames=len(times),
+                         bytes_per_cell=bytes_per_cell(mapper.GetMesh(), double),
+                         bytes_note="GPU", packing=packing, rmse_8bit=eight["rmse"],
+                         passes=mapper.GetLastNumberOfPasses(),
+                         truncated=int(mapper.GetLastNumberOfTruncatedRays()),
+                         faces_per_cell=mesh.GetNumberOfFaces() / mesh.GetNumberOfCells(),
+                         boundary_bytes_per_cell=(16.0 * mesh.GetNumberOfBoundaryTriangles()
+                                                  + 12.0 * mesh.GetNumberOfBoundaryPoints())
+                         / mesh.GetNumberOfCells(),
+                         **errors(image, truth)))
+        renderer.RemoveAllViewProps()
+        del v, mapper
+    return rows
+
+
+def peer_mapper(kind, grid):
+    """(mapper, property converter or None, setup seconds, cell count, GPU bytes/cell, note)."""
+    from vtkmodules.vtkFiltersCore import vtkResampleToImage
+    from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
+    from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,
+                                               vtkUnstructuredGridVolumeRayCastMapper,
+                                               vtkUnstructuredGridVolumeZSweepMapper)
+    from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
+
+    start = time.perf_counter()
+    if kind.startswith("resample"):
+        resolution = int(kind.split("-")[1])
+        resample = vtkResampleToImage()
+        resample.SetInputDataObject(grid)
+        resample.SetSamplingDimensions(resolution, resolution, resolution)
+        resample.Update()
+        mapper = vtkOpenGLGPUVolumeRayCastMapper()
+        mapper.SetInputConnection(resample.GetOutputPort())
+        mapper.SetScalarModeToUsePointFieldData()
+        mapper.SelectScalarArray(grid.GetPointData().GetScalars().GetName())
+        mapper._keep = resample
+        sys.path.insert(0, HERE)
+        from MapperBenchmark import image_property
+        return (mapper, image_property, time.perf_counter() - start, None,
+                4.0 * resolution ** 3 / grid.GetNumberOfCells(),
+                f"{resolution}^3 texture, 4 B per sample")
+    tets = vtkDataSetTriangleFilter()
+    tets.SetInputData(grid)
+    tets.Update()
+    mapper = {"pt": vtkProjectedTetrahedraMapper,
+              "bunyk": vtkUnstructuredGridVolumeRayCastMapper,
+              "zsweep": vtkUnstructuredGridVolumeZSweepMapper}[kind.replace("-fix", "")]()
+    mapper.SetInputConnection(tets.GetOutputPort())
+    mapper._keep = tets
+    converter = workaround_property if kind.endswith("-fix") else None
+    ntets = tets.GetOutput().GetNumberOfCells()
+    if kind == "pt":
+        return mapper, converter, time.perf_counter() - start, ntets, None, "streamed each frame"
+    return mapper, converter, time.perf_counter() - start, ntets, 0.0, "CPU mapper"
+
+
+PEER_LABELS = {
+    "pt": ("projected tetrahedra", "vtkProjectedTetrahedraMapper"),
+    "bunyk": ("Bunyk", "vtkUnstructuredGridVolumeRayCastMapper (Bunyk), as is"),
+    "bunyk-fix": ("Bunyk + workaround", "vtkUnstructuredGridVolumeRayCastMapper (Bunyk), opacity nodes in colour"),
+    "zsweep": ("Z-sweep", "vtkUnstructuredGridVolumeZSweepMapper, as is"),
+    "zsweep-fix": ("Z-sweep + workaround", "vtkUnstructuredGridVolumeZSweepMapper, opacity nodes in colour"),
+}
+
+
+def job_peer(job, grid, volume, camera, truth):
+    """A VTK peer: first frame over black (setup included), one over white
+    (for alpha; also a timed frame after warm-up), more over black."""
+    from hexraycast import scenes
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    kind = job["kind"]
+    size = job["size"]
+    window, renderer = scenes.shared_offscreen_window(size, size)
+    renderer.SetActiveCamera(camera)
+    mapper, converter, setup, ntets, gpu_bytes, note = peer_mapper(kind, grid)
+    v = vtkVolume()
+    v.SetProperty(converter(volume.GetProperty()) if converter else volume.GetProperty())
+    v.SetMapper(mapper)
+    renderer.RemoveAllViewProps()
+    renderer.AddVolume(v)
+    renderer.SetBackground(0, 0, 0)
+    first = frame(window) + setup
+    black = window_rgb(window, size)
+    renderer.SetBackground(1, 1, 1)
+    times = [frame(window)]
+    white = window_rgb(window, size)
+    renderer.SetBackground(0, 0, 0)
+    if times[0] < job["budget"]:
+        times += more_frames(window, first, job["max_frames"] - 1, job["budget"] - times[0])
+        black = window_rgb(window, size)
+    alpha = 1.0 - (white - black).mean(axis=-1)
+    image = np.concatenate([black, alpha[..., None]], axis=-1)
+    keep_image(job, kind, image)
+    if kind.startswith("resample"):
+        method, label = "resample + GPU ray cast", f"vtkResampleToImage {kind.split('-')[1]}^3 + vtkGPUVolumeRayCastMapper"
+    else:
+        method, label = PEER_LABELS[kind]
+    error = errors(image, truth)
+    return [dict(key=kind, method=method, label=label, first=first, median=statistics.median(times),
+                 frames=len(times), setup=setup, tets=ntets, bytes_per_cell=gpu_bytes,
+                 bytes_note=note, rmse_8bit=error["rmse"], **error)]
+
+
+def worker(job):
+    """Runs one job and prints its result as the last line (JSON)."""
+    import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+    import vtkmodules.vtkRenderingVolumeOpenGL2  # noqa: F401
+
+    grid = load_case(job["case"])
+    volume, camera = scene(grid)
+    if job["kind"] == "truth":
+        result = job_truth(job, grid, volume, camera)
+    else:
+        truth = np.load(truth_path(job))
+        if job["kind"] == "cpu":
+            result = job_cpu(job, grid, volume, camera, truth)
+        elif job["kind"] == "gpu":
+            result = job_gpu(job, grid, volume, camera, truth)
+        else:
+            result = job_peer(job, grid, volume, camera, truth)
+    out = {"result": result, "cells": grid.GetNumberOfCells(),
+           "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+    if job.get("want_renderer"):
+        from hexraycast import scenes
+        window, _ = scenes.shared_offscreen_window(job["size"], job["size"])
+        caps = window.ReportCapabilities()
+        out["renderer"] = caps.split("OpenGL renderer string:")[-1].split("\n")[0].strip()
+    print("RESULT " + json.dumps(out), flush=True)
+
+
+# ---------------------------------------------------------------------------
+# The driver
+
+def run_job(job, limit, log):
+    """Runs `job` in a subprocess; returns (output or None, wall seconds, failure text)."""
+    start = time.perf_counter()
+    command = [sys.executable, os.path.abspath(__file__), "--worker", json.dumps(job)]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=limit)
+    except subprocess.TimeoutExpired:
+        return None, time.perf_counter() - start, f"stopped at the {limit:.0f} s job limit"
+    wall = time.perf_counter() - start
+    lines = [line for line in done.stdout.splitlines() if line.startswith("RESULT ")]
+    if done.returncode != 0 or not lines:
+        tail = " ".join((done.stderr or "").strip().splitlines()[-2:])[-300:]
+        return None, wall, f"exit status {done.returncode}: {tail}"
+    return json.loads(lines[-1][len("RESULT "):]), wall, None
+
+
+def gpu_configs(smoke, reduced=False):
+    if smoke:
+        combos = [(1, False, "local"), (5, False, "local"), (5, True, "local"), (3, False, "global")]
+    elif reduced:
+        combos = [(n, False, "local") for n in range(1, 6)] + [(3, True, "local"), (5, True, "local"),
+                                                               (1, False, "global"), (3, False, "global")]
+    else:
+        combos = [(n, d, f) for d in (False, True) for f in ("local", "global") for n in range(1, 6)]
+    # Early termination off: the error is the integration's alone. The default
+    # (stop at opacity 0.99) is measured apart, as a speed setting.
+    configs = [[f"gpu-{'fp64' if d else 'fp32'}-{f}-{n}", n, d, f, 1.0] for n, d, f in combos]
+    configs += [[f"gpu-{'fp64' if d else 'fp32'}-local-3-et0.99", 3, d, "local", 0.99]
+                for d in ((False,) if smoke else (False, True))]
+    groups = {}
+    for c in configs:  # one subprocess per precision and frame (they differ only in the shader)
+        groups.setdefault((c[2], c[3]), []).append(c)
+    return list(groups.values())
+
+
+def plan(case, size, smoke):
+    """The jobs of one case and size, in order. At 512^2 and in the scale
+    series a reduced set (REDUCED_TEXT) keeps the run within its budget."""
+    reduced = not smoke and (size > 256 or case in SCALE_CASES)
+    jobs = [{"kind": "truth"}, {"kind": "cpu", "configs": [["cpu-adaptive", "adaptive", 0],
+                                                           ["cpu-gauss-3", "gauss", 3]]}]
+    jobs += [{"kind": "gpu", "configs": group} for group in gpu_configs(smoke, reduced)]
+    peers = ["pt", "bunyk", "bunyk-fix", "zsweep", "zsweep-fix"]
+    if smoke:
+        peers += ["resample-64"]
+    elif reduced:
+        peers = ["pt", "bunyk", "bunyk-fix", "resample-64", "resample-128"]
+    else:
+        peers += ["resample-64", "resample-128", "resample-256"]
+    jobs += [{"kind": p} for p in peers]
+    for job in jobs:
+        job.update(case=case, size=size)
+    return jobs
+
+
+REDUCED_TEXT = (
+    "At 512^2 and in the scale series (256^2 only) a reduced set runs: this mapper in fp32 local frame "
+    "with 1 to 5 Gauss points and early termination 0.99 at 3, fp64 local frame with 3 and 5, the seed's "
+    "global coefficients (fp32) with 1 and 3; the CPU reference; projected tetrahedra, Bunyk as is and "
+    "with the workaround, resampling at 64^3 and 128^3. Z-sweep (tens of seconds a frame at 256^2 on "
+    "meshes above about 20,000 cells) and resampling at 256^3 (its resampling alone takes tens of "
+    "seconds, the same at every image size) run at 256^2 only.")
+
+
+def job_name(job):
+    if job["kind"] == "gpu":
+        c = job["configs"][0]
+        return f"gpu-{'fp64' if c[2] else 'fp32'}-{c[3]}"
+    return job["kind"]
+
+
+def predicted_seconds(job, history, size, cells):
+    """The wall time a job is expected to take, from the same job on the
+    nearest smaller case (scaled by pixels and cells), or None."""
+    best = None
+    for (name, s, c), wall in history.items():
+        if name == job_name(job) and s <= size and c <= cells:
+            scale = (size / s) ** 2 * (cells / c)
+            if best is None or scale < best[0]:
+                best = (scale, wall * scale)
+    return None if best is None else best[1]
+
+
+def run_cases(cases, sizes, args, log):
+    """Runs every job of every case; returns the records."""
+    records, history = [], {}
+    renderer = None
+    for case in cases:
+        for size in sizes:
+            if case in SCALE_CASES and size > args.scale_size:
+                continue
+            cells = None
+            for job in plan(case, size, args.smoke):
+                job.update(cache=args.cache, max_frames=args.frames, budget=args.budget)
+                name = job_name(job)
+                if job["kind"] == "truth" and os.path.exists(truth_path(job)) and not args.fresh:
+                    records.append(dict(case=case, size=size, job="truth", cached=True,
+                                        **json.load(open(truth_path(job) + ".json"))))
+                    cells = records[-1]["cells"]
+                    continue
+                guess = predicted_seconds(job, history, size, cells or 1) if cells else None
+                if guess is not None and guess > args.job_limit and not args.smoke:
+                    records.append(dict(case=case, size=size, job=name, skipped=
+                                        f"skipped: predicted {guess:.0f} s from the smaller case, "
+                                        f"over the {args.job_limit:.0f} s job limit"))
+                    log(f"{case} {size} {name}: {records[-1]['skipped']}")
+                    continue
+                job["want_renderer"] = renderer is None and job["kind"] == "gpu"
+                out, wall, failure = run_job(job, args.job_limit, log)
+                if failure:
+                    if cells and failure.startswith("stopped"):
+                        history[(name, size, cells)] = wall  # larger cases are predicted over the limit
+                    records.append(dict(case=case, size=size, job=name, failed=failure, wall=wall))
+                    log(f"{case} {size} {name}: FAILED {failure}")
+                    if job["kind"] == "truth":
+                        break
+                    continue
+                cells = out["cells"]
+                history[(name, size, cells)] = wall
+                renderer = renderer or out.get("renderer")
+                record = dict(case=case, size=size, job=name, wall=wall, cells=cells,
+                              peak_rss_mib=out["peak_rss_mib"])
+                if job["kind"] == "truth":
+                    record.update(out["result"])
+                    with open(truth_path(job) + ".json", "w") as f:
+                        json.dump({k: record[k] for k in ("cells", "seconds", "covered",
+                                                          "reference_bytes_per_cell")}, f)
+                else:
+                    record["rows"] = out["result"]
+                records.append(record)
+                log(f"{case} {size} {name}: {wall:.1f} s")
+    return records, renderer
+
+
+# ---------------------------------------------------------------------------
+# Analysis and report
+
+def rows_of(records, case, size):
+    """Every measured configuration of a case and size, with its job's peak RSS."""
+    rows = []
+    for r in records:
+        if r["case"] == case and r["size"] == size and "rows" in r:
+            for row in r["rows"]:
+                rows.append(dict(row, peak_rss_mib=r["peak_rss_mib"], job=r["job"], cells=r["cells"]))
+    return rows
+
+
+def pareto(rows):
+    """The configurations not dominated in (median frame time, RGB RMSE); the
+    adaptive CPU reference, which is the yardstick itself, is left out."""
+    candidates = [r for r in rows if r["key"] != "cpu-adaptive"]
+    front = []
+    for r in candidates:
+        dominated = any(o is not r and o["median"] <= r["median"] and o["rmse"] <= r["rmse"]
+                        and (o["median"] < r["median"] or o["rmse"] < r["rmse"]) for o in candidates)
+        if not dominated:
+            front.append(r)
+    return sorted(front, key=lambda r: r["median"])
+
+
+def summary(rows):
+    """Per case: this mapper's configurations on the front; its most accurate
+    configuration against the fastest peer at equal or lower error (or the
+    most accurate peer); and its fastest configuration at or below the most
+    accurate peer's error against that peer."""
+    front = pareto(rows)
+    ours = [r for r in rows if r["method"] == GPU]
+    peers = [r for r in rows if r["method"] not in (GPU, CPU)]
+    if not ours or not peers:
+        return None
+    best = min(ours, key=lambda r: (r["rmse"], r["median"]))
+    at_or_below = [p for p in peers if p["rmse"] <= best["rmse"]]
+    if at_or_below:
+        peer, how = min(at_or_below, key=lambda r: r["median"]), "fastest peer at equal or lower error"
+    else:
+        peer, how = min(peers, key=lambda r: r["rmse"]), "no peer reaches it; the most accurate peer"
+    accurate_peer = min(peers, key=lambda r: r["rmse"])
+    matching = [r for r in ours if r["rmse"] <= accurate_peer["rmse"]]
+    fastest_ours = min(matching, key=lambda r: r["median"]) if matching else None
+    gpu_front = pareto([r for r in rows if r["method"] != CPU])
+    return dict(front=[r for r in front if r["method"] in (GPU, CPU)], full_front=front, best=best,
+                gpu_front=[r for r in gpu_front if r["method"] == GPU],
+                peer=peer, how=how, accurate_peer=accurate_peer, fastest_ours=fastest_ours)
+
+
+def fmt(x, digits=3):
+    if x is None:
+        return "-"
+    if isinstance(x, str):
+        return x
+    if x == 0:
+        return "0"
+    if abs(x) < 1e-2 or abs(x) >= 1e4:
+        return f"{x:.2e}"
+    return f"{x:.{digits}g}"
+
+
+def config_table(rows):
+    lines = ["| configuration | first frame s | median frame s (frames) | RGB RMSE | RGB max | alpha RMSE "
+             "| RGB RMSE, 8-bit window | B/cell | peak RSS MiB | notes |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in sorted(rows, key=lambda r: (METHOD_ORDER.index(r["method"]), r["key"])):
+        notes = []
+        if r.get("tets"):
+            notes.append(f"{r['tets']:,} tets")
+        if r.get("setup") is not None:
+            notes.append(f"setup {r['setup']:.2f} s in first frame")
+        if r.get("passes") and r["passes"] > 1:
+            notes.append(f"{r['passes']} passes")
+        if r.get("truncated"):
+            notes.append(f"{r['truncated']} truncated rays")
+        b = r.get("bytes_per_cell")
+        bytes_text = f"{b:.1f} ({r['bytes_note']})" if b is not None else r.get("bytes_note", "-")
+        lines.append(f"| {r['label']} | {fmt(r['first'])} | {fmt(r['median'])} ({r['frames']}) | "
+                     f"{fmt(r['rmse'])} | {fmt(r['max'])} | {fmt(r['alpha_rmse'])} | "
+                     f"{fmt(r.get('rmse_8bit'))} | {bytes_text} | {r['peak_rss_mib']:.0f} | "
+                     f"{'; '.join(notes)} |")
+    return lines
+
+
+def plot_case(rows_by_size, case, path):
+    """Log-log frame time against RGB RMSE, every configuration a point, each
+    method's own Pareto front as a line, one panel per image size."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sizes = sorted(rows_by_size)
+    fig, axes = plt.subplots(1, len(sizes), figsize=(5.2 * len(sizes), 4.2), squeeze=False)
+    colours = dict(zip(METHOD_ORDER, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    floor = 1e-13
+    for ax, size in zip(axes[0], sizes):
+        rows = rows_by_size[size]
+        for method in METHOD_ORDER:
+            mine = [r for r in rows if r["method"] == method]
+            if not mine:
+                continue
+            xs = [r["median"] for r in mine]
+            ys = [max(r["rmse"], floor) for r in mine]
+            marker = {GPU: "o", CPU: "s"}.get(method, "^")
+            ax.scatter(xs, ys, s=18, marker=marker, color=colours[method], label=method, zorder=3)
+            own = pareto([r for r in mine])
+            if len(own) > 1:
+                ax.step([r["median"] for r in own], [max(r["rmse"], floor) for r in own],
+                        where="post", color=colours[method], lw=0.8, alpha=0.7)
+        front = pareto(rows)
+        ax.plot([r["median"] for r in front], [max(r["rmse"], floor) for r in front], "k--", lw=0.8,
+                label="Pareto front (all)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("median frame time, s (llvmpipe)")
+        ax.set_ylabel("RGB RMSE against the exact image")
+        ax.set_title(f"{case_title(case)}, {size}x{size}", fontsize=9)
+        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+    axes[0][0].legend(fontsize=6.5, loc="best")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def plot_differences(case, size, cache, path):
+    """The exact image and kept renders, each with its |error| heat map (largest channel, log)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    truth = np.load(os.path.join(cache, f"truth-{case}-{size}.npy"))
+    shown = []
+    for key in KEEP:
+        p = os.path.join(cache, "images", f"{case}-{size}-{key}.npy")
+        if os.path.exists(p):
+            shown.append((key, np.load(p)))
+    if not shown:
+        return False
+    fig, axes = plt.subplots(2, len(shown) + 1, figsize=(1.9 * (len(shown) + 1), 4.0), squeeze=False)
+    axes[0][0].imshow(np.clip(truth[::-1, :, :3], 0, 1))
+    axes[0][0].set_title("exact (adaptive)", fontsize=7)
+    axes[1][0].axis("off")
+    image = None
+    for i, (key, img) in enumerate(shown, start=1):
+        axes[0][i].imshow(np.clip(img[::-1, :, :3], 0, 1))
+        axes[0][i].set_title(key, fontsize=7)
+        diff = np.abs(img[..., :3] - truth[..., :3]).max(axis=-1)[::-1]
+        image = axes[1][i].imshow(np.maximum(diff, 1e-9), norm=LogNorm(1e-7, 1.0), cmap="inferno")
+    for ax in axes.ravel():
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.colorbar(image, ax=list(axes[1]), fraction=0.02, pad=0.01, label="|RGB error|")
+    fig.savefig(path, dpi=72)
+    plt.close(fig)
+    return True
+
+
+def plot_scaling(records, cases, sizes, path):
+    """Frame time and first-frame / packing time against cell count (scale
+    series) and frame time against image size (every data case)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    picks = {"gpu-fp32-local-3": "this mapper fp32 3 Gauss", "gpu-fp64-local-3": "this mapper fp64 3 Gauss",
+             "pt": "projected tetrahedra", "bunyk-fix": "Bunyk + workaround",
+             "zsweep-fix": "Z-sweep + workaround", "resample-128": "resample 128^3",
+             "cpu-gauss-3": "CPU reference Gauss 3"}
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.0))
+    scale = [c for c in cases if c in SCALE_CASES]
+    for key, label in picks.items():
+        pts = [(r["cells"], r["median"], r["first"]) for c in scale
+               for r in rows_of(records, c, min(sizes)) if r["key"] == key]
+        if pts:
+            axes[0].plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=label, ms=3)
+            axes[1].plot([p[0] for p in pts], [p[2] for p in pts], "o-", label=label + " (first frame)", ms=3)
+    packing = [(r["cells"], r["packing"]) for c in scale for r in rows_of(records, c, min(sizes))
+               if r["key"] == "gpu-fp32-local-3"]
+    if packing:
+        axes[1].plot([p[0] for p in packing], [p[1] for p in packing], "k--", label="packing alone", ms=3)
+    for ax, title in ((axes[0], "median frame time"), (axes[1], "first frame / packing")):
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("cells")
+        ax.set_ylabel("s")
+        ax.set_title(f"{title}, scale series, {min(sizes)}^2", fontsize=9)
+        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+        ax.legend(fontsize=6)
+    data = [c for c in cases if c not in SCALE_CASES]
+    for key, label in picks.items():
+        ratios = []
+        for c in data:
+            t = {}
+            for s in sizes:
+                for r in rows_of(records, c, s):
+                    if r["key"] == key:
+                        t[s] = r["median"]
+            if len(t) == 2:
+                ratios.append(t[max(sizes)] / t[min(sizes)])
+        if ratios:
+            axes[2].scatter([label] * len(ratios), ratios, s=12)
+    axes[2].axhline((max(sizes) / min(sizes)) ** 2, color="k", lw=0.6, ls="--", label="pixel ratio")
+    axes[2].set_ylabel(f"median frame time {max(sizes)}^2 / {min(sizes)}^2")
+    axes[2].set_title("image-size scaling, one point per data case", fontsize=9)
+    axes[2].tick_params(axis="x", labelrotation=35, labelsize=6)
+    axes[2].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def bytes_table(records, cases, size):
+    """Bytes per cell: this mapper (fp32, fp64), the seed's 248 B, and this
+    mapper's layout applied to a 5- and a 6-tetrahedra subdivision."""
+    out = []
+    for c in cases:
+        rows = {r["key"]: r for r in rows_of(records, c, size)}
+        fp32, fp64 = rows.get("gpu-fp32-local-1"), rows.get("gpu-fp64-local-1")
+        if fp32 is None:
+            continue
+        q = fp32["faces_per_cell"]
+        boundary = fp32["boundary_bytes_per_cell"]
+        five = 5 * TET_CELL_BYTES + TET_FACE_BYTES * (2 * q + 4) + boundary
+        six = 6 * TET_CELL_BYTES + TET_FACE_BYTES * (2 * q + 6) + boundary
+        tets = rows.get("pt", {}).get("tets")
+        out.append(dict(case=c, cells=fp32.get("cells"), fp32=fp32["bytes_per_cell"],
+                        fp64=fp64["bytes_per_cell"] if fp64 else None, seed=SEED_BYTES_PER_CELL,
+                        five=five, six=six, q=q, tets_per_cell=(tets / cells_of(records, c)) if tets else None))
+    return out
+
+
+def cells_of(records, case):
+    return next(r["cells"] for r in records if r["case"] == case and "cells" in r)
+
+
+def plot_bytes(table, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9, 3.6))
+    names = [case_title(t["case"]).split(" (")[0] for t in table]
+    x = np.arange(len(table))
+    series = [("this mapper fp32", "fp32"), ("this mapper fp64", "fp64"), ("seed (248 B)", "seed"),
+              ("5 tetrahedra, same layout", "five"), ("6 tetrahedra, same layout", "six")]
+    width = 0.16
+    for i, (label, key) in enumerate(series):
+        ax.bar(x + (i - 2) * width, [t[key] or 0 for t in table], width, label=label)
+    ax.set_xticks(x)
+    ax.set_xticklabels(names, rotation=25, fontsize=7, ha="right")
+    ax.set_ylabel("GPU bytes per hexahedron")
+    ax.legend(fontsize=7, ncol=3)
+    ax.grid(True, axis="y", lw=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+
+
+def machine_lines(args, renderer, load_start, load_end, wall):
+    import vtkmodules
+    from vtkmodules.vtkCommonCore import vtkVersion
+
+    cpu = "unknown CPU"
+    for line in open("/proc/cpuinfo"):
+        if line.startswith("model name"):
+            cpu = line.split(":", 1)[1].strip()
+            break
+    try:
+        paraview = subprocess.run(["dpkg-query", "-W", "-f=${Version}", "paraview"], capture_output=True,
+                                  text=True).stdout.strip() or "unknown"
+    except OSError:
+        paraview = "unknown"
+    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip()
+    dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True).stdout.strip()
+    return [
+        f"- Machine: {platform.node()}, {cpu}, {os.cpu_count()} CPU cores, no GPU: OpenGL is "
+        f"{renderer or 'unknown'} (Mesa llvmpipe). Absolute times are an emulated GPU; the ratios "
+        "measured side by side within a case are what count.",
+        f"- The machine was shared with other work during the run: load average "
+        f"(/proc/loadavg) {load_start} at the start, {load_end} at the end.",
+        f"- VTK {vtkVersion.GetVTKVersion()} (from ParaView {paraview}, Debian package), Python "
+        f"{platform.python_version()}, {platform.platform()}.",
+        f"- Commit {commit}{' (with uncommitted changes)' if dirty else ''}; run took {wall / 60:.1f} min "
+        f"wall; `VTK_SMP_BACKEND_IN_USE={os.environ.get('VTK_SMP_BACKEND_IN_USE', 'default')}`.",
+    ]
+
+
+def write_report(records, cases, sizes, args, renderer, load_start, load_end, wall):
+    """report.md, results.json and the PNGs under args.output."""
+    out = args.output
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "results.json"), "w") as f:
+        json.dump(records, f, indent=0)
+    lines = ["# Speed against error: this mapper and VTK's unstructured-grid volume mappers", ""]
+    lines += ["Generated by `Utilities/Benchmarks/SpeedErrorReport.py" + (" --smoke" if args.smoke else "")
+              + "` (see its docstring and the README). Real measurements from one run; nothing is "
+              "edited by hand.", ""]
+    lines += machine_lines(args, renderer, load_start, load_end, wall) + [""]
+    lines += method_text(args) + [""]
+
+    lines += ["## Summary: the Pareto front per case", "",
+              "Front: configurations (all methods, the adaptive CPU reference excepted) not dominated "
+              "in (median frame time, RGB RMSE). *Best of this mapper* is its most accurate "
+              "configuration; the time ratio is the peer's median frame time over this mapper's. "
+              "*Equal-error view*: this mapper's fastest configuration whose error is at or below the "
+              "most accurate peer's.", "",
+              "| case | size | this project on the front (all methods) | this mapper on the front without "
+              "the CPU reference | best of this mapper (s, RMSE) | peer compared | "
+              "peer (s, RMSE) | time ratio peer / this | equal-error view |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    summaries = {}
+    for c in cases:
+        for s in sizes:
+            rows = rows_of(records, c, s)
+            if not rows:
+                continue
+            sm = summary(rows)
+            if sm is None:
+                continue
+            summaries[(c, s)] = sm
+            front = ", ".join(r["key"].replace("gpu-", "") for r in sm["front"]) or "none"
+            gpu_front = ", ".join(r["key"].replace("gpu-", "") for r in sm["gpu_front"]) or "none"
+            b, p = sm["best"], sm["peer"]
+            fo, ap = sm["fastest_ours"], sm["accurate_peer"]
+            equal = (f"{fo['key'].replace('gpu-', '')} {fmt(fo['median'])} s vs {ap['key']} "
+                     f"{fmt(ap['median'])} s: {ap['median'] / fo['median']:.2f}x" if fo else "-")
+            lines.append(f"| {case_title(c)} | {s} | {front} | {gpu_front} | {b['key'].replace('gpu-', '')} "
+                         f"({fmt(b['median'])}, {fmt(b['rmse'])}) | {p['label']} ({sm['how']}) | "
+                         f"({fmt(p['median'])}, {fmt(p['rmse'])}) | {p['median'] / b['median']:.2f} | "
+                         f"{equal} |")
+    lines += ["", "Configuration keys: `fp32-local-3` = this mapper, single precision, 3 Gauss points, "
+              "local frame; `global` = the seed's global coefficients.", ""]
+
+    failures = [r for r in records if "failed" in r or "skipped" in r]
+    lines += ["## Failures, skips and limits", ""]
+    if failures:
+        for r in failures:
+            lines.append(f"- {case_title(r['case'])}, {r['size']}^2, `{r['job']}`: "
+                         f"{r.get('failed') or r.get('skipped')}")
+    else:
+        lines.append("- none")
+    lines.append("")
+
+    table = bytes_table(records, cases, min(sizes))
+    if table:
+        plot_bytes(table, os.path.join(out, "bytes-per-cell.png"))
+        lines += ["## Bytes per cell", "",
+                  "This mapper's GPU layout (`vtkHexahedralMesh::GetBytesPerCell`; fp64 doubles the "
+                  "cell and face-plane floats) against the seed's 248 B and this mapper's layout applied "
+                  "to tetrahedra (a model, not a measured mapper: per tetrahedron a linear field and 4 "
+                  f"face references, {TET_CELL_BYTES} B; per triangle face a plane and its two cells, "
+                  f"{TET_FACE_BYTES} B; the same boundary bytes). With q quad faces per hexahedron, a "
+                  "5-tetrahedra split has 2q + 4 triangle faces per hexahedron, a 6-tetrahedra split "
+                  "2q + 6. `vtkDataSetTriangleFilter` gives the tetrahedra per cell in the last column. "
+                  "The resampling peer's texture is N^3 x 4 B per case (in its rows); Bunyk and Z-sweep "
+                  "run on the CPU; projected tetrahedra stream their triangles every frame.", "",
+                  "![bytes per cell](bytes-per-cell.png)", "",
+                  "| case | cells | faces/cell | fp32 B | fp64 B | seed B | 5 tets B | 6 tets B | tets/cell (filter) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for t in table:
+            lines.append(f"| {case_title(t['case'])} | {cells_of(records, t['case']):,} | {t['q']:.2f} | "
+                         f"{t['fp32']:.1f} | {fmt(t['fp64'])} | {t['seed']:.0f} | {t['five']:.0f} | "
+                         f"{t['six']:.0f} | {fmt(t['tets_per_cell'])} |")
+        lines.append("")
+
+    if len(sizes) > 1 or any(c in SCALE_CASES for c in cases):
+        plot_scaling(records, cases, sizes, os.path.join(out, "scaling.png"))
+        lines += ["## Scaling", "", "![scaling](scaling.png)", ""]
+        scale = [c for c in cases if c in SCALE_CASES]
+        if scale:
+            lines += [f"Scale series at {min(sizes)}^2 (synthetic box lattices, wave field):", "",
+                      "| case | configuration | packing / setup s | first frame s | median frame s | RGB RMSE | peak RSS MiB |",
+                      "|---|---|---|---|---|---|---|"]
+            for c in scale:
+                for r in sorted(rows_of(records, c, min(sizes)),
+                                key=lambda r: (METHOD_ORDER.index(r["method"]), r["key"])):
+                    setup = r.get("packing", r.get("setup"))
+                    lines.append(f"| {case_title(c)} | {r['label']} | {fmt(setup)} | {fmt(r['first'])} | "
+                                 f"{fmt(r['median'])} | {fmt(r['rmse'])} | {r['peak_rss_mib']:.0f} |")
+            lines.append("")
+
+    lines += ["## Per case", ""]
+    for c in cases:
+        by_size = {s: rows_of(records, c, s) for s in sizes if rows_of(records, c, s)}
+        if not by_size:
+            continue
+        lines += [f"### {case_title(c)}", ""]
+        truths = [r for r in records if r["case"] == c and r.get("job") == "truth" and "seconds" in r]
+        for t in truths:
+            lines.append(f"- {t['size']}^2: {t['cells']:,} cells, {t['covered']:.0%} of pixels covered; "
+                         f"exact image (adaptive 1e-10) {t['seconds']:.2f} s"
+                         f"{' (cached from an earlier run)' if t.get('cached') else ''}.")
+        lines.append("")
+        png = f"pareto-{c}.png"
+        plot_case(by_size, c, os.path.join(out, png))
+        lines += [f"![frame time against error, {c}]({png})", ""]
+        for s, rows in by_size.items():
+            sm = summaries.get((c, s))
+            lines += [f"#### {s}x{s}", ""]
+            if sm:
+                lines.append("Pareto front (all methods): " +
+                             ", ".join(f"{r['label']} ({fmt(r['median'])} s, {fmt(r['rmse'])})"
+                                       for r in sm["full_front"]) + ".")
+                lines.append("")
+            lines += config_table(rows) + [""]
+        size = min(by_size)
+        png = f"differences-{c}-{size}.png"
+        if plot_differences(c, size, args.cache, os.path.join(out, png)):
+            lines += [f"Renders and |error| heat maps at {size}x{size} (largest RGB channel, log scale; "
+                      "rows bottom to top as in VTK):", "", f"![differences, {c}]({png})", ""]
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    return summaries
+
+
+def method_text(args):
+    return [
+        "## Method", "",
+        "- Same window size, camera and transfer function for every mapper of a case "
+        "(`scenes.data_volume`: a blue-white-red colour map with 3 nodes, an opacity ramp with 4 "
+        "nodes, unit distance 5 % of the largest extent; `scenes.make_camera`, azimuth 40, "
+        "elevation 25, zoom 1.2). One off-screen window per size, multisampling off.",
+        "- Exact image: the CPU reference in ADAPTIVE mode, tolerance 1e-10, computed once per case "
+        "and size and cached under the build folder (`--cache`).",
+        "- Errors over all pixels against the exact image, on float images: this mapper's float "
+        "capture; the CPU reference's double image; the peers' 8-bit window read as float, drawn "
+        "over black (premultiplied colour) and over white, alpha = 1 - (white - black) averaged over "
+        "the channels. 8-bit rounding alone costs the peers an RMSE of up to about 1.1e-3 on covered "
+        "pixels; the column *8-bit window* gives this mapper's window on the same footing.",
+        f"- Times: *first frame* = a new mapper's first render, packing (this mapper), "
+        "tetrahedralisation (projected tetrahedra, Bunyk, Z-sweep) or resampling included; *median* "
+        f"= the median of the frames after it, at most {args.frames}, fewer (at least one) once they "
+        f"have taken {args.budget:g} s. A peer's over-white frame is one of them.",
+        "- Memory: GPU bytes per cell (see below); peak resident memory (ru_maxrss) of the "
+        "subprocess that ran the method. Each peer, the CPU reference, and each precision and frame "
+        "of this mapper (its 5 Gauss rules, which differ only in the shader) ran in a subprocess of "
+        "its own: the figure includes Python, VTK, the mesh and llvmpipe (whose \"GPU\" memory is "
+        "process memory).",
+        "- Peers: `vtkDataSetTriangleFilter` tetrahedra for `vtkProjectedTetrahedraMapper`, "
+        "`vtkUnstructuredGridVolumeRayCastMapper` (Bunyk) and `vtkUnstructuredGridVolumeZSweepMapper`; "
+        "`vtkResampleToImage` at 64^3, 128^3 and 256^3 and `vtkGPUVolumeRayCastMapper` with the "
+        "opacity converted to its per-unit-distance convention (1 - exp(-node)), so that every "
+        "mapper integrates the same extinction.",
+        "- **Z-sweep and Bunyk** integrate with `vtkUnstructuredGridPartialPreIntegration`, which "
+        "takes the colour nodes and only the first opacity node as control points (its loop stops at "
+        "`range[0]`), so their opacity between colour nodes is wrong for this transfer function "
+        "(opacity nodes at 30 % and 70 % of the range, colour nodes at 0, 50 %, 100 %). They are "
+        "measured as they are and with the workaround: every opacity node repeated in the colour "
+        "function with the colour it has there (the transfer function itself is unchanged).",
+        f"- Budget: each job (subprocess) is stopped at {args.job_limit:g} s. A job whose wall time, "
+        "predicted from the same job on the nearest smaller case (scaled by pixels and cells), exceeds "
+        "that limit is skipped and listed below. The scale series runs at "
+        f"{args.scale_size}^2 only. The adaptive CPU reference, the yardstick, is not on the fronts.",
+        "- " + REDUCED_TEXT,
+        "- Early termination is off (opacity 1.0) for this mapper and the CPU reference, as in the exact "
+        "image, so that their error is the integration's; the mapper's default (0.99) is measured as "
+        "its own configuration (`-et0.99`), a speed setting. The peers have no such setting here.",
+    ]
+
+
+def smoke_checks(records, args):
+    """The CI smoke test: report files exist and the numbers are finite and sane."""
+    problems = []
+    for name in ("report.md", "results.json"):
+        if not os.path.isfile(os.path.join(args.output, name)):
+            problems.append(f"missing {name}")
+    pngs = [n for n in os.listdir(args.output) if n.endswith(".png")]
+    if len(pngs) < 2:
+        problems.append(f"only {len(pngs)} PNG files")
+    rows = {r["key"]: r for r in rows_of(records, records[0]["case"], records[0]["size"])}
+    for r in rows.values():
+        for k in ("first", "median", "rmse", "max"):
+            if not (isinstance(r[k], float) and math.isfinite(r[k]) and r[k] >= 0):
+                problems.append(f"{r['key']} {k} = {r[k]}")
+        if r["method"] != CPU and not r["median"] > 0:
+            problems.append(f"{r['key']} has a zero frame time")
+    try:
+        if not rows["gpu-fp64-local-5"]["rmse"] < rows["gpu-fp32-local-1"]["rmse"]:
+            problems.append("fp64 5 Gauss is not more accurate than fp32 1 Gauss")
+        if not rows["cpu-adaptive"]["rmse"] < 1e-12:
+            problems.append(f"adaptive reference against itself: {rows['cpu-adaptive']['rmse']}")
+        for key in ("pt", "bunyk", "bunyk-fix", "resample-64"):
+            if not rows[key]["rmse"] < 0.5:
+                problems.append(f"{key} RMSE {rows[key]['rmse']} is not sane")
+    except KeyError as missing:
+        problems.append(f"configuration {missing} not measured")
+    failed = [r for r in records if "failed" in r]
+    if failed:
+        problems.append(f"failed jobs: {[(r['job'], r['failed']) for r in failed]}")
+    return problems
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    parser.add_argument("--smoke", action="store_true", help="one small case at 64^2, a few configurations")
+    parser.add_argument("--output", default=os.path.join(ROOT, "Documentation", "SpeedErrorReport"))
+    parser.add_argument("--cache", default=os.path.join(ROOT, "build", "speed-error-cache"),
+                        help="exact images and kept renders (not committed)")
+    parser.add_argument("--cases", nargs="*", default=None)
+    parser.add_argument("--sizes", type=int, nargs="*", default=None)
+    parser.add_argument("--scale-size", type=int, default=256)
+    parser.add_argument("--frames", type=int, default=3, help="most frames after the first")
+    parser.add_argument("--budget", type=float, default=1.0, help="seconds of frames after the first")
+    parser.add_argument("--job-limit", type=float, default=100.0, help="seconds per subprocess")
+    parser.add_argument("--fresh", action="store_true", help="recompute cached exact images")
+    args = parser.parse_args()
+    if args.worker:
+        worker(json.loads(args.worker))
+        return 0
+    if args.smoke:
+        cases = args.cases or ["lattice16"]
+        sizes = args.sizes or [64]
+        args.frames = min(args.frames, 2)
+        args.scale_size = max(sizes)
+        args.fresh = True
+    else:
+        cases = args.cases or DATA_CASES + SCALE_CASES
+        sizes = args.sizes or [256, 512]
+    args.output = os.path.abspath(args.output)
+    args.cache = os.path.abspath(args.cache)
+    os.makedirs(args.cache, exist_ok=True)
+    os.environ.setdefault("VTK_SMP_BACKEND_IN_USE", "STDThread")
+    load_start = open("/proc/loadavg").read().strip()
+    start = time.perf_counter()
+
+    def log(text):
+        print(f"[{time.perf_counter() - start:7.1f} s] {text}", flush=True)
+
+    records, renderer = run_cases(cases, sizes, args, log)
+    wall = time.perf_counter() - start
+    load_end = open("/proc/loadavg").read().strip()
+    summaries = write_report(records, cases, sizes, args, renderer, load_start, load_end, wall)
+    for (c, s), sm in summaries.items():
+        log(f"{c} {s}: front {[r['key'] for r in sm['front']]}; best {sm['best']['key']} "
+            f"vs {sm['peer']['key']}: {sm['peer']['median'] / sm['best']['median']:.2f}x")
+    log(f"report: {os.path.join(args.output, 'report.md')}")
+    if args.smoke:
+        problems = smoke_checks(records, args)
+        for p in problems:
+            print("SMOKE CHECK FAILED:", p)
+        return 1 if problems else 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
