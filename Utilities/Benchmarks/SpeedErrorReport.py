@@ -56,7 +56,8 @@ TET_FACE_BYTES = 4 * 4 + 2 * 4  # one plane (4 f32) + its two cells (i32)
 
 # Smallest first: a slow job on a small case predicts (and skips) it on the larger ones.
 DATA_CASES = ["notch", "can", "disk", "hexa", "structgrid", "bluntfin", "comb", "hydrogen"]
-SCALE_CASES = ["lattice22", "lattice46", "lattice100"]  # 10,648 / 97,336 / 1,000,000 cells
+SCALE_CASES = ["lattice22", "lattice46", "lattice100"]
+RESAMPLE_256_CASES = ["bluntfin", "comb", "hydrogen"]  # 256^3 resampling takes about a minute a case  # 10,648 / 97,336 / 1,000,000 cells
 CASE_TITLES = {
     "hexa": "hexa.vtk", "bluntfin": "blunt fin (PLOT3D)", "comb": "combustor (PLOT3D)",
     "disk": "disk_out_ref.ex2", "can": "can.vtu (|DISPL|)", "structgrid": "SampleStructGrid.vtk",
@@ -179,6 +180,13 @@ def errors(image, truth):
     return out
 
 
+def emit(rows, row):
+    """Keeps a measured configuration and prints it at once, so that a job
+    stopped at its time limit still reports the configurations it finished."""
+    rows.append(row)
+    print("ROW " + json.dumps(row), flush=True)
+
+
 def keep_image(job, key, image):
     if key in KEEP or job.get("keep_all"):
         path = os.path.join(job["cache"], "images", f"{job['case']}-{job['size']}-{key}.npy")
@@ -256,7 +264,7 @@ def job_cpu(job, grid, volume, camera, truth):
             if sum(times[1:]) > job["budget"] or (len(times) > 1 and times[0] > job["budget"]):
                 break
         keep_image(job, key, image)
-        rows.append(dict(key=key, method=CPU, label=label, first=times[0],
+        emit(rows, dict(key=key, method=CPU, label=label, first=times[0],
                          median=statistics.median(times[1:]), frames=len(times) - 1,
                          bytes_per_cell=mapper.GetMesh().GetReferenceBytes() / grid.GetNumberOfCells(),
                          bytes_note="CPU, double", **errors(image, truth)))
@@ -302,7 +310,7 @@ def job_gpu(job, grid, volume, camera, truth):
         frame_label = "local frame" if frame_name == "local" else "global coefficients (seed)"
         if stop < 1.0:
             frame_label += f", early termination {stop:g}"
-        rows.append(dict(key=key, method=GPU,
+        emit(rows, dict(key=key, method=GPU,
                          label=f"this mapper, {'fp64' if double else 'fp32'}, {n} Gauss, {frame_label}",
                          first=first, median=statistics.median(times), frames=len(times),
                          bytes_per_cell=bytes_per_cell(mapper.GetMesh(), double),
@@ -403,9 +411,11 @@ def job_peer(job, grid, volume, camera, truth):
     else:
         method, label = PEER_LABELS[kind]
     error = errors(image, truth)
-    return [dict(key=kind, method=method, label=label, first=first, median=statistics.median(times),
-                 frames=len(times), setup=setup, tets=ntets, bytes_per_cell=gpu_bytes,
-                 bytes_note=note, rmse_8bit=error["rmse"], **error)]
+    rows = []
+    emit(rows, dict(key=kind, method=method, label=label, first=first, median=statistics.median(times),
+                    frames=len(times), setup=setup, tets=ntets, bytes_per_cell=gpu_bytes,
+                    bytes_note=note, rmse_8bit=error["rmse"], **error))
+    return rows
 
 
 def worker(job):
@@ -439,19 +449,27 @@ def worker(job):
 # The driver
 
 def run_job(job, limit, log):
-    """Runs `job` in a subprocess; returns (output or None, wall seconds, failure text)."""
+    """Runs `job` in a subprocess; returns (output or None, wall seconds,
+    failure text or None, the rows it finished before a failure)."""
     start = time.perf_counter()
     command = [sys.executable, os.path.abspath(__file__), "--worker", json.dumps(job)]
+
+    def finished_rows(stdout):
+        if isinstance(stdout, bytes):
+            stdout = stdout.decode(errors="replace")
+        return [json.loads(line[4:]) for line in (stdout or "").splitlines() if line.startswith("ROW ")]
+
     try:
         done = subprocess.run(command, capture_output=True, text=True, timeout=limit)
-    except subprocess.TimeoutExpired:
-        return None, time.perf_counter() - start, f"stopped at the {limit:.0f} s job limit"
+    except subprocess.TimeoutExpired as stopped:
+        return (None, time.perf_counter() - start, f"stopped at the {limit:.0f} s job limit",
+                finished_rows(stopped.stdout))
     wall = time.perf_counter() - start
     lines = [line for line in done.stdout.splitlines() if line.startswith("RESULT ")]
     if done.returncode != 0 or not lines:
         tail = " ".join((done.stderr or "").strip().splitlines()[-2:])[-300:]
-        return None, wall, f"exit status {done.returncode}: {tail}"
-    return json.loads(lines[-1][len("RESULT "):]), wall, None
+        return None, wall, f"exit status {done.returncode}: {tail}", finished_rows(done.stdout)
+    return json.loads(lines[-1][len("RESULT "):]), wall, None, []
 
 
 def gpu_configs(smoke, reduced=False):
@@ -486,7 +504,7 @@ def plan(case, size, smoke):
     elif reduced:
         peers = ["pt", "bunyk", "bunyk-fix", "resample-64", "resample-128"]
     else:
-        peers += ["resample-64", "resample-128", "resample-256"]
+        peers += ["resample-64", "resample-128"] + (["resample-256"] if case in RESAMPLE_256_CASES else [])
     jobs += [{"kind": p} for p in peers]
     for job in jobs:
         job.update(case=case, size=size)
@@ -498,8 +516,9 @@ REDUCED_TEXT = (
     "with 1 to 5 Gauss points and early termination 0.99 at 3, fp64 local frame with 3 and 5, the seed's "
     "global coefficients (fp32) with 1 and 3; the CPU reference; projected tetrahedra, Bunyk as is and "
     "with the workaround, resampling at 64^3 and 128^3. Z-sweep (tens of seconds a frame at 256^2 on "
-    "meshes above about 20,000 cells) and resampling at 256^3 (its resampling alone takes tens of "
-    "seconds, the same at every image size) run at 256^2 only.")
+    "meshes above about 20,000 cells) and resampling at 256^3 run at 256^2 only; 256^3 resampling "
+    "(about a minute a case on this machine, whatever the image size) only on the blunt fin, the "
+    "combustor and hydrogen.")
 
 
 def job_name(job):
@@ -515,7 +534,8 @@ def predicted_seconds(job, history, size, cells):
     best = None
     for (name, s, c), wall in history.items():
         if name == job_name(job) and s <= size and c <= cells:
-            scale = (size / s) ** 2 * (cells / c)
+            # resampling costs per sample, not per cell: scale it by pixels only
+            scale = (size / s) ** 2 * (1.0 if name.startswith("resample") else cells / c)
             if best is None or scale < best[0]:
                 best = (scale, wall * scale)
     return None if best is None else best[1]
@@ -546,10 +566,16 @@ def run_cases(cases, sizes, args, log):
                     log(f"{case} {size} {name}: {records[-1]['skipped']}")
                     continue
                 job["want_renderer"] = renderer is None and job["kind"] == "gpu"
-                out, wall, failure = run_job(job, args.job_limit, log)
+                limit = args.job_limit * (2 if job["kind"] == "gpu" else 1)
+                out, wall, failure, partial = run_job(job, limit, log)
                 if failure:
                     if cells and failure.startswith("stopped"):
                         history[(name, size, cells)] = wall  # larger cases are predicted over the limit
+                    if partial:
+                        failure += (f" after {len(partial)} of {len(job.get('configs', [1]))} "
+                                    "configurations (those are kept; peak RSS not known)")
+                        records.append(dict(case=case, size=size, job=name, wall=wall, cells=cells,
+                                            peak_rss_mib=float("nan"), rows=partial))
                     records.append(dict(case=case, size=size, job=name, failed=failure, wall=wall))
                     log(f"{case} {size} {name}: FAILED {failure}")
                     if job["kind"] == "truth":
@@ -569,6 +595,8 @@ def run_cases(cases, sizes, args, log):
                     record["rows"] = out["result"]
                 records.append(record)
                 log(f"{case} {size} {name}: {wall:.1f} s")
+                with open(os.path.join(args.cache, "results-partial.json"), "w") as f:
+                    json.dump(records, f)
     return records, renderer
 
 
@@ -1026,7 +1054,9 @@ def method_text(args):
         "(opacity nodes at 30 % and 70 % of the range, colour nodes at 0, 50 %, 100 %). They are "
         "measured as they are and with the workaround: every opacity node repeated in the colour "
         "function with the colour it has there (the transfer function itself is unchanged).",
-        f"- Budget: each job (subprocess) is stopped at {args.job_limit:g} s. A job whose wall time, "
+        f"- Budget: each job (subprocess) is stopped at {args.job_limit:g} s ({2 * args.job_limit:g} s "
+        "for this mapper's, which run 5 or 6 configurations; the configurations a stopped job finished "
+        "are kept). A job whose wall time, "
         "predicted from the same job on the nearest smaller case (scaled by pixels and cells), exceeds "
         "that limit is skipped and listed below. The scale series runs at "
         f"{args.scale_size}^2 only. The adaptive CPU reference, the yardstick, is not on the fronts.",
@@ -1080,8 +1110,9 @@ def main():
     parser.add_argument("--sizes", type=int, nargs="*", default=None)
     parser.add_argument("--scale-size", type=int, default=256)
     parser.add_argument("--frames", type=int, default=3, help="most frames after the first")
-    parser.add_argument("--budget", type=float, default=1.0, help="seconds of frames after the first")
-    parser.add_argument("--job-limit", type=float, default=100.0, help="seconds per subprocess")
+    parser.add_argument("--budget", type=float, default=0.6, help="seconds of frames after the first")
+    parser.add_argument("--job-limit", type=float, default=100.0,
+                        help="seconds per subprocess (twice that for this mapper's jobs)")
     parser.add_argument("--fresh", action="store_true", help="recompute cached exact images")
     args = parser.parse_args()
     if args.worker:
