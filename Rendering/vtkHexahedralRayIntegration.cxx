@@ -315,6 +315,14 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
     const size_t before = breaks.size();
     ArriveAt(iso, track, f1, band, s1, false, breaks);
     last = breaks.size() > before ? s1 : last;
+    if (piece + 2 < nEnds && s1 > last)
+    {
+      // An extremum ends a span: where it touches a node, rounding may add
+      // or remove a pair of crossings next to it, and the spans then change
+      // only by the pair's width, not by a span that holds the extremum.
+      breaks.push_back({ s1, -1 });
+      last = s1;
+    }
   }
   breaks.push_back({ std::max(length, last), -1 });
 }

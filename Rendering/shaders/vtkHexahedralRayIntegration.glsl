@@ -489,8 +489,8 @@ bool hrcArriveAt(hrc_vec4 f, hrc_real length, inout hrcIsoTrack track, hrc_real 
 
 // The segment [0, length] of one cell: split at the extrema of f into
 // monotone pieces, and at every node crossing (and iso-surface crossing)
-// inside them, in order; each span between crossings is integrated as soon
-// as it is known, each surface composited where it is crossed. `track`
+// inside them, in order; each span between crossings and extrema is
+// integrated as soon as it is known, each surface composited where it is crossed. `track`
 // carries the field from the previous cell to this one's end. Stops early
 // once the opacity reaches stopOpacity.
 void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
@@ -585,6 +585,18 @@ void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
       return;
     }
 #endif
+    if (piece + 2 < nEnds && s1 > spanStart)
+    {
+      // An extremum ends a span (see SplitSegment): a pair of crossings
+      // that rounding adds or removes next to it then changes the spans
+      // only by its width.
+      hrcIntegrateSpan(f, length, spanStart, s1, acc);
+      spanStart = s1;
+      if (acc.Opacity >= stopOpacity)
+      {
+        return;
+      }
+    }
   }
   hrcIntegrateSpan(f, length, spanStart, length, acc);
 }

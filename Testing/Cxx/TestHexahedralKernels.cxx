@@ -36,13 +36,13 @@
 // decides which piece of the table the span reads, or whether the extremum
 // crosses the node) and where the ray stops (rounding decides at which span).
 //
-// Open in single precision: segments built so that an extremum of f touches
-// a node exactly (f - node has a double root, and with two extrema close
-// together nearly a triple one) are outside even that in some hundreds of
-// 10^4, by up to 0.5: the float32 extrema and crossings of such a cubic are
-// not those of the twin, and no uniform move of the nodes reproduces them.
-// They are counted and printed ("open"), not asserted; in double precision
-// they are asserted like every other kind.
+// Where an extremum of f touches a node (f - node has a double root),
+// rounding adds or removes a pair of crossings next to it. Both sides end a
+// span at every extremum, so that only cuts the spans next to it
+// differently, and the bound adds twice their quadrature error bounds
+// (TouchedExtremumError). Before spans ended at extrema, a span holding the
+// extremum was integrated whole on one side and in three pieces on the
+// other, and single precision disagreed there by up to 0.14.
 //
 //   HexRayCastKernelTests [number of cases, default 100000] [random seed]
 #include "vtkHexahedralRayIntegration.h"
@@ -72,7 +72,6 @@ namespace
 {
 constexpr int CaseSize = 8;   // a0..a3, length, stop opacity, table offset, table size
 constexpr int KindCount = 10; // kinds of segment, k % KindCount: see RunPrecision
-constexpr int DoubleRootKind = 8;
 const char* KindNames[KindCount] = { "random cubic", "quadratic (c7 = 0)",
   "leading coefficient 1e-9", "constant", "length under 1e-6", "early termination",
   "starts on a node", "extremum at an end", "extremum touching a node (double root)",
@@ -233,6 +232,54 @@ struct TwinResult
   double StepError = 0.0;
 };
 
+// Where an extremum of f is within rounding of a node (f - node has a
+// double root), rounding adds or removes a pair of crossings within
+// delta = sqrt(2 r / |f''|) of it, r the rounding of the node. Both sides
+// split the segment at the extremum, so the exact integral does not move,
+// but the spans on either side, out to delta, are cut differently: each Gauss
+// result is within its quadrature error bound (GaussErrorBound) of the exact
+// integral, so the result can move by twice those bounds.
+double TouchedExtremumError(const hri::Cubic& f, double length,
+  const hri::TransferFunctionTable& nodes, const std::vector<double>& breaks,
+  const hri::GaussLegendreRule& rule, double u)
+{
+  double extrema[2];
+  const int count = hri::CubicExtrema(f, length, extrema);
+  double error = 0.0;
+  for (int k = 0; k < count; ++k)
+  {
+    const double e = extrema[k], fe = hri::EvaluateCubic(f, e);
+    const double r = 64.0 * u * (1.0 + std::abs(fe));
+    const bool touched = std::any_of(nodes.Scalar.begin(), nodes.Scalar.end(),
+      [&](double n) { return std::abs(n - fe) <= r; });
+    if (!touched)
+    {
+      continue;
+    }
+    const double curvature = std::abs(2.0 * f.z + 6.0 * f.w * e);
+    const double delta = curvature > 0.0 ? std::sqrt(2.0 * r / curvature) : length;
+    double lo = 0.0, hi = length;
+    for (double b : breaks)
+    {
+      lo = b <= e - delta ? std::max(lo, b) : lo;
+      hi = b >= e + delta ? std::min(hi, b) : hi;
+    }
+    for (const double* side : { &lo, &hi })
+    {
+      const double a = std::min(*side, e), b = std::max(*side, e);
+      if (b > a)
+      {
+        const hri::SpanOptics o =
+          hri::OpticsAt(nodes, hri::EvaluateCubic(f, hri::SpanSample(f, length, a, b)));
+        const hri::dvec3 bound = hri::GaussErrorBound(
+          hri::ShiftCubic(f, a), o, b - a, static_cast<int>(rule.Nodes.size()));
+        error += 2.0 * std::max(bound.x, std::max(bound.y, bound.z));
+      }
+    }
+  }
+  return error;
+}
+
 TwinResult Twin(const hri::Cubic& f, double length, double stop,
   const hri::TransferFunctionTable& nodes, const hri::GaussLegendreRule& rule, double u)
 {
@@ -294,6 +341,7 @@ TwinResult Twin(const hri::Cubic& f, double length, double stop,
       std::max(std::abs(hri::EvaluateCubicDerivative(f, lastBreak)), 64.0 * u);
     r.StepError += 2.0 * std::abs(sigma) * std::min(ds, length);
   }
+  r.StepError += TouchedExtremumError(f, length, nodes, breaks, rule, u);
   const double value[4] = { acc.Color.r, acc.Color.g, acc.Color.b, acc.Alpha() };
   std::copy(value, value + 4, r.Value);
   return r;
@@ -473,7 +521,7 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
   int failures = 0, decided = 0;
   double worstRatio = 0.0, worstError = 0.0;
   double kindError[KindCount] = {}, kindRatio[KindCount] = {};
-  int kindDecided[KindCount] = {}, kindOpen[KindCount] = {};
+  int kindDecided[KindCount] = {};
   for (int k = 0; k < caseCount; ++k)
   {
     const double* c = cases.data() + CaseSize * k;
@@ -503,12 +551,6 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
       continue;
     }
     kindRatio[kind] = std::max(kindRatio[kind], ratio);
-    if (!fp64 && kind == DoubleRootKind)
-    {
-      // Open: see the file's comment; counted and reported, not asserted.
-      ++kindOpen[kind];
-      continue;
-    }
     worstRatio = std::max(worstRatio, ratio);
     if (failures++ < 5)
     {
@@ -524,13 +566,13 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
             << ", largest error / bound " << worstRatio << ", " << decided
             << " decided by rounding, " << failures << " over" << std::endl;
   std::cout << "  | kind | precision | Gauss points | largest error | largest error / bound | "
-               "decided by rounding | open |"
+               "decided by rounding |"
             << std::endl;
   for (int kind = 0; kind + 1 < KindCount; ++kind)
   {
     std::cout << "  | " << KindNames[kind] << " | " << (fp64 ? "fp64" : "fp32") << " | "
               << gaussPoints << " | " << kindError[kind] << " | " << kindRatio[kind] << " | "
-              << kindDecided[kind] << " | " << kindOpen[kind] << " |" << std::endl;
+              << kindDecided[kind] << " |" << std::endl;
   }
   return failures == 0 ? 0 : 1;
 }

@@ -373,10 +373,6 @@ def main():
         print(f"| {name} | " + " | ".join(cells) + " |")
 
 
-if __name__ == "__main__":
-    sys.exit(main())
-
-
 # -- the walk in non-convex cells, against point location ----------------------
 
 def point_location_integral(grid, mesh, volume, origin, direction, length, samples):
@@ -484,3 +480,7 @@ def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size
         if gpu_image is not None:
             gpu_error = np.abs(gpu_image[y, x] - np.array(rgba)).max()
             assert gpu_error <= 64 * 2.0 ** -24 * (1 + cells), f"{name} pixel {x},{y}: GPU {gpu_error:.2e}"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
