@@ -628,16 +628,20 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   vtkHexahedralMapperSupport::UpdateMesh(
     this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
   const bool fp64 = this->UseDoublePrecision;
-  GLint maximumTexels = 0;
-  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maximumTexels);
+  GLint contextTexels = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &contextTexels);
+  const bool capped =
+    this->MaximumTextureBufferSize > 0 && this->MaximumTextureBufferSize < contextTexels;
+  const vtkIdType maximumTexels = capped ? this->MaximumTextureBufferSize : contextTexels;
   const vtkIdType needed = GetLargestTextureBuffer(in.Mesh, fp64);
   if (needed > maximumTexels)
   {
     vtkErrorMacro(<< "The mesh (" << in.Mesh->GetNumberOfCells() << " cells) needs " << needed
-                  << " texels in one texture buffer, more than this OpenGL's "
-                     "GL_MAX_TEXTURE_BUFFER_SIZE of "
-                  << maximumTexels << "; it is not rendered."
+                  << " texels in one texture buffer, more than "
+                  << (capped ? "MaximumTextureBufferSize" : "this OpenGL's GL_MAX_TEXTURE_BUFFER_SIZE")
+                  << " of " << maximumTexels << "; it is not rendered."
                   << (fp64 ? " Single precision needs half as many." : ""));
+    in.FloatImage->Initialize();
     return;
   }
   if (in.UploadedPackCount != in.Mesh->GetPackCount() || in.UploadedDouble != fp64)
@@ -971,6 +975,7 @@ void vtkHexahedralRayCastMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
   os << indent << "MaximumStepsPerRay: " << this->MaximumStepsPerRay << "\n";
   os << indent << "MaximumNumberOfPasses: " << this->MaximumNumberOfPasses << "\n";
+  os << indent << "MaximumTextureBufferSize: " << this->MaximumTextureBufferSize << "\n";
   os << indent << "VectorMode: " << (this->VectorMode == MAGNITUDE ? "MAGNITUDE" : "COMPONENT")
      << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";

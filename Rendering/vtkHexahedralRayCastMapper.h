@@ -171,9 +171,20 @@ public:
    * The most texels the packed `mesh` needs in one texture buffer (its face
    * planes, or its cells), in the given precision. Render() refuses, with an
    * error, a mesh that needs more than the context's
-   * GL_MAX_TEXTURE_BUFFER_SIZE.
+   * GL_MAX_TEXTURE_BUFFER_SIZE (or MaximumTextureBufferSize, if lower).
    */
   static vtkIdType GetLargestTextureBuffer(vtkHexahedralMesh* mesh, bool doublePrecision);
+
+  ///@{
+  /**
+   * The most texels the mapper may put in one texture buffer: 0 (the
+   * default) means the context's GL_MAX_TEXTURE_BUFFER_SIZE, and a larger
+   * value is held to it. A mesh that needs more is not rendered, and an
+   * error says so. Lower it to bound the GPU memory one mesh may take.
+   */
+  vtkSetClampMacro(MaximumTextureBufferSize, vtkIdType, 0, VTK_ID_MAX);
+  vtkGetMacro(MaximumTextureBufferSize, vtkIdType);
+  ///@}
 
   void Render(vtkRenderer* renderer, vtkVolume* volume) override;
   void ReleaseGraphicsResources(vtkWindow* window) override;
@@ -186,6 +197,7 @@ protected:
   double EarlyTerminationOpacity = 0.99;
   int MaximumStepsPerRay = 10000;
   int MaximumNumberOfPasses = 32;
+  vtkIdType MaximumTextureBufferSize = 0;
   int VectorMode = MAGNITUDE;
   int VectorComponent = 0;
   bool CaptureFloatImage = false;

@@ -4,7 +4,8 @@ set(cxx_tests
   TestHexahedralReferenceData.cxx
   TestHexahedralBadInput.cxx
   TestHexahedralEXRWriter.cxx
-  TestHexahedralRayCastMapperImage.cxx)
+  TestHexahedralRayCastMapperImage.cxx
+  TestHexahedralRayCastMapperResources.cxx)
 
 create_test_sourcelist(cxx_test_sources HexRayCastCxxTests.cxx ${cxx_tests})
 add_executable(HexRayCastCxxTests ${cxx_test_sources})
@@ -13,7 +14,8 @@ target_link_libraries(HexRayCastCxxTests
     HexRayCast::RenderingHexRayCast
     VTK::CommonCore VTK::CommonDataModel VTK::CommonTransforms VTK::FiltersCore
     VTK::FiltersGeneral VTK::FiltersModeling VTK::IOLegacy VTK::IOXML VTK::IOParallel
-    VTK::RenderingCore VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::TestingRendering)
+    VTK::RenderingCore VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::TestingRendering
+    VTK::glew VTK::opengl)
 find_package(OpenEXR CONFIG REQUIRED)
 target_link_libraries(HexRayCastCxxTests PRIVATE OpenEXR::OpenEXR)
 vtk_module_autoinit(TARGETS HexRayCastCxxTests MODULES VTK::RenderingOpenGL2)

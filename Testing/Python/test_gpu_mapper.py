@@ -375,6 +375,42 @@ def test_texture_buffer_sizes_follow_the_layout():
     assert largest(mesh, True) == 4 * faces
 
 
+def test_a_mesh_over_the_texture_buffer_limit_is_refused_with_an_error():
+    # The refusal itself, on a mesh that fits the context: the limit lowered
+    # below what it needs (a mesh over GL_MAX_TEXTURE_BUFFER_SIZE, about 22
+    # million cells here, does not fit in CI). Single precision fits a limit
+    # that double precision, needing twice the texels, does not.
+    scene = mesh_scene("hexa")
+    errors = []
+    scene.mapper.AddObserver(vtkCommand.ErrorEvent, lambda obj, event: errors.append(event))
+    assert scene.renderer.GetBackground() == (0.0, 0.0, 0.0)
+    full = scene.render()
+    assert full[..., 3].max() > 0.1 and not errors
+    largest = hexraycast.vtkHexahedralRayCastMapper.GetLargestTextureBuffer
+    single, double = largest(scene.mapper.GetMesh(), False), largest(scene.mapper.GetMesh(), True)
+    assert double == 2 * single
+    scene.mapper.SetMaximumTextureBufferSize(single)
+    scene.mapper.SetUseDoublePrecision(True)
+    scene.window.Render()
+    assert len(errors) == 1, "one error for the refused frame"
+    assert scene.mapper.GetFloatImage().GetNumberOfPoints() == 0, "nothing captured"
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(scene.window)
+    grab.ShouldRerenderOff()  # the frame just drawn, not another refused one
+    grab.ReadFrontBufferOff()
+    grab.Update()
+    drawn = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
+    assert drawn.max() == 0, "nothing drawn over the black background"
+    scene.mapper.SetUseDoublePrecision(False)
+    again = scene.render()
+    assert len(errors) == 1 and np.abs(again - full).max() == 0, "single precision fits"
+    scene.mapper.SetMaximumTextureBufferSize(single - 1)
+    scene.window.Render()
+    assert len(errors) == 2 and scene.mapper.GetFloatImage().GetNumberOfPoints() == 0
+    scene.mapper.SetMaximumTextureBufferSize(0)  # the context's limit again
+    assert np.abs(scene.render() - full).max() == 0
+
+
 def resident_bytes():
     with open("/proc/self/statm") as statm:
         return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
