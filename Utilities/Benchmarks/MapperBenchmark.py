@@ -28,11 +28,10 @@ import numpy as np
 import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
-from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
 from vtkmodules.vtkFiltersCore import vtkResampleToImage
 from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
-from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty, vtkWindowToImageFilter
+from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty
 from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,
                                            vtkUnstructuredGridVolumeRayCastMapper,
                                            vtkUnstructuredGridVolumeZSweepMapper)
@@ -41,13 +40,10 @@ import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
 
 def window_rgb(window, size):
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(window)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    pixels = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
-    return pixels.reshape(size, size, 3).astype(np.float64) / 255.0
+    """The window's RGB as floats in [0, 1] (rows bottom to top, as the float images)."""
+    from hexraycast.numpy_support import window_to_rgb
+
+    return window_to_rgb(window).astype(np.float64) / 255.0
 
 
 def run(window, renderer, volume, size, frames):

@@ -141,16 +141,9 @@ def workaround_property(prop):
 
 def window_rgb(window, size):
     """The window's RGB as floats in [0, 1] (rows bottom to top, as the float images)."""
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+    from hexraycast.numpy_support import window_to_rgb
 
-    grab = vtkWindowToImageFilter()
-    grab.SetInput(window)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    pixels = vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
-    return pixels.reshape(size, size, 3).astype(np.float64) / 255.0
+    return window_to_rgb(window).astype(np.float64) / 255.0
 
 
 def frame(window):
