@@ -193,12 +193,14 @@ def truth_path(job):
 
 def bytes_per_cell(mesh, double):
     """GPU bytes per cell of this mapper (vtkHexahedralMesh::GetBytesPerCell is
-    the fp32 layout; fp64 doubles the cell and face-plane floats)."""
+    the fp32 layout; fp64 doubles the floats of the cells, the face planes and
+    the corner points of non-convex cells)."""
     fp32 = mesh.GetBytesPerCell()
     if not double:
         return fp32
     cells = mesh.GetNumberOfCells()
-    return fp32 + (80.0 * cells + 32.0 * mesh.GetNumberOfFaces()) / cells
+    return fp32 + (80.0 * cells + 32.0 * mesh.GetNumberOfFaces()
+                   + 16.0 * mesh.GetNumberOfCornerPoints()) / cells
 
 
 # ---------------------------------------------------------------------------
@@ -969,7 +971,7 @@ def write_report(records, cases, sizes, args, renderer, load_start, load_end, wa
         plot_bytes(table, os.path.join(out, "bytes-per-cell.png"))
         lines += ["## Bytes per cell", "",
                   "This mapper's GPU layout (`vtkHexahedralMesh::GetBytesPerCell`; fp64 doubles the "
-                  "cell and face-plane floats) against the seed's 248 B and this mapper's layout applied "
+                  "floats of the cells, the face planes and the corners of non-convex cells) against the seed's 248 B and this mapper's layout applied "
                   "to tetrahedra (a model, not a measured mapper: per tetrahedron a linear field and 4 "
                   f"face references, {TET_CELL_BYTES} B; per triangle face a plane and its two cells, "
                   f"{TET_FACE_BYTES} B; the same boundary bytes). With q quad faces per hexahedron, a "
