@@ -18,8 +18,10 @@
 #include "vtkSmartPointer.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkUnstructuredGridReader.h"
+#include "vtksys/SystemTools.hxx"
 
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -89,7 +91,17 @@ inline std::string DataFile(int argc, char* argv[], const std::string& name)
       folder = argv[i + 1];
     }
   }
-  return folder + "/" + name;
+  const std::string path = folder + "/" + name;
+  if (!vtksys::SystemTools::FileExists(path, true))
+  {
+    // A reader given a missing file hands back an empty grid, and the test
+    // would then crash on it: say what is missing instead.
+    std::cerr << "test data not found: " << path
+              << " (the shared meshes are expected in ../shared/data, or pass -D <folder>)"
+              << std::endl;
+    std::exit(EXIT_FAILURE);
+  }
+  return path;
 }
 
 inline vtkSmartPointer<vtkUnstructuredGrid> ReadHexa(int argc, char* argv[])
