@@ -264,85 +264,134 @@ bool hrcOnFaceTriangle(hrc_vec3 corners[8], int ids[8], int f, hrc_vec4 plane, h
 }
 #endif
 
-// Exit of `cell` for a ray inside it since tEnter: the nearest plane the ray
-// leaves through (tEnter, with no face, if none qualifies). A plane's t is the
-// same in both cells of a face. Planes behind tEnter by more than the rounding
-// of both (tError for tEnter, which is updated, and the plane's own) are
-// skipped: the other triangle of a folded face can be behind the ray and send
-// it back. With `ahead`, every plane at or behind tEnter is skipped.
-hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, inout hrc_real tError, bool ahead,
-  out int exitRef)
+// Whether the ray leaves through plane k of the face `ref` at or after
+// tEnter (as hrcExitOf counts it), and where (tPlane, within rounding).
+bool hrcLeavesThrough(int ref, int k, hrcRay ray, hrc_real originSize, hrc_real speed,
+  hrc_real tEnter, hrc_real tError, bool ahead, out hrc_vec4 plane, out hrc_real tPlane,
+  out hrc_real rounding)
 {
-  ivec3 first = texelFetch(cellFaces, 2 * cell).xyz;
-  ivec3 second = texelFetch(cellFaces, 2 * cell + 1).xyz;
-  int refs[6] = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
-  hrc_real originSize = length(ray.Origin), speed = length(ray.Direction);
-  hrc_real best = hrc_real(3.0e38), bestError = 0.0;
-  exitRef = -1;
-#ifdef HRC_NONCONVEX
-  // A non-convex cell is left through the nearest triangle the ray crosses;
-  // the nearest plane only if it crosses none (rounding).
-  int block = texelFetch(cellCorners, cell).r;
-  hrc_vec3 corners[8];
-  int ids[8];
-  if (block >= 0)
+  hrc_real side = (ref & 1) != 0 ? -1.0 : 1.0;
+  plane = hrcFacePlane(ref >> 1, k);
+  hrc_real rate = dot(plane.xyz, ray.Direction);
+  tPlane = 0.0;
+  rounding = 0.0;
+  if (!(side * rate > 0.0))
   {
-    ivec4 low = texelFetch(cornerIds, 2 * block), high = texelFetch(cornerIds, 2 * block + 1);
-    ids = int[8](low.x, low.y, low.z, low.w, high.x, high.y, high.z, high.w);
-    for (int v = 0; v < 8; ++v)
-    {
-      corners[v] = hrcFetch(cornerPoints, ids[v]).xyz;
-    }
+    return false;
   }
-  hrc_real bestOnTriangle = hrc_real(3.0e38), errorOnTriangle = 0.0;
-  int refOnTriangle = -1;
-#endif
-  for (int f = 0; f < 6; ++f)
-  {
-    int ref = refs[f];
-    hrc_real side = (ref & 1) != 0 ? -1.0 : 1.0;
-    for (int k = 0; k < 2; ++k)
-    {
-      hrc_vec4 plane = hrcFacePlane(ref >> 1, k);
-      hrc_real rate = dot(plane.xyz, ray.Direction);
-      if (side * rate > 0.0)
-      {
-        hrc_real tPlane = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
-        hrc_real rounding =
-          HRC_PLANE_ROUNDING * (abs(plane.w) + originSize + abs(tPlane) * speed) / abs(rate);
-        bool usable = ahead ? tPlane > tEnter : tPlane >= tEnter - tError - rounding;
-        if (tPlane < best && usable)
-        {
-          best = tPlane;
-          bestError = rounding;
-          exitRef = ref;
-        }
-#ifdef HRC_NONCONVEX
-        if (block >= 0 && usable && tPlane < bestOnTriangle &&
-          hrcOnFaceTriangle(corners, ids, f, plane, ray.Origin + tPlane * ray.Direction))
-        {
-          bestOnTriangle = tPlane;
-          errorOnTriangle = rounding;
-          refOnTriangle = ref;
-        }
-#endif
-      }
-    }
-  }
-#ifdef HRC_NONCONVEX
-  if (refOnTriangle >= 0)
-  {
-    best = bestOnTriangle;
-    bestError = errorOnTriangle;
-    exitRef = refOnTriangle;
-  }
-#endif
+  tPlane = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
+  rounding = HRC_PLANE_ROUNDING * (abs(plane.w) + originSize + abs(tPlane) * speed) / abs(rate);
+  return ahead ? tPlane > tEnter : tPlane >= tEnter - tError - rounding;
+}
+
+// The exit t from the chosen plane, with tError updated (see hrcExitOf).
+hrc_real hrcExitAt(hrc_real best, hrc_real bestError, hrc_real tEnter, inout hrc_real tError,
+  int exitRef)
+{
   if (exitRef < 0)
   {
     return tEnter;
   }
   tError = best > tEnter ? bestError : max(bestError, tError);
   return max(best, tEnter);
+}
+
+#ifdef HRC_NONCONVEX
+// hrcExitOf for a non-convex cell (corner block `block`): the nearest
+// triangle the ray crosses, the nearest plane only if it crosses none
+// (rounding). Apart from the convex cells' search, so that those, most
+// cells of most meshes, do not pay for the corners and the triangle tests.
+hrc_real hrcExitOfNonConvex(int refs[6], int block, hrcRay ray, hrc_real tEnter,
+  inout hrc_real tError, bool ahead, out int exitRef)
+{
+  ivec4 low = texelFetch(cornerIds, 2 * block), high = texelFetch(cornerIds, 2 * block + 1);
+  int ids[8] = int[8](low.x, low.y, low.z, low.w, high.x, high.y, high.z, high.w);
+  hrc_vec3 corners[8];
+  for (int v = 0; v < 8; ++v)
+  {
+    corners[v] = hrcFetch(cornerPoints, ids[v]).xyz;
+  }
+  hrc_real originSize = length(ray.Origin), speed = length(ray.Direction);
+  hrc_real best = hrc_real(3.0e38), bestError = 0.0;
+  hrc_real bestOnTriangle = hrc_real(3.0e38), errorOnTriangle = 0.0;
+  int refOnTriangle = -1;
+  exitRef = -1;
+  for (int f = 0; f < 6; ++f)
+  {
+    for (int k = 0; k < 2; ++k)
+    {
+      hrc_vec4 plane;
+      hrc_real tPlane, rounding;
+      if (!hrcLeavesThrough(refs[f], k, ray, originSize, speed, tEnter, tError, ahead, plane,
+            tPlane, rounding))
+      {
+        continue;
+      }
+      if (tPlane < best)
+      {
+        best = tPlane;
+        bestError = rounding;
+        exitRef = refs[f];
+      }
+      if (tPlane < bestOnTriangle &&
+        hrcOnFaceTriangle(corners, ids, f, plane, ray.Origin + tPlane * ray.Direction))
+      {
+        bestOnTriangle = tPlane;
+        errorOnTriangle = rounding;
+        refOnTriangle = refs[f];
+      }
+    }
+  }
+  if (refOnTriangle >= 0)
+  {
+    best = bestOnTriangle;
+    bestError = errorOnTriangle;
+    exitRef = refOnTriangle;
+  }
+  return hrcExitAt(best, bestError, tEnter, tError, exitRef);
+}
+#endif
+
+// Exit of `cell` for a ray inside it since tEnter: the nearest plane the ray
+// leaves through (tEnter, with no face, if none qualifies). A plane's t is the
+// same in both cells of a face. Planes behind tEnter by more than the rounding
+// of both (tError for tEnter, which is updated, and the plane's own) are
+// skipped: the other triangle of a folded face can be behind the ray and send
+// it back. With `ahead`, every plane at or behind tEnter is skipped. A
+// non-convex cell is left through the triangle crossed (hrcExitOfNonConvex).
+hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, inout hrc_real tError, bool ahead,
+  out int exitRef)
+{
+  ivec3 first = texelFetch(cellFaces, 2 * cell).xyz;
+  ivec3 second = texelFetch(cellFaces, 2 * cell + 1).xyz;
+  int refs[6] = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
+#ifdef HRC_NONCONVEX
+  int block = texelFetch(cellCorners, cell).r;
+  if (block >= 0)
+  {
+    return hrcExitOfNonConvex(refs, block, ray, tEnter, tError, ahead, exitRef);
+  }
+#endif
+  hrc_real originSize = length(ray.Origin), speed = length(ray.Direction);
+  hrc_real best = hrc_real(3.0e38), bestError = 0.0;
+  exitRef = -1;
+  for (int f = 0; f < 6; ++f)
+  {
+    for (int k = 0; k < 2; ++k)
+    {
+      hrc_vec4 plane;
+      hrc_real tPlane, rounding;
+      if (hrcLeavesThrough(refs[f], k, ray, originSize, speed, tEnter, tError, ahead, plane,
+            tPlane, rounding) &&
+        tPlane < best)
+      {
+        best = tPlane;
+        bestError = rounding;
+        exitRef = refs[f];
+      }
+    }
+  }
+  return hrcExitAt(best, bestError, tEnter, tError, exitRef);
 }
 
 // The cell that holds the ray's origin (t = 0), walking backwards from the
