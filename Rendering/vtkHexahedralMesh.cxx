@@ -956,6 +956,18 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
 }
 
 //------------------------------------------------------------------------------
+const int* vtkHexahedralMesh::GetFaceVertices(int f)
+{
+  return HexFaces[f];
+}
+
+//------------------------------------------------------------------------------
+const int* vtkHexahedralMesh::GetFaceTriangle(int split, int t)
+{
+  return DiagonalSplit[split][t];
+}
+
+//------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetNumberOfCornerPoints() const
 {
   return static_cast<vtkIdType>(this->Internals->CornerPoints.size() / 3);

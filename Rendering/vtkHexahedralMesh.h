@@ -200,6 +200,16 @@ public:
   const int* GetCornerIds() const;
   /// 3 per corner point, shifted coordinates.
   const double* GetCornerPoints() const;
+
+  /// The 4 vertices (VTK_HEXAHEDRON order) of local face f (0 to 5, as in Cell::FaceRefs).
+  static const int* GetFaceVertices(int f);
+  /**
+   * Triangle t (0 or 1) of a quad face, as 3 positions (0 to 3) in its
+   * GetFaceVertices, for the split along the diagonal through positions
+   * (0, 2) (split 0) or (1, 3) (split 1). A face is split along the diagonal
+   * through its lowest point id, so the two cells that share it split it alike.
+   */
+  static const int* GetFaceTriangle(int split, int t);
 #endif
 
 protected:

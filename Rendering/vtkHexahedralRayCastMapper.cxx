@@ -245,7 +245,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       this->FacePlanes.UploadReal(w, planes, fp64) &&
       this->FaceCells.Upload(w, faceCells, 2, VTK_INT) &&
       this->TriangleFaces.Upload(w, triangleFaces, 1, VTK_INT);
-    std::vector<int> cellCorners(this->Mesh->GetNumberOfNonConvexCells() > 0 ? nCells : 0);
+    const vtkIdType nonConvex = this->Mesh->GetNumberOfNonConvexCells();
+    std::vector<int> cellCorners(nonConvex > 0 ? nCells : 0);
     for (size_t c = 0; c < cellCorners.size(); ++c)
     {
       cellCorners[c] = mesh->GetCells()[c].CornerBlock;
@@ -255,12 +256,13 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     std::vector<double> cornerPoints;
     for (vtkIdType p = 0; p < mesh->GetNumberOfCornerPoints(); ++p)
     {
-      cornerPoints.insert(cornerPoints.end(), { corners[3 * p], corners[3 * p + 1], corners[3 * p + 2], 0.0 });
+      cornerPoints.insert(
+        cornerPoints.end(), { corners[3 * p], corners[3 * p + 1], corners[3 * p + 2], 0.0 });
     }
     ok = ok && this->CellCorners.Upload(w, cellCorners, 1, VTK_INT) &&
-      this->CornerIds.Upload(w, std::vector<int>(ids, ids + 8 * this->Mesh->GetNumberOfNonConvexCells()), 4, VTK_INT) &&
+      this->CornerIds.Upload(w, std::vector<int>(ids, ids + 8 * nonConvex), 4, VTK_INT) &&
       this->CornerPoints.UploadReal(w, cornerPoints, fp64);
-    this->NonConvex = this->Mesh->GetNumberOfNonConvexCells() > 0;
+    this->NonConvex = nonConvex > 0;
     this->BoundaryPoints->ReleaseGraphicsResources();
     ok = ok && (points.empty() || this->BoundaryPoints->Upload(points, vtkOpenGLBufferObject::ArrayBuffer));
     for (vtkOpenGLHelper* pass : { &this->EntryPass, &this->IntegrationPass })

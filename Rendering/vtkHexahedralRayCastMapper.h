@@ -13,7 +13,9 @@
  *   change uploads nothing.
  * - Rays enter by rasterising the mesh's boundary triangles that face the
  *   camera; each fragment knows its face and walks from cell to cell through
- *   the triangle planes and neighbours, integrating each cell's cubic with
+ *   the triangle planes and neighbours (a non-convex cell, see
+ *   vtkHexahedralMesh::GetNumberOfNonConvexCells, is left through the
+ *   triangle the ray crosses), integrating each cell's cubic with
  *   the transfer-function node crossings, Gauss-Legendre quadrature and the
  *   exact optical depth, front to back.
  * - Where the mesh is not convex or has holes, depth-peeling passes find the

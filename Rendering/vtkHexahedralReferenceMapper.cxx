@@ -236,13 +236,9 @@ private:
   std::vector<int> Order;
 };
 
-// What one ray did.
-// The six faces of a VTK hexahedron by local vertex, as vtkHexahedralMesh
-// numbers them, and a quad's two triangles for its diagonal through corners
-// (0, 2) or (1, 3), with the corner off that diagonal of each.
-constexpr int HexFaces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
-  { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
-constexpr int QuadTriangles[2][2][3] = { { { 0, 1, 2 }, { 0, 2, 3 } }, { { 0, 1, 3 }, { 1, 2, 3 } } };
+// For a quad face split along its diagonal through positions (0, 2) or
+// (1, 3) (vtkHexahedralMesh::GetFaceTriangle), the corner off that diagonal
+// of each of its two triangles.
 constexpr int OffDiagonal[2][2] = { { 1, 3 }, { 0, 2 } };
 
 // Whether p, on the plane with normal n, lies in the triangle (a, b, c),
@@ -266,12 +262,13 @@ bool InTriangle(const dvec3& p, const dvec3& a, const dvec3& b, const dvec3& c, 
 // takes either.
 bool OnFaceTriangle(const int ids[8], const double* points, int f, const double plane[4], const dvec3& p)
 {
+  const int* face = Mesh::GetFaceVertices(f);
   int corner[4];
   dvec3 q[4];
   int lowest = 0;
   for (int j = 0; j < 4; ++j)
   {
-    corner[j] = ids[HexFaces[f][j]];
+    corner[j] = ids[face[j]];
     q[j] = dvec3(points[3 * corner[j]], points[3 * corner[j] + 1], points[3 * corner[j] + 2]);
     lowest = corner[j] < corner[lowest] ? j : lowest;
   }
@@ -280,9 +277,10 @@ bool OnFaceTriangle(const int ids[8], const double* points, int f, const double 
   const double flatness = 1e-6 * (glm::length(q[2] - q[0]) + glm::length(q[3] - q[1]));
   const double r0 = std::abs(glm::dot(n, q[OffDiagonal[split][0]]) - plane[3]);
   const double r1 = std::abs(glm::dot(n, q[OffDiagonal[split][1]]) - plane[3]);
-  const int(*tri)[3] = QuadTriangles[split];
-  const bool in0 = InTriangle(p, q[tri[0][0]], q[tri[0][1]], q[tri[0][2]], n);
-  const bool in1 = InTriangle(p, q[tri[1][0]], q[tri[1][1]], q[tri[1][2]], n);
+  const int* t0 = Mesh::GetFaceTriangle(split, 0);
+  const int* t1 = Mesh::GetFaceTriangle(split, 1);
+  const bool in0 = InTriangle(p, q[t0[0]], q[t0[1]], q[t0[2]], n);
+  const bool in1 = InTriangle(p, q[t1[0]], q[t1[1]], q[t1[2]], n);
   if (r0 <= flatness && r1 <= flatness)
   {
     return in0 || in1;
@@ -290,6 +288,7 @@ bool OnFaceTriangle(const int ids[8], const double* points, int f, const double 
   return r0 <= r1 ? in0 : in1;
 }
 
+// What one ray did.
 struct RayStatistics
 {
   int Cells = 0;

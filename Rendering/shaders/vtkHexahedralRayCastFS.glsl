@@ -214,7 +214,7 @@ uniform HRC_REAL_SAMPLER cornerPoints; // 1 vec4 per corner point
 
 // The faces of a VTK hexahedron by local vertex, a quad's two triangles for
 // its diagonal through corners (0, 2) or (1, 3), and each one's corner off
-// the diagonal (as vtkHexahedralReferenceMapper has them).
+// the diagonal (vtkHexahedralMesh::GetFaceVertices and GetFaceTriangle).
 const int hrcHexFaces[24] = int[24](0, 4, 7, 3, 1, 2, 6, 5, 0, 1, 5, 4, 3, 7, 6, 2, 0, 3, 2, 1, 4, 5, 6, 7);
 const int hrcQuadTriangles[12] = int[12](0, 1, 2, 0, 2, 3, 0, 1, 3, 1, 2, 3);
 const int hrcOffDiagonal[4] = int[4](1, 3, 0, 2);
