@@ -3,14 +3,13 @@ set(classes
   vtkHexahedralLatticeSource
   vtkHexahedralMesh
   vtkHexahedralRayCastMapper
-  vtkHexahedralReferenceMapper)
+  vtkHexahedralReferenceMapper
+  vtkHexahedralVolumeMapper)
 
 set(private_sources
-  vtkHexahedralMapperSupport.cxx
   vtkHexahedralRayIntegration.cxx)
 
 set(private_headers
-  vtkHexahedralMapperSupport.h
   vtkHexahedralRayIntegration.h)
 
 # GLSL sources, compiled into the library as strings.

@@ -97,6 +97,47 @@ void TrilinearRow(const dvec3& q, double row[8])
   row[7] = q.x * q.y * q.z;
 }
 
+// The range of the fitted field over the box that holds the cell's corners
+// p in its frame, widened by 1e-3 of the box: a trilinear polynomial takes
+// its extremes over a box at its corners. Rounded outwards to float.
+void BoundCellField(const double coefficients[8], const dmat3& toLocal, const dvec3& origin,
+  const dvec3 p[8], float range[2])
+{
+  dvec3 low(std::numeric_limits<double>::max()), high(std::numeric_limits<double>::lowest());
+  for (int i = 0; i < 8; ++i)
+  {
+    const dvec3 q = toLocal * (p[i] - origin);
+    low = glm::min(low, q);
+    high = glm::max(high, q);
+  }
+  const dvec3 pad = 1e-3 * (high - low);
+  low -= pad;
+  high += pad;
+  double fLow = std::numeric_limits<double>::infinity(), fHigh = -fLow, size = 0.0;
+  for (int k = 0; k < 8; ++k)
+  {
+    const dvec3 q((k & 1) ? high.x : low.x, (k & 2) ? high.y : low.y, (k & 4) ? high.z : low.z);
+    double row[8], f = 0.0;
+    TrilinearRow(q, row);
+    for (int i = 0; i < 8; ++i)
+    {
+      f += coefficients[i] * row[i];
+      size += std::abs(coefficients[i] * row[i]);
+    }
+    fLow = std::min(fLow, f);
+    fHigh = std::max(fHigh, f);
+  }
+  // The evaluation's rounding, generously.
+  const double rounding = 64.0 * std::numeric_limits<double>::epsilon() * size;
+  range[0] = std::nextafter(static_cast<float>(fLow - rounding), -std::numeric_limits<float>::infinity());
+  range[1] = std::nextafter(static_cast<float>(fHigh + rounding), std::numeric_limits<float>::infinity());
+  if (!(range[0] <= range[1])) // NaN coefficients: never skip
+  {
+    range[0] = -std::numeric_limits<float>::infinity();
+    range[1] = std::numeric_limits<float>::infinity();
+  }
+}
+
 double MatrixNorm1(const double m[8][8])
 {
   double norm = 0.0;
@@ -365,6 +406,7 @@ struct vtkHexahedralMesh::vtkInternals
   std::vector<double> Condition;
   std::vector<int> CornerIds;        // 8 per non-convex cell
   std::vector<double> CornerPoints;  // 3 per point they use
+  std::vector<float> CellRanges;     // 2 per cell
 
   // What the last packing was made from.
   vtkUnstructuredGrid* Grid = nullptr;
@@ -383,6 +425,7 @@ struct vtkHexahedralMesh::vtkInternals
     this->Condition.clear();
     this->CornerIds.clear();
     this->CornerPoints.clear();
+    this->CellRanges.clear();
   }
 };
 
@@ -605,6 +648,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   // Per cell: frame and coefficients.
   in.Cells.resize(nCells);
   in.Condition.resize(nCells);
+  in.CellRanges.resize(2 * static_cast<size_t>(nCells));
   // 1: zero volume, 2: negative Jacobian, 3: vertices that do not determine a trilinear field
   std::vector<unsigned char> cellFlags(nCells, 0);
   const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
@@ -692,6 +736,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         }
         cell.Coefficients[i] = sum;
       }
+      BoundCellField(cell.Coefficients, toLocal, origin, p, &in.CellRanges[2 * c]);
     }
   });
   Offenders flat, inverted, underdetermined;
@@ -986,6 +1031,12 @@ const double* vtkHexahedralMesh::GetCornerPoints() const
 }
 
 //------------------------------------------------------------------------------
+const float* vtkHexahedralMesh::GetCellScalarRanges() const
+{
+  return this->Internals->CellRanges.data();
+}
+
+//------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetNumberOfCells() const
 {
   return static_cast<vtkIdType>(this->Internals->Cells.size());
@@ -1031,7 +1082,7 @@ size_t vtkHexahedralMesh::GetReferenceBytes() const
   return in.Cells.size() * sizeof(Cell) + in.Faces.size() * sizeof(Face) +
     in.Boundary.size() * sizeof(BoundaryTriangle) + in.InputCellIds.size() * sizeof(vtkIdType) +
     in.Condition.size() * sizeof(double) + in.CornerIds.size() * sizeof(int) +
-    in.CornerPoints.size() * sizeof(double);
+    in.CornerPoints.size() * sizeof(double) + in.CellRanges.size() * sizeof(float);
 }
 
 //------------------------------------------------------------------------------

@@ -200,6 +200,14 @@ public:
   const int* GetCornerIds() const;
   /// 3 per corner point, shifted coordinates.
   const double* GetCornerPoints() const;
+  /**
+   * 2 per cell: bounds on the field inside it (low, high), the fitted field's
+   * range over the box that holds its corners in its frame (a trilinear
+   * polynomial takes its extremes over a box at the box's corners), widened
+   * by 1e-3 of the box and rounded outwards. A ray renderer may cross a cell
+   * without integrating where the transfer function is invisible on that range.
+   */
+  const float* GetCellScalarRanges() const;
 
   /// The 4 vertices (VTK_HEXAHEDRON order) of local face f (0 to 5, as in Cell::FaceRefs).
   static const int* GetFaceVertices(int f);

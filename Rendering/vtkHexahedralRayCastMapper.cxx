@@ -3,8 +3,9 @@
 
 #include "vtkCamera.h"
 #include "vtkDoubleArray.h"
+#include "vtkEventForwarderCommand.h"
 #include "vtkFloatArray.h"
-#include "vtkHexahedralMapperSupport.h"
+#include "vtkHexahedralReferenceMapper.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkImageData.h"
@@ -37,9 +38,11 @@
 #include "vtkHexahedralTruncatedFS.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -127,11 +130,22 @@ void SetRealMatrixUniform(vtkShaderProgram* program, const char* name, const vtk
   glUniformMatrix4dv(glGetUniformLocation(program->GetHandle(), name), 1, GL_FALSE, columns);
 }
 
+// What a frame renders: the volume's emission, its iso-surfaces, or both.
+struct BlendParts
+{
+  bool Volume = true;
+  bool Surfaces = false;
+};
+
+// Lower-case GL_RENDERER names of software rasterizers.
+const char* const SoftwareRenderers[] = { "llvmpipe", "softpipe", "swr", "osmesa", "gdi generic",
+  "software rasterizer", "microsoft basic render" };
+
 } // namespace
 
 struct vtkHexahedralRayCastMapper::vtkInternals
 {
-  vtkNew<vtkHexahedralMesh> Mesh;
+  vtkHexahedralMesh* Mesh = nullptr; // the mapper's, up to date this frame
   int UploadedPackCount = -1;
   bool UploadedDouble = false;
   vtkOpenGLRenderWindow* Window = nullptr;
@@ -172,7 +186,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   int SceneDepthFormat = -1;
   GLuint Query = 0;
 
-  vtkNew<vtkImageData> FloatImage;
+  vtkImageData* FloatImage = nullptr; // the mapper's
 
   void UploadMesh(vtkHexahedralRayCastMapper* self, bool fp64)
   {
@@ -318,10 +332,11 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   }
 
   // The two programs for the current options; rebuilt only when they change.
-  bool ReadyPrograms(vtkHexahedralRayCastMapper* self, const vtkHexahedralMapperSupport::BlendParts& parts,
+  bool ReadyPrograms(vtkHexahedralRayCastMapper* self, const BlendParts& parts,
     bool capture)
   {
-    const int n = self->GetNumberOfGaussPoints();
+    const int maximumGaussPoints = 8; // the shader's rules
+    const int n = std::min(self->GetNumberOfGaussPoints(), maximumGaussPoints);
     const bool fp64 = self->GetUseDoublePrecision();
     std::string variant;
     if (this->NonConvex)
@@ -583,21 +598,48 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 vtkHexahedralRayCastMapper::vtkHexahedralRayCastMapper()
   : Internals(new vtkInternals)
 {
+  this->Internals->Mesh = this->Mesh;
+  this->Internals->FloatImage = this->FloatImage;
 }
 
 //------------------------------------------------------------------------------
-vtkHexahedralRayCastMapper::~vtkHexahedralRayCastMapper() = default;
-
-//------------------------------------------------------------------------------
-vtkHexahedralMesh* vtkHexahedralRayCastMapper::GetMesh()
+vtkHexahedralRayCastMapper::~vtkHexahedralRayCastMapper()
 {
-  return this->Internals->Mesh;
+  if (this->CPUMapper)
+  {
+    this->CPUMapper->Delete();
+  }
 }
 
 //------------------------------------------------------------------------------
 vtkImageData* vtkHexahedralRayCastMapper::GetFloatImage()
 {
-  return this->Internals->FloatImage;
+  if (this->LastUsedRenderMode == CPURenderMode && this->CPUMapper)
+  {
+    return this->CPUMapper->GetFloatImage();
+  }
+  return this->FloatImage;
+}
+
+//------------------------------------------------------------------------------
+bool vtkHexahedralRayCastMapper::IsSoftwareRenderer(vtkRenderWindow* window)
+{
+  vtkOpenGLRenderWindow* gl = vtkOpenGLRenderWindow::SafeDownCast(window);
+  if (!gl || !gl->GetState())
+  {
+    return false;
+  }
+  std::string name = gl->GetState()->GetRenderer();
+  std::transform(name.begin(), name.end(), name.begin(),
+    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* software : SoftwareRenderers)
+  {
+    if (name.find(software) != std::string::npos)
+    {
+      return true;
+    }
+  }
+  return false;
 }
 
 //------------------------------------------------------------------------------
@@ -611,7 +653,93 @@ vtkIdType vtkHexahedralRayCastMapper::GetLargestTextureBuffer(vtkHexahedralMesh*
 }
 
 //------------------------------------------------------------------------------
+// Which path draws this frame: the one requested, or for DefaultRenderMode
+// the CPU where OpenGL is software or lacks what the GPU path needs.
+int vtkHexahedralRayCastMapper::ComputeRenderMode(vtkRenderer* renderer)
+{
+  if (this->RequestedRenderMode != DefaultRenderMode)
+  {
+    return this->RequestedRenderMode;
+  }
+  vtkOpenGLRenderWindow* window = vtkOpenGLRenderWindow::SafeDownCast(renderer->GetRenderWindow());
+  if (!window || IsSoftwareRenderer(window))
+  {
+    return CPURenderMode;
+  }
+  window->MakeCurrent();
+  if (this->UseDoublePrecision && !GLEW_ARB_gpu_shader_fp64)
+  {
+    return CPURenderMode;
+  }
+  GLint contextTexels = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &contextTexels);
+  const bool capped =
+    this->MaximumTextureBufferSize > 0 && this->MaximumTextureBufferSize < contextTexels;
+  const vtkIdType maximumTexels = capped ? this->MaximumTextureBufferSize : contextTexels;
+  if (GetLargestTextureBuffer(this->UpdateMesh(), this->UseDoublePrecision) > maximumTexels)
+  {
+    return CPURenderMode;
+  }
+  return GPURenderMode;
+}
+
+//------------------------------------------------------------------------------
 void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume)
+{
+  if (!renderer || !volume || !volume->GetProperty())
+  {
+    return;
+  }
+  this->LastUsedRenderMode = this->ComputeRenderMode(renderer);
+  if (this->LastUsedRenderMode == CPURenderMode)
+  {
+    this->RenderOnCPU(renderer, volume);
+  }
+  else
+  {
+    this->RenderOnGPU(renderer, volume);
+  }
+}
+
+//------------------------------------------------------------------------------
+// The C++ ray caster with this mapper's options, input and packed mesh.
+void vtkHexahedralRayCastMapper::RenderOnCPU(vtkRenderer* renderer, vtkVolume* volume)
+{
+  if (!this->CPUMapper)
+  {
+    // Its errors, warnings and progress are this mapper's, as
+    // vtkSmartVolumeMapper forwards its internal mappers' events.
+    this->CPUMapper = vtkHexahedralReferenceMapper::New();
+    vtkNew<vtkEventForwarderCommand> forward;
+    forward->SetTarget(this);
+    for (unsigned long event :
+      { vtkCommand::ErrorEvent, vtkCommand::WarningEvent, vtkCommand::ProgressEvent })
+    {
+      this->CPUMapper->AddObserver(event, forward);
+    }
+  }
+  vtkHexahedralReferenceMapper* cpu = this->CPUMapper;
+  cpu->ShallowCopy(this);
+  if (this->GetNumberOfInputConnections(0) > 0)
+  {
+    cpu->SetInputConnection(this->GetInputConnection(0, 0));
+  }
+  else
+  {
+    cpu->SetInputDataObject(this->GetInputDataObject(0, 0));
+  }
+  cpu->Render(renderer, volume);
+  this->LastNumberOfPasses = 1;
+  this->LastNumberOfTruncatedRays = cpu->GetNumberOfTruncatedRays();
+  this->LastImageSampleDistance = cpu->GetLastImageSampleDistance();
+  this->LastNumberOfRays = cpu->GetLastNumberOfRays();
+  this->LastNumberOfCellSteps = cpu->GetLastNumberOfCellSteps();
+  this->LastNumberOfSkippedCells = cpu->GetLastNumberOfSkippedCells();
+  this->LastRenderTime = cpu->GetLastRenderTime();
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* volume)
 {
   vtkInternals& in = *this->Internals;
   vtkOpenGLRenderWindow* window = vtkOpenGLRenderWindow::SafeDownCast(renderer->GetRenderWindow());
@@ -627,8 +755,7 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   this->LastNumberOfPasses = 0;
   this->LastNumberOfTruncatedRays = 0;
 
-  vtkHexahedralMapperSupport::UpdateMesh(
-    this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
+  in.Mesh = this->UpdateMesh();
   const bool fp64 = this->UseDoublePrecision;
   GLint contextTexels = 0;
   glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &contextTexels);
@@ -658,8 +785,8 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
     in.UploadTransferFunction(this, property, fp64);
   }
   in.UploadedDouble = fp64;
-  vtkHexahedralMapperSupport::BlendParts parts =
-    vtkHexahedralMapperSupport::GetBlendParts(this, COMPOSITE_ISOSURFACE_BLEND);
+  BlendParts parts;
+  this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
   const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;
   if (in.BoundaryIndexCount == 0 || (!parts.Volume && !parts.Surfaces) ||
@@ -750,8 +877,8 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
   double viewDirection[3];
   renderer->GetActiveCamera()->GetDirectionOfProjection(viewDirection);
   const vtkHexahedralRayIntegration::SurfaceLighting lighting =
-    vtkHexahedralMapperSupport::MakeSurfaceLighting(
-      property, vtkHexahedralMapperSupport::CollectLights(renderer, viewDirection));
+    vtkHexahedralRayIntegration::MakeSurfaceLighting(
+      property, vtkHexahedralRayIntegration::CollectLights(renderer, viewDirection));
   const int maximumLights = 8; // HRC_MAX_LIGHTS
   const int lightCount = std::min(static_cast<int>(lighting.Lights.size()), maximumLights);
   if (parts.Surfaces && lighting.Shade && static_cast<int>(lighting.Lights.size()) > maximumLights)
@@ -967,28 +1094,24 @@ void vtkHexahedralRayCastMapper::Render(vtkRenderer* renderer, vtkVolume* volume
 void vtkHexahedralRayCastMapper::ReleaseGraphicsResources(vtkWindow* window)
 {
   this->Internals->Release(window);
+  if (this->CPUMapper)
+  {
+    this->CPUMapper->ReleaseGraphicsResources(window);
+  }
 }
 
 //------------------------------------------------------------------------------
 void vtkHexahedralRayCastMapper::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
-  os << indent << "NumberOfGaussPoints: " << this->NumberOfGaussPoints << "\n";
-  os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
-  os << indent << "MaximumStepsPerRay: " << this->MaximumStepsPerRay << "\n";
+  os << indent << "RequestedRenderMode: " << this->RequestedRenderMode << "\n";
+  os << indent << "LastUsedRenderMode: " << this->LastUsedRenderMode << "\n";
   os << indent << "MaximumNumberOfPasses: " << this->MaximumNumberOfPasses << "\n";
   os << indent << "MaximumTextureBufferSize: " << this->MaximumTextureBufferSize << "\n";
-  os << indent << "VectorMode: " << (this->VectorMode == MAGNITUDE ? "MAGNITUDE" : "COMPONENT")
-     << "\n";
-  os << indent << "VectorComponent: " << this->VectorComponent << "\n";
-  os << indent << "CaptureFloatImage: " << this->CaptureFloatImage << "\n";
-  os << indent << "UseDoublePrecision: " << this->UseDoublePrecision << "\n";
   os << indent << "LastNumberOfPasses: " << this->LastNumberOfPasses << "\n";
   os << indent << "LastNumberOfTruncatedRays: " << this->LastNumberOfTruncatedRays << "\n";
   os << indent << "NumberOfCellUploads: " << this->NumberOfCellUploads << "\n";
   os << indent << "NumberOfTransferFunctionUploads: " << this->NumberOfTransferFunctionUploads
      << "\n";
   os << indent << "NumberOfShaderBuilds: " << this->NumberOfShaderBuilds << "\n";
-  os << indent << "Mesh:\n";
-  this->Internals->Mesh->PrintSelf(os, indent.GetNextIndent());
 }

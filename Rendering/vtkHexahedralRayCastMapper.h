@@ -1,11 +1,26 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /**
  * @class   vtkHexahedralRayCastMapper
- * @brief   GPU ray casting of unstructured hexahedral meshes, exactly.
+ * @brief   Exact ray casting of unstructured hexahedral meshes, on the GPU or the CPU.
  *
- * vtkHexahedralRayCastMapper renders the hexahedra of a vtkUnstructuredGrid
- * with VTK's OpenGL2 back end (OpenGL 3.2 or later). It computes the same
- * integral as vtkHexahedralReferenceMapper, in the fragment shader:
+ * vtkHexahedralRayCastMapper is the mapper users create. Like
+ * vtkSmartVolumeMapper it renders each frame on one of two paths, chosen by
+ * SetRequestedRenderMode:
+ *
+ * - GPURenderMode: its OpenGL ray caster, described below;
+ * - CPURenderMode: the C++ ray caster (vtkHexahedralReferenceMapper's Render,
+ *   sharing this mapper's packed mesh and options), parallel over image rows;
+ * - DefaultRenderMode (the default): the CPU path where OpenGL is a software
+ *   rasterizer (Mesa's llvmpipe, softpipe or SWR, OSMesa, Windows' GDI
+ *   Generic), where double precision is asked for and the context lacks
+ *   GL_ARB_gpu_shader_fp64, or where the mesh needs more texels than the
+ *   context's texture buffers hold; the GPU path otherwise.
+ *
+ * GetLastUsedRenderMode says which path drew the last frame.
+ *
+ * The GPU path renders the hexahedra with VTK's OpenGL2 back end (OpenGL 3.2
+ * or later). It computes the same integral as vtkHexahedralReferenceMapper,
+ * in the fragment shader:
  *
  * - The packed mesh (vtkHexahedralMesh) is uploaded as texture buffers once
  *   per change of the grid or of the selected array; the transfer function
@@ -61,107 +76,68 @@
 #define vtkHexahedralRayCastMapper_h
 
 #include "vtkRenderingHexRayCastModule.h" // For export macro
-#include "vtkUnstructuredGridVolumeMapper.h"
+#include "vtkHexahedralVolumeMapper.h"
 
 #include <memory> // For std::unique_ptr
 
 class vtkHexahedralMesh;
+class vtkHexahedralReferenceMapper;
 class vtkImageData;
+class vtkRenderWindow;
 
-class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralRayCastMapper
-  : public vtkUnstructuredGridVolumeMapper
+class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralRayCastMapper : public vtkHexahedralVolumeMapper
 {
 public:
   static vtkHexahedralRayCastMapper* New();
-  vtkTypeMacro(vtkHexahedralRayCastMapper, vtkUnstructuredGridVolumeMapper);
+  vtkTypeMacro(vtkHexahedralRayCastMapper, vtkHexahedralVolumeMapper);
   void PrintSelf(ostream& os, vtkIndent indent) override;
 
-  enum VectorModes
+  /**
+   * The paths a frame can take, with vtkSmartVolumeMapper's values
+   * (its RayCastRenderMode is the CPU path).
+   */
+  enum RenderModes
   {
-    MAGNITUDE = 0,
-    COMPONENT = 1
+    DefaultRenderMode = 0,
+    CPURenderMode = 1,
+    GPURenderMode = 2,
+    UndefinedRenderMode = 4
   };
+
+  ///@{
+  /// The path asked for: DefaultRenderMode (the default), CPURenderMode or GPURenderMode.
+  vtkSetClampMacro(RequestedRenderMode, int, DefaultRenderMode, GPURenderMode);
+  vtkGetMacro(RequestedRenderMode, int);
+  void SetRequestedRenderModeToDefault() { this->SetRequestedRenderMode(DefaultRenderMode); }
+  void SetRequestedRenderModeToCPU() { this->SetRequestedRenderMode(CPURenderMode); }
+  void SetRequestedRenderModeToGPU() { this->SetRequestedRenderMode(GPURenderMode); }
+  ///@}
+
+  /// The path that drew the last frame: CPURenderMode, GPURenderMode, or UndefinedRenderMode before any.
+  vtkGetMacro(LastUsedRenderMode, int);
 
   /**
-   * What the rays show, set with SetBlendMode: the volume (COMPOSITE_BLEND,
-   * the default), its iso-surfaces alone (ISOSURFACE_BLEND, vtkVolumeMapper's
-   * value), or the surfaces inside the volume (COMPOSITE_ISOSURFACE_BLEND).
-   * Other modes render as COMPOSITE_BLEND, with an error.
+   * Whether the window's OpenGL is a software rasterizer (its GL_RENDERER
+   * names llvmpipe, softpipe, SWR, OSMesa or GDI Generic), where the
+   * default render mode takes the CPU path. The window must have rendered once.
    */
-  enum BlendModes
-  {
-    COMPOSITE_BLEND = 0,
-    ISOSURFACE_BLEND = 5,
-    COMPOSITE_ISOSURFACE_BLEND = 32
-  };
-  void SetBlendModeToIsoSurface() { this->SetBlendMode(ISOSURFACE_BLEND); }
-  void SetBlendModeToCompositeIsoSurface() { this->SetBlendMode(COMPOSITE_ISOSURFACE_BLEND); }
+  static bool IsSoftwareRenderer(vtkRenderWindow* window);
 
   ///@{
-  /// Gauss-Legendre points per span (1 to 8, default 3).
-  vtkSetClampMacro(NumberOfGaussPoints, int, 1, 8);
-  vtkGetMacro(NumberOfGaussPoints, int);
-  ///@}
-
-  ///@{
-  /// A ray stops once its opacity reaches this (default 0.99; 1 never stops).
-  vtkSetClampMacro(EarlyTerminationOpacity, double, 0.0, 1.0);
-  vtkGetMacro(EarlyTerminationOpacity, double);
-  ///@}
-
-  ///@{
-  /// Bound on the cell steps of one ray in one pass (default 10000).
-  vtkSetClampMacro(MaximumStepsPerRay, int, 1, VTK_INT_MAX);
-  vtkGetMacro(MaximumStepsPerRay, int);
-  ///@}
-
-  ///@{
-  /// Bound on the depth-peeling passes of one frame (default 32).
+  /// Bound on the depth-peeling passes of one frame on the GPU path (default 32).
   vtkSetClampMacro(MaximumNumberOfPasses, int, 1, 1024);
   vtkGetMacro(MaximumNumberOfPasses, int);
   ///@}
 
-  ///@{
-  /// How a multi-component array becomes a scalar: MAGNITUDE (default) or COMPONENT.
-  vtkSetClampMacro(VectorMode, int, MAGNITUDE, COMPONENT);
-  vtkGetMacro(VectorMode, int);
-  vtkSetClampMacro(VectorComponent, int, 0, 3);
-  vtkGetMacro(VectorComponent, int);
-  ///@}
+  /// The float capture of the path that drew the last frame (see vtkHexahedralVolumeMapper).
+  vtkImageData* GetFloatImage() override;
 
   ///@{
   /**
-   * Compute in double precision (GL_ARB_gpu_shader_fp64; default off). The
-   * packed mesh and transfer function are then uploaded as doubles (twice
-   * the bytes of their real parts). Off: single precision throughout.
+   * What the last frame did: its depth-peeling passes (the GPU path; 1 on
+   * the CPU path), rays that stopped at MaximumStepsPerRay, and the GPU
+   * path's uploads and shader builds.
    */
-  vtkSetMacro(UseDoublePrecision, bool);
-  vtkGetMacro(UseDoublePrecision, bool);
-  vtkBooleanMacro(UseDoublePrecision, bool);
-  ///@}
-
-  ///@{
-  /// Keep the volume's float RGBA of each frame (default off).
-  vtkSetMacro(CaptureFloatImage, bool);
-  vtkGetMacro(CaptureFloatImage, bool);
-  vtkBooleanMacro(CaptureFloatImage, bool);
-  ///@}
-
-  /**
-   * The volume's premultiplied RGBA of the last frame as a float point array
-   * "RGBA" the size of the renderer's viewport (CaptureFloatImage on). When
-   * iso-surfaces are shown it also holds each ray's first surface crossing:
-   * "SurfaceDepth" (its t, world distance from the near plane; -1 where
-   * none) and "SurfaceNormal" (the unit field gradient there, world
-   * coordinates), as vtkHexahedralReferenceMapper::RenderImage gives them.
-   */
-  vtkImageData* GetFloatImage();
-
-  /// The packed mesh (statistics after a render).
-  vtkHexahedralMesh* GetMesh();
-
-  ///@{
-  /// What the last frame did.
   vtkGetMacro(LastNumberOfPasses, int);
   vtkGetMacro(LastNumberOfTruncatedRays, vtkIdType);
   vtkGetMacro(NumberOfCellUploads, int);
@@ -195,15 +171,10 @@ protected:
   vtkHexahedralRayCastMapper();
   ~vtkHexahedralRayCastMapper() override;
 
-  int NumberOfGaussPoints = 3;
-  double EarlyTerminationOpacity = 0.99;
-  int MaximumStepsPerRay = 10000;
+  int RequestedRenderMode = DefaultRenderMode;
+  int LastUsedRenderMode = UndefinedRenderMode;
   int MaximumNumberOfPasses = 32;
   vtkIdType MaximumTextureBufferSize = 0;
-  int VectorMode = MAGNITUDE;
-  int VectorComponent = 0;
-  bool CaptureFloatImage = false;
-  bool UseDoublePrecision = false;
   int LastNumberOfPasses = 0;
   vtkIdType LastNumberOfTruncatedRays = 0;
   int NumberOfCellUploads = 0;
@@ -213,6 +184,12 @@ protected:
 private:
   vtkHexahedralRayCastMapper(const vtkHexahedralRayCastMapper&) = delete;
   void operator=(const vtkHexahedralRayCastMapper&) = delete;
+
+  int ComputeRenderMode(vtkRenderer* renderer);
+  void RenderOnCPU(vtkRenderer* renderer, vtkVolume* volume);
+  void RenderOnGPU(vtkRenderer* renderer, vtkVolume* volume);
+
+  vtkHexahedralReferenceMapper* CPUMapper = nullptr;
 
   struct vtkInternals;
   std::unique_ptr<vtkInternals> Internals;

@@ -3,7 +3,11 @@
 
 #include "vtkColorTransferFunction.h"
 #include "vtkContourValues.h"
+#include "vtkLight.h"
+#include "vtkLightCollection.h"
+#include "vtkMath.h"
 #include "vtkPiecewiseFunction.h"
+#include "vtkRenderer.h"
 #include "vtkVolumeProperty.h"
 
 #include <complex>
@@ -189,6 +193,81 @@ IsoSurfaceTable MakeIsoSurfaceTable(vtkVolumeProperty* property)
 
 namespace
 {
+// One of VTK's lights as the shading sees it.
+SurfaceLight ToSurfaceLight(vtkLight* light)
+{
+  SurfaceLight l;
+  double position[3], focal[3];
+  light->GetTransformedPosition(position);
+  light->GetTransformedFocalPoint(focal);
+  const dvec3 p(position[0], position[1], position[2]), f(focal[0], focal[1], focal[2]);
+  const double intensity = light->GetIntensity();
+  const double* diffuse = light->GetDiffuseColor();
+  const double* specular = light->GetSpecularColor();
+  l.Diffuse = intensity * dvec3(diffuse[0], diffuse[1], diffuse[2]);
+  l.Specular = intensity * dvec3(specular[0], specular[1], specular[2]);
+  l.Positional = light->GetPositional() != 0;
+  // VTK's lights shine from their position towards their focal point.
+  const dvec3 axis = l.Positional ? f - p : p - f;
+  l.Direction = glm::length(axis) > 0.0 ? glm::normalize(axis) : dvec3(0.0, 0.0, 1.0);
+  l.Position = p;
+  if (l.Positional)
+  {
+    const double* a = light->GetAttenuationValues();
+    l.Attenuation = dvec3(a[0], a[1], a[2]);
+    if (light->GetConeAngle() < 90.0)
+    {
+      l.ConeCosine = std::cos(vtkMath::RadiansFromDegrees(light->GetConeAngle()));
+      l.Exponent = light->GetExponent();
+    }
+  }
+  return l;
+}
+}
+
+std::vector<SurfaceLight> CollectLights(
+  vtkRenderer* renderer, const double viewDirection[3])
+{
+  std::vector<SurfaceLight> lights;
+  vtkLightCollection* collection = renderer ? renderer->GetLights() : nullptr;
+  if (collection && collection->GetNumberOfItems() > 0)
+  {
+    vtkCollectionSimpleIterator it;
+    collection->InitTraversal(it);
+    while (vtkLight* light = collection->GetNextLight(it))
+    {
+      if (light->GetSwitch() && light->GetIntensity() > 0.0)
+      {
+        lights.push_back(ToSurfaceLight(light));
+      }
+    }
+    return lights;
+  }
+  SurfaceLight headlight;
+  const dvec3 d(viewDirection[0], viewDirection[1], viewDirection[2]);
+  if (glm::length(d) > 0.0)
+  {
+    headlight.Direction = -glm::normalize(d);
+  }
+  lights.push_back(headlight);
+  return lights;
+}
+
+SurfaceLighting MakeSurfaceLighting(
+  vtkVolumeProperty* property, std::vector<SurfaceLight> lights)
+{
+  SurfaceLighting lighting;
+  lighting.Shade = property->GetShade(0) != 0;
+  lighting.Ambient = property->GetAmbient(0);
+  lighting.Diffuse = property->GetDiffuse(0);
+  lighting.Specular = property->GetSpecular(0);
+  lighting.SpecularPower = property->GetSpecularPower(0);
+  lighting.Lights = std::move(lights);
+  return lighting;
+}
+
+namespace
+{
 // Indices [first, last) of the sorted values strictly inside (lo, hi).
 void ValuesInside(const std::vector<double>& values, double lo, double hi, int& first, int& last)
 {
@@ -325,6 +404,26 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
     }
   }
   breaks.push_back({ std::max(length, last), -1 });
+}
+
+bool PassSegment(
+  const Cubic& f, double length, const std::vector<double>& iso, IsoSurfaceTrack& track)
+{
+  const double band = IsoSurfaceBand(f, length, std::numeric_limits<double>::epsilon());
+  IsoSurfaceTrack moved = track;
+  std::vector<SegmentBreak> crossings;
+  ArriveAt(iso, moved, EvaluateCubic(f, 0.0), band, 0.0, true, crossings);
+  if (!crossings.empty())
+  {
+    return false;
+  }
+  ArriveAt(iso, moved, EvaluateCubic(f, length), band, length, false, crossings);
+  if (!crossings.empty())
+  {
+    return false;
+  }
+  track = moved;
+  return true;
 }
 
 void SplitSegment(

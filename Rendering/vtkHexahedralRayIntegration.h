@@ -44,6 +44,7 @@
 #include <string>
 #include <vector>
 
+class vtkRenderer;
 class vtkVolumeProperty;
 
 namespace vtkHexahedralRayIntegration
@@ -263,6 +264,37 @@ struct SpanOptics
 VTKRENDERINGHEXRAYCAST_EXPORT SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar);
 
 /**
+ * Whether the table's extinction is zero for every scalar in [low, high]:
+ * it is linear between nodes and constant beyond them, so its largest value
+ * there is at an end or at a node inside. A cell whose field stays in such a
+ * range adds nothing to a ray's emission or absorption.
+ */
+inline bool IsInvisible(const TransferFunctionTable& tf, double low, double high)
+{
+  const int n = tf.Size();
+  if (n == 0)
+  {
+    return true;
+  }
+  auto extinction = [&](double s) {
+    const SpanOptics o = OpticsAt(tf, s);
+    return o.ExtinctionBase + o.ExtinctionSlope * (s - o.ScalarBase);
+  };
+  if (extinction(low) > 0.0 || extinction(high) > 0.0)
+  {
+    return false;
+  }
+  for (int i = 0; i < n; ++i)
+  {
+    if (tf.Scalar[i] >= low && tf.Scalar[i] <= high && tf.Extinction[i] > 0.0)
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+/**
  * Split [0, length] of the cubic at its extrema and at every crossing of a
  * transfer-function node; `breaks` receives the sorted split points, from 0
  * to `length` inclusive.
@@ -341,6 +373,16 @@ VTKRENDERINGHEXRAYCAST_EXPORT void SplitSegment(const Cubic& f, double length,
   const TransferFunctionTable* tf, const std::vector<double>& isoValues, IsoSurfaceTrack& track,
   std::vector<SegmentBreak>& breaks);
 
+/**
+ * A segment of a cell whose field range holds no iso value, crossed without
+ * splitting: false, with `track` unchanged, if the field jumps over or
+ * reaches a surface at the segment's start (a face, where two cells' fields
+ * may differ); otherwise true, with `track` moved to the segment's end as
+ * SplitSegment would move it.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT bool PassSegment(
+  const Cubic& f, double length, const std::vector<double>& isoValues, IsoSurfaceTrack& track);
+
 /// One of the renderer's lights, in world coordinates, as the shading sees it.
 struct SurfaceLight
 {
@@ -364,6 +406,18 @@ struct SurfaceLighting
   double SpecularPower = 10.0;
   std::vector<SurfaceLight> Lights;
 };
+
+/**
+ * The renderer's switched-on lights in world coordinates (headlights and
+ * camera lights where they are this frame). With no renderer, or none on,
+ * a white headlight shining along `viewDirection`.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT std::vector<SurfaceLight> CollectLights(
+  vtkRenderer* renderer, const double viewDirection[3]);
+
+/// The property's shading, ambient, diffuse, specular and power, with `lights`.
+VTKRENDERINGHEXRAYCAST_EXPORT SurfaceLighting MakeSurfaceLighting(
+  vtkVolumeProperty* property, std::vector<SurfaceLight> lights);
 
 /**
  * The colour of a surface point at `position` with unit `normal` (towards

@@ -4,7 +4,7 @@
 #include "vtkCamera.h"
 #include "vtkDataArray.h"
 #include "vtkDoubleArray.h"
-#include "vtkHexahedralMapperSupport.h"
+#include "vtkFloatArray.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkImageData.h"
@@ -13,7 +13,7 @@
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
-#include "vtkRayCastImageDisplayHelper.h"
+#include "vtkOpenGLRayCastImageDisplayHelper.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPTools.h"
@@ -24,6 +24,8 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 vtkStandardNewMacro(vtkHexahedralReferenceMapper);
 
@@ -288,11 +290,24 @@ bool OnFaceTriangle(const int ids[8], const double* points, int f, const double 
   return r0 <= r1 ? in0 : in1;
 }
 
+// vtkSMPTools::For over [0, n) on threads: Debian's VTK defaults to the
+// sequential backend, which would leave all cores but one idle; a backend
+// chosen with VTK_SMP_BACKEND_IN_USE, or any other default, is kept.
+template <class Functor>
+void ParallelFor(vtkIdType n, Functor&& functor)
+{
+  const std::string backend = vtkSMPTools::GetBackend() ? vtkSMPTools::GetBackend() : "";
+  const bool chosen = std::getenv("VTK_SMP_BACKEND_IN_USE") != nullptr;
+  const vtkSMPTools::Config config(chosen || backend != "Sequential" ? backend : "STDThread");
+  vtkSMPTools::LocalScope(config, [&]() { vtkSMPTools::For(0, n, functor); });
+}
+
 // What one ray did.
 struct RayStatistics
 {
   int Cells = 0;
   int Spans = 0;
+  int Skipped = 0; // cells crossed without integrating
   int Entries = 0;
   bool Truncated = false;
   double SurfaceT = -1.0;            // the first iso-surface crossing, if any
@@ -321,6 +336,7 @@ public:
   const BoundaryHierarchy* Boundary = nullptr;
   const TransferFunctionTable* Table = nullptr;
   const SurfaceShading* Shading = nullptr; // iso-surfaces, or none
+  const unsigned char* Invisible = nullptr; // per cell: crossed without integrating, or none
   bool Volume = true;                      // integrate the emission
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
@@ -508,7 +524,12 @@ private:
       stalled = tExit > t ? 0 : stalled + 1;
       const double tEnd = std::min(tExit, tMax);
       ++stats.Cells;
-      if (tEnd > t)
+      if (tEnd > t && this->Invisible && this->Invisible[cell] &&
+        this->PassInvisibleCell(cell, ray, t, tEnd, track))
+      {
+        ++stats.Skipped; // nothing to add, and no surface inside
+      }
+      else if (tEnd > t)
       {
         this->IntegrateCell(cell, ray, t, tEnd, integrate, acc, stats, breaks, track);
         if (acc.Alpha() >= this->StopOpacity)
@@ -531,19 +552,44 @@ private:
     return t;
   }
 
+  // The field along the ray in `cell` from t0 on, as a cubic in t - t0, with
+  // the ray's start and direction in the cell's frame.
+  Cubic CellCubic(int cell, const Ray& ray, double t0, dvec3& q0, dvec3& dq, glm::dmat3& toLocal) const
+  {
+    const Mesh::Cell& c = this->Packed->GetCells()[cell];
+    const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
+    toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
+      c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0], c.ToLocal[2][1],
+      c.ToLocal[2][2]));
+    q0 = toLocal * (ray.Origin + t0 * ray.Direction - origin);
+    dq = toLocal * ray.Direction;
+    return RayCubic(c.Coefficients, q0, dq);
+  }
+
+  // Crosses an invisible cell without integrating: always without
+  // iso-surfaces; with them, unless the field jumps over one at its entry
+  // face (PassSegment), and then with the surface track carried through.
+  bool PassInvisibleCell(int cell, const Ray& ray, double t0, double t1, IsoSurfaceTrack& track) const
+  {
+    if (!this->Shading)
+    {
+      return true;
+    }
+    dvec3 q0, dq;
+    glm::dmat3 toLocal;
+    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal);
+    return PassSegment(f, t1 - t0, this->Shading->Iso.Value, track);
+  }
+
   template <class Integrate>
   void IntegrateCell(int cell, const Ray& ray, double t0, double t1, Integrate& integrate,
     RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks,
     IsoSurfaceTrack& track) const
   {
     const Mesh::Cell& c = this->Packed->GetCells()[cell];
-    const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
-    const glm::dmat3 toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1],
-      c.ToLocal[0][2], c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0],
-      c.ToLocal[2][1], c.ToLocal[2][2]));
-    const dvec3 q0 = toLocal * (ray.Origin + t0 * ray.Direction - origin);
-    const dvec3 dq = toLocal * ray.Direction;
-    const Cubic f = RayCubic(c.Coefficients, q0, dq);
+    dvec3 q0, dq;
+    glm::dmat3 toLocal;
+    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal);
     const double length = t1 - t0;
     static const std::vector<double> noSurfaces;
     SplitSegment(f, length, this->Volume ? this->Table : nullptr,
@@ -600,19 +646,32 @@ private:
 
 struct vtkHexahedralReferenceMapper::vtkInternals
 {
-  vtkNew<vtkHexahedralMesh> Mesh;
+  vtkHexahedralMesh* Mesh = nullptr; // the mapper's, shared or its own
   BoundaryHierarchy Boundary;
+  vtkHexahedralMesh* BoundaryMesh = nullptr;
   int BoundaryPackCount = -1;
   TransferFunctionTable Table;
   vtkMTimeType TableTime = 0;
   vtkVolumeProperty* TableProperty = nullptr;
   GaussLegendreRule Rule;
   glm::dmat4 WorldToData = glm::dmat4(1.0);
-  vtkHexahedralMapperSupport::BlendParts Parts;
+  bool Volume = true;    // the blend mode shows the emission
+  bool Surfaces = false; // and the iso-surfaces
   SurfaceShading Shading;
   std::vector<SurfaceLight> Lights; // for the next PrepareScene
   vtkNew<vtkImageData> Image;
-  vtkSmartPointer<vtkRayCastImageDisplayHelper> Display;
+  std::vector<float> SceneDepth; // per ray: the opaque geometry's depth, or empty
+  vtkSmartPointer<vtkOpenGLRayCastImageDisplayHelper> Display;
+
+  // Per cell, 1 where the ray crosses it without integrating; and what it
+  // was classified for.
+  std::vector<unsigned char> Invisible;
+  vtkHexahedralMesh* InvisibleMesh = nullptr;
+  int InvisiblePackCount = -1;
+  vtkMTimeType InvisibleTableTime = 0;
+  vtkVolumeProperty* InvisibleProperty = nullptr;
+  std::vector<double> InvisibleIsoValues;
+  bool InvisibleVolume = true;
 
   RayWalker Walker(vtkHexahedralReferenceMapper* self) const
   {
@@ -620,8 +679,9 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Packed = this->Mesh;
     w.Boundary = &this->Boundary;
     w.Table = &this->Table;
-    w.Volume = this->Parts.Volume;
-    w.Shading = this->Parts.Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
+    w.Volume = this->Volume;
+    w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
+    w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data();
     w.MaximumSteps = self->GetMaximumStepsPerRay();
     w.StopOpacity = self->GetIntegrationMode() == GAUSS ? self->GetEarlyTerminationOpacity() : 2.0;
     if (w.StopOpacity >= 1.0)
@@ -629,6 +689,53 @@ struct vtkHexahedralReferenceMapper::vtkInternals
       w.StopOpacity = 2.0; // transmittance never reaches exactly 0: never stop
     }
     return w;
+  }
+
+  // Which cells add nothing to a ray: their field range is invisible in the
+  // transfer function (or the volume is not shown) and holds no iso value
+  // shown. Redone only when one of those changed.
+  bool ClassifyCells(vtkVolumeProperty* property, bool skip)
+  {
+    if (!skip)
+    {
+      this->Invisible.clear();
+      this->InvisibleMesh = nullptr;
+      return false;
+    }
+    const std::vector<double>& iso = this->Shading.Iso.Value;
+    const std::vector<double> shown = this->Surfaces ? iso : std::vector<double>();
+    if (this->InvisibleMesh == this->Mesh && this->InvisiblePackCount == this->Mesh->GetPackCount() &&
+      this->InvisibleProperty == property && this->InvisibleTableTime == this->TableTime &&
+      this->InvisibleIsoValues == shown && this->InvisibleVolume == this->Volume)
+    {
+      return false;
+    }
+    const vtkIdType n = this->Mesh->GetNumberOfCells();
+    this->Invisible.assign(n, 0);
+    const float* ranges = this->Mesh->GetCellScalarRanges();
+    const bool volume = this->Volume;
+    ParallelFor(n, [&](vtkIdType begin, vtkIdType end) {
+      for (vtkIdType c = begin; c < end; ++c)
+      {
+        const double low = ranges[2 * c], high = ranges[2 * c + 1];
+        bool invisible = !volume || IsInvisible(this->Table, low, high);
+        // A surface value near the range (within far more than the
+        // crossings' rounding band) keeps the cell.
+        const double near = 1e-9 * (std::abs(low) + std::abs(high));
+        for (size_t k = 0; invisible && k < shown.size(); ++k)
+        {
+          invisible = shown[k] < low - near || shown[k] > high + near;
+        }
+        this->Invisible[c] = invisible ? 1 : 0;
+      }
+    });
+    this->InvisibleMesh = this->Mesh;
+    this->InvisiblePackCount = this->Mesh->GetPackCount();
+    this->InvisibleProperty = property;
+    this->InvisibleTableTime = this->TableTime;
+    this->InvisibleIsoValues = shown;
+    this->InvisibleVolume = this->Volume;
+    return true;
   }
 
   Ray MakeRay(const double origin[3], const double direction[3]) const
@@ -673,27 +780,22 @@ struct vtkHexahedralReferenceMapper::vtkInternals
 vtkHexahedralReferenceMapper::vtkHexahedralReferenceMapper()
   : Internals(new vtkInternals)
 {
+  this->MaximumStepsPerRay = 100000; // steps and re-entries of the whole ray
 }
 
 //------------------------------------------------------------------------------
 vtkHexahedralReferenceMapper::~vtkHexahedralReferenceMapper() = default;
 
 //------------------------------------------------------------------------------
-vtkHexahedralMesh* vtkHexahedralReferenceMapper::GetMesh()
-{
-  return this->Internals->Mesh;
-}
-
-//------------------------------------------------------------------------------
 vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
 {
   vtkInternals& in = *this->Internals;
-  vtkHexahedralMapperSupport::UpdateMesh(
-    this, in.Mesh, this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent);
-  if (in.BoundaryPackCount != in.Mesh->GetPackCount())
+  in.Mesh = this->Superclass::UpdateMesh();
+  if (in.BoundaryMesh != in.Mesh || in.BoundaryPackCount != in.Mesh->GetPackCount())
   {
     in.Boundary.Build(in.Mesh->GetBoundaryTriangles(),
       static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()), in.Mesh->GetFaces());
+    in.BoundaryMesh = in.Mesh;
     in.BoundaryPackCount = in.Mesh->GetPackCount();
   }
   return in.Mesh;
@@ -731,21 +833,26 @@ bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
     }
   }
   in.WorldToData = glm::inverse(m);
-  in.Parts = vtkHexahedralMapperSupport::GetBlendParts(this, COMPOSITE_ISOSURFACE_BLEND);
+  this->GetBlendParts(in.Volume, in.Surfaces);
   in.Shading.Iso = MakeIsoSurfaceTable(property);
-  in.Shading.Lighting = vtkHexahedralMapperSupport::MakeSurfaceLighting(property, in.Lights);
+  in.Shading.Lighting = MakeSurfaceLighting(property, in.Lights);
   in.Shading.DataToWorld = m;
   in.Shading.NormalToWorld = glm::inverse(glm::transpose(glm::dmat3(m)));
   const double* shift = in.Mesh->GetShift();
   in.Shading.Shift = dvec3(shift[0], shift[1], shift[2]);
-  return in.Mesh->GetNumberOfCells() > 0;
+  if (in.Mesh->GetNumberOfCells() == 0)
+  {
+    return false;
+  }
+  this->NumberOfCellClassifications += in.ClassifyCells(property, this->SkipInvisibleCells) ? 1 : 0;
+  return true;
 }
 
 //------------------------------------------------------------------------------
 void vtkHexahedralReferenceMapper::IntegrateRay(vtkVolume* volume, const double origin[3],
   const double direction[3], double tMin, double tMax, double rgba[4])
 {
-  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(nullptr, direction);
+  this->Internals->Lights = CollectLights(nullptr, direction);
   this->TraceRay(volume, origin, direction, tMin, tMax, rgba);
 }
 
@@ -753,7 +860,7 @@ void vtkHexahedralReferenceMapper::IntegrateRay(vtkVolume* volume, const double 
 void vtkHexahedralReferenceMapper::IntegrateRay(vtkRenderer* renderer, vtkVolume* volume,
   const double origin[3], const double direction[3], double tMin, double tMax, double rgba[4])
 {
-  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(renderer, direction);
+  this->Internals->Lights = CollectLights(renderer, direction);
   this->TraceRay(volume, origin, direction, tMin, tMax, rgba);
 }
 
@@ -828,8 +935,9 @@ void vtkHexahedralReferenceMapper::RenderImage(
   }
   double direction[3];
   camera->GetDirectionOfProjection(direction);
-  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(nullptr, direction);
-  this->RenderRays(volume, camera, width, height, output);
+  this->Internals->Lights = CollectLights(nullptr, direction);
+  this->RenderRays(
+    volume, camera, width, height, static_cast<double>(width) / height, nullptr, output);
 }
 
 //------------------------------------------------------------------------------
@@ -843,75 +951,79 @@ void vtkHexahedralReferenceMapper::RenderImage(
   }
   double direction[3];
   renderer->GetActiveCamera()->GetDirectionOfProjection(direction);
-  this->Internals->Lights = vtkHexahedralMapperSupport::CollectLights(renderer, direction);
+  this->Internals->Lights = CollectLights(renderer, direction);
   int* size = renderer->GetSize();
-  this->RenderRays(volume, renderer->GetActiveCamera(), size[0], size[1], output);
+  if (size[0] > 0 && size[1] > 0)
+  {
+    this->RenderRays(volume, renderer->GetActiveCamera(), size[0], size[1],
+      static_cast<double>(size[0]) / size[1], nullptr, output);
+  }
+}
+
+namespace
+{
+// The output arrays of RenderRays, named and sized.
+vtkDoubleArray* AddRayArray(vtkImageData* output, const char* name, int components, vtkIdType n)
+{
+  vtkNew<vtkDoubleArray> a;
+  a->SetName(name);
+  a->SetNumberOfComponents(components);
+  a->SetNumberOfTuples(n);
+  output->GetPointData()->AddArray(a);
+  return a;
+}
 }
 
 //------------------------------------------------------------------------------
-void vtkHexahedralReferenceMapper::RenderRays(
-  vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output)
+void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* camera, int width,
+  int height, double aspect, const float* depth, vtkImageData* output)
 {
-  if (width <= 0 || height <= 0)
-  {
-    return;
-  }
+  const vtkIdType n = static_cast<vtkIdType>(width) * height;
   output->SetDimensions(width, height, 1);
-  vtkNew<vtkDoubleArray> rgba;
-  rgba->SetName("RGBA");
-  rgba->SetNumberOfComponents(4);
-  rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+  output->GetPointData()->Initialize();
+  vtkDoubleArray* rgba = AddRayArray(output, "RGBA", 4, n);
   rgba->Fill(0.0);
   output->GetPointData()->SetScalars(rgba);
   vtkNew<vtkIntArray> cellsPerRay;
   cellsPerRay->SetName("Cells");
-  cellsPerRay->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+  cellsPerRay->SetNumberOfTuples(n);
   cellsPerRay->Fill(0);
   output->GetPointData()->AddArray(cellsPerRay);
-  output->GetPointData()->RemoveArray("SurfaceDepth");
-  output->GetPointData()->RemoveArray("SurfaceNormal");
-  output->GetPointData()->RemoveArray("SurfaceSlope");
-  output->GetPointData()->RemoveArray("SurfaceGradient");
-  this->NumberOfTruncatedRays = 0;
+  this->NumberOfTruncatedRays = this->NumberOfCellSteps = this->NumberOfSkippedCells = 0;
   if (!this->PrepareScene(volume))
   {
     return;
   }
-  const bool surfaces = this->Internals->Parts.Surfaces;
-  vtkNew<vtkDoubleArray> surfaceDepth, surfaceNormal, surfaceSlope, surfaceGradient;
-  if (surfaces)
-  {
-    for (vtkDoubleArray* a :
-      { surfaceDepth.Get(), surfaceNormal.Get(), surfaceSlope.Get(), surfaceGradient.Get() })
-    {
-      a->SetNumberOfComponents(a == surfaceNormal ? 3 : 1);
-      a->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
-      output->GetPointData()->AddArray(a);
-    }
-    surfaceDepth->SetName("SurfaceDepth");
-    surfaceNormal->SetName("SurfaceNormal");
-    surfaceSlope->SetName("SurfaceSlope");
-    surfaceGradient->SetName("SurfaceGradient");
-  }
+  const bool surfaces = this->Internals->Surfaces;
+  vtkDoubleArray* surfaceDepth = surfaces ? AddRayArray(output, "SurfaceDepth", 1, n) : nullptr;
+  vtkDoubleArray* surfaceNormal = surfaces ? AddRayArray(output, "SurfaceNormal", 3, n) : nullptr;
+  vtkDoubleArray* surfaceSlope = surfaces ? AddRayArray(output, "SurfaceSlope", 1, n) : nullptr;
+  vtkDoubleArray* surfaceGradient = surfaces ? AddRayArray(output, "SurfaceGradient", 1, n) : nullptr;
   // Pixel centres between the near and far planes, through the inverse of
   // the camera's world-to-NDC matrix.
-  vtkMatrix4x4* projection =
-    camera->GetCompositeProjectionTransformMatrix(static_cast<double>(width) / height, -1.0, 1.0);
+  vtkMatrix4x4* projection = camera->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0);
   double ndcToWorld[16];
   vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
-  std::atomic<vtkIdType> truncated(0);
+  std::atomic<vtkIdType> truncated(0), steps(0), skipped(0);
   double* pixels = rgba->GetPointer(0);
   int* cellCounts = cellsPerRay->GetPointer(0);
-  vtkSMPTools::For(0, height, [&](vtkIdType rowBegin, vtkIdType rowEnd) {
+  ParallelFor(height, [&](vtkIdType rowBegin, vtkIdType rowEnd) {
     std::vector<SegmentBreak> breaks;
-    vtkIdType rowTruncated = 0;
+    vtkIdType rowTruncated = 0, rowSteps = 0, rowSkipped = 0;
     for (vtkIdType y = rowBegin; y < rowEnd; ++y)
     {
       for (int x = 0; x < width; ++x)
       {
+        const vtkIdType id = y * width + x;
         double nearPoint[4] = { 2.0 * (x + 0.5) / width - 1.0, 2.0 * (y + 0.5) / height - 1.0,
           -1.0, 1.0 };
         double farPoint[4] = { nearPoint[0], nearPoint[1], 1.0, 1.0 };
+        // Opaque geometry in front of the far plane ends the ray there.
+        const bool stopped = depth && depth[id] < 1.0f;
+        if (stopped)
+        {
+          farPoint[2] = 2.0 * depth[id] - 1.0;
+        }
         vtkMatrix4x4::MultiplyPoint(ndcToWorld, nearPoint, nearPoint);
         vtkMatrix4x4::MultiplyPoint(ndcToWorld, farPoint, farPoint);
         double direction[3];
@@ -926,26 +1038,31 @@ void vtkHexahedralReferenceMapper::RenderRays(
         RayStatistics stats;
         const RayAccumulator acc = this->Internals->Trace(
           this, this->Internals->MakeRay(nearPoint, direction), 0.0, length, stats, breaks);
-        double* pixel = pixels + 4 * (y * width + x);
+        double* pixel = pixels + 4 * id;
         pixel[0] = acc.Color.r;
         pixel[1] = acc.Color.g;
         pixel[2] = acc.Color.b;
         pixel[3] = acc.Alpha();
-        cellCounts[y * width + x] = stats.Cells;
+        cellCounts[id] = stats.Cells;
         if (surfaces)
         {
-          const vtkIdType id = y * width + x;
           surfaceDepth->SetValue(id, stats.SurfaceT);
           surfaceSlope->SetValue(id, stats.SurfaceSlope);
           surfaceGradient->SetValue(id, stats.SurfaceGradient);
           surfaceNormal->SetTypedTuple(id, &stats.SurfaceNormal.x);
         }
         rowTruncated += stats.Truncated ? 1 : 0;
+        rowSteps += stats.Cells;
+        rowSkipped += stats.Skipped;
       }
     }
     truncated += rowTruncated;
+    steps += rowSteps;
+    skipped += rowSkipped;
   });
   this->NumberOfTruncatedRays = truncated;
+  this->NumberOfCellSteps = steps;
+  this->NumberOfSkippedCells = skipped;
   if (this->NumberOfTruncatedRays)
   {
     vtkWarningMacro(<< this->NumberOfTruncatedRays << " rays stopped at MaximumStepsPerRay ("
@@ -954,37 +1071,118 @@ void vtkHexahedralReferenceMapper::RenderRays(
 }
 
 //------------------------------------------------------------------------------
+// The CPU path, VTK's ray-cast mapper's stages: the frame's sample distance,
+// the scene's depth, the rays, the float capture, and the image over the scene.
 void vtkHexahedralReferenceMapper::Render(vtkRenderer* renderer, vtkVolume* volume)
 {
   vtkInternals& in = *this->Internals;
-  int* size = renderer->GetSize();
-  const int width = size[0], height = size[1];
-  if (width <= 0 || height <= 0)
+  int width, height, x0, y0;
+  renderer->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
+  if (width <= 0 || height <= 0 || !renderer->GetActiveCamera())
   {
     return;
   }
-  this->RenderImage(renderer, volume, in.Image);
-  vtkDoubleArray* rgba = vtkDoubleArray::SafeDownCast(in.Image->GetPointData()->GetScalars());
-  std::vector<unsigned char> bytes(4 * static_cast<size_t>(width) * height);
-  for (size_t i = 0; i < bytes.size(); ++i)
+  const float distance = this->BeginFrame(renderer, volume);
+  const int rayWidth = std::max(1, static_cast<int>(width / distance));
+  const int rayHeight = std::max(1, static_cast<int>(height / distance));
+
+  in.SceneDepth = this->ReadSceneDepth(renderer, rayWidth, rayHeight);
+  double direction[3];
+  renderer->GetActiveCamera()->GetDirectionOfProjection(direction);
+  in.Lights = CollectLights(renderer, direction);
+  this->RenderRays(volume, renderer->GetActiveCamera(), rayWidth, rayHeight,
+    renderer->GetTiledAspectRatio(), in.SceneDepth.empty() ? nullptr : in.SceneDepth.data(),
+    in.Image);
+  this->CaptureFloatRays();
+  this->DisplayImage(renderer, volume);
+  this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, this->NumberOfCellSteps,
+    this->NumberOfSkippedCells);
+}
+
+//------------------------------------------------------------------------------
+// The depth of the opaque geometry drawn so far (none: an empty vector), one
+// value per ray of a width x height image over the renderer's tile.
+std::vector<float> vtkHexahedralReferenceMapper::ReadSceneDepth(
+  vtkRenderer* renderer, int width, int height)
+{
+  std::vector<float> depth;
+  vtkRenderWindow* window = renderer->GetRenderWindow();
+  if (!window || renderer->GetNumberOfPropsRendered() == 0)
   {
-    const double v = rgba->GetPointer(0)[i];
-    bytes[i] = static_cast<unsigned char>(std::min(std::max(v, 0.0), 1.0) * 255.0 + 0.5);
+    return depth;
+  }
+  int tileWidth, tileHeight, x0, y0;
+  renderer->GetTiledSizeAndOrigin(&tileWidth, &tileHeight, &x0, &y0);
+  std::vector<float> zbuffer(static_cast<size_t>(tileWidth) * tileHeight, 1.0f);
+  window->GetZbufferData(x0, y0, x0 + tileWidth - 1, y0 + tileHeight - 1, zbuffer.data());
+  depth.resize(static_cast<size_t>(width) * height);
+  for (int y = 0; y < height; ++y)
+  {
+    // The window pixel under the ray's centre.
+    const int py = std::min(tileHeight - 1, static_cast<int>((y + 0.5) * tileHeight / height));
+    for (int x = 0; x < width; ++x)
+    {
+      const int px = std::min(tileWidth - 1, static_cast<int>((x + 0.5) * tileWidth / width));
+      depth[static_cast<size_t>(y) * width + x] = zbuffer[static_cast<size_t>(py) * tileWidth + px];
+    }
+  }
+  return depth;
+}
+
+//------------------------------------------------------------------------------
+// FloatImage from the last rays, as the OpenGL path keeps it: float RGBA and,
+// with iso-surfaces, SurfaceDepth (double) and SurfaceNormal (float).
+void vtkHexahedralReferenceMapper::CaptureFloatRays()
+{
+  if (!this->CaptureFloatImage)
+  {
+    return;
+  }
+  vtkImageData* image = this->Internals->Image;
+  this->FloatImage->Initialize();
+  this->FloatImage->SetDimensions(image->GetDimensions());
+  vtkNew<vtkFloatArray> rgba;
+  rgba->DeepCopy(image->GetPointData()->GetArray("RGBA"));
+  rgba->SetName("RGBA");
+  this->FloatImage->GetPointData()->SetScalars(rgba);
+  if (vtkDataArray* depth = image->GetPointData()->GetArray("SurfaceDepth"))
+  {
+    vtkNew<vtkDoubleArray> surfaceDepth;
+    surfaceDepth->DeepCopy(depth);
+    this->FloatImage->GetPointData()->AddArray(surfaceDepth);
+    vtkNew<vtkFloatArray> normal;
+    normal->DeepCopy(image->GetPointData()->GetArray("SurfaceNormal"));
+    this->FloatImage->GetPointData()->AddArray(normal);
+  }
+}
+
+//------------------------------------------------------------------------------
+// The rays' image over the scene in 8 bits, premultiplied, stretched over the
+// renderer's tile, in front of everything (the rays stopped at the geometry).
+void vtkHexahedralReferenceMapper::DisplayImage(vtkRenderer* renderer, vtkVolume* volume)
+{
+  vtkInternals& in = *this->Internals;
+  int* dimensions = in.Image->GetDimensions();
+  vtkDataArray* rgba = in.Image->GetPointData()->GetArray("RGBA");
+  if (!rgba || rgba->GetNumberOfTuples() == 0)
+  {
+    return;
   }
   if (!in.Display)
   {
-    in.Display = vtkSmartPointer<vtkRayCastImageDisplayHelper>::Take(vtkRayCastImageDisplayHelper::New());
-    if (!in.Display)
-    {
-      vtkErrorMacro(<< "No image display helper: link VTK::RenderingVolumeOpenGL2.");
-      return;
-    }
+    in.Display = vtkSmartPointer<vtkOpenGLRayCastImageDisplayHelper>::New();
     in.Display->PreMultipliedColorsOn();
   }
-  int memorySize[2] = { width, height }, viewportSize[2] = { width, height };
-  int inUseSize[2] = { width, height }, origin[2] = { 0, 0 };
-  in.Display->RenderTexture(
-    volume, renderer, memorySize, viewportSize, inUseSize, origin, 0.0f, bytes.data());
+  const double* values = vtkDoubleArray::SafeDownCast(rgba)->GetPointer(0);
+  std::vector<unsigned char> bytes(4 * static_cast<size_t>(rgba->GetNumberOfTuples()));
+  for (size_t i = 0; i < bytes.size(); ++i)
+  {
+    bytes[i] = static_cast<unsigned char>(std::min(std::max(values[i], 0.0), 1.0) * 255.0 + 0.5);
+  }
+  int size[2] = { dimensions[0], dimensions[1] }, origin[2] = { 0, 0 };
+  // A depth just behind the near plane: the quad passes every depth test.
+  const float nearDepth = 1e-6f;
+  in.Display->RenderTexture(volume, renderer, size, size, size, origin, nearDepth, bytes.data());
 }
 
 //------------------------------------------------------------------------------
@@ -1002,14 +1200,10 @@ void vtkHexahedralReferenceMapper::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "IntegrationMode: " << (this->IntegrationMode == GAUSS ? "GAUSS" : "ADAPTIVE")
      << "\n";
-  os << indent << "NumberOfGaussPoints: " << this->NumberOfGaussPoints << "\n";
   os << indent << "Tolerance: " << this->Tolerance << "\n";
-  os << indent << "EarlyTerminationOpacity: " << this->EarlyTerminationOpacity << "\n";
-  os << indent << "MaximumStepsPerRay: " << this->MaximumStepsPerRay << "\n";
-  os << indent << "VectorMode: " << (this->VectorMode == MAGNITUDE ? "MAGNITUDE" : "COMPONENT")
-     << "\n";
-  os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "SkipInvisibleCells: " << this->SkipInvisibleCells << "\n";
   os << indent << "NumberOfTruncatedRays: " << this->NumberOfTruncatedRays << "\n";
-  os << indent << "Mesh:\n";
-  this->Internals->Mesh->PrintSelf(os, indent.GetNextIndent());
+  os << indent << "NumberOfCellSteps: " << this->NumberOfCellSteps << "\n";
+  os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";
+  os << indent << "NumberOfCellClassifications: " << this->NumberOfCellClassifications << "\n";
 }

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 /**
  * @class   vtkHexahedralReferenceMapper
- * @brief   Double-precision CPU ray caster of hexahedral meshes: the reference.
+ * @brief   The C++ ray caster of hexahedral meshes: the CPU path and the reference.
  *
  * vtkHexahedralReferenceMapper computes the volume-rendering integral through
  * the hexahedra of a vtkUnstructuredGrid exactly as the GPU mapper does, in
@@ -56,10 +56,21 @@
  * using the normal of the trilinear field's gradient carried from the
  * cell's frame to world space; with Shade off it takes its colour unlit.
  *
- * Render() draws the CPU image into the renderer through VTK's ray-cast image
- * display helper (which resamples it bilinearly by up to half a pixel), so
- * the class also serves as a (slow) mapper; RenderImage() and IntegrateRay()
- * give double-precision results for tests and reports.
+ * **Rendering.** Render() is the CPU path of vtkHexahedralRayCastMapper (which
+ * uses it when its render mode says so) and works as a mapper of its own:
+ * the rays are cast in parallel with vtkSMPTools over rows of the image, one
+ * every ImageSampleDistance pixels (level of detail, see
+ * vtkHexahedralVolumeMapper); they stop at the depth of the opaque geometry
+ * already drawn, and the image is blended over the scene through VTK's
+ * ray-cast image display helper, as VTK's own ray-cast mappers do (8 bits per
+ * channel, resampled bilinearly by up to half a pixel). CaptureFloatImage
+ * keeps the rays' own values. A cell whose field range
+ * (vtkHexahedralMesh::GetCellScalarRanges) the transfer function maps to zero
+ * extinction, and that holds no iso-surface value shown, is crossed without
+ * integrating (exactly: it adds nothing); this classification is redone when
+ * the transfer function, the iso values, the blend mode or the mesh change,
+ * never when the camera moves. RenderImage() and IntegrateRay() give
+ * double-precision results for tests and reports.
  *
  * @sa vtkHexahedralMesh
  */
@@ -68,9 +79,10 @@
 #define vtkHexahedralReferenceMapper_h
 
 #include "vtkRenderingHexRayCastModule.h" // For export macro
-#include "vtkUnstructuredGridVolumeMapper.h"
+#include "vtkHexahedralVolumeMapper.h"
 
 #include <memory> // For std::unique_ptr
+#include <vector> // For the scene's depth
 
 class vtkCamera;
 class vtkDataArray;
@@ -79,12 +91,11 @@ class vtkImageData;
 class vtkRenderer;
 class vtkVolume;
 
-class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralReferenceMapper
-  : public vtkUnstructuredGridVolumeMapper
+class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralReferenceMapper : public vtkHexahedralVolumeMapper
 {
 public:
   static vtkHexahedralReferenceMapper* New();
-  vtkTypeMacro(vtkHexahedralReferenceMapper, vtkUnstructuredGridVolumeMapper);
+  vtkTypeMacro(vtkHexahedralReferenceMapper, vtkHexahedralVolumeMapper);
   void PrintSelf(ostream& os, vtkIndent indent) override;
 
   enum IntegrationModes
@@ -92,27 +103,6 @@ public:
     GAUSS = 0,
     ADAPTIVE = 1
   };
-
-  enum VectorModes
-  {
-    MAGNITUDE = 0,
-    COMPONENT = 1
-  };
-
-  /**
-   * What the rays show: the volume (COMPOSITE_BLEND, the default), its
-   * iso-surfaces alone (ISOSURFACE_BLEND, vtkVolumeMapper's value), or the
-   * surfaces inside the volume (COMPOSITE_ISOSURFACE_BLEND). Set with
-   * SetBlendMode; other modes render as COMPOSITE_BLEND, with an error.
-   */
-  enum BlendModes
-  {
-    COMPOSITE_BLEND = 0,
-    ISOSURFACE_BLEND = 5,
-    COMPOSITE_ISOSURFACE_BLEND = 32
-  };
-  void SetBlendModeToIsoSurface() { this->SetBlendMode(ISOSURFACE_BLEND); }
-  void SetBlendModeToCompositeIsoSurface() { this->SetBlendMode(COMPOSITE_ISOSURFACE_BLEND); }
 
   ///@{
   /// GAUSS (the GPU's method, default) or ADAPTIVE (the ground truth).
@@ -123,45 +113,34 @@ public:
   ///@}
 
   ///@{
-  /// Gauss-Legendre points per span in GAUSS mode (1 to 16, default 3).
-  vtkSetClampMacro(NumberOfGaussPoints, int, 1, 16);
-  vtkGetMacro(NumberOfGaussPoints, int);
-  ///@}
-
-  ///@{
   /// Absolute tolerance of each ray's colour in ADAPTIVE mode (default 1e-10).
   vtkSetClampMacro(Tolerance, double, 1e-15, 1e-2);
   vtkGetMacro(Tolerance, double);
   ///@}
 
-  ///@{
-  /// GAUSS mode stops a ray once its opacity reaches this (default 0.99; 1 never stops).
-  vtkSetClampMacro(EarlyTerminationOpacity, double, 0.0, 1.0);
-  vtkGetMacro(EarlyTerminationOpacity, double);
-  ///@}
-
-  ///@{
-  /// Bound on cell steps and re-entries per ray (default 100000).
-  vtkSetClampMacro(MaximumStepsPerRay, int, 1, VTK_INT_MAX);
-  vtkGetMacro(MaximumStepsPerRay, int);
-  ///@}
-
-  ///@{
-  /// How a multi-component array becomes a scalar: MAGNITUDE (default) or COMPONENT.
-  vtkSetClampMacro(VectorMode, int, MAGNITUDE, COMPONENT);
-  vtkGetMacro(VectorMode, int);
-  vtkSetClampMacro(VectorComponent, int, 0, 3);
-  vtkGetMacro(VectorComponent, int);
-  ///@}
-
-  /// The packed mesh (its CoefficientFrame can be set; statistics after a render).
-  vtkHexahedralMesh* GetMesh();
-
   /**
    * Pack the input now (if it changed) and return the mesh; rendering calls
-   * this itself.
+   * this itself. Also builds the hierarchy of boundary triangles that rays
+   * enter by.
    */
-  vtkHexahedralMesh* UpdateMesh();
+  vtkHexahedralMesh* UpdateMesh() override;
+
+  ///@{
+  /**
+   * Cross the cells whose field range is invisible without integrating
+   * them (default on). Off, every cell is integrated; the image is the
+   * same, which the tests check.
+   */
+  vtkSetMacro(SkipInvisibleCells, bool);
+  vtkGetMacro(SkipInvisibleCells, bool);
+  vtkBooleanMacro(SkipInvisibleCells, bool);
+  ///@}
+
+  /**
+   * How often the cells were classified as invisible or not (once per change
+   * of the transfer function, the iso values, the blend mode or the mesh).
+   */
+  vtkGetMacro(NumberOfCellClassifications, int);
 
   /**
    * Render the image seen by `camera` at width x height pixels into `output`:
@@ -225,6 +204,12 @@ public:
   /// Rays of the last RenderImage or Render that hit MaximumStepsPerRay.
   vtkGetMacro(NumberOfTruncatedRays, vtkIdType);
 
+  ///@{
+  /// Cell steps and cells crossed without integrating in the last RenderImage or Render.
+  vtkGetMacro(NumberOfCellSteps, vtkIdType);
+  vtkGetMacro(NumberOfSkippedCells, vtkIdType);
+  ///@}
+
   void Render(vtkRenderer* renderer, vtkVolume* volume) override;
   void ReleaseGraphicsResources(vtkWindow* window) override;
 
@@ -233,18 +218,17 @@ protected:
   ~vtkHexahedralReferenceMapper() override;
 
   int IntegrationMode = GAUSS;
-  int NumberOfGaussPoints = 3;
   double Tolerance = 1e-10;
-  double EarlyTerminationOpacity = 0.99;
-  int MaximumStepsPerRay = 100000;
-  int VectorMode = MAGNITUDE;
-  int VectorComponent = 0;
+  bool SkipInvisibleCells = true;
   int LastRayNumberOfCells = 0;
   int LastRayNumberOfSpans = 0;
   int LastRayNumberOfEntries = 0;
   double LastRaySurfaceDistance = -1.0;
   double LastRaySurfaceNormal[3] = { 0.0, 0.0, 0.0 };
   vtkIdType NumberOfTruncatedRays = 0;
+  vtkIdType NumberOfCellSteps = 0;
+  vtkIdType NumberOfSkippedCells = 0;
+  int NumberOfCellClassifications = 0;
 
 private:
   vtkHexahedralReferenceMapper(const vtkHexahedralReferenceMapper&) = delete;
@@ -253,7 +237,11 @@ private:
   bool PrepareScene(vtkVolume* volume);
   void TraceRay(vtkVolume* volume, const double origin[3], const double direction[3], double tMin,
     double tMax, double rgba[4]);
-  void RenderRays(vtkVolume* volume, vtkCamera* camera, int width, int height, vtkImageData* output);
+  void RenderRays(vtkVolume* volume, vtkCamera* camera, int width, int height, double aspect,
+    const float* depth, vtkImageData* output);
+  std::vector<float> ReadSceneDepth(vtkRenderer* renderer, int width, int height);
+  void CaptureFloatRays();
+  void DisplayImage(vtkRenderer* renderer, vtkVolume* volume);
 
   struct vtkInternals;
   std::unique_ptr<vtkInternals> Internals;

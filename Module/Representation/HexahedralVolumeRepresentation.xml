@@ -30,6 +30,38 @@
         <Documentation>The volume mapper: always the hexahedral ray caster.</Documentation>
       </StringVectorProperty>
 
+      <IntVectorProperty name="HexahedralRenderMode"
+                         label="Render Mode"
+                         command="SetRequestedRenderMode"
+                         default_values="0"
+                         number_of_elements="1">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Default" />
+          <Entry value="1" text="CPU" />
+          <Entry value="2" text="GPU" />
+        </EnumerationDomain>
+        <Documentation>
+          Which ray caster draws the volume: the C++ one (CPU, in parallel
+          over the image) or the OpenGL one (GPU). Default takes the CPU
+          where OpenGL is a software rasterizer (llvmpipe, OSMesa) or lacks
+          what the GPU path needs, and the GPU otherwise. Both compute the
+          same exact integral.
+        </Documentation>
+      </IntVectorProperty>
+
+      <IntVectorProperty name="HexahedralAutoAdjustSampleDistances"
+                         label="Interactive Level Of Detail"
+                         command="SetAutoAdjustSampleDistances"
+                         default_values="1"
+                         number_of_elements="1">
+        <BooleanDomain name="bool" />
+        <Documentation>
+          While the view is being interacted with, cast fewer rays (one
+          every few pixels) to keep up with the view's desired frame rate;
+          still renders are always drawn at full resolution.
+        </Documentation>
+      </IntVectorProperty>
+
       <IntVectorProperty name="NumberOfGaussPoints"
                          label="Gauss Points"
                          command="SetNumberOfGaussPoints"
@@ -205,6 +237,8 @@
         </ShareProperties>
         <ExposedProperties>
           <PropertyGroup label="Hexahedral Volume">
+            <Property name="HexahedralRenderMode" />
+            <Property name="HexahedralAutoAdjustSampleDistances" />
             <Property name="NumberOfGaussPoints" />
             <Property name="UseDoublePrecision" />
             <Property name="MaximumNumberOfPasses" />

@@ -118,6 +118,26 @@ int vtkHexahedralVolumeRepresentation::GetNumberOfGaussPoints()
   return this->HexahedralMapper->GetNumberOfGaussPoints();
 }
 
+void vtkHexahedralVolumeRepresentation::SetRequestedRenderMode(int value)
+{
+  this->HexahedralMapper->SetRequestedRenderMode(value);
+}
+
+int vtkHexahedralVolumeRepresentation::GetRequestedRenderMode()
+{
+  return this->HexahedralMapper->GetRequestedRenderMode();
+}
+
+void vtkHexahedralVolumeRepresentation::SetAutoAdjustSampleDistances(int value)
+{
+  this->HexahedralMapper->SetAutoAdjustSampleDistances(value);
+}
+
+int vtkHexahedralVolumeRepresentation::GetAutoAdjustSampleDistances()
+{
+  return this->HexahedralMapper->GetAutoAdjustSampleDistances();
+}
+
 void vtkHexahedralVolumeRepresentation::SetUseDoublePrecision(bool value)
 {
   this->HexahedralMapper->SetUseDoublePrecision(value);

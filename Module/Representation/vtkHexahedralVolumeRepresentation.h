@@ -16,7 +16,8 @@
  *   cells as they are: the superclass's preprocessor splits every cell into
  *   tetrahedra, which this mapper does not draw.
  *
- * The mapper's own options are forwarded (NumberOfGaussPoints,
+ * The mapper's own options are forwarded (RequestedRenderMode,
+ * AutoAdjustSampleDistances, NumberOfGaussPoints,
  * UseDoublePrecision, MaximumNumberOfPasses, EarlyTerminationOpacity,
  * MaximumStepsPerRay, and the blend mode that shows the volume, its
  * iso-surfaces or both). The iso-surface values and the surfaces' shading
@@ -74,6 +75,10 @@ public:
   double GetEarlyTerminationOpacity();
   void SetMaximumStepsPerRay(int value);
   int GetMaximumStepsPerRay();
+  void SetRequestedRenderMode(int value);
+  int GetRequestedRenderMode();
+  void SetAutoAdjustSampleDistances(int value);
+  int GetAutoAdjustSampleDistances();
   ///@}
 
   ///@{

@@ -27,6 +27,7 @@ vtkSmartPointer<vtkVolume> MappedVolume(vtkUnstructuredGrid* grid, double unitDi
 {
   vtkSmartPointer<vtkVolume> volume = RampVolume(grid, unitDistance);
   vtkNew<vtkHexahedralRayCastMapper> mapper;
+  mapper->SetRequestedRenderModeToGPU();
   mapper->SetInputData(grid);
   volume->SetMapper(mapper);
   return volume;

@@ -129,6 +129,7 @@ int TestHexahedralRayCastMapperResources(int, char*[])
   vtkSmartPointer<vtkVolume> volume = RampVolume(a, 0.3);
   volume->GetProperty()->GetIsoSurfaceValues()->SetValue(0, 0.4);
   vtkNew<vtkHexahedralRayCastMapper> mapper;
+  mapper->SetRequestedRenderModeToGPU();
   mapper->SetInputData(a);
   volume->SetMapper(mapper);
   renderer->AddVolume(volume);

@@ -14,6 +14,12 @@ set_tests_properties(HexRayCast.Python.GPUMapper PROPERTIES
 set_tests_properties(HexRayCast.Python.Reference PROPERTIES
   ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
 
+add_test(NAME HexRayCast.Python.RenderModes
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_render_modes.py")
+set_tests_properties(HexRayCast.Python.RenderModes PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
+
 add_test(NAME HexRayCast.Python.IsoSurfaces
   COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
           "${CMAKE_CURRENT_SOURCE_DIR}/test_isosurfaces.py")

@@ -134,6 +134,7 @@ def test_random_mesh(index):
 
     if os.environ.get("DISPLAY"):
         mapper = hexraycast.vtkHexahedralRayCastMapper()
+        mapper.SetRequestedRenderModeToGPU()
         mapper.SetInputData(grid)
         mapper.CaptureFloatImageOn()
         gpu_messages = Messages(mapper, mapper.GetMesh())

@@ -50,6 +50,7 @@ class Scene:
     def __init__(self, grid, volume, camera, double=False):
         self.grid, self.volume, self.camera = grid, volume, camera
         self.mapper = hexraycast.vtkHexahedralRayCastMapper()
+        self.mapper.SetRequestedRenderModeToGPU()
         self.mapper.SetInputData(grid)
         self.mapper.SetEarlyTerminationOpacity(1.0)
         self.mapper.CaptureFloatImageOn()

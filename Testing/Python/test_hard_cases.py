@@ -92,6 +92,7 @@ def cpu(grid, volume, camera, adaptive=False, points=5):
 
 def gpu(grid, volume, camera, double, points=5):
     mapper = hexraycast.vtkHexahedralRayCastMapper()
+    mapper.SetRequestedRenderModeToGPU()
     mapper.SetInputData(grid)
     mapper.SetEarlyTerminationOpacity(1.0)
     mapper.SetNumberOfGaussPoints(points)
@@ -453,6 +454,7 @@ def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size
     gpu_image = None
     if os.environ.get("DISPLAY"):
         mapper = hexraycast.vtkHexahedralRayCastMapper()
+        mapper.SetRequestedRenderModeToGPU()
         mapper.SetInputData(grid)
         mapper.SetEarlyTerminationOpacity(1.0)
         mapper.SetNumberOfGaussPoints(5)

@@ -1,0 +1,245 @@
+// SPDX-License-Identifier: BSD-3-Clause
+/**
+ * @class   vtkHexahedralVolumeMapper
+ * @brief   What the module's two ray casters share: their options, their
+ *          packed mesh and their level of detail.
+ *
+ * vtkHexahedralVolumeMapper is the abstract base of the module's mappers, as
+ * vtkGPUVolumeRayCastMapper is of VTK's OpenGL ray caster:
+ *
+ * - vtkHexahedralReferenceMapper, the C++ ray caster (the CPU path and the
+ *   adaptive ground truth), and
+ * - vtkHexahedralRayCastMapper, the mapper users create: it renders with its
+ *   OpenGL ray caster (the GPU path) or with the C++ one, as its requested
+ *   render mode says, and by default picks the C++ one where OpenGL is a
+ *   software rasterizer.
+ *
+ * Both integrate the same optical model with the same options (blend mode,
+ * Gauss-Legendre points, early termination, the step bound, the selected
+ * scalars and how a vector becomes a scalar) over one packed mesh
+ * (vtkHexahedralMesh), which is repacked only when the input, the selected
+ * array or the mesh's own settings change.
+ *
+ * **Level of detail** follows vtkUnstructuredGridVolumeRayCastMapper: a frame
+ * casts one ray every ImageSampleDistance pixels and the image is stretched
+ * over the viewport. With AutoAdjustSampleDistances on, the distance of a
+ * frame is scaled by the square root of the last frame's time over the
+ * volume's allocated render time (which the render window's desired update
+ * rate sets) and held within [MinimumImageSampleDistance,
+ * MaximumImageSampleDistance]. A still render (a window whose desired update
+ * rate is below InteractiveUpdateRate, as vtkSmartVolumeMapper decides) always
+ * uses MinimumImageSampleDistance, one ray per pixel by default.
+ *
+ * @sa vtkHexahedralRayCastMapper vtkHexahedralReferenceMapper vtkHexahedralMesh
+ */
+
+#ifndef vtkHexahedralVolumeMapper_h
+#define vtkHexahedralVolumeMapper_h
+
+#include "vtkRenderingHexRayCastModule.h" // For export macro
+#include "vtkSmartPointer.h"              // For the shared mesh
+#include "vtkUnstructuredGridVolumeMapper.h"
+
+class vtkHexahedralMesh;
+class vtkImageData;
+class vtkRenderer;
+class vtkTimerLog;
+class vtkVolume;
+
+class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralVolumeMapper
+  : public vtkUnstructuredGridVolumeMapper
+{
+public:
+  vtkTypeMacro(vtkHexahedralVolumeMapper, vtkUnstructuredGridVolumeMapper);
+  void PrintSelf(ostream& os, vtkIndent indent) override;
+
+  enum VectorModes
+  {
+    MAGNITUDE = 0,
+    COMPONENT = 1
+  };
+
+  /**
+   * What the rays show, set with SetBlendMode: the volume (COMPOSITE_BLEND,
+   * the default), its iso-surfaces alone (ISOSURFACE_BLEND, vtkVolumeMapper's
+   * value), or the surfaces inside the volume (COMPOSITE_ISOSURFACE_BLEND).
+   * Other modes render as COMPOSITE_BLEND, with an error.
+   */
+  enum BlendModes
+  {
+    COMPOSITE_BLEND = 0,
+    ISOSURFACE_BLEND = 5,
+    COMPOSITE_ISOSURFACE_BLEND = 32
+  };
+  void SetBlendModeToIsoSurface() { this->SetBlendMode(ISOSURFACE_BLEND); }
+  void SetBlendModeToCompositeIsoSurface() { this->SetBlendMode(COMPOSITE_ISOSURFACE_BLEND); }
+
+  ///@{
+  /**
+   * Gauss-Legendre points per span (1 to 16, default 3). The OpenGL path
+   * has rules up to 8 points and uses 8 for more.
+   */
+  vtkSetClampMacro(NumberOfGaussPoints, int, 1, 16);
+  vtkGetMacro(NumberOfGaussPoints, int);
+  ///@}
+
+  ///@{
+  /// A ray stops once its opacity reaches this (default 0.99; 1 never stops).
+  vtkSetClampMacro(EarlyTerminationOpacity, double, 0.0, 1.0);
+  vtkGetMacro(EarlyTerminationOpacity, double);
+  ///@}
+
+  ///@{
+  /**
+   * Bound on the cell steps of one ray (on the OpenGL path: of one ray in
+   * one depth-peeling pass). Rays that reach it stop there and are counted
+   * in a warning.
+   */
+  vtkSetClampMacro(MaximumStepsPerRay, int, 1, VTK_INT_MAX);
+  vtkGetMacro(MaximumStepsPerRay, int);
+  ///@}
+
+  ///@{
+  /// How a multi-component array becomes a scalar: MAGNITUDE (default) or COMPONENT.
+  vtkSetClampMacro(VectorMode, int, MAGNITUDE, COMPONENT);
+  vtkGetMacro(VectorMode, int);
+  vtkSetClampMacro(VectorComponent, int, 0, 3);
+  vtkGetMacro(VectorComponent, int);
+  ///@}
+
+  ///@{
+  /**
+   * Compute the OpenGL path in double precision (GL_ARB_gpu_shader_fp64;
+   * default off). The C++ path computes in double precision either way.
+   */
+  vtkSetMacro(UseDoublePrecision, bool);
+  vtkGetMacro(UseDoublePrecision, bool);
+  vtkBooleanMacro(UseDoublePrecision, bool);
+  ///@}
+
+  ///@{
+  /// Keep the volume's float RGBA of each frame (default off); see GetFloatImage.
+  vtkSetMacro(CaptureFloatImage, bool);
+  vtkGetMacro(CaptureFloatImage, bool);
+  vtkBooleanMacro(CaptureFloatImage, bool);
+  ///@}
+
+  /**
+   * The volume's premultiplied RGBA of the last frame as a float point array
+   * "RGBA", one value per ray cast (the renderer's viewport at an image
+   * sample distance of 1), before it is blended over the scene
+   * (CaptureFloatImage on). When iso-surfaces are shown it also holds each
+   * ray's first surface crossing: "SurfaceDepth" (its t, world distance from
+   * the near plane; -1 where none) and "SurfaceNormal" (the unit field
+   * gradient there, world coordinates).
+   */
+  virtual vtkImageData* GetFloatImage();
+
+  ///@{
+  /**
+   * Pixels between two rays (vtkUnstructuredGridVolumeRayCastMapper's
+   * setting; 0.1 to 100, default 1). Above 1 fewer rays are cast and the
+   * image is stretched over the viewport.
+   */
+  vtkSetClampMacro(ImageSampleDistance, float, 0.1f, 100.0f);
+  vtkGetMacro(ImageSampleDistance, float);
+  vtkSetClampMacro(MinimumImageSampleDistance, float, 0.1f, 100.0f);
+  vtkGetMacro(MinimumImageSampleDistance, float);
+  vtkSetClampMacro(MaximumImageSampleDistance, float, 0.1f, 100.0f);
+  vtkGetMacro(MaximumImageSampleDistance, float);
+  ///@}
+
+  ///@{
+  /**
+   * Adjust ImageSampleDistance to the volume's allocated render time (the
+   * render window's desired update rate) in interactive renders (default off).
+   */
+  vtkSetClampMacro(AutoAdjustSampleDistances, vtkTypeBool, 0, 1);
+  vtkGetMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  vtkBooleanMacro(AutoAdjustSampleDistances, vtkTypeBool);
+  ///@}
+
+  ///@{
+  /**
+   * A render whose window's desired update rate is at least this is
+   * interactive (vtkSmartVolumeMapper's setting, default 1 frame per second);
+   * below it, a still render, drawn at MinimumImageSampleDistance.
+   */
+  vtkSetClampMacro(InteractiveUpdateRate, double, 1.0e-10, 1.0e10);
+  vtkGetMacro(InteractiveUpdateRate, double);
+  ///@}
+
+  ///@{
+  /**
+   * What the last frame did: the image sample distance it used, the rays it
+   * cast, their cell steps, and the cells crossed without integration
+   * because their field range is invisible (C++ path).
+   */
+  vtkGetMacro(LastImageSampleDistance, float);
+  vtkGetMacro(LastNumberOfRays, vtkIdType);
+  vtkGetMacro(LastNumberOfCellSteps, vtkIdType);
+  vtkGetMacro(LastNumberOfSkippedCells, vtkIdType);
+  vtkGetMacro(LastRenderTime, double);
+  ///@}
+
+  /// The packed mesh (statistics after a render).
+  vtkHexahedralMesh* GetMesh();
+
+  /**
+   * Bring the input up to date, select its scalars the way VTK's mappers do
+   * (scalar mode, array name or id; point data only, with an error naming
+   * vtkCellDataToPointData otherwise), repack the mesh if anything changed,
+   * and return it. Rendering calls this itself.
+   */
+  virtual vtkHexahedralMesh* UpdateMesh();
+
+  /**
+   * Copy another hexahedral mapper's options (and vtkAbstractMapper's scalar
+   * selection and blend mode) and share its packed mesh, so that the two
+   * render the same input without packing it twice.
+   */
+  void ShallowCopy(vtkAbstractMapper* mapper) override;
+
+protected:
+  vtkHexahedralVolumeMapper();
+  ~vtkHexahedralVolumeMapper() override;
+
+  /// Whether the blend mode renders the volume's emission and its iso-surfaces.
+  void GetBlendParts(bool& volume, bool& surfaces);
+
+  /**
+   * The start of a frame: the image sample distance it uses (level of
+   * detail), with its timer started. EndFrame stops the timer and keeps
+   * what the next frame's adjustment needs.
+   */
+  float BeginFrame(vtkRenderer* renderer, vtkVolume* volume);
+  void EndFrame(vtkIdType rays, vtkIdType cellSteps, vtkIdType skippedCells);
+
+  int NumberOfGaussPoints = 3;
+  double EarlyTerminationOpacity = 0.99;
+  int MaximumStepsPerRay = 10000;
+  int VectorMode = MAGNITUDE;
+  int VectorComponent = 0;
+  bool UseDoublePrecision = false;
+  bool CaptureFloatImage = false;
+  float ImageSampleDistance = 1.0f;
+  float MinimumImageSampleDistance = 1.0f;
+  float MaximumImageSampleDistance = 10.0f;
+  vtkTypeBool AutoAdjustSampleDistances = 0;
+  double InteractiveUpdateRate = 1.0;
+  float LastImageSampleDistance = 1.0f;
+  vtkIdType LastNumberOfRays = 0;
+  vtkIdType LastNumberOfCellSteps = 0;
+  vtkIdType LastNumberOfSkippedCells = 0;
+  double LastRenderTime = 0.0;
+
+  vtkSmartPointer<vtkHexahedralMesh> Mesh;
+  vtkSmartPointer<vtkImageData> FloatImage;
+  vtkSmartPointer<vtkTimerLog> FrameTimer;
+
+private:
+  vtkHexahedralVolumeMapper(const vtkHexahedralVolumeMapper&) = delete;
+  void operator=(const vtkHexahedralVolumeMapper&) = delete;
+};
+
+#endif

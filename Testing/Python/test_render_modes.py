@@ -1,0 +1,296 @@
+"""vtkHexahedralRayCastMapper's two paths, chosen by its render mode.
+
+- Default takes the CPU path on a software rasterizer (this machine's
+  llvmpipe) and says so in GetLastUsedRenderMode.
+- The CPU path casts the rays of vtkHexahedralReferenceMapper::RenderImage
+  through the same C++ walker and integrator, so its float capture equals
+  RenderImage's double image up to float32 storage: 2^-24 per value at most,
+  on every pixel (values are at most 1).
+- Forced GPU against forced CPU: the GPU's float32 bound of test_gpu_mapper
+  (64 u (1 + cells), 0.5 % of the pixels allowed other paths along
+  silhouettes), with opaque geometry, the camera inside and a moved volume.
+- Level of detail: a larger image sample distance casts fewer rays; an
+  interactive frame (the window's desired update rate) adjusts it; a still
+  frame is full resolution and equals the full image.
+- Invisible cells: crossed without integrating, counted, and the image is
+  the same as with every cell integrated; classified again on a transfer
+  function change, never on a camera change.
+"""
+
+import os
+
+import numpy as np
+import pytest
+
+import hexraycast
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray
+from vtkmodules.vtkCommonDataModel import vtkImageData
+import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+
+from test_gpu_mapper import (HEIGHT, WIDTH, Scene, camera_inside_scene, check_against_reference,
+                             depth_to_t, mesh_scene, moved_volume_scene, sphere_actor)
+
+pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
+
+MAPPER = hexraycast.vtkHexahedralRayCastMapper
+FLOAT_STORAGE = 2.0 ** -24
+
+
+def on_cpu(scene):
+    scene.mapper.SetRequestedRenderModeToCPU()
+    return scene
+
+
+def reference_image(scene):
+    """RenderImage of the CPU reference, with the scene mapper's options."""
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(scene.grid)
+    reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
+    reference.SetNumberOfGaussPoints(scene.mapper.GetNumberOfGaussPoints())
+    reference.SetBlendMode(scene.mapper.GetBlendMode())
+    image = vtkImageData()
+    reference.RenderImage(scene.renderer, scene.volume, image)
+    return image
+
+
+def test_default_picks_the_cpu_on_a_software_rasterizer():
+    scene = mesh_scene("hexa")
+    scene.mapper.SetRequestedRenderModeToDefault()
+    assert scene.mapper.GetLastUsedRenderMode() == MAPPER.UndefinedRenderMode
+    scene.render()
+    renderer_name = scene.window.ReportCapabilities().split("OpenGL renderer string:")[1].split("\n")[0]
+    software = any(name in renderer_name.lower() for name in ("llvmpipe", "softpipe", "swr"))
+    assert MAPPER.IsSoftwareRenderer(scene.window) == software, renderer_name
+    expected = MAPPER.CPURenderMode if software else MAPPER.GPURenderMode
+    assert scene.mapper.GetLastUsedRenderMode() == expected, renderer_name
+    scene.mapper.SetRequestedRenderModeToGPU()
+    scene.render()
+    assert scene.mapper.GetLastUsedRenderMode() == MAPPER.GPURenderMode
+    assert scene.mapper.GetLastNumberOfPasses() >= 1
+    scene.mapper.SetRequestedRenderModeToCPU()
+    scene.render()
+    assert scene.mapper.GetLastUsedRenderMode() == MAPPER.CPURenderMode
+
+
+@pytest.mark.parametrize("name", ["hexa", "bluntfin", "disk", "can"])
+def test_cpu_path_is_the_reference_image(name):
+    scene = on_cpu(mesh_scene(name))
+    cpu = scene.render()
+    reference = image_to_rgba(reference_image(scene))
+    assert scene.mapper.GetLastUsedRenderMode() == MAPPER.CPURenderMode
+    assert cpu.shape == reference.shape
+    assert (reference[..., 3] > 0).mean() > 0.03, "the mesh should be in view"
+    error = np.abs(cpu - reference).max()
+    assert error <= FLOAT_STORAGE, f"{name}: {error:.3g}"
+    assert scene.mapper.GetLastNumberOfRays() == WIDTH * HEIGHT
+    assert scene.mapper.GetLastNumberOfCellSteps() > WIDTH * HEIGHT * 0.03
+
+
+def gpu_and_cpu(scene):
+    scene.mapper.SetRequestedRenderModeToGPU()
+    gpu = scene.render()
+    scene.mapper.SetRequestedRenderModeToCPU()
+    cpu = scene.render()
+    return gpu, cpu
+
+
+@pytest.mark.parametrize("name", ["hexa", "bluntfin", "comb", "can"])
+def test_forced_paths_agree_on_shared_meshes(name):
+    scene = mesh_scene(name)
+    gpu, cpu = gpu_and_cpu(scene)
+    # The CPU capture is the reference (test above): the GPU's bound against it.
+    check_against_reference(scene, gpu, f"{name} GPU against CPU")
+    assert np.abs(cpu - image_to_rgba(reference_image(scene))).max() <= FLOAT_STORAGE
+
+
+@pytest.mark.parametrize("make", [moved_volume_scene, camera_inside_scene], ids=["moved", "inside"])
+def test_forced_paths_agree_moved_and_inside(make):
+    scene = make()
+    gpu, cpu = gpu_and_cpu(scene)
+    check_against_reference(scene, gpu, make.__name__)
+    assert np.abs(cpu - image_to_rgba(reference_image(scene))).max() <= FLOAT_STORAGE
+
+
+def test_forced_paths_agree_on_iso_surfaces():
+    scene = mesh_scene("bluntfin")
+    low, high = scene.grid.GetPointData().GetScalars().GetRange()
+    scene.volume.GetProperty().GetIsoSurfaceValues().SetValue(0, low + 0.4 * (high - low))
+    scene.volume.GetProperty().ShadeOn()
+    scene.mapper.SetBlendModeToCompositeIsoSurface()
+    gpu, cpu = gpu_and_cpu(scene)
+    capture = scene.mapper.GetFloatImage()
+    depth = vtk_to_numpy(capture.GetPointData().GetArray("SurfaceDepth"))
+    normal = vtk_to_numpy(capture.GetPointData().GetArray("SurfaceNormal"))
+    reference = reference_image(scene)
+    ref_depth = vtk_to_numpy(reference.GetPointData().GetArray("SurfaceDepth"))
+    ref_normal = vtk_to_numpy(reference.GetPointData().GetArray("SurfaceNormal"))
+    assert (ref_depth >= 0).mean() > 0.02, "the surface should be in view"
+    assert np.abs(cpu - image_to_rgba(reference)).max() <= FLOAT_STORAGE
+    assert np.abs(depth - ref_depth).max() == 0.0, "SurfaceDepth is kept in double"
+    assert np.abs(normal - ref_normal).max() <= FLOAT_STORAGE
+    # The GPU against the CPU: same surfaces found on all but silhouette pixels.
+    assert np.abs(gpu[..., 3] - cpu[..., 3]).max(axis=None) < 1.0
+    agree = np.abs(gpu - cpu).max(axis=2) <= 1e-3
+    assert agree.mean() > 0.99, f"{(~agree).sum()} pixels differ by more than 1e-3"
+
+
+def test_cpu_path_stops_at_opaque_geometry():
+    scene = on_cpu(mesh_scene("hexa"))
+    bounds = scene.grid.GetBounds()
+    scene.renderer.AddActor(sphere_actor(
+        [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)], 0.3 * (bounds[1] - bounds[0])))
+    cpu = scene.render()
+    with_volume = vtkFloatArray()
+    scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, with_volume)
+    scene.renderer.RemoveVolume(scene.volume)
+    scene.window.Render()
+    zbuffer = vtkFloatArray()
+    scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, zbuffer)
+    assert (vtk_to_numpy(with_volume) == vtk_to_numpy(zbuffer)).all(), "the volume writes no depth"
+    depth = vtk_to_numpy(zbuffer).astype(np.float64).reshape(HEIGHT, WIDTH)
+    near, direction, t_scene, t_far = depth_to_t(scene.camera, depth)
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(scene.grid)
+    reference.SetEarlyTerminationOpacity(1.0)
+    expected = np.zeros_like(cpu)
+    rgba = [0.0] * 4
+    for y in range(HEIGHT):
+        for x in range(WIDTH):
+            t_max = t_far[y, x] if depth[y, x] >= 1.0 else t_scene[y, x]
+            reference.IntegrateRay(scene.volume, near[y, x], direction[y, x], 0.0, t_max, rgba)
+            expected[y, x] = rgba
+    stopped = depth < 1.0
+    assert stopped.mean() > 0.05, "the sphere should cover part of the view"
+    # The same depth, unprojected in double here and in the mapper: the
+    # ends differ by rounding only, far below 1e-9 of the colour.
+    assert np.abs(cpu - expected).max() <= FLOAT_STORAGE + 1e-9
+    full = on_cpu(mesh_scene("hexa")).render()
+    assert (full[..., 3][stopped] - cpu[..., 3][stopped]).max() > 0.05, "the sphere stops the rays"
+
+
+def test_image_sample_distance_casts_fewer_rays():
+    scene = on_cpu(mesh_scene("bluntfin"))
+    full = scene.render()
+    assert scene.mapper.GetLastNumberOfRays() == WIDTH * HEIGHT
+    full_steps = scene.mapper.GetLastNumberOfCellSteps()
+    scene.mapper.SetImageSampleDistance(2.0)
+    coarse = scene.render()
+    assert scene.mapper.GetLastImageSampleDistance() == 2.0
+    assert scene.mapper.GetLastNumberOfRays() == (WIDTH // 2) * (HEIGHT // 2)
+    assert coarse.shape == (HEIGHT // 2, WIDTH // 2, 4)
+    assert scene.mapper.GetLastNumberOfCellSteps() < 0.3 * full_steps
+    scene.mapper.SetImageSampleDistance(1.0)
+    again = scene.render()
+    assert np.abs(again - full).max() == 0.0
+
+
+def test_interactive_frames_adjust_and_still_frames_are_full():
+    scene = on_cpu(mesh_scene("bluntfin"))
+    mapper = scene.mapper
+    mapper.AutoAdjustSampleDistancesOn()
+    mapper.SetMaximumImageSampleDistance(4.0)
+    scene.window.SetDesiredUpdateRate(5000.0)  # 0.2 ms a frame: as coarse as allowed
+    distances = []
+    for _ in range(3):
+        scene.render()
+        distances.append(mapper.GetLastImageSampleDistance())
+    assert distances[0] == 1.0, "no time measured yet: full resolution"
+    assert distances[-1] == 4.0, distances
+    assert mapper.GetLastNumberOfRays() == (WIDTH // 4) * (HEIGHT // 4)
+    scene.window.SetDesiredUpdateRate(0.0001)  # a still render
+    still = scene.render()
+    assert mapper.GetLastImageSampleDistance() == 1.0
+    assert mapper.GetLastNumberOfRays() == WIDTH * HEIGHT
+    assert np.abs(still - image_to_rgba(reference_image(scene))).max() <= FLOAT_STORAGE
+
+
+def thresholded(scene, fraction=0.5):
+    """Opacity zero below `fraction` of the range, then a ramp: many cells invisible."""
+    low, high = scene.grid.GetPointData().GetScalars().GetRange()
+    opacity = scene.volume.GetProperty().GetScalarOpacity()
+    opacity.RemoveAllPoints()
+    opacity.AddPoint(low, 0.0)
+    opacity.AddPoint(low + fraction * (high - low), 0.0)
+    opacity.AddPoint(high, 0.8)
+    return scene
+
+
+@pytest.mark.parametrize("name,fraction", [("bluntfin", 0.25), ("comb", 0.5)])
+def test_invisible_cells_are_crossed_without_integrating(name, fraction):
+    scene = on_cpu(thresholded(mesh_scene(name), fraction))
+    skipped = scene.render()
+    steps = scene.mapper.GetLastNumberOfCellSteps()
+    avoided = scene.mapper.GetLastNumberOfSkippedCells()
+    assert avoided > 0.2 * steps, f"{avoided} of {steps} cell steps skipped"
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(scene.grid)
+    reference.SetNumberOfGaussPoints(scene.mapper.GetNumberOfGaussPoints())
+    reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
+    reference.SetSkipInvisibleCells(False)
+    image = vtkImageData()
+    reference.RenderImage(scene.renderer, scene.volume, image)
+    assert reference.GetNumberOfSkippedCells() == 0
+    assert reference.GetNumberOfCellSteps() == steps
+    assert (image_to_rgba(image)[..., 3] > 0.01).mean() > 0.02, "something visible"
+    # Early termination sees the same opacities: the images are equal.
+    assert np.abs(skipped - image_to_rgba(image)).max() <= FLOAT_STORAGE
+    print(f"{name}: {avoided} of {steps} cell steps crossed without integrating")
+
+
+def test_invisible_cells_with_iso_surfaces_keep_every_crossing():
+    scene = on_cpu(thresholded(mesh_scene("comb")))
+    low, high = scene.grid.GetPointData().GetScalars().GetRange()
+    iso = scene.volume.GetProperty().GetIsoSurfaceValues()
+    iso.SetValue(0, low + 0.3 * (high - low))  # inside the invisible range
+    iso.SetValue(1, low + 0.6 * (high - low))
+    for mode in (MAPPER.ISOSURFACE_BLEND, MAPPER.COMPOSITE_ISOSURFACE_BLEND):
+        scene.mapper.SetBlendMode(mode)
+        skipped = scene.render()
+        assert scene.mapper.GetLastNumberOfSkippedCells() > 0
+        reference = hexraycast.vtkHexahedralReferenceMapper()
+        reference.SetInputData(scene.grid)
+        reference.SetBlendMode(mode)
+        reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
+        reference.SetSkipInvisibleCells(False)
+        image = vtkImageData()
+        reference.RenderImage(scene.renderer, scene.volume, image)
+        assert np.abs(skipped - image_to_rgba(image)).max() <= FLOAT_STORAGE, mode
+
+
+def test_cells_are_classified_on_transfer_function_changes_only():
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    scene = thresholded(mesh_scene("bluntfin"))
+    reference.SetInputData(scene.grid)
+    scene.volume.SetMapper(reference)
+    image = vtkImageData()
+    reference.RenderImage(scene.renderer, scene.volume, image)
+    assert reference.GetNumberOfCellClassifications() == 1
+    scene.camera.Azimuth(30.0)
+    reference.RenderImage(scene.renderer, scene.volume, image)
+    assert reference.GetNumberOfCellClassifications() == 1, "a camera change classifies nothing"
+    before = reference.GetNumberOfSkippedCells()
+    thresholded(scene, 0.2)
+    reference.RenderImage(scene.renderer, scene.volume, image)
+    assert reference.GetNumberOfCellClassifications() == 2
+    assert reference.GetNumberOfSkippedCells() < before, "fewer cells invisible"
+
+
+def test_bad_input_gets_the_same_error_on_both_paths():
+    scene = mesh_scene("hexa")
+    porosity = numpy_to_vtk(np.linspace(0.0, 1.0, scene.grid.GetNumberOfCells()), deep=True)
+    porosity.SetName("porosity")
+    scene.grid.GetCellData().SetScalars(porosity)
+    scene.mapper.SetScalarModeToUseCellData()
+    messages = {}
+    for mode in (MAPPER.GPURenderMode, MAPPER.CPURenderMode):
+        errors = []
+        tag = scene.mapper.AddObserver(
+            vtkCommand.ErrorEvent, lambda obj, event, data=None: errors.append(1))
+        scene.mapper.SetRequestedRenderMode(mode)
+        scene.window.Render()
+        scene.mapper.RemoveObserver(tag)
+        messages[mode] = len(errors)
+    assert messages[MAPPER.GPURenderMode] == messages[MAPPER.CPURenderMode] == 1
