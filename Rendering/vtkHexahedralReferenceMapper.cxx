@@ -13,14 +13,22 @@
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
-#include "vtkOpenGLRayCastImageDisplayHelper.h"
+#include "vtkOpenGLQuadHelper.h"
+#include "vtkOpenGLRenderWindow.h"
+#include "vtkOpenGLShaderCache.h"
+#include "vtkOpenGLState.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPTools.h"
+#include "vtkShaderProgram.h"
+#include "vtkTextureObject.h"
 #include "vtkUnsignedCharArray.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
+#include "vtk_glew.h"
+
+#include "vtkHexahedralCompositeFS.h"
 
 #include <atomic>
 #include <cmath>
@@ -661,7 +669,9 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   std::vector<SurfaceLight> Lights; // for the next PrepareScene
   vtkNew<vtkImageData> Image;
   std::vector<float> SceneDepth; // per ray: the opaque geometry's depth, or empty
-  vtkSmartPointer<vtkOpenGLRayCastImageDisplayHelper> Display;
+  // The image over the scene: a float texture and the OpenGL path's composite shader.
+  vtkNew<vtkTextureObject> Texture;
+  std::unique_ptr<vtkOpenGLQuadHelper> Composite;
 
   // Per cell, 1 where the ray crosses it without integrating; and what it
   // was classified for.
@@ -1157,40 +1167,74 @@ void vtkHexahedralReferenceMapper::CaptureFloatRays()
 }
 
 //------------------------------------------------------------------------------
-// The rays' image over the scene in 8 bits, premultiplied, stretched over the
-// renderer's tile, in front of everything (the rays stopped at the geometry).
-void vtkHexahedralReferenceMapper::DisplayImage(vtkRenderer* renderer, vtkVolume* volume)
+// The rays' image over the scene, premultiplied, stretched over the
+// renderer's tile (bilinearly where fewer rays than pixels were cast), with
+// the OpenGL path's composite shader: a float texture, so that each pixel
+// gets its ray's value, rounded only by the window's own format. The rays
+// stopped at the opaque geometry: no depth test, no depth written.
+void vtkHexahedralReferenceMapper::DisplayImage(vtkRenderer* renderer, vtkVolume*)
 {
   vtkInternals& in = *this->Internals;
-  int* dimensions = in.Image->GetDimensions();
-  vtkDataArray* rgba = in.Image->GetPointData()->GetArray("RGBA");
-  if (!rgba || rgba->GetNumberOfTuples() == 0)
+  vtkOpenGLRenderWindow* window = vtkOpenGLRenderWindow::SafeDownCast(renderer->GetRenderWindow());
+  vtkDoubleArray* rgba = vtkDoubleArray::SafeDownCast(in.Image->GetPointData()->GetArray("RGBA"));
+  if (!window || !rgba || rgba->GetNumberOfTuples() == 0)
   {
     return;
   }
-  if (!in.Display)
+  const int* dimensions = in.Image->GetDimensions();
+  std::vector<float> texels(rgba->GetPointer(0), rgba->GetPointer(0) + 4 * rgba->GetNumberOfTuples());
+  in.Texture->SetContext(window);
+  in.Texture->SetWrapS(vtkTextureObject::ClampToEdge);
+  in.Texture->SetWrapT(vtkTextureObject::ClampToEdge);
+  in.Texture->SetMinificationFilter(vtkTextureObject::Linear);
+  in.Texture->SetMagnificationFilter(vtkTextureObject::Linear);
+  in.Texture->Create2DFromRaw(dimensions[0], dimensions[1], 4, VTK_FLOAT, texels.data());
+
+  int width, height, x0, y0;
+  renderer->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
+  vtkOpenGLState* state = window->GetState();
+  vtkOpenGLState::ScopedglViewport savedViewport(state);
+  vtkOpenGLState::ScopedglScissor savedScissorBox(state);
+  vtkOpenGLState::ScopedglBlendFuncSeparate savedBlend(state);
+  vtkOpenGLState::ScopedglDepthMask savedDepthMask(state);
+  vtkOpenGLState::ScopedglColorMask savedColorMask(state);
+  vtkOpenGLState::ScopedglEnableDisable savedBlending(state, GL_BLEND);
+  vtkOpenGLState::ScopedglEnableDisable savedDepthTest(state, GL_DEPTH_TEST);
+  vtkOpenGLState::ScopedglEnableDisable savedScissor(state, GL_SCISSOR_TEST);
+  state->vtkglViewport(x0, y0, width, height);
+  state->vtkglScissor(x0, y0, width, height);
+  state->vtkglEnable(GL_SCISSOR_TEST);
+  state->vtkglDisable(GL_DEPTH_TEST);
+  state->vtkglDepthMask(GL_FALSE);
+  state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  state->vtkglEnable(GL_BLEND);
+  state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+  if (!in.Composite)
   {
-    in.Display = vtkSmartPointer<vtkOpenGLRayCastImageDisplayHelper>::New();
-    in.Display->PreMultipliedColorsOn();
+    in.Composite.reset(new vtkOpenGLQuadHelper(window, nullptr, vtkHexahedralCompositeFS, ""));
   }
-  const double* values = vtkDoubleArray::SafeDownCast(rgba)->GetPointer(0);
-  std::vector<unsigned char> bytes(4 * static_cast<size_t>(rgba->GetNumberOfTuples()));
-  for (size_t i = 0; i < bytes.size(); ++i)
+  else
   {
-    bytes[i] = static_cast<unsigned char>(std::min(std::max(values[i], 0.0), 1.0) * 255.0 + 0.5);
+    window->GetShaderCache()->ReadyShaderProgram(in.Composite->Program);
   }
-  int size[2] = { dimensions[0], dimensions[1] }, origin[2] = { 0, 0 };
-  // A depth just behind the near plane: the quad passes every depth test.
-  const float nearDepth = 1e-6f;
-  in.Display->RenderTexture(volume, renderer, size, size, size, origin, nearDepth, bytes.data());
+  if (in.Composite->Program)
+  {
+    in.Texture->Activate();
+    in.Composite->Program->SetUniformi("accumulation", in.Texture->GetTextureUnit());
+    in.Composite->Render();
+    in.Texture->Deactivate();
+  }
 }
 
 //------------------------------------------------------------------------------
 void vtkHexahedralReferenceMapper::ReleaseGraphicsResources(vtkWindow* window)
 {
-  if (this->Internals->Display)
+  vtkInternals& in = *this->Internals;
+  in.Texture->ReleaseGraphicsResources(window);
+  if (in.Composite)
   {
-    this->Internals->Display->ReleaseGraphicsResources(window);
+    in.Composite->ReleaseGraphicsResources(window);
+    in.Composite.reset();
   }
 }
 

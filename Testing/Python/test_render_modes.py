@@ -294,3 +294,29 @@ def test_bad_input_gets_the_same_error_on_both_paths():
         scene.mapper.RemoveObserver(tag)
         messages[mode] = len(errors)
     assert messages[MAPPER.GPURenderMode] == messages[MAPPER.CPURenderMode] == 1
+
+
+def window_rgb(scene):
+    from hexraycast.numpy_support import window_to_rgb
+    return window_to_rgb(scene.window).astype(np.float64)
+
+
+def test_cpu_window_shows_the_capture_over_the_scene():
+    scene = on_cpu(mesh_scene("bluntfin"))
+    cpu = scene.render()
+    expected = np.clip(cpu[..., :3], 0.0, 1.0) * 255.0  # black background
+    assert np.abs(window_rgb(scene) - expected).max() <= 1.0, "each pixel shows its own ray"
+
+
+def test_cpu_window_stretches_a_coarse_image():
+    scene = on_cpu(mesh_scene("bluntfin"))
+    full = np.clip(scene.render()[..., :3], 0.0, 1.0) * 255.0
+    scene.mapper.SetImageSampleDistance(2.0)
+    scene.render()
+    shown = window_rgb(scene)
+    covered = full.max(axis=2) > 8.0
+    assert covered.mean() > 0.05
+    # Bilinear between rays two pixels apart: close to the full image where
+    # the field is smooth, and never brighter than the brightest ray near it.
+    assert np.median(np.abs(shown - full).max(axis=2)[covered]) <= 8.0
+    assert shown.max() <= full.max() + 1.0

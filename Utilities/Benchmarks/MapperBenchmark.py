@@ -1,10 +1,17 @@
 #!/usr/bin/env python3
-"""Frame time and error of the GPU mapper next to VTK's own unstructured-grid
-volume mappers, measured side by side in one run, on one mesh, camera and
-transfer function.
+"""Frame time and error of this mapper's paths next to VTK's own
+unstructured-grid volume mappers, measured side by side in one run, on one
+mesh, camera and transfer function.
 
-    VTK_SMP_BACKEND_IN_USE=STDThread /usr/bin/python3 \\
-        Utilities/Benchmarks/MapperBenchmark.py [--mesh bluntfin] [--size 256] [--output report.md]
+    /usr/bin/python3 Utilities/Benchmarks/MapperBenchmark.py [--mesh bluntfin] [--size 256] \\
+        [--modes default cpu gpu] [--points 2 3] [--lod] [--output report.md]
+
+Rows "default" are what a user gets (vtkHexahedralRayCastMapper as created,
+which picks its path); "cpu" and "gpu" force a path. The CPU path counts its
+cell steps: the table gives nanoseconds per cell step per core (median frame
+x cores / steps). --lod adds interactive frames with automatic sample
+distances at a desired update rate of 10 frames per second, then the still
+frame.
 
 Needs an X display (or Xvfb). Every mapper renders into the same 8-bit window
 over black; the error is measured on that window against the exact
@@ -18,6 +25,7 @@ Times are medians after one warm-up frame; the first frame is reported apart.
 """
 
 import argparse
+import os
 import platform
 import statistics
 import subprocess
@@ -78,12 +86,48 @@ def errors(image, truth):
     return np.sqrt(np.mean(difference ** 2)), np.abs(difference).max()
 
 
+def lod_rows(window, renderer, volume, mapper, truth, rows, rate=10.0, frames=8):
+    """Interactive frames at `rate` frames per second with automatic sample
+    distances (the camera turning a little each frame), then the still frame."""
+    mapper.AutoAdjustSampleDistancesOn()
+    camera = renderer.GetActiveCamera()
+    window.SetDesiredUpdateRate(rate)
+    times, distances = [], []
+    for _ in range(frames):
+        camera.Azimuth(1.0)
+        start = time.perf_counter()
+        window.Render()
+        window.WaitForCompletion()
+        times.append(time.perf_counter() - start)
+        distances.append(mapper.GetLastImageSampleDistance())
+    camera.Azimuth(-frames)
+    window.SetDesiredUpdateRate(0.0001)
+    start = time.perf_counter()
+    window.Render()
+    window.WaitForCompletion()
+    still = time.perf_counter() - start
+    rms, worst = errors(window_rgb(window, None), truth)
+    rows.append((f"  interactive, {rate:g} fps asked", times[0], statistics.median(times[2:]),
+                 float("nan"), float("nan"),
+                 f"frames {', '.join(f'{t:.3f}' for t in times)} s; sample distances "
+                 f"{', '.join(f'{d:.2f}' for d in distances)}"))
+    rows.append(("  then the still frame", still, still, rms, worst,
+                 f"sample distance {mapper.GetLastImageSampleDistance():.2f}, "
+                 f"{mapper.GetLastNumberOfRays()} rays"))
+    mapper.AutoAdjustSampleDistancesOff()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default="bluntfin")
     parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--frames", type=int, default=6)
     parser.add_argument("--resample", type=int, nargs="*", default=[128, 256])
+    parser.add_argument("--modes", nargs="*", default=["default", "cpu", "gpu"])
+    parser.add_argument("--points", type=int, nargs="*", default=[1, 2, 3, 4, 5])
+    parser.add_argument("--double", action="store_true", help="also fp64 rows (3 and 5 points)")
+    parser.add_argument("--no-peers", action="store_true")
+    parser.add_argument("--lod", action="store_true")
     parser.add_argument("--output", default=None, help="also write the table here (Markdown)")
     args = parser.parse_args()
 
@@ -105,10 +149,15 @@ def main():
     window, renderer = scenes.offscreen_window(None, camera, size, size)
     rows = []
 
-    configurations = [(n, False, 0.99) for n in range(1, 6)] + [(3, True, 0.99), (5, True, 0.99)]
-    configurations += [(3, False, 0.0)]  # stops at the first span: the cost of everything else
-    for n, double, stop in configurations:
+    modes = {"default": 0, "cpu": 1, "gpu": 2}
+    names = {1: "CPU", 2: "GPU"}
+    cores = os.cpu_count()
+    configurations = [(m, n, False, 0.99) for m in args.modes for n in args.points]
+    if args.double:
+        configurations += [(m, n, True, 0.99) for m in args.modes for n in (3, 5)]
+    for mode, n, double, stop in configurations:
         mapper = hexraycast.vtkHexahedralRayCastMapper()
+        mapper.SetRequestedRenderMode(modes[mode])
         mapper.SetInputData(grid)
         mapper.SetNumberOfGaussPoints(n)
         mapper.SetUseDoublePrecision(double)
@@ -121,17 +170,26 @@ def main():
         captured = image_to_rgba(mapper.GetFloatImage())
         rms, worst = errors(rgb, truth)
         frms, fworst = errors(captured[..., :3], truth)
-        label = f"this mapper, {'fp64' if double else 'fp32'}, {n} Gauss points"
-        if stop == 0.0:
-            label += ", rays stopped after their first span (overhead)"
-        rows.append((label, first, median, rms, worst,
-                     f"float capture: {frms:.1e} / {fworst:.1e}; "
-                     f"{mapper.GetLastNumberOfPasses()} passes"))
+        used = names.get(mapper.GetLastUsedRenderMode(), "?")
+        label = f"this mapper, {mode} ({used}), {'fp64' if double else 'fp32'}, {n} Gauss points"
+        notes = f"float capture: {frms:.1e} / {fworst:.1e}"
+        if used == "CPU":
+            steps = mapper.GetLastNumberOfCellSteps()
+            notes += (f"; {steps} cell steps, {median * cores / steps * 1e9:.0f} ns per step per "
+                      f"core ({cores} cores); {mapper.GetLastNumberOfSkippedCells()} not integrated")
+        else:
+            notes += f"; {mapper.GetLastNumberOfPasses()} passes"
+        rows.append((label, first, median, rms, worst, notes))
+        if args.lod and mode == args.modes[0] and n == args.points[0] and not double:
+            lod_rows(window, renderer, v, mapper, truth, rows)
 
+    if args.no_peers:
+        args.resample = []
+        peers = []
     tets = vtkDataSetTriangleFilter()
     tets.SetInputData(grid)
     tets.Update()
-    peers = [("vtkProjectedTetrahedraMapper", vtkProjectedTetrahedraMapper()),
+    peers = [] if args.no_peers else [("vtkProjectedTetrahedraMapper", vtkProjectedTetrahedraMapper()),
              ("vtkUnstructuredGridVolumeRayCastMapper (Bunyk)",
               vtkUnstructuredGridVolumeRayCastMapper()),
              ("vtkUnstructuredGridVolumeZSweepMapper", vtkUnstructuredGridVolumeZSweepMapper())]
