@@ -283,8 +283,11 @@ def job_gpu(job, grid, volume, camera, truth):
     start = time.perf_counter()
     mesh.Update(grid, grid.GetPointData().GetScalars(), 0)
     packing = time.perf_counter() - start
-    for key, n, double, frame_name, stop in job["configs"]:
+    modes = {"gpu": 2, "cpu": 1, "default": 0}
+    for key, n, double, frame_name, stop, *mode in job["configs"]:
+        mode = mode[0] if mode else "gpu"
         mapper = hexraycast.vtkHexahedralRayCastMapper()
+        mapper.SetRequestedRenderMode(modes[mode])
         mapper.SetInputData(grid)
         mapper.SetNumberOfGaussPoints(n)
         mapper.SetUseDoublePrecision(double)
@@ -305,11 +308,18 @@ def job_gpu(job, grid, volume, camera, truth):
         frame_label = "local frame" if frame_name == "local" else "global coefficients (seed)"
         if stop < 1.0:
             frame_label += f", early termination {stop:g}"
-        emit(rows, dict(key=key, method=GPU,
-                         label=f"this mapper, {'fp64' if double else 'fp32'}, {n} Gauss, {frame_label}",
+        used = "CPU" if mapper.GetLastUsedRenderMode() == 1 else "GPU"
+        path = {"gpu": "", "cpu": " (CPU path)", "default": f" (default: {used})"}[mode]
+        steps = mapper.GetLastNumberOfCellSteps() if used == "CPU" else 0
+        emit(rows, dict(key=key, method=GPU, path=used,
+                         ns_per_step=(statistics.median(times) * os.cpu_count() / steps * 1e9
+                                      if steps else None),
+                         label=f"this mapper{path}, {'fp64' if double else 'fp32'}, {n} Gauss, {frame_label}",
                          first=first, median=statistics.median(times), frames=len(times),
-                         bytes_per_cell=bytes_per_cell(mapper.GetMesh(), double),
-                         bytes_note="GPU", packing=packing, rmse_8bit=eight["rmse"],
+                         bytes_per_cell=(bytes_per_cell(mapper.GetMesh(), double) if used == "GPU"
+                                         else mapper.GetMesh().GetReferenceBytes()
+                                         / mapper.GetMesh().GetNumberOfCells()),
+                         bytes_note=used, packing=packing, rmse_8bit=eight["rmse"],
                          passes=mapper.GetLastNumberOfPasses(),
                          truncated=int(mapper.GetLastNumberOfTruncatedRays()),
                          faces_per_cell=mesh.GetNumberOfFaces() / mesh.GetNumberOfCells(),
@@ -480,9 +490,13 @@ def gpu_configs(smoke, reduced=False):
     configs = [[f"gpu-{'fp64' if d else 'fp32'}-{f}-{n}", n, d, f, 1.0] for n, d, f in combos]
     configs += [[f"gpu-{'fp64' if d else 'fp32'}-local-3-et0.99", 3, d, "local", 0.99]
                 for d in ((False,) if smoke else (False, True))]
+    # What a user gets (the default render mode) and the CPU path forced, as
+    # the mapper is created (early termination 0.99).
+    configs += [[f"{mode}-fp32-local-{n}", n, False, "local", 0.99, mode]
+                for mode in ("default", "cpu") for n in ((2,) if smoke else (2, 3))]
     groups = {}
-    for c in configs:  # one subprocess per precision and frame (they differ only in the shader)
-        groups.setdefault((c[2], c[3]), []).append(c)
+    for c in configs:  # one subprocess per precision, frame and path (they differ only in the shader)
+        groups.setdefault((c[2], c[3], c[5] if len(c) > 5 else "gpu"), []).append(c)
     return list(groups.values())
 
 
