@@ -120,13 +120,14 @@ def lod_rows(window, renderer, volume, mapper, truth, rows, rate=10.0, frames=8)
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default="bluntfin")
-    parser.add_argument("--size", type=int, default=256)
+    parser.add_argument("--size", default="256", help="N (N x N) or WxH, e.g. 1920x1080")
     parser.add_argument("--frames", type=int, default=6)
     parser.add_argument("--resample", type=int, nargs="*", default=[128, 256])
     parser.add_argument("--modes", nargs="*", default=["default", "cpu", "gpu"])
     parser.add_argument("--points", type=int, nargs="*", default=[1, 2, 3, 4, 5])
     parser.add_argument("--double", action="store_true", help="also fp64 rows (3 and 5 points)")
     parser.add_argument("--no-peers", action="store_true")
+    parser.add_argument("--no-zsweep", action="store_true", help="leave out the Z-sweep peer (slow)")
     parser.add_argument("--lod", action="store_true")
     parser.add_argument("--output", default=None, help="also write the table here (Markdown)")
     args = parser.parse_args()
@@ -135,18 +136,19 @@ def main():
     volume = scenes.data_volume(grid)
     prop = volume.GetProperty()
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
-    size = args.size
+    width, height = (int(v) for v in (args.size.split("x") if "x" in args.size else (args.size,) * 2))
+    size = (width, height)
 
     exact = hexraycast.vtkHexahedralReferenceMapper()
     exact.SetInputData(grid)
     exact.SetIntegrationModeToAdaptive()
     image = vtkImageData()
     start = time.perf_counter()
-    exact.RenderImage(volume, camera, size, size, image)
+    exact.RenderImage(volume, camera, width, height, image)
     exact_time = time.perf_counter() - start
     truth = image_to_rgba(image)
 
-    window, renderer = scenes.offscreen_window(None, camera, size, size)
+    window, renderer = scenes.offscreen_window(None, camera, width, height)
     rows = []
 
     modes = {"default": 0, "cpu": 1, "gpu": 2}
@@ -193,6 +195,8 @@ def main():
              ("vtkUnstructuredGridVolumeRayCastMapper (Bunyk)",
               vtkUnstructuredGridVolumeRayCastMapper()),
              ("vtkUnstructuredGridVolumeZSweepMapper", vtkUnstructuredGridVolumeZSweepMapper())]
+    if args.no_zsweep:
+        peers = [p for p in peers if "ZSweep" not in p[0]]
     for name, mapper in peers:
         mapper.SetInputConnection(tets.GetOutputPort())
         v = vtkVolume()
@@ -227,7 +231,7 @@ def main():
                             text=True).stdout.strip()
     renderer_name = window.ReportCapabilities().split("OpenGL renderer string:")[-1].split("\n")[0]
     lines = [
-        f"{args.mesh}, {grid.GetNumberOfCells()} hexahedra, {size}x{size}; exact reference "
+        f"{args.mesh}, {grid.GetNumberOfCells()} hexahedra, {width}x{height}; exact reference "
         f"(CPU, adaptive 1e-10) {exact_time:.2f} s; {platform.node()}, "
         f"OpenGL renderer{renderer_name.rstrip()}, commit {commit}. Errors on the 8-bit window "
         "over black against the exact float image (8-bit rounding alone gives an RMSE of "
