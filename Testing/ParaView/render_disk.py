@@ -111,6 +111,7 @@ def main():
     parser.add_argument("--iso", type=float, nargs="*", default=[], help="iso-surface values")
     parser.add_argument("--shade", action="store_true")
     parser.add_argument("--early-termination", type=float, default=0.99)
+    parser.add_argument("--render-mode", type=int, default=0, help="0 default, 1 CPU, 2 GPU")
     args = parser.parse_args()
 
     pm = vtkProcessModule.GetProcessModule()
@@ -169,6 +170,7 @@ def main():
     display.HexahedralIsosurfaceValues = args.iso
     display.HexahedralShade = 1 if args.shade else 0
     display.EarlyTerminationOpacity = args.early_termination
+    display.HexahedralRenderMode = args.render_mode
 
     # The representation gives the actor its mapper at the first render, and
     # paraview.simple resets the camera at the first render of a view: the
@@ -215,6 +217,7 @@ def main():
             "input_cells": (mapper.GetInput().GetNumberOfCells()
                             if hexahedral and mapper.GetInput() else 0),
             "passes": mapper.GetLastNumberOfPasses() if hexahedral else 0,
+            "render_mode": mapper.GetLastUsedRenderMode() if hexahedral else None,
             "blend_mode": mapper.GetBlendMode() if hexahedral else None,
             "shade": bool(actor.GetProperty().GetShade()),
             "iso_values": iso_values(actor.GetProperty()),

@@ -74,7 +74,7 @@ def serial():
     return {"png": stem + ".png", "record": record, "float": np.load(stem + ".npy"), "log": log}
 
 
-def render_vtk(record):
+def render_vtk(record, render_mode=0):
     """The scene of the pvbatch run, in plain VTK with the same mapper."""
     grid = scenes.load("disk", DATA_DIR)
     assert list(grid.GetBounds()) == pytest.approx(record["bounds"])
@@ -82,6 +82,7 @@ def render_vtk(record):
     prop = scenes.make_property(record["scalar_range"], record["unit_distance"])
     volume.SetProperty(prop)
     mapper = hexraycast.vtkHexahedralRayCastMapper()
+    mapper.SetRequestedRenderMode(render_mode)
     mapper.SetInputData(grid)
     mapper.SetNumberOfGaussPoints(3)
     mapper.CaptureFloatImageOn()
@@ -95,7 +96,14 @@ def render_vtk(record):
     camera.SetFocalPoint(record["camera"]["focal_point"])
     camera.SetViewUp(record["camera"]["view_up"])
     camera.SetViewAngle(record["camera"]["view_angle"])
-    window, renderer = scenes.offscreen_window(volume, camera, 400, 300)
+    # One window for every scene of this process (VTK 9.2 under Xvfb aborts
+    # now and then when windows are created and destroyed in turn).
+    window, renderer = scenes.shared_offscreen_window(400, 300)
+    renderer.RemoveAllViewProps()
+    renderer.RemoveAllLights()
+    renderer.AutomaticLightCreationOn()
+    renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
     renderer.SetBackground(0.0, 0.0, 0.0)
     if record.get("lights"):
         # ParaView's light kit as it lit the pvbatch frame, as scene lights.
@@ -203,6 +211,32 @@ def test_isosurfaces_match_the_vtk_mapper():
     assert difference.max() <= 1
 
 
+@pytest.mark.parametrize("mode", [1, 2], ids=["cpu", "gpu"])
+def test_render_mode_property(serial, mode):
+    """The representation's Render Mode picks the path, and each path gives
+    the plain VTK mapper's image on the same path (the float32 bound above)."""
+    stem = os.path.join(OUTPUT, "paraview_mode%d" % mode)
+    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--render-mode", str(mode),
+               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
+    assert "ERR" not in log, log
+    with open(stem + ".json") as f:
+        record = json.load(f)
+    assert record["render_mode"] == mode
+    rgb, rgba, cells = render_vtk(record, mode)
+    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    assert (float_error <= 64 * 2.0 ** -24 * (1.0 + cells)).all()
+    assert np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max() <= 1
+
+
+def test_default_render_mode_on_this_machine(serial):
+    """Default: the CPU path on a software rasterizer (the plain VTK window
+    of the same machine says which OpenGL this is)."""
+    window, renderer = scenes.shared_offscreen_window(400, 300)
+    window.Render()
+    software = hexraycast.vtkHexahedralRayCastMapper.IsSoftwareRenderer(window)
+    assert serial["record"]["render_mode"] == (1 if software else 2)
+
+
 def test_gauss_points_property():
     stem = os.path.join(OUTPUT, "paraview_gauss")
     run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--gauss", "6",
@@ -220,9 +254,11 @@ def test_cell_data_is_refused_with_a_message():
     assert read_png(stem + ".png").max() == 0, "nothing drawn over the black background"
 
 
-def test_two_ranks_match_serial(serial):
-    """mpiexec -n 2 pvbatch --symmetric, the plugin found through PV_PLUGIN_PATH."""
-    stem = os.path.join(OUTPUT, "paraview_mpi")
+@pytest.mark.parametrize("mode", [0, 2], ids=["default", "gpu"])
+def test_two_ranks_match_serial(serial, mode):
+    """mpiexec -n 2 pvbatch --symmetric, the plugin found through
+    PV_PLUGIN_PATH, with the default path and with the GPU path forced."""
+    stem = os.path.join(OUTPUT, "paraview_mpi%d" % mode)
     for old in glob.glob(stem + "*.json"):
         os.remove(old)
     mpi = [MPIEXEC, "-n", "2"]
@@ -230,7 +266,7 @@ def test_two_ranks_match_serial(serial):
         mpi += ["--allow-run-as-root", "--oversubscribe"]
     command = mpi + [PVBATCH, "--symmetric", SCRIPT, "--data-dir", DATA_DIR,
                      "--output", stem + ".png", "--json", stem + ".json",
-                     "--early-termination", "1"]
+                     "--early-termination", "1", "--render-mode", str(mode)]
     env = {"PV_PLUGIN_PATH": os.path.dirname(PLUGIN)}
     for attempt in range(3):
         try:
@@ -250,13 +286,14 @@ def test_two_ranks_match_serial(serial):
     cells = [r["packed_cells"] for r in records]
     print("cells packed per rank:", cells)
     assert all(r["mapper"] == "vtkHexahedralRayCastMapper" and r["ranks"] == 2 for r in records)
+    assert all(r["render_mode"] == (mode or serial["record"]["render_mode"]) for r in records)
     # Every cell on exactly one rank, each rank packing only its own.
     assert sum(cells) == 7472 and all(0 < c < 7472 for c in cells)
     # The serial image without early termination, which a split ray would
     # apply to each rank's part apart.
-    serial_stem = os.path.join(OUTPUT, "paraview_serial_full")
+    serial_stem = os.path.join(OUTPUT, "paraview_serial_full%d" % mode)
     run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN,
-         "--output", serial_stem + ".png", "--early-termination", "1"])
+         "--output", serial_stem + ".png", "--early-termination", "1", "--render-mode", str(mode)])
     parallel, one = read_png(stem + ".png").astype(int), read_png(serial_stem + ".png").astype(int)
     difference = np.abs(parallel - one).max(axis=2)
     over = int((difference > 2).sum())
