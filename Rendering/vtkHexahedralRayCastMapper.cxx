@@ -511,12 +511,13 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       this->SceneFramebuffer->RestorePreviousBindingsAndBuffers();
       this->SceneDepthFormat = format;
     }
+    // The tile's depth, one value per ray (width x height may be fewer than its pixels).
     int w, h, x, y;
     renderer->GetTiledSizeAndOrigin(&w, &h, &x, &y);
     this->SceneFramebuffer->SaveCurrentBindingsAndBuffers(GL_DRAW_FRAMEBUFFER);
     this->SceneFramebuffer->Bind(GL_DRAW_FRAMEBUFFER);
     this->Window->GetState()->vtkglBlitFramebuffer(
-      x, y, x + width, y + height, 0, 0, width, height, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+      x, y, x + w, y + h, 0, 0, width, height, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
     this->SceneFramebuffer->RestorePreviousBindingsAndBuffers(GL_DRAW_FRAMEBUFFER);
   }
 
@@ -801,8 +802,12 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   {
     return;
   }
-  in.ReadyTargets(width, height);
-  in.CaptureSceneDepth(renderer, width, height);
+  // Level of detail: one ray every `distance` pixels, stretched over the tile.
+  const float distance = this->BeginFrame(renderer, volume);
+  const int rayWidth = std::max(1, static_cast<int>(width / distance));
+  const int rayHeight = std::max(1, static_cast<int>(height / distance));
+  in.ReadyTargets(rayWidth, rayHeight);
+  in.CaptureSceneDepth(renderer, rayWidth, rayHeight);
 
   // Shifted data -> world -> clip, in double, then inverted for the rays.
   const double* shift = in.Mesh->GetShift();
@@ -854,13 +859,13 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   {
     in.Framebuffer->ActivateDrawBuffers(2);
   }
-  state->vtkglViewport(0, 0, width, height);
+  state->vtkglViewport(0, 0, rayWidth, rayHeight);
   state->vtkglDisable(GL_CULL_FACE);
   state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   state->vtkglClearColor(0.0, 0.0, 0.0, 0.0);
   state->vtkglClear(GL_COLOR_BUFFER_BIT);
 
-  const float viewportSize[2] = { static_cast<float>(width), static_cast<float>(height) };
+  const float viewportSize[2] = { static_cast<float>(rayWidth), static_cast<float>(rayHeight) };
   const float stop =
     this->EarlyTerminationOpacity >= 1.0 ? 2.0f : static_cast<float>(this->EarlyTerminationOpacity);
   // Iso-surfaces: normals to world space, the material and the lights.
@@ -1042,17 +1047,17 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     vtkNew<vtkFloatArray> rgba;
     rgba->SetName("RGBA");
     rgba->SetNumberOfComponents(4);
-    rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+    rgba->SetNumberOfTuples(static_cast<vtkIdType>(rayWidth) * rayHeight);
     const float* mapped = static_cast<const float*>(pixels->MapPackedBuffer());
-    std::copy(mapped, mapped + 4 * static_cast<size_t>(width) * height, rgba->GetPointer(0));
+    std::copy(mapped, mapped + 4 * static_cast<size_t>(rayWidth) * rayHeight, rgba->GetPointer(0));
     pixels->UnmapPackedBuffer();
     pixels->Delete();
-    in.FloatImage->SetDimensions(width, height, 1);
+    in.FloatImage->SetDimensions(rayWidth, rayHeight, 1);
     in.FloatImage->GetPointData()->Initialize();
     in.FloatImage->GetPointData()->SetScalars(rgba);
     if (captureSurfaces)
     {
-      in.DownloadSurfaceCapture(width, height);
+      in.DownloadSurfaceCapture(rayWidth, rayHeight);
     }
   }
 
@@ -1072,11 +1077,21 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   if (in.Composite->Program)
   {
     window->GetShaderCache()->ReadyShaderProgram(in.Composite->Program);
+    // Stretched (fewer rays than pixels): bilinear between the rays.
+    const int filter = rayWidth < width || rayHeight < height ? vtkTextureObject::Linear
+                                                              : vtkTextureObject::Nearest;
+    in.Accumulation->SetMinificationFilter(filter);
+    in.Accumulation->SetMagnificationFilter(filter);
     in.Accumulation->Activate();
     in.Composite->Program->SetUniformi("accumulation", in.Accumulation->GetTextureUnit());
     in.Composite->Render();
     in.Accumulation->Deactivate();
   }
+  if (this->AutoAdjustSampleDistances)
+  {
+    glFinish(); // the frame's time, not its submission's, drives the next distance
+  }
+  this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, 0, 0);
 
   if (this->LastNumberOfTruncatedRays > 0)
   {

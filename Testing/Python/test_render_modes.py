@@ -171,8 +171,25 @@ def test_cpu_path_stops_at_opaque_geometry():
     assert (full[..., 3][stopped] - cpu[..., 3][stopped]).max() > 0.05, "the sphere stops the rays"
 
 
-def test_image_sample_distance_casts_fewer_rays():
-    scene = on_cpu(mesh_scene("bluntfin"))
+def forced(scene, mode):
+    scene.mapper.SetRequestedRenderMode(MAPPER.CPURenderMode if mode == "cpu" else MAPPER.GPURenderMode)
+    return scene
+
+
+def reference_at(scene, width, height):
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(scene.grid)
+    reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
+    reference.SetNumberOfGaussPoints(scene.mapper.GetNumberOfGaussPoints())
+    image = vtkImageData()
+    reference.RenderImage(scene.volume, scene.camera, width, height, image)
+    cells = vtk_to_numpy(image.GetPointData().GetArray("Cells")).reshape(height, width)
+    return image_to_rgba(image), cells
+
+
+@pytest.mark.parametrize("mode", ["cpu", "gpu"])
+def test_image_sample_distance_casts_fewer_rays(mode):
+    scene = forced(mesh_scene("bluntfin"), mode)
     full = scene.render()
     assert scene.mapper.GetLastNumberOfRays() == WIDTH * HEIGHT
     full_steps = scene.mapper.GetLastNumberOfCellSteps()
@@ -181,15 +198,27 @@ def test_image_sample_distance_casts_fewer_rays():
     assert scene.mapper.GetLastImageSampleDistance() == 2.0
     assert scene.mapper.GetLastNumberOfRays() == (WIDTH // 2) * (HEIGHT // 2)
     assert coarse.shape == (HEIGHT // 2, WIDTH // 2, 4)
-    assert scene.mapper.GetLastNumberOfCellSteps() < 0.3 * full_steps
+    # The rays through the centres of the coarse image's pixels: the
+    # reference at that size (same aspect), within each path's bound.
+    expected, cells = reference_at(scene, WIDTH // 2, HEIGHT // 2)
+    assert (expected[..., 3] > 0).mean() > 0.03
+    error = np.abs(coarse - expected).max(axis=2)
+    if mode == "cpu":
+        assert error.max() <= FLOAT_STORAGE
+        assert scene.mapper.GetLastNumberOfCellSteps() < 0.3 * full_steps
+    else:
+        over = error > 64 * 2.0 ** -24 * (1.0 + cells)
+        assert over.mean() <= 0.005, f"{over.sum()} pixels over the float32 bound"
     scene.mapper.SetImageSampleDistance(1.0)
     again = scene.render()
     assert np.abs(again - full).max() == 0.0
 
 
-def test_interactive_frames_adjust_and_still_frames_are_full():
-    scene = on_cpu(mesh_scene("bluntfin"))
+@pytest.mark.parametrize("mode", ["cpu", "gpu"])
+def test_interactive_frames_adjust_and_still_frames_are_full(mode):
+    scene = forced(mesh_scene("bluntfin"), mode)
     mapper = scene.mapper
+    full = scene.render()
     mapper.AutoAdjustSampleDistancesOn()
     mapper.SetMaximumImageSampleDistance(4.0)
     scene.window.SetDesiredUpdateRate(5000.0)  # 0.2 ms a frame: as coarse as allowed
@@ -197,14 +226,21 @@ def test_interactive_frames_adjust_and_still_frames_are_full():
     for _ in range(3):
         scene.render()
         distances.append(mapper.GetLastImageSampleDistance())
-    assert distances[0] == 1.0, "no time measured yet: full resolution"
     assert distances[-1] == 4.0, distances
     assert mapper.GetLastNumberOfRays() == (WIDTH // 4) * (HEIGHT // 4)
     scene.window.SetDesiredUpdateRate(0.0001)  # a still render
     still = scene.render()
     assert mapper.GetLastImageSampleDistance() == 1.0
     assert mapper.GetLastNumberOfRays() == WIDTH * HEIGHT
-    assert np.abs(still - image_to_rgba(reference_image(scene))).max() <= FLOAT_STORAGE
+    assert np.abs(still - full).max() == 0.0, "the still frame is the full image"
+
+
+def test_first_interactive_frame_is_full_resolution():
+    scene = on_cpu(mesh_scene("hexa"))
+    scene.mapper.AutoAdjustSampleDistancesOn()
+    scene.window.SetDesiredUpdateRate(5000.0)
+    scene.render()
+    assert scene.mapper.GetLastImageSampleDistance() == 1.0, "no frame time measured yet"
 
 
 def thresholded(scene, fraction=0.5):
@@ -308,8 +344,9 @@ def test_cpu_window_shows_the_capture_over_the_scene():
     assert np.abs(window_rgb(scene) - expected).max() <= 1.0, "each pixel shows its own ray"
 
 
-def test_cpu_window_stretches_a_coarse_image():
-    scene = on_cpu(mesh_scene("bluntfin"))
+@pytest.mark.parametrize("mode", ["cpu", "gpu"])
+def test_window_stretches_a_coarse_image(mode):
+    scene = forced(mesh_scene("bluntfin"), mode)
     full = np.clip(scene.render()[..., :3], 0.0, 1.0) * 255.0
     scene.mapper.SetImageSampleDistance(2.0)
     scene.render()
