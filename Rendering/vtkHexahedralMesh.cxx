@@ -1062,7 +1062,7 @@ double vtkHexahedralMesh::GetBytesPerCell() const
   {
     return 0.0;
   }
-  const double cellBytes = 5 * 16 + 6 * 4, faceBytes = 2 * 16 + 8;
+  const double cellBytes = 5 * 16 + 6 * 4 + 1, faceBytes = 2 * 16 + 8;
   const double triangleBytes = 3 * 4 + 4, pointBytes = 3 * 4;
   // Non-convex cells: a corner block index per cell, 8 indices per such
   // cell, a vec4 per corner point.

@@ -48,13 +48,15 @@
  *
  * GPU layout (GetBytesPerCell), the buffers vtkHexahedralRayCastMapper
  * uploads: per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8 coefficients:
- * 80 B) and 2 RGB32I texels (6 face references 2*face+side: 24 B); per face 2
- * RGBA32F texels (its two triangle planes: 32 B) and 1 RG32I texel (its two
- * cells: 8 B); per boundary triangle 3 point indices and its face (16 B); per
- * boundary point its position (12 B). A large lattice has about 3 faces per
- * cell, so about 104 + 120 = 224 B per cell plus its boundary (the original
- * method: 248 B). Double precision doubles the float parts. This object's own
- * arrays are in double precision, for the CPU reference (GetReferenceBytes).
+ * 80 B), 2 RGB32I texels (6 face references 2*face+side: 24 B) and 1 R8UI
+ * texel (whether its field range is invisible, GetCellScalarRanges, for
+ * composite frames: 1 B); per face 2 RGBA32F texels (its two triangle planes:
+ * 32 B) and 1 RG32I texel (its two cells: 8 B); per boundary triangle 3 point
+ * indices and its face (16 B); per boundary point its position (12 B). A
+ * large lattice has about 3 faces per cell, so about 105 + 120 = 225 B per
+ * cell plus its boundary (the original method: 248 B). Double precision
+ * doubles the float parts. This object's own arrays are in double precision,
+ * for the CPU path and the reference (GetReferenceBytes).
  */
 
 #ifndef vtkHexahedralMesh_h

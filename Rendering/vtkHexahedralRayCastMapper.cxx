@@ -23,6 +23,7 @@
 #include "vtkPixelBufferObject.h"
 #include "vtkPointData.h"
 #include "vtkRenderer.h"
+#include "vtkSMPTools.h"
 #include "vtkShaderProgram.h"
 #include "vtkTextureObject.h"
 #include "vtkVolume.h"
@@ -72,7 +73,7 @@ struct TextureBuffer
       return false;
     }
     this->Texture->SetContext(window);
-    if (vtkType == VTK_INT || vtkType == VTK_UNSIGNED_INT)
+    if (vtkType == VTK_INT || vtkType == VTK_UNSIGNED_INT || vtkType == VTK_UNSIGNED_CHAR)
     {
       this->Texture->GetInternalFormat(vtkType, components, true);
     }
@@ -159,6 +160,13 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   // The non-convex cells' corners (a one-texel placeholder if there are none).
   TextureBuffer CellCorners, CornerIds, CornerPoints;
   bool NonConvex = false;
+  // Per cell, 1 where its field range is invisible (composite frames only):
+  // the walk crosses it without integrating.
+  TextureBuffer CellInvisible;
+  vtkIdType InvisibleCount = 0;
+  int InvisiblePackCount = -1;
+  int InvisibleUploads = -1; // NumberOfTransferFunctionUploads it was classified for
+  vtkHexahedralRayIntegration::TransferFunctionTable Table;
   vtkVolumeProperty* UploadedProperty = nullptr;
   vtkMTimeType UploadedPropertyTime = 0;
 
@@ -277,6 +285,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       this->CornerIds.Upload(w, std::vector<int>(ids, ids + 8 * nonConvex), 4, VTK_INT) &&
       this->CornerPoints.UploadReal(w, cornerPoints, fp64);
     this->NonConvex = nonConvex > 0;
+    // A placeholder until a composite frame classifies the cells.
+    ok = ok && this->CellInvisible.Upload(w, std::vector<unsigned char>(), 1, VTK_UNSIGNED_CHAR);
+    this->InvisiblePackCount = -1;
     this->BoundaryPoints->ReleaseGraphicsResources();
     ok = ok && (points.empty() || this->BoundaryPoints->Upload(points, vtkOpenGLBufferObject::ArrayBuffer));
     for (vtkOpenGLHelper* pass : { &this->EntryPass, &this->IntegrationPass })
@@ -311,6 +322,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       }
       optics.push_back(table.Extinction[i]);
     }
+    this->Table = table;
     this->NodeScalars.UploadReal(this->Window, table.Scalar, fp64);
     this->NodeOptics.UploadReal(this->Window, optics, fp64);
     this->NodeCount = table.Size();
@@ -331,6 +343,34 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     ++self->NumberOfTransferFunctionUploads;
   }
 
+  // The invisible-cell flags for a composite frame, classified again when
+  // the mesh or the transfer function was uploaded since (the C++ path's rule).
+  void UploadInvisibleCells(vtkHexahedralRayCastMapper* self)
+  {
+    if (this->InvisiblePackCount == this->Mesh->GetPackCount() &&
+      this->InvisibleUploads == self->NumberOfTransferFunctionUploads)
+    {
+      return;
+    }
+    const vtkIdType n = this->Mesh->GetNumberOfCells();
+    const float* ranges = this->Mesh->GetCellScalarRanges();
+    std::vector<unsigned char> invisible(n, 0);
+    const std::vector<double> noSurfaces;
+    vtkSMPTools::For(0, n, [&](vtkIdType begin, vtkIdType end) {
+      for (vtkIdType c = begin; c < end; ++c)
+      {
+        invisible[c] = vtkHexahedralRayIntegration::IsInvisibleCell(
+                         ranges[2 * c], ranges[2 * c + 1], this->Table, true, noSurfaces)
+          ? 1
+          : 0;
+      }
+    });
+    this->InvisibleCount = std::count(invisible.begin(), invisible.end(), 1);
+    this->CellInvisible.Upload(this->Window, invisible, 1, VTK_UNSIGNED_CHAR);
+    this->InvisiblePackCount = this->Mesh->GetPackCount();
+    this->InvisibleUploads = self->NumberOfTransferFunctionUploads;
+  }
+
   // The two programs for the current options; rebuilt only when they change.
   bool ReadyPrograms(vtkHexahedralRayCastMapper* self, const BlendParts& parts,
     bool capture)
@@ -342,6 +382,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     if (this->NonConvex)
     {
       variant += "#define HRC_NONCONVEX\n";
+    }
+    if (!parts.Surfaces && this->InvisibleCount > 0)
+    {
+      variant += "#define HRC_SKIP_INVISIBLE\n";
     }
     if (parts.Surfaces)
     {
@@ -562,10 +606,12 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   {
     for (TextureBuffer* b : { &this->Cells, &this->CellFaces, &this->FacePlanes, &this->FaceCells,
            &this->TriangleFaces, &this->NodeScalars, &this->NodeOptics, &this->IsoValues,
-           &this->IsoOptics, &this->CellCorners, &this->CornerIds, &this->CornerPoints })
+           &this->IsoOptics, &this->CellCorners, &this->CornerIds, &this->CornerPoints,
+           &this->CellInvisible })
     {
       b->Release(window);
     }
+    this->InvisiblePackCount = -1;
     this->BoundaryPoints->ReleaseGraphicsResources();
     this->EntryPass.ReleaseGraphicsResources(window);
     this->IntegrationPass.ReleaseGraphicsResources(window);
@@ -790,6 +836,12 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
   const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;
+  in.InvisibleCount = 0;
+  if (parts.Volume && !parts.Surfaces && in.NodeCount > 0)
+  {
+    in.UploadInvisibleCells(this);
+  }
+  this->LastNumberOfInvisibleCells = in.InvisibleCount;
   if (in.BoundaryIndexCount == 0 || (!parts.Volume && !parts.Surfaces) ||
     (parts.Volume && in.NodeCount == 0) || !in.ReadyPrograms(this, parts, captureSurfaces))
   {
@@ -944,7 +996,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
       { "faceCells", &in.FaceCells }, { "triangleFaces", &in.TriangleFaces },
       { "nodeScalars", &in.NodeScalars }, { "nodeOptics", &in.NodeOptics },
       { "cellCorners", &in.CellCorners }, { "cornerIds", &in.CornerIds },
-      { "cornerPoints", &in.CornerPoints } };
+      { "cornerPoints", &in.CornerPoints }, { "cellInvisible", &in.CellInvisible } };
     for (const auto& b : buffers)
     {
       b.second->Texture->Activate();
@@ -960,7 +1012,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   auto deactivate = [&]() {
     for (TextureBuffer* b : { &in.Cells, &in.CellFaces, &in.FacePlanes, &in.FaceCells,
            &in.TriangleFaces, &in.NodeScalars, &in.NodeOptics, &in.CellCorners, &in.CornerIds,
-           &in.CornerPoints })
+           &in.CornerPoints, &in.CellInvisible })
     {
       b->Texture->Deactivate();
     }

@@ -146,6 +146,14 @@ public:
   ///@}
 
   /**
+   * Cells the GPU path's last frame found invisible (their field range has
+   * zero extinction): in a composite frame its walk crosses them without
+   * integrating. 0 with iso-surfaces shown, where the GPU walk integrates
+   * every cell's root search (the CPU path skips there too).
+   */
+  vtkGetMacro(LastNumberOfInvisibleCells, vtkIdType);
+
+  /**
    * The most texels the packed `mesh` needs in one texture buffer (its face
    * planes, or its cells), in the given precision. Render() refuses, with an
    * error, a mesh that needs more than the context's
@@ -180,6 +188,7 @@ protected:
   int NumberOfCellUploads = 0;
   int NumberOfTransferFunctionUploads = 0;
   int NumberOfShaderBuilds = 0;
+  vtkIdType LastNumberOfInvisibleCells = 0;
 
 private:
   vtkHexahedralRayCastMapper(const vtkHexahedralRayCastMapper&) = delete;

@@ -374,6 +374,30 @@ VTKRENDERINGHEXRAYCAST_EXPORT void SplitSegment(const Cubic& f, double length,
   std::vector<SegmentBreak>& breaks);
 
 /**
+ * Whether a cell whose field stays in [low, high] adds nothing to a ray: the
+ * emission is not shown (`volume` false) or invisible there (IsInvisible),
+ * and no iso value shown lies in the range, with a margin of 1e-9 of it (far
+ * more than the crossings' rounding band).
+ */
+inline bool IsInvisibleCell(double low, double high, const TransferFunctionTable& tf, bool volume,
+  const std::vector<double>& isoValues)
+{
+  if (volume && !IsInvisible(tf, low, high))
+  {
+    return false;
+  }
+  const double near = 1e-9 * (std::abs(low) + std::abs(high));
+  for (double v : isoValues)
+  {
+    if (v >= low - near && v <= high + near)
+    {
+      return false;
+    }
+  }
+  return true;
+}
+
+/**
  * A segment of a cell whose field range holds no iso value, crossed without
  * splitting: false, with `track` unchanged, if the field jumps over or
  * reaches a surface at the segment's start (a face, where two cells' fields

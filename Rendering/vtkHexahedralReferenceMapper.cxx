@@ -727,16 +727,8 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     ParallelFor(n, [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType c = begin; c < end; ++c)
       {
-        const double low = ranges[2 * c], high = ranges[2 * c + 1];
-        bool invisible = !volume || IsInvisible(this->Table, low, high);
-        // A surface value near the range (within far more than the
-        // crossings' rounding band) keeps the cell.
-        const double near = 1e-9 * (std::abs(low) + std::abs(high));
-        for (size_t k = 0; invisible && k < shown.size(); ++k)
-        {
-          invisible = shown[k] < low - near || shown[k] > high + near;
-        }
-        this->Invisible[c] = invisible ? 1 : 0;
+        this->Invisible[c] =
+          IsInvisibleCell(ranges[2 * c], ranges[2 * c + 1], this->Table, volume, shown) ? 1 : 0;
       }
     });
     this->InvisibleMesh = this->Mesh;

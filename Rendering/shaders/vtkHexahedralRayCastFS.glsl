@@ -8,7 +8,9 @@
 // without, it walks that ray from cell to cell and integrates it. Variants:
 // HRC_ISOSURFACES (iso-surfaces), HRC_SURFACES_ONLY (no emission),
 // HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3),
-// HRC_NONCONVEX (the mesh has non-convex cells, left by triangle).
+// HRC_NONCONVEX (the mesh has non-convex cells, left by triangle),
+// HRC_SKIP_INVISIBLE (composite only: cells whose field range is invisible
+// are crossed without integrating).
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
@@ -39,6 +41,7 @@ uniform hrc_mat4 MCWCMatrix; // shifted data to world coordinates
 uniform vec2 viewportSize;
 uniform float stopOpacity;
 uniform int maximumSteps;
+uniform usamplerBuffer cellInvisible; // 1 texel per cell: 1 if its field range is invisible
 
 int hrcNodeCount()
 {
@@ -525,7 +528,13 @@ void main()
     hrc_real tExit = hrcExitOf(cell, ray, t, tError, stalled >= HRC_STALL_LIMIT, exitRef);
     stalled = tExit > t ? 0 : stalled + 1;
     hrc_real tEnd = min(tExit, tScene);
+#ifdef HRC_SKIP_INVISIBLE
+    // A cell whose field range the transfer function does not see adds
+    // nothing: crossed without integrating (the C++ walk's Invisible).
+    if (tEnd > t && texelFetch(cellInvisible, cell).r == 0u)
+#else
     if (tEnd > t)
+#endif
     {
       hrcIntegrateCell(cell, ray, t, tEnd, acc, track);
     }

@@ -27,10 +27,18 @@ MPIEXEC = os.environ.get("MPIEXEC", "mpiexec")
 OUTPUT = os.environ.get("HEXRAYCAST_TEST_OUTPUT") or os.getcwd()
 
 
-def run(command, env=None, timeout=300):
-    result = subprocess.run(command, capture_output=True, text=True, timeout=timeout,
-                            env=dict(os.environ, **(env or {})))
-    log = result.stdout + result.stderr
+def run(command, env=None, timeout=300, attempts=3):
+    """Run a pvbatch (or mpiexec) command, again where VTK's window creation
+    found no X connection and aborted (the project's known Xvfb flake, more
+    frequent when other tests open windows at the same time); any other
+    failure fails at once."""
+    for attempt in range(attempts):
+        result = subprocess.run(command, capture_output=True, text=True, timeout=timeout,
+                                env=dict(os.environ, **(env or {})))
+        log = result.stdout + result.stderr
+        if result.returncode == 0 or "bad X server connection" not in log:
+            break
+        print("retrying: an X window could not be created")
     assert result.returncode == 0, "%s failed (%d):\n%s" % (command[0], result.returncode, log)
     return log
 
@@ -268,17 +276,9 @@ def test_two_ranks_match_serial(serial, mode):
                      "--output", stem + ".png", "--json", stem + ".json",
                      "--early-termination", "1", "--render-mode", str(mode)]
     env = {"PV_PLUGIN_PATH": os.path.dirname(PLUGIN)}
-    for attempt in range(3):
-        try:
-            run(command, env=env)
-            break
-        except AssertionError as failure:
-            # Two ranks opening their windows at once under Xvfb: VTK's
-            # window creation sometimes finds no X connection and aborts
-            # (the project's known Xvfb flake); anything else fails at once.
-            if "bad X server connection" not in str(failure) or attempt == 2:
-                raise
-            print("retrying: an X window could not be created")
+    # Two ranks opening their windows at once under Xvfb: run() retries the
+    # known flake where VTK's window creation finds no X connection.
+    run(command, env=env)
     records = []
     for rank in (0, 1):
         with open("%s.rank%d.json" % (stem, rank)) as f:

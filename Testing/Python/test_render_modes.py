@@ -357,3 +357,24 @@ def test_window_stretches_a_coarse_image(mode):
     # the field is smooth, and never brighter than the brightest ray near it.
     assert np.median(np.abs(shown - full).max(axis=2)[covered]) <= 8.0
     assert shown.max() <= full.max() + 1.0
+
+
+@pytest.mark.parametrize("name,fraction", [("bluntfin", 0.25), ("comb", 0.5)])
+def test_gpu_crosses_invisible_cells_without_integrating(name, fraction):
+    """The GPU path's composite frame: the invisible cells classified (as the
+    CPU path classifies them), and the image the CPU path's exact one within
+    the GPU's float32 bound."""
+    scene = thresholded(mesh_scene(name), fraction)
+    scene.mapper.SetRequestedRenderModeToCPU()
+    cpu = scene.render()
+    scene.mapper.SetRequestedRenderModeToGPU()
+    gpu = scene.render()
+    invisible = scene.mapper.GetLastNumberOfInvisibleCells()
+    ranges = vtk_to_numpy(scene.grid.GetPointData().GetScalars())
+    assert 0 < invisible < scene.mapper.GetMesh().GetNumberOfCells()
+    check_against_reference(scene, gpu, f"{name} GPU with invisible cells")
+    assert (cpu[..., 3] > 0.01).mean() > 0.02, "something visible"
+    # A transfer function change classifies again: with opacity everywhere, none.
+    scene.volume.GetProperty().GetScalarOpacity().AddPoint(ranges.min(), 0.1)
+    scene.render()
+    assert scene.mapper.GetLastNumberOfInvisibleCells() == 0

@@ -1,6 +1,6 @@
-"""The reference mapper as a VTK mapper: drawn in a vtkRenderWindow, the
-picture is its own float image as VTK's ray-cast image display helper shows
-it, to 8-bit rounding."""
+"""The reference mapper as a VTK mapper: drawn in a vtkRenderWindow, each
+pixel is its own ray of the float image (drawn from a float texture over the
+black background), to the window's 8-bit rounding."""
 
 import os
 
@@ -14,20 +14,6 @@ from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
-
-
-def displayed(image):
-    """What vtkOpenGLRayCastImageDisplayHelper shows of an image as large as the
-    viewport: it maps the first and last texel centres to the viewport's edges
-    and samples bilinearly, so pixel centre x + 1/2 reads texel (x + 1/2)(W - 1)/W."""
-    for axis in (1, 0):
-        size = image.shape[axis]
-        position = (np.arange(size) + 0.5) * (size - 1) / size
-        low = np.floor(position).astype(int)
-        high = np.minimum(low + 1, size - 1)
-        weight = (position - low).reshape([-1 if a == axis else 1 for a in range(3)])
-        image = np.take(image, low, axis) * (1 - weight) + np.take(image, high, axis) * weight
-    return image
 
 
 def test_render_matches_float_image():
@@ -51,8 +37,8 @@ def test_render_matches_float_image():
 
     image = vtkImageData()
     mapper.RenderImage(volume, camera, 80, 60, image)
-    expected = displayed(np.clip(image_to_rgba(image)[..., :3], 0.0, 1.0) * 255.0)
+    expected = np.clip(image_to_rgba(image)[..., :3], 0.0, 1.0) * 255.0
     difference = np.abs(shown.astype(np.float64) - expected)
     assert expected.max() > 100.0, "the scene should be visible"
-    # Rounding to 8 bits once in the texture and once in the framebuffer.
-    assert difference.max() <= 1.5, f"window differs from the float image by {difference.max()}"
+    # Rounding to 8 bits once, in the framebuffer.
+    assert difference.max() <= 1.0, f"window differs from the float image by {difference.max()}"
