@@ -46,6 +46,8 @@ struct Ray
 {
   dvec3 Origin;    // shifted data coordinates
   dvec3 Direction; // data units per world unit
+  double OriginSize = 0.0; // |Origin| and |Direction|, for the planes' rounding
+  double Speed = 0.0;
 };
 
 // Bounding volume hierarchy over the boundary triangles, for ray entry.
@@ -426,7 +428,6 @@ private:
   {
     const Mesh::Cell& c = this->Packed->GetCells()[cell];
     const Mesh::Face* faces = this->Packed->GetFaces();
-    const double originSize = glm::length(ray.Origin), speed = glm::length(ray.Direction);
     double best = leaving ? std::numeric_limits<double>::infinity()
                           : -std::numeric_limits<double>::infinity();
     faceRef = -1;
@@ -450,7 +451,7 @@ private:
         {
           const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
           const double rounding = PlaneRounding *
-            (std::abs(plane[3]) + originSize + std::abs(tPlane) * speed) / std::abs(rate);
+            (std::abs(plane[3]) + ray.OriginSize + std::abs(tPlane) * ray.Speed) / std::abs(rate);
           const bool usable = ahead ? tPlane > tFrom : tPlane >= tFrom - tError - rounding;
           if (leaving ? (tPlane < best && usable) : tPlane > best)
           {
@@ -751,6 +752,8 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     Ray ray;
     ray.Origin = dvec3(o) / o.w - dvec3(shift[0], shift[1], shift[2]);
     ray.Direction = dvec3(v);
+    ray.OriginSize = glm::length(ray.Origin);
+    ray.Speed = glm::length(ray.Direction);
     return ray;
   }
 

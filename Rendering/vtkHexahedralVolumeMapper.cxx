@@ -140,9 +140,12 @@ float vtkHexahedralVolumeMapper::BeginFrame(vtkRenderer* renderer, vtkVolume* vo
     }
     else
     {
-      // The time of a frame goes with its rays, the square of the distance's inverse.
+      // The time of a frame goes with its rays, the square of the distance's
+      // inverse; aim a little under the allocated time, which the window's
+      // other work shares.
+      const double target = 0.9 * allocated;
       distance =
-        static_cast<float>(this->LastImageSampleDistance * std::sqrt(this->LastRenderTime / allocated));
+        static_cast<float>(this->LastImageSampleDistance * std::sqrt(this->LastRenderTime / target));
     }
     distance = std::min(std::max(distance, this->MinimumImageSampleDistance),
       std::max(this->MinimumImageSampleDistance, this->MaximumImageSampleDistance));

@@ -110,7 +110,7 @@ def main():
     parser.add_argument("--blend", type=int, default=0, help="the mapper's blend mode")
     parser.add_argument("--iso", type=float, nargs="*", default=[], help="iso-surface values")
     parser.add_argument("--shade", action="store_true")
-    parser.add_argument("--early-termination", type=float, default=0.99)
+    parser.add_argument("--early-termination", type=float, default=0.9999)
     parser.add_argument("--render-mode", type=int, default=0, help="0 default, 1 CPU, 2 GPU")
     args = parser.parse_args()
 

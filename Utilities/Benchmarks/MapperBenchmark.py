@@ -154,9 +154,9 @@ def main():
     modes = {"default": 0, "cpu": 1, "gpu": 2}
     names = {1: "CPU", 2: "GPU"}
     cores = os.cpu_count()
-    configurations = [(m, n, False, 0.99) for m in args.modes for n in args.points]
+    configurations = [(m, n, False, 0.9999) for m in args.modes for n in args.points]
     if args.double:
-        configurations += [(m, n, True, 0.99) for m in args.modes for n in (3, 5)]
+        configurations += [(m, n, True, 0.9999) for m in args.modes for n in (3, 5)]
     for mode, n, double, stop in configurations:
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         mapper.SetRequestedRenderMode(modes[mode])

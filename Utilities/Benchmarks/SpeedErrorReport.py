@@ -485,14 +485,14 @@ def gpu_configs(smoke, reduced=False):
                                                                (1, False, "global"), (3, False, "global")]
     else:
         combos = [(n, d, f) for d in (False, True) for f in ("local", "global") for n in range(1, 6)]
-    # Early termination off: the error is the integration's alone. The default
-    # (stop at opacity 0.99) is measured apart, as a speed setting.
+    # Early termination off: the error is the integration's alone. VTK's
+    # customary stop at opacity 0.99 is measured apart, as a speed setting.
     configs = [[f"gpu-{'fp64' if d else 'fp32'}-{f}-{n}", n, d, f, 1.0] for n, d, f in combos]
     configs += [[f"gpu-{'fp64' if d else 'fp32'}-local-3-et0.99", 3, d, "local", 0.99]
                 for d in ((False,) if smoke else (False, True))]
     # What a user gets (the default render mode) and the CPU path forced, as
-    # the mapper is created (early termination 0.99).
-    configs += [[f"{mode}-fp32-local-{n}", n, False, "local", 0.99, mode]
+    # the mapper is created (its default early termination, 0.9999).
+    configs += [[f"{mode}-fp32-local-{n}", n, False, "local", 0.9999, mode]
                 for mode in ("default", "cpu") for n in ((2,) if smoke else (2, 3))]
     groups = {}
     for c in configs:  # one subprocess per precision, frame and path (they differ only in the shader)
@@ -1095,8 +1095,9 @@ def method_text(args):
         f"{args.scale_size}^2 only. The adaptive CPU reference, the yardstick, is not on the fronts.",
         "- " + REDUCED_TEXT,
         "- Early termination is off (opacity 1.0) for this mapper and the CPU reference, as in the exact "
-        "image, so that their error is the integration's; the mapper's default (0.99) is measured as "
-        "its own configuration (`-et0.99`), a speed setting. The peers have no such setting here.",
+        "image, so that their error is the integration's; VTK's customary stop at 0.99 is measured as "
+        "its own configuration (`-et0.99`), a speed setting, and the mapper as created (`default-`, "
+        "`cpu-`: its default 0.9999). The peers have no such setting here.",
     ]
 
 
