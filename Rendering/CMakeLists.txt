@@ -7,9 +7,11 @@ set(classes
   vtkHexahedralVolumeMapper)
 
 set(private_sources
+  vtkHexahedralImageComposite.cxx
   vtkHexahedralRayIntegration.cxx)
 
 set(private_headers
+  vtkHexahedralImageComposite.h
   vtkHexahedralRayIntegration.h)
 
 # GLSL sources, compiled into the library as strings.

@@ -6,6 +6,7 @@
 #include "vtkEventForwarderCommand.h"
 #include "vtkFloatArray.h"
 #include "vtkHexahedralReferenceMapper.h"
+#include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkImageData.h"
@@ -31,7 +32,6 @@
 #include "vtk_glew.h"
 
 #include "vtkHexahedralBoundaryVS.h"
-#include "vtkHexahedralCompositeFS.h"
 #include "vtkHexahedralPrecisionDouble.h"
 #include "vtkHexahedralPrecisionSingle.h"
 #include "vtkHexahedralRayCastFS.h"
@@ -1114,31 +1114,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   }
 
   // Over the scene, premultiplied, inside the renderer's viewport; no depth written.
-  state->vtkglViewport(x0, y0, width, height);
-  state->vtkglScissor(x0, y0, width, height);
-  state->vtkglEnable(GL_SCISSOR_TEST);
-  state->vtkglDisable(GL_DEPTH_TEST);
-  state->vtkglDepthMask(GL_FALSE);
-  state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  state->vtkglEnable(GL_BLEND);
-  state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  if (!in.Composite)
-  {
-    in.Composite = new vtkOpenGLQuadHelper(window, nullptr, vtkHexahedralCompositeFS, "");
-  }
-  if (in.Composite->Program)
-  {
-    window->GetShaderCache()->ReadyShaderProgram(in.Composite->Program);
-    // Stretched (fewer rays than pixels): bilinear between the rays.
-    const int filter = rayWidth < width || rayHeight < height ? vtkTextureObject::Linear
-                                                              : vtkTextureObject::Nearest;
-    in.Accumulation->SetMinificationFilter(filter);
-    in.Accumulation->SetMagnificationFilter(filter);
-    in.Accumulation->Activate();
-    in.Composite->Program->SetUniformi("accumulation", in.Accumulation->GetTextureUnit());
-    in.Composite->Render();
-    in.Accumulation->Deactivate();
-  }
+  vtkHexahedralImageComposite::Draw(window, renderer, in.Accumulation, in.Composite);
   if (this->AutoAdjustSampleDistances)
   {
     glFinish(); // the frame's time, not its submission's, drives the next distance

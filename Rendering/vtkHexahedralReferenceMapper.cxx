@@ -5,6 +5,7 @@
 #include "vtkDataArray.h"
 #include "vtkDoubleArray.h"
 #include "vtkFloatArray.h"
+#include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkImageData.h"
@@ -15,20 +16,14 @@
 #include "vtkPointData.h"
 #include "vtkOpenGLQuadHelper.h"
 #include "vtkOpenGLRenderWindow.h"
-#include "vtkOpenGLShaderCache.h"
-#include "vtkOpenGLState.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkSMPTools.h"
-#include "vtkShaderProgram.h"
 #include "vtkTextureObject.h"
 #include "vtkUnsignedCharArray.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
-#include "vtk_glew.h"
-
-#include "vtkHexahedralCompositeFS.h"
 
 #include <atomic>
 #include <cmath>
@@ -672,7 +667,9 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   std::vector<float> SceneDepth; // per ray: the opaque geometry's depth, or empty
   // The image over the scene: a float texture and the OpenGL path's composite shader.
   vtkNew<vtkTextureObject> Texture;
-  std::unique_ptr<vtkOpenGLQuadHelper> Composite;
+  vtkOpenGLQuadHelper* Composite = nullptr; // deleted with the graphics resources
+
+  ~vtkInternals() { delete this->Composite; }
 
   // Per cell, 1 where the ray crosses it without integrating; and what it
   // was classified for.
@@ -1181,44 +1178,9 @@ void vtkHexahedralReferenceMapper::DisplayImage(vtkRenderer* renderer, vtkVolume
   in.Texture->SetContext(window);
   in.Texture->SetWrapS(vtkTextureObject::ClampToEdge);
   in.Texture->SetWrapT(vtkTextureObject::ClampToEdge);
-  in.Texture->SetMinificationFilter(vtkTextureObject::Linear);
-  in.Texture->SetMagnificationFilter(vtkTextureObject::Linear);
   in.Texture->Create2DFromRaw(dimensions[0], dimensions[1], 4, VTK_FLOAT, texels.data());
 
-  int width, height, x0, y0;
-  renderer->GetTiledSizeAndOrigin(&width, &height, &x0, &y0);
-  vtkOpenGLState* state = window->GetState();
-  vtkOpenGLState::ScopedglViewport savedViewport(state);
-  vtkOpenGLState::ScopedglScissor savedScissorBox(state);
-  vtkOpenGLState::ScopedglBlendFuncSeparate savedBlend(state);
-  vtkOpenGLState::ScopedglDepthMask savedDepthMask(state);
-  vtkOpenGLState::ScopedglColorMask savedColorMask(state);
-  vtkOpenGLState::ScopedglEnableDisable savedBlending(state, GL_BLEND);
-  vtkOpenGLState::ScopedglEnableDisable savedDepthTest(state, GL_DEPTH_TEST);
-  vtkOpenGLState::ScopedglEnableDisable savedScissor(state, GL_SCISSOR_TEST);
-  state->vtkglViewport(x0, y0, width, height);
-  state->vtkglScissor(x0, y0, width, height);
-  state->vtkglEnable(GL_SCISSOR_TEST);
-  state->vtkglDisable(GL_DEPTH_TEST);
-  state->vtkglDepthMask(GL_FALSE);
-  state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  state->vtkglEnable(GL_BLEND);
-  state->vtkglBlendFuncSeparate(GL_ONE, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-  if (!in.Composite)
-  {
-    in.Composite.reset(new vtkOpenGLQuadHelper(window, nullptr, vtkHexahedralCompositeFS, ""));
-  }
-  else
-  {
-    window->GetShaderCache()->ReadyShaderProgram(in.Composite->Program);
-  }
-  if (in.Composite->Program)
-  {
-    in.Texture->Activate();
-    in.Composite->Program->SetUniformi("accumulation", in.Texture->GetTextureUnit());
-    in.Composite->Render();
-    in.Texture->Deactivate();
-  }
+  vtkHexahedralImageComposite::Draw(window, renderer, in.Texture, in.Composite);
 }
 
 //------------------------------------------------------------------------------
@@ -1229,7 +1191,8 @@ void vtkHexahedralReferenceMapper::ReleaseGraphicsResources(vtkWindow* window)
   if (in.Composite)
   {
     in.Composite->ReleaseGraphicsResources(window);
-    in.Composite.reset();
+    delete in.Composite;
+    in.Composite = nullptr;
   }
 }
 

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Renders the built-in scene (a curvilinear three-quarter annulus of
-// hexahedra with an analytic field) with the GPU mapper to a PNG, and prints
-// the frame time. It needs an OpenGL 3.2 context (a display or Xvfb).
+// hexahedra with an analytic field) with the mapper to a PNG, and prints the
+// frame time and the path it took (the CPU path where OpenGL is software,
+// the GPU path otherwise). It needs an OpenGL 3.2 context (a display or Xvfb).
 //
 //   RenderDefaultScene [output.png] [size]
 #include "vtkCamera.h"
@@ -77,7 +78,10 @@ int main(int argc, char* argv[])
     timer->StopTimer();
     std::cout << (frame == 0 ? "first frame (packing and upload included) " : "frame ")
               << timer->GetElapsedTime() << " s, " << size << "x" << size << ", "
-              << mapper->GetLastNumberOfPasses() << " peeling passes" << std::endl;
+              << (mapper->GetLastUsedRenderMode() == vtkHexahedralRayCastMapper::GPURenderMode
+                     ? "GPU path"
+                     : "CPU path")
+              << std::endl;
   }
 
   vtkNew<vtkWindowToImageFilter> grab;

@@ -1,12 +1,15 @@
 #!/usr/bin/env python3
 """Render the built-in scene (a curvilinear three-quarter annulus of hexahedra
-with an analytic field) with the GPU mapper to a PNG, and print the frame time.
+with an analytic field) with the mapper to a PNG, and print the frame time
+and the path it took.
 
     /usr/bin/python3 Examples/Python/RenderDefaultScene.py [--output default.png] [--size 512]
-        [--isosurfaces alone|inside] [--reference]
+        [--isosurfaces alone|inside] [--mode default|cpu|gpu] [--reference]
 
 It needs an OpenGL 3.2 context: a display, or Xvfb (the README's command
-starts one). --reference renders with the CPU reference instead (no window).
+starts one). --mode forces a path (default: the mapper picks, the CPU where
+OpenGL is software). --reference renders with the CPU reference's RenderImage
+instead (no window).
 --isosurfaces shows three shaded iso-surfaces (at a quarter, half and three
 quarters of the field's range) alone or inside the volume.
 """
@@ -37,8 +40,12 @@ def add_isosurfaces(grid, volume):
     prop.ShadeOn()
 
 
-def render_gpu(grid, volume, camera, size, gauss_points, frames, blend_mode):
+MODES = {"default": 0, "cpu": 1, "gpu": 2}
+
+
+def render(grid, volume, camera, size, gauss_points, frames, blend_mode, mode):
     mapper = hexraycast.vtkHexahedralRayCastMapper()
+    mapper.SetRequestedRenderMode(MODES[mode])
     mapper.SetInputData(grid)
     mapper.SetNumberOfGaussPoints(gauss_points)
     mapper.SetBlendMode(blend_mode)
@@ -66,6 +73,7 @@ def main():
     parser.add_argument("--size", type=int, default=512)
     parser.add_argument("--gauss-points", type=int, default=3)
     parser.add_argument("--frames", type=int, default=5)
+    parser.add_argument("--mode", choices=sorted(MODES), default="default", help="the path")
     parser.add_argument("--reference", action="store_true", help="use the CPU reference")
     parser.add_argument("--isosurfaces", choices=["alone", "inside"],
                         help="show iso-surfaces alone or inside the volume")
@@ -88,8 +96,8 @@ def main():
         write_png(image_to_rgba(image), args.output)
         what = "CPU reference"
     else:
-        window, mapper, times = render_gpu(
-            grid, volume, camera, args.size, args.gauss_points, args.frames, blend_mode)
+        window, mapper, times = render(
+            grid, volume, camera, args.size, args.gauss_points, args.frames, blend_mode, args.mode)
         grab = vtkWindowToImageFilter()
         grab.SetInput(window)
         grab.ReadFrontBufferOff()
@@ -97,7 +105,10 @@ def main():
         writer.SetFileName(args.output)
         writer.SetInputConnection(grab.GetOutputPort())
         writer.Write()
-        what = f"GPU mapper, {mapper.GetLastNumberOfPasses()} peeling passes"
+        if mapper.GetLastUsedRenderMode() == mapper.GPURenderMode:
+            what = f"GPU path, {mapper.GetLastNumberOfPasses()} peeling passes"
+        else:
+            what = f"CPU path ({args.mode} mode), {mapper.GetLastNumberOfCellSteps()} cell steps"
 
     mesh = mapper.GetMesh()
     print(f"default scene: {mesh.GetNumberOfCells()} hexahedra, "

@@ -162,12 +162,35 @@ def depth_to_t(camera, depth):
     return near, direction, np.linalg.norm(hit - near, axis=-1), np.linalg.norm(direction, axis=-1)
 
 
-def test_opaque_sphere_stops_rays():
+def reference_to_depth(scene, depth):
+    """(RGBA, cells per ray) of the reference, each pixel's ray stopped at
+    the scene's `depth` (window depth, 1: nothing there)."""
+    near, direction, t_scene, t_far = depth_to_t(scene.camera, depth)
+    reference = hexraycast.vtkHexahedralReferenceMapper()
+    reference.SetInputData(scene.grid)
+    reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
+    image = np.zeros((HEIGHT, WIDTH, 4))
+    cells = np.zeros((HEIGHT, WIDTH))
+    rgba = [0.0] * 4
+    for y in range(HEIGHT):
+        for x in range(WIDTH):
+            t_max = t_far[y, x] if depth[y, x] >= 1.0 else t_scene[y, x]
+            reference.IntegrateRay(scene.volume, near[y, x], direction[y, x], 0.0, t_max, rgba)
+            image[y, x] = rgba
+            cells[y, x] = reference.GetLastRayNumberOfCells()
+    return image, cells
+
+
+def sphere_in_hexa(mode=None):
+    """hexa.vtk with an opaque sphere inside: (scene, the mapper's capture,
+    the sphere's window depth). Checks that the volume writes no depth."""
     scene = mesh_scene("hexa")
+    if mode is not None:
+        scene.mapper.SetRequestedRenderMode(mode)
     bounds = scene.grid.GetBounds()
     scene.renderer.AddActor(sphere_actor(
         [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)], 0.3 * (bounds[1] - bounds[0])))
-    gpu = scene.render()
+    image = scene.render()
     with_volume = vtkFloatArray()
     scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, with_volume)
 
@@ -176,21 +199,14 @@ def test_opaque_sphere_stops_rays():
     scene.window.Render()
     zbuffer = vtkFloatArray()
     scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, zbuffer)
-    depth = vtk_to_numpy(zbuffer).astype(np.float64).reshape(HEIGHT, WIDTH)
     assert (vtk_to_numpy(with_volume) == vtk_to_numpy(zbuffer)).all(), "the volume writes no depth"
+    return scene, image, vtk_to_numpy(zbuffer).astype(np.float64).reshape(HEIGHT, WIDTH)
+
+
+def test_opaque_sphere_stops_rays():
+    scene, gpu, depth = sphere_in_hexa()
     near, direction, t_scene, t_far = depth_to_t(scene.camera, depth)
-    reference = hexraycast.vtkHexahedralReferenceMapper()
-    reference.SetInputData(scene.grid)
-    reference.SetEarlyTerminationOpacity(1.0)
-    cpu = np.zeros_like(gpu)
-    cells = np.zeros((HEIGHT, WIDTH))
-    rgba = [0.0] * 4
-    for y in range(HEIGHT):
-        for x in range(WIDTH):
-            t_max = t_far[y, x] if depth[y, x] >= 1.0 else t_scene[y, x]
-            reference.IntegrateRay(scene.volume, near[y, x], direction[y, x], 0.0, t_max, rgba)
-            cpu[y, x] = rgba
-            cells[y, x] = reference.GetLastRayNumberOfCells()
+    cpu, cells = reference_to_depth(scene, depth)
     stopped = depth < 1.0
     assert stopped.sum() > 0.05 * stopped.size, "the sphere should cover part of the view"
     error = np.abs(gpu - cpu).max(axis=2)

@@ -26,12 +26,12 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray
+from vtkmodules.vtkCommonCore import vtkCommand
 from vtkmodules.vtkCommonDataModel import vtkImageData
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
-from test_gpu_mapper import (HEIGHT, WIDTH, Scene, camera_inside_scene, check_against_reference,
-                             depth_to_t, mesh_scene, moved_volume_scene, sphere_actor)
+from test_gpu_mapper import (HEIGHT, WIDTH, camera_inside_scene, check_against_reference, mesh_scene,
+                             moved_volume_scene, reference_to_depth, sphere_in_hexa)
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
 
@@ -138,30 +138,8 @@ def test_forced_paths_agree_on_iso_surfaces():
 
 
 def test_cpu_path_stops_at_opaque_geometry():
-    scene = on_cpu(mesh_scene("hexa"))
-    bounds = scene.grid.GetBounds()
-    scene.renderer.AddActor(sphere_actor(
-        [0.5 * (bounds[2 * i] + bounds[2 * i + 1]) for i in range(3)], 0.3 * (bounds[1] - bounds[0])))
-    cpu = scene.render()
-    with_volume = vtkFloatArray()
-    scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, with_volume)
-    scene.renderer.RemoveVolume(scene.volume)
-    scene.window.Render()
-    zbuffer = vtkFloatArray()
-    scene.window.GetZbufferData(0, 0, WIDTH - 1, HEIGHT - 1, zbuffer)
-    assert (vtk_to_numpy(with_volume) == vtk_to_numpy(zbuffer)).all(), "the volume writes no depth"
-    depth = vtk_to_numpy(zbuffer).astype(np.float64).reshape(HEIGHT, WIDTH)
-    near, direction, t_scene, t_far = depth_to_t(scene.camera, depth)
-    reference = hexraycast.vtkHexahedralReferenceMapper()
-    reference.SetInputData(scene.grid)
-    reference.SetEarlyTerminationOpacity(1.0)
-    expected = np.zeros_like(cpu)
-    rgba = [0.0] * 4
-    for y in range(HEIGHT):
-        for x in range(WIDTH):
-            t_max = t_far[y, x] if depth[y, x] >= 1.0 else t_scene[y, x]
-            reference.IntegrateRay(scene.volume, near[y, x], direction[y, x], 0.0, t_max, rgba)
-            expected[y, x] = rgba
+    scene, cpu, depth = sphere_in_hexa(MAPPER.CPURenderMode)
+    expected, _ = reference_to_depth(scene, depth)
     stopped = depth < 1.0
     assert stopped.mean() > 0.05, "the sphere should cover part of the view"
     # The same depth, unprojected in double here and in the mapper: the

@@ -126,6 +126,8 @@ def main():
     parser.add_argument("--modes", nargs="*", default=["default", "cpu", "gpu"])
     parser.add_argument("--points", type=int, nargs="*", default=[1, 2, 3, 4, 5])
     parser.add_argument("--double", action="store_true", help="also fp64 rows (3 and 5 points)")
+    parser.add_argument("--stop", type=float, nargs="*", default=[0.9999],
+                        help="early termination opacities (default: the mapper's, 0.9999)")
     parser.add_argument("--no-peers", action="store_true")
     parser.add_argument("--no-zsweep", action="store_true", help="leave out the Z-sweep peer (slow)")
     parser.add_argument("--lod", action="store_true")
@@ -154,9 +156,9 @@ def main():
     modes = {"default": 0, "cpu": 1, "gpu": 2}
     names = {1: "CPU", 2: "GPU"}
     cores = os.cpu_count()
-    configurations = [(m, n, False, 0.9999) for m in args.modes for n in args.points]
+    configurations = [(m, n, False, stop) for m in args.modes for n in args.points for stop in args.stop]
     if args.double:
-        configurations += [(m, n, True, 0.9999) for m in args.modes for n in (3, 5)]
+        configurations += [(m, n, True, stop) for m in args.modes for n in (3, 5) for stop in args.stop]
     for mode, n, double, stop in configurations:
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         mapper.SetRequestedRenderMode(modes[mode])
@@ -174,6 +176,8 @@ def main():
         frms, fworst = errors(captured[..., :3], truth)
         used = names.get(mapper.GetLastUsedRenderMode(), "?")
         label = f"this mapper, {mode} ({used}), {'fp64' if double else 'fp32'}, {n} Gauss points"
+        if stop != 0.9999:
+            label += f", early termination {stop:g}"
         notes = f"float capture: {frms:.1e} / {fworst:.1e}"
         if used == "CPU":
             steps = mapper.GetLastNumberOfCellSteps()

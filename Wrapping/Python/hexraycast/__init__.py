@@ -4,8 +4,9 @@ Importing this package loads VTK's rendering modules it builds on, then the
 wrapped C++ classes:
 
 - ``vtkHexahedralMesh``: hexahedra packed for ray casting.
-- ``vtkHexahedralReferenceMapper``: the double-precision CPU reference.
-- ``vtkHexahedralRayCastMapper``: the GPU mapper.
+- ``vtkHexahedralVolumeMapper``: what the two mappers share (options, packed mesh, level of detail).
+- ``vtkHexahedralRayCastMapper``: the mapper to use: the GPU or the CPU path, picked by its render mode.
+- ``vtkHexahedralReferenceMapper``: the C++ ray caster (the CPU path) and the double-precision reference.
 - ``vtkHexahedralEXRWriter``: float images as 32-bit OpenEXR.
 - ``vtkHexahedralLatticeSource``: synthetic hexahedral grids with analytic fields.
 """
@@ -24,4 +25,5 @@ __all__ = [
     "vtkHexahedralMesh",
     "vtkHexahedralRayCastMapper",
     "vtkHexahedralReferenceMapper",
+    "vtkHexahedralVolumeMapper",
 ]
