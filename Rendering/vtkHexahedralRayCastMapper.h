@@ -9,7 +9,7 @@
  *
  * - GPURenderMode: its OpenGL ray caster, described below;
  * - CPURenderMode: the C++ ray caster (vtkHexahedralReferenceMapper's Render,
- *   sharing this mapper's packed mesh and options), parallel over image rows;
+ *   sharing this mapper's packed mesh and options), parallel over tiles of the image;
  * - DefaultRenderMode (the default): the CPU path where OpenGL is a software
  *   rasterizer (Mesa's llvmpipe, softpipe or SWR, OSMesa, Windows' GDI
  *   Generic), where double precision is asked for and the context lacks

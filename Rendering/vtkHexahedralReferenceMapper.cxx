@@ -1009,14 +1009,20 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   std::atomic<vtkIdType> truncated(0), steps(0), skipped(0);
   double* pixels = rgba->GetPointer(0);
   int* cellCounts = cellsPerRay->GetPointer(0);
-  ParallelFor(height, [&](vtkIdType rowBegin, vtkIdType rowEnd) {
+  // Square tiles of rays, in parallel: neighbouring rays cross the same
+  // cells, which then stay in the core's cache.
+  const int tile = 16;
+  const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
+  ParallelFor(static_cast<vtkIdType>(tilesX) * tilesY, [&](vtkIdType tileBegin, vtkIdType tileEnd) {
     std::vector<SegmentBreak> breaks;
     vtkIdType rowTruncated = 0, rowSteps = 0, rowSkipped = 0;
-    for (vtkIdType y = rowBegin; y < rowEnd; ++y)
+    for (vtkIdType k = tileBegin; k < tileEnd; ++k)
     {
-      for (int x = 0; x < width; ++x)
+      const int x0 = static_cast<int>(k % tilesX) * tile, y0 = static_cast<int>(k / tilesX) * tile;
+      for (int y = y0; y < std::min(y0 + tile, height); ++y)
+      for (int x = x0; x < std::min(x0 + tile, width); ++x)
       {
-        const vtkIdType id = y * width + x;
+        const vtkIdType id = static_cast<vtkIdType>(y) * width + x;
         double nearPoint[4] = { 2.0 * (x + 0.5) / width - 1.0, 2.0 * (y + 0.5) / height - 1.0,
           -1.0, 1.0 };
         double farPoint[4] = { nearPoint[0], nearPoint[1], 1.0, 1.0 };

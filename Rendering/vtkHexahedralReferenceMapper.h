@@ -58,7 +58,7 @@
  *
  * **Rendering.** Render() is the CPU path of vtkHexahedralRayCastMapper (which
  * uses it when its render mode says so) and works as a mapper of its own:
- * the rays are cast in parallel with vtkSMPTools over rows of the image, one
+ * the rays are cast in parallel with vtkSMPTools over 16 x 16 tiles of the image, one
  * every ImageSampleDistance pixels (level of detail, see
  * vtkHexahedralVolumeMapper); they stop at the depth of the opaque geometry
  * already drawn, and the image is blended over the scene through VTK's
