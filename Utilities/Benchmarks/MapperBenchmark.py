@@ -126,6 +126,8 @@ def main():
     parser.add_argument("--modes", nargs="*", default=["default", "cpu", "gpu"])
     parser.add_argument("--points", type=int, nargs="*", default=[1, 2, 3, 4, 5])
     parser.add_argument("--double", action="store_true", help="also fp64 rows (3 and 5 points)")
+    parser.add_argument("--distances", type=float, nargs="*", default=[1.0],
+                        help="image sample distances (level of detail) of this mapper's rows")
     parser.add_argument("--stop", type=float, nargs="*", default=[0.9999],
                         help="early termination opacities (default: the mapper's, 0.9999)")
     parser.add_argument("--no-peers", action="store_true")
@@ -156,16 +158,18 @@ def main():
     modes = {"default": 0, "cpu": 1, "gpu": 2}
     names = {1: "CPU", 2: "GPU"}
     cores = os.cpu_count()
-    configurations = [(m, n, False, stop) for m in args.modes for n in args.points for stop in args.stop]
+    configurations = [(m, n, False, stop, d) for m in args.modes for n in args.points
+                      for stop in args.stop for d in args.distances]
     if args.double:
-        configurations += [(m, n, True, stop) for m in args.modes for n in (3, 5) for stop in args.stop]
-    for mode, n, double, stop in configurations:
+        configurations += [(m, n, True, stop, 1.0) for m in args.modes for n in (3, 5) for stop in args.stop]
+    for mode, n, double, stop, distance in configurations:
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         mapper.SetRequestedRenderMode(modes[mode])
         mapper.SetInputData(grid)
         mapper.SetNumberOfGaussPoints(n)
         mapper.SetUseDoublePrecision(double)
         mapper.SetEarlyTerminationOpacity(stop)
+        mapper.SetImageSampleDistance(distance)
         mapper.CaptureFloatImageOn()
         v = vtkVolume()
         v.SetProperty(prop)
@@ -173,11 +177,15 @@ def main():
         first, median, rgb = run(window, renderer, v, size, args.frames)
         captured = image_to_rgba(mapper.GetFloatImage())
         rms, worst = errors(rgb, truth)
-        frms, fworst = errors(captured[..., :3], truth)
+        # The capture has one value per ray: compared where it has the window's size.
+        frms, fworst = (errors(captured[..., :3], truth) if captured.shape[:2] == truth.shape[:2]
+                        else (float("nan"), float("nan")))
         used = names.get(mapper.GetLastUsedRenderMode(), "?")
         label = f"this mapper, {mode} ({used}), {'fp64' if double else 'fp32'}, {n} Gauss points"
         if stop != 0.9999:
             label += f", early termination {stop:g}"
+        if distance != 1.0:
+            label += f", image sample distance {distance:g}"
         notes = f"float capture: {frms:.1e} / {fworst:.1e}"
         if used == "CPU":
             steps = mapper.GetLastNumberOfCellSteps()
