@@ -49,8 +49,8 @@
  * GPU layout (GetBytesPerCell), the buffers vtkHexahedralRayCastMapper
  * uploads: per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8 coefficients:
  * 80 B), 2 RGB32I texels (6 face references 2*face+side: 24 B) and 1 R8UI
- * texel (whether its field range is invisible, GetCellScalarRanges, for
- * composite frames: 1 B); per face 2 RGBA32F texels (its two triangle planes:
+ * texel (whether its field range is invisible for the transfer function and
+ * iso values shown, GetCellScalarRanges: 1 B); per face 2 RGBA32F texels (its two triangle planes:
  * 32 B) and 1 RG32I texel (its two cells: 8 B); per boundary triangle 3 point
  * indices and its face (16 B); per boundary point its position (12 B). A
  * large lattice has about 3 faces per cell, so about 105 + 120 = 225 B per

@@ -160,13 +160,16 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   // The non-convex cells' corners (a one-texel placeholder if there are none).
   TextureBuffer CellCorners, CornerIds, CornerPoints;
   bool NonConvex = false;
-  // Per cell, 1 where its field range is invisible (composite frames only):
-  // the walk crosses it without integrating.
+  // Per cell, 1 where its field range is invisible and holds no iso value
+  // shown: the walk crosses it without integrating. What it was classified for.
   TextureBuffer CellInvisible;
-  vtkIdType InvisibleCount = 0;
+  vtkIdType InvisibleCount = 0;    // in this frame (0: the skip is off)
+  vtkIdType ClassifiedCount = 0;   // in the flags uploaded
   int InvisiblePackCount = -1;
-  int InvisibleUploads = -1; // NumberOfTransferFunctionUploads it was classified for
+  int InvisibleUploads = -1; // NumberOfTransferFunctionUploads
+  int InvisibleParts = -1;   // 1: volume, 2: surfaces
   vtkHexahedralRayIntegration::TransferFunctionTable Table;
+  std::vector<double> IsoTable; // the iso values, sorted
   vtkVolumeProperty* UploadedProperty = nullptr;
   vtkMTimeType UploadedPropertyTime = 0;
 
@@ -288,6 +291,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     // A placeholder until a composite frame classifies the cells.
     ok = ok && this->CellInvisible.Upload(w, std::vector<unsigned char>(), 1, VTK_UNSIGNED_CHAR);
     this->InvisiblePackCount = -1;
+    this->ClassifiedCount = 0;
     this->BoundaryPoints->ReleaseGraphicsResources();
     ok = ok && (points.empty() || this->BoundaryPoints->Upload(points, vtkOpenGLBufferObject::ArrayBuffer));
     for (vtkOpenGLHelper* pass : { &this->EntryPass, &this->IntegrationPass })
@@ -335,6 +339,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
         static_cast<float>(iso.Color[i].g), static_cast<float>(iso.Color[i].b),
         static_cast<float>(iso.Opacity[i]) });
     }
+    this->IsoTable = iso.Value;
     this->IsoValues.UploadReal(this->Window, iso.Value, fp64);
     this->IsoOptics.Upload(this->Window, isoOptics, 4, VTK_FLOAT);
     this->IsoCount = iso.Size();
@@ -343,32 +348,36 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     ++self->NumberOfTransferFunctionUploads;
   }
 
-  // The invisible-cell flags for a composite frame, classified again when
-  // the mesh or the transfer function was uploaded since (the C++ path's rule).
-  void UploadInvisibleCells(vtkHexahedralRayCastMapper* self)
+  // The invisible-cell flags of the frame's parts, classified again when the
+  // mesh or the transfer function was uploaded since or the parts changed
+  // (the C++ path's rule, IsInvisibleCell).
+  void UploadInvisibleCells(vtkHexahedralRayCastMapper* self, const BlendParts& parts)
   {
+    const int partsKey = (parts.Volume ? 1 : 0) + (parts.Surfaces ? 2 : 0);
     if (this->InvisiblePackCount == this->Mesh->GetPackCount() &&
-      this->InvisibleUploads == self->NumberOfTransferFunctionUploads)
+      this->InvisibleUploads == self->NumberOfTransferFunctionUploads &&
+      this->InvisibleParts == partsKey)
     {
       return;
     }
     const vtkIdType n = this->Mesh->GetNumberOfCells();
     const float* ranges = this->Mesh->GetCellScalarRanges();
     std::vector<unsigned char> invisible(n, 0);
-    const std::vector<double> noSurfaces;
+    const std::vector<double> shown = parts.Surfaces ? this->IsoTable : std::vector<double>();
     vtkSMPTools::For(0, n, [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType c = begin; c < end; ++c)
       {
         invisible[c] = vtkHexahedralRayIntegration::IsInvisibleCell(
-                         ranges[2 * c], ranges[2 * c + 1], this->Table, true, noSurfaces)
+                         ranges[2 * c], ranges[2 * c + 1], this->Table, parts.Volume, shown)
           ? 1
           : 0;
       }
     });
-    this->InvisibleCount = std::count(invisible.begin(), invisible.end(), 1);
+    this->ClassifiedCount = std::count(invisible.begin(), invisible.end(), 1);
     this->CellInvisible.Upload(this->Window, invisible, 1, VTK_UNSIGNED_CHAR);
     this->InvisiblePackCount = this->Mesh->GetPackCount();
     this->InvisibleUploads = self->NumberOfTransferFunctionUploads;
+    this->InvisibleParts = partsKey;
   }
 
   // The two programs for the current options; rebuilt only when they change.
@@ -383,7 +392,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     {
       variant += "#define HRC_NONCONVEX\n";
     }
-    if (!parts.Surfaces && this->InvisibleCount > 0)
+    if (this->InvisibleCount > 0)
     {
       variant += "#define HRC_SKIP_INVISIBLE\n";
     }
@@ -612,6 +621,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       b->Release(window);
     }
     this->InvisiblePackCount = -1;
+    this->ClassifiedCount = 0;
     this->BoundaryPoints->ReleaseGraphicsResources();
     this->EntryPass.ReleaseGraphicsResources(window);
     this->IntegrationPass.ReleaseGraphicsResources(window);
@@ -837,9 +847,10 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
   const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;
   in.InvisibleCount = 0;
-  if (parts.Volume && !parts.Surfaces && in.NodeCount > 0)
+  if (this->SkipInvisibleCells)
   {
-    in.UploadInvisibleCells(this);
+    in.UploadInvisibleCells(this, parts);
+    in.InvisibleCount = in.ClassifiedCount;
   }
   this->LastNumberOfInvisibleCells = in.InvisibleCount;
   if (in.BoundaryIndexCount == 0 || (!parts.Volume && !parts.Surfaces) ||

@@ -147,9 +147,8 @@ public:
 
   /**
    * Cells the GPU path's last frame found invisible (their field range has
-   * zero extinction): in a composite frame its walk crosses them without
-   * integrating. 0 with iso-surfaces shown, where the GPU walk integrates
-   * every cell's root search (the CPU path skips there too).
+   * zero extinction and holds no iso value shown; SkipInvisibleCells): its
+   * walk crosses them without integrating, as the CPU path's does.
    */
   vtkGetMacro(LastNumberOfInvisibleCells, vtkIdType);
 

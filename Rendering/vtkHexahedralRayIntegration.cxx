@@ -406,22 +406,62 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
   breaks.push_back({ std::max(length, last), -1 });
 }
 
+namespace
+{
+// Whether the ray, arriving at the field value `f` (band `band`), reaches or
+// (at a face) jumps over a surface that would count: ArriveAt's test,
+// without counting or moving the track.
+bool ReachesSurface(const std::vector<double>& iso, const IsoSurfaceTrack& track, double f,
+  double band, bool atFace)
+{
+  const bool known = track.Band >= 0.0;
+  const double previous = known ? track.Value : f;
+  const double margin = 2.0 * std::max(band, track.Band);
+  int first, last;
+  ValuesWithin(iso, std::min(f, previous) - margin, std::max(f, previous) + margin, first, last);
+  for (int i = first; i < last; ++i)
+  {
+    const double v = iso[i];
+    const bool wasReached = known && std::abs(v - track.Value) <= track.Band;
+    const bool reached = std::abs(v - f) <= band;
+    const bool jumped =
+      atFace && known && !reached && !wasReached && (v - previous) * (v - f) < 0.0;
+    if (((reached && !wasReached) || jumped) && !(i == track.Surface && track.Near))
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
+// The track moved to `f` where nothing is crossed: ArriveAt's update.
+void MoveTrack(const std::vector<double>& iso, IsoSurfaceTrack& track, double f, double band)
+{
+  track.Value = f;
+  track.Band = band;
+  if (track.Surface >= 0 && std::abs(f - iso[track.Surface]) > IsoSurfaceNear * band)
+  {
+    track.Near = false;
+  }
+}
+} // namespace
+
 bool PassSegment(
   const Cubic& f, double length, const std::vector<double>& iso, IsoSurfaceTrack& track)
 {
   const double band = IsoSurfaceBand(f, length, std::numeric_limits<double>::epsilon());
+  const double fStart = EvaluateCubic(f, 0.0), fEnd = EvaluateCubic(f, length);
+  if (ReachesSurface(iso, track, fStart, band, true))
+  {
+    return false;
+  }
   IsoSurfaceTrack moved = track;
-  std::vector<SegmentBreak> crossings;
-  ArriveAt(iso, moved, EvaluateCubic(f, 0.0), band, 0.0, true, crossings);
-  if (!crossings.empty())
+  MoveTrack(iso, moved, fStart, band);
+  if (ReachesSurface(iso, moved, fEnd, band, false))
   {
     return false;
   }
-  ArriveAt(iso, moved, EvaluateCubic(f, length), band, length, false, crossings);
-  if (!crossings.empty())
-  {
-    return false;
-  }
+  MoveTrack(iso, moved, fEnd, band);
   track = moved;
   return true;
 }

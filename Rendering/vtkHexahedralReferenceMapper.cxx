@@ -1209,7 +1209,6 @@ void vtkHexahedralReferenceMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "IntegrationMode: " << (this->IntegrationMode == GAUSS ? "GAUSS" : "ADAPTIVE")
      << "\n";
   os << indent << "Tolerance: " << this->Tolerance << "\n";
-  os << indent << "SkipInvisibleCells: " << this->SkipInvisibleCells << "\n";
   os << indent << "NumberOfTruncatedRays: " << this->NumberOfTruncatedRays << "\n";
   os << indent << "NumberOfCellSteps: " << this->NumberOfCellSteps << "\n";
   os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";

@@ -125,17 +125,6 @@ public:
    */
   vtkHexahedralMesh* UpdateMesh() override;
 
-  ///@{
-  /**
-   * Cross the cells whose field range is invisible without integrating
-   * them (default on). Off, every cell is integrated; the image is the
-   * same, which the tests check.
-   */
-  vtkSetMacro(SkipInvisibleCells, bool);
-  vtkGetMacro(SkipInvisibleCells, bool);
-  vtkBooleanMacro(SkipInvisibleCells, bool);
-  ///@}
-
   /**
    * How often the cells were classified as invisible or not (once per change
    * of the transfer function, the iso values, the blend mode or the mesh).
@@ -219,7 +208,6 @@ protected:
 
   int IntegrationMode = GAUSS;
   double Tolerance = 1e-10;
-  bool SkipInvisibleCells = true;
   int LastRayNumberOfCells = 0;
   int LastRayNumberOfSpans = 0;
   int LastRayNumberOfEntries = 0;

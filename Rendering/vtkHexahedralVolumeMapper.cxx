@@ -96,6 +96,7 @@ void vtkHexahedralVolumeMapper::ShallowCopy(vtkAbstractMapper* mapper)
   this->SetVectorComponent(other->VectorComponent);
   this->SetUseDoublePrecision(other->UseDoublePrecision);
   this->SetCaptureFloatImage(other->CaptureFloatImage);
+  this->SetSkipInvisibleCells(other->SkipInvisibleCells);
   this->SetImageSampleDistance(other->ImageSampleDistance);
   this->SetMinimumImageSampleDistance(other->MinimumImageSampleDistance);
   this->SetMaximumImageSampleDistance(other->MaximumImageSampleDistance);
@@ -177,6 +178,7 @@ void vtkHexahedralVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "UseDoublePrecision: " << this->UseDoublePrecision << "\n";
   os << indent << "CaptureFloatImage: " << this->CaptureFloatImage << "\n";
+  os << indent << "SkipInvisibleCells: " << this->SkipInvisibleCells << "\n";
   os << indent << "ImageSampleDistance: " << this->ImageSampleDistance << "\n";
   os << indent << "MinimumImageSampleDistance: " << this->MinimumImageSampleDistance << "\n";
   os << indent << "MaximumImageSampleDistance: " << this->MaximumImageSampleDistance << "\n";

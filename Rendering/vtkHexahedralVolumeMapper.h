@@ -144,6 +144,19 @@ public:
 
   ///@{
   /**
+   * Cross the cells whose field range the transfer function makes invisible
+   * (zero extinction, no iso-surface value shown inside;
+   * vtkHexahedralMesh::GetCellScalarRanges) without integrating them
+   * (default on). Off, every cell is integrated; the image is the same,
+   * which the tests check.
+   */
+  vtkSetMacro(SkipInvisibleCells, bool);
+  vtkGetMacro(SkipInvisibleCells, bool);
+  vtkBooleanMacro(SkipInvisibleCells, bool);
+  ///@}
+
+  ///@{
+  /**
    * Pixels between two rays (vtkUnstructuredGridVolumeRayCastMapper's
    * setting; 0.1 to 100, default 1). Above 1 fewer rays are cast and the
    * image is stretched over the viewport.
@@ -229,6 +242,7 @@ protected:
   int VectorComponent = 0;
   bool UseDoublePrecision = false;
   bool CaptureFloatImage = false;
+  bool SkipInvisibleCells = true;
   float ImageSampleDistance = 1.0f;
   float MinimumImageSampleDistance = 1.0f;
   float MaximumImageSampleDistance = 10.0f;

@@ -9,8 +9,8 @@
 // HRC_ISOSURFACES (iso-surfaces), HRC_SURFACES_ONLY (no emission),
 // HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3),
 // HRC_NONCONVEX (the mesh has non-convex cells, left by triangle),
-// HRC_SKIP_INVISIBLE (composite only: cells whose field range is invisible
-// are crossed without integrating).
+// HRC_SKIP_INVISIBLE (cells whose field range is invisible and holds no iso
+// value are crossed without integrating).
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
@@ -436,8 +436,9 @@ int hrcLocateBackwards(int cell, hrcRay ray)
   return -1;
 }
 
-void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc,
-  inout hrcIsoTrack track)
+// The field along the ray in `cell` from t0 on, as a cubic in t - t0 (and,
+// with iso-surfaces, the cell's frame for their normals).
+hrc_vec4 hrcCellCubic(int cell, hrcRay ray, hrc_real t0)
 {
   hrc_vec4 a0 = hrcFetch(cells, 5 * cell);
   hrc_vec4 a1 = hrcFetch(cells, 5 * cell + 1);
@@ -459,8 +460,32 @@ void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcR
   hrcRayOrigin = ray.Origin;
   hrcRayDirection = ray.Direction;
 #endif
-  hrcIntegrateSegment(f, t1 - t0, hrc_real(stopOpacity), acc, track);
+  return f;
 }
+
+void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc,
+  inout hrcIsoTrack track)
+{
+  hrcIntegrateSegment(hrcCellCubic(cell, ray, t0), t1 - t0, hrc_real(stopOpacity), acc, track);
+}
+
+#ifdef HRC_SKIP_INVISIBLE
+// Crosses a cell whose field range is invisible without integrating it (the
+// C++ walk's PassInvisibleCell): always without iso-surfaces; with them,
+// unless the field jumps over one at its entry face, the track carried through.
+bool hrcPassInvisibleCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcIsoTrack track)
+{
+  if (texelFetch(cellInvisible, cell).r == 0u)
+  {
+    return false;
+  }
+#ifdef HRC_ISOSURFACES
+  return hrcPassSegment(hrcCellCubic(cell, ray, t0), t1 - t0, track);
+#else
+  return true;
+#endif
+}
+#endif
 
 void main()
 {
@@ -529,9 +554,7 @@ void main()
     stalled = tExit > t ? 0 : stalled + 1;
     hrc_real tEnd = min(tExit, tScene);
 #ifdef HRC_SKIP_INVISIBLE
-    // A cell whose field range the transfer function does not see adds
-    // nothing: crossed without integrating (the C++ walk's Invisible).
-    if (tEnd > t && texelFetch(cellInvisible, cell).r == 0u)
+    if (tEnd > t && !hrcPassInvisibleCell(cell, ray, t, tEnd, track))
 #else
     if (tEnd > t)
 #endif

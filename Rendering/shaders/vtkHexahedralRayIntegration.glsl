@@ -485,6 +485,64 @@ bool hrcArriveAt(hrc_vec4 f, hrc_real length, inout hrcIsoTrack track, hrc_real 
   }
   return false;
 }
+
+// Whether the ray, arriving at `value` (band `band`), reaches or (at a face)
+// jumps over a surface that would count: hrcArriveAt's test, without
+// counting, integrating or moving the track.
+bool hrcReachesSurface(hrcIsoTrack track, hrc_real value, hrc_real band, bool atFace)
+{
+  bool known = track.Band >= 0.0;
+  hrc_real previous = known ? track.Value : value;
+  hrc_real margin = 2.0 * max(band, track.Band);
+  int first = hrcIsoLowerBound(min(value, previous) - margin);
+  int last = max(first, hrcIsoUpperBound(max(value, previous) + margin));
+  for (int i = first; i < last; ++i)
+  {
+    hrc_real v = hrcIsoValue(i);
+    bool wasReached = known && abs(v - previous) <= track.Band;
+    bool reached = abs(v - value) <= band;
+    bool jumped = atFace && known && !reached && !wasReached && (v - previous) * (v - value) < 0.0;
+    if (((reached && !wasReached) || jumped) && !(i == track.Surface && track.Near))
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
+// The track moved to `value` where nothing is crossed: hrcArriveAt's update.
+void hrcMoveTrack(inout hrcIsoTrack track, hrc_real value, hrc_real band)
+{
+  track.Value = value;
+  track.Band = band;
+  if (track.Surface >= 0 && abs(value - hrcIsoValue(track.Surface)) > HRC_ISO_NEAR * band)
+  {
+    track.Near = false;
+  }
+}
+
+// A segment of a cell whose field range holds no iso value, crossed without
+// splitting (vtkHexahedralRayIntegration::PassSegment): false, with `track`
+// unchanged, if the field jumps over or reaches a surface at the segment's
+// start (a face); otherwise true, with `track` moved to the segment's end.
+bool hrcPassSegment(hrc_vec4 f, hrc_real length, inout hrcIsoTrack track)
+{
+  hrc_real band = hrcIsoBand(f, length);
+  hrc_real fStart = hrcEvaluateCubic(f, 0.0), fEnd = hrcEvaluateCubic(f, length);
+  if (hrcReachesSurface(track, fStart, band, true))
+  {
+    return false;
+  }
+  hrcIsoTrack moved = track;
+  hrcMoveTrack(moved, fStart, band);
+  if (hrcReachesSurface(moved, fEnd, band, false))
+  {
+    return false;
+  }
+  hrcMoveTrack(moved, fEnd, band);
+  track = moved;
+  return true;
+}
 #endif
 
 // The segment [0, length] of one cell: split at the extrema of f into

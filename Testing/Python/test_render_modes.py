@@ -254,12 +254,21 @@ def test_invisible_cells_are_crossed_without_integrating(name, fraction):
     print(f"{name}: {avoided} of {steps} cell steps crossed without integrating")
 
 
-def test_invisible_cells_with_iso_surfaces_keep_every_crossing():
-    scene = on_cpu(thresholded(mesh_scene("comb")))
+def iso_scene():
+    """The combustor with surfaces at 0.3 and 0.6 of its range, visible
+    (opacity zero only below 0.2): shown alone, every cell without a surface
+    value is invisible; inside the volume, those below 0.2. Its fields jump at
+    faces (not parallelograms), where a surface is counted across the face."""
+    scene = thresholded(mesh_scene("comb"), 0.2)
     low, high = scene.grid.GetPointData().GetScalars().GetRange()
     iso = scene.volume.GetProperty().GetIsoSurfaceValues()
-    iso.SetValue(0, low + 0.3 * (high - low))  # inside the invisible range
+    iso.SetValue(0, low + 0.3 * (high - low))
     iso.SetValue(1, low + 0.6 * (high - low))
+    return scene
+
+
+def test_invisible_cells_with_iso_surfaces_keep_every_crossing():
+    scene = on_cpu(iso_scene())
     for mode in (MAPPER.ISOSURFACE_BLEND, MAPPER.COMPOSITE_ISOSURFACE_BLEND):
         scene.mapper.SetBlendMode(mode)
         skipped = scene.render()
@@ -337,16 +346,33 @@ def test_window_stretches_a_coarse_image(mode):
     assert shown.max() <= full.max() + 1.0
 
 
+def gpu_with_and_without_skip(scene, frames=2):
+    """The GPU path's capture with invisible cells skipped (the last of
+    `frames` frames, each of which must skip) and with every cell integrated."""
+    scene.mapper.SetRequestedRenderModeToGPU()
+    scene.mapper.SkipInvisibleCellsOn()
+    for _ in range(frames):
+        skipped = scene.render()
+        assert scene.mapper.GetLastNumberOfInvisibleCells() > 0
+    scene.mapper.SkipInvisibleCellsOff()
+    full = scene.render()
+    assert scene.mapper.GetLastNumberOfInvisibleCells() == 0
+    scene.mapper.SkipInvisibleCellsOn()
+    return skipped, full
+
+
 @pytest.mark.parametrize("name,fraction", [("bluntfin", 0.25), ("comb", 0.5)])
 def test_gpu_crosses_invisible_cells_without_integrating(name, fraction):
-    """The GPU path's composite frame: the invisible cells classified (as the
-    CPU path classifies them), and the image the CPU path's exact one within
-    the GPU's float32 bound."""
+    """The GPU path's composite frames: the invisible cells classified (as the
+    CPU path classifies them), the image the same as with every cell
+    integrated (same precision, same arithmetic on the cells it does
+    integrate), and the CPU path's exact one within the GPU's float32 bound."""
     scene = thresholded(mesh_scene(name), fraction)
     scene.mapper.SetRequestedRenderModeToCPU()
     cpu = scene.render()
-    scene.mapper.SetRequestedRenderModeToGPU()
-    gpu = scene.render()
+    gpu, full = gpu_with_and_without_skip(scene)
+    assert np.abs(gpu - full).max() == 0.0
+    scene.render()
     invisible = scene.mapper.GetLastNumberOfInvisibleCells()
     ranges = vtk_to_numpy(scene.grid.GetPointData().GetScalars())
     assert 0 < invisible < scene.mapper.GetMesh().GetNumberOfCells()
@@ -356,3 +382,16 @@ def test_gpu_crosses_invisible_cells_without_integrating(name, fraction):
     scene.volume.GetProperty().GetScalarOpacity().AddPoint(ranges.min(), 0.1)
     scene.render()
     assert scene.mapper.GetLastNumberOfInvisibleCells() == 0
+
+
+@pytest.mark.parametrize("mode", [MAPPER.ISOSURFACE_BLEND, MAPPER.COMPOSITE_ISOSURFACE_BLEND],
+                         ids=["alone", "in-volume"])
+def test_gpu_invisible_cells_with_iso_surfaces_keep_every_crossing(mode):
+    """The GLSL twin of PassSegment: with iso-surfaces, the GPU walk carries
+    the surface track through the cells it skips, and the image is the one
+    with every cell integrated (the combustor, whose fields jump at faces)."""
+    scene = iso_scene()
+    scene.mapper.SetBlendMode(mode)
+    skipped, full = gpu_with_and_without_skip(scene)
+    assert (full[..., 3] > 0.01).mean() > 0.02, "the surfaces are in view"
+    assert np.abs(skipped - full).max() == 0.0
