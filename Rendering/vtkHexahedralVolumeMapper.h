@@ -99,8 +99,9 @@ public:
   ///@{
   /**
    * Bound on the cell steps of one ray (on the OpenGL path: of one ray in
-   * one depth-peeling pass). Rays that reach it stop there and are counted
-   * in a warning.
+   * one depth-peeling pass; on the C++ path: of the whole ray, re-entries
+   * included). Rays that reach it stop there and are counted in a warning.
+   * Default 10000; vtkHexahedralReferenceMapper's own default is 100000.
    */
   vtkSetClampMacro(MaximumStepsPerRay, int, 1, VTK_INT_MAX);
   vtkGetMacro(MaximumStepsPerRay, int);
