@@ -397,16 +397,93 @@ vtkIdType KeepNonConvexCorners(std::vector<vtkHexahedralMesh::Cell>& cells,
 
 } // namespace
 
+namespace
+{
+// The arrays a ray caster reads, in one precision.
+template <typename Real>
+struct MeshArrays
+{
+  std::vector<vtkHexahedralMesh::CellOf<Real>> Cells;
+  std::vector<vtkHexahedralMesh::FaceOf<Real>> Faces;
+  std::vector<vtkHexahedralMesh::BoundaryTriangleOf<Real>> Boundary;
+  std::vector<Real> CornerPoints; // 3 per point the non-convex cells use
+
+  void Clear() { *this = MeshArrays(); } // frees the memory too
+
+  size_t Bytes() const
+  {
+    return this->Cells.size() * sizeof(this->Cells[0]) +
+      this->Faces.size() * sizeof(this->Faces[0]) +
+      this->Boundary.size() * sizeof(this->Boundary[0]) + this->CornerPoints.size() * sizeof(Real);
+  }
+
+  void View(vtkHexahedralMesh::ArraysOf<Real>& arrays) const
+  {
+    arrays.Cells = this->Cells.data();
+    arrays.Faces = this->Faces.data();
+    arrays.BoundaryTriangles = this->Boundary.data();
+    arrays.CornerPoints = this->CornerPoints.data();
+  }
+
+  // These arrays rounded to another precision, once each value.
+  template <typename To>
+  void RoundTo(MeshArrays<To>& out) const
+  {
+    const auto round = [](const Real* from, To* to, int n) {
+      for (int i = 0; i < n; ++i)
+      {
+        to[i] = static_cast<To>(from[i]);
+      }
+    };
+    out.Cells.resize(this->Cells.size());
+    vtkSMPTools::For(0, static_cast<vtkIdType>(this->Cells.size()), [&](vtkIdType b, vtkIdType e) {
+      for (vtkIdType c = b; c < e; ++c)
+      {
+        const auto& from = this->Cells[c];
+        auto& to = out.Cells[c];
+        round(from.Origin, to.Origin, 3);
+        round(&from.ToLocal[0][0], &to.ToLocal[0][0], 9);
+        round(from.Coefficients, to.Coefficients, 8);
+        std::copy(from.FaceRefs, from.FaceRefs + 6, to.FaceRefs);
+        to.CornerBlock = from.CornerBlock;
+      }
+    });
+    out.Faces.resize(this->Faces.size());
+    vtkSMPTools::For(0, static_cast<vtkIdType>(this->Faces.size()), [&](vtkIdType b, vtkIdType e) {
+      for (vtkIdType f = b; f < e; ++f)
+      {
+        round(&this->Faces[f].Plane[0][0], &out.Faces[f].Plane[0][0], 8);
+        out.Faces[f].Cells[0] = this->Faces[f].Cells[0];
+        out.Faces[f].Cells[1] = this->Faces[f].Cells[1];
+      }
+    });
+    out.Boundary.resize(this->Boundary.size());
+    for (size_t t = 0; t < this->Boundary.size(); ++t)
+    {
+      const auto& from = this->Boundary[t];
+      auto& to = out.Boundary[t];
+      round(&from.Points[0][0], &to.Points[0][0], 9);
+      std::copy(from.PointIds, from.PointIds + 3, to.PointIds);
+      to.Face = from.Face;
+      to.Triangle = from.Triangle;
+    }
+    out.CornerPoints.assign(this->CornerPoints.begin(), this->CornerPoints.end());
+  }
+};
+}
+
 struct vtkHexahedralMesh::vtkInternals
 {
-  std::vector<Cell> Cells;
-  std::vector<Face> Faces;
-  std::vector<BoundaryTriangle> Boundary;
+  // The packing computes in double; with single precision the result is
+  // rounded into Single and Double is freed.
+  MeshArrays<double> Double;
+  MeshArrays<float> Single;
   std::vector<vtkIdType> InputCellIds;
   std::vector<double> Condition;
   std::vector<int> CornerIds;        // 8 per non-convex cell
-  std::vector<double> CornerPoints;  // 3 per point they use
   std::vector<float> CellRanges;     // 2 per cell
+  vtkIdType NumberOfCells = 0, NumberOfFaces = 0, NumberOfBoundaryTriangles = 0,
+            NumberOfCornerPoints = 0;
 
   // What the last packing was made from.
   vtkUnstructuredGrid* Grid = nullptr;
@@ -418,14 +495,35 @@ struct vtkHexahedralMesh::vtkInternals
 
   void Clear()
   {
-    this->Cells.clear();
-    this->Faces.clear();
-    this->Boundary.clear();
+    this->Double.Clear();
+    this->Single.Clear();
     this->InputCellIds.clear();
     this->Condition.clear();
     this->CornerIds.clear();
-    this->CornerPoints.clear();
     this->CellRanges.clear();
+    this->NumberOfCells = this->NumberOfFaces = this->NumberOfBoundaryTriangles = 0;
+    this->NumberOfCornerPoints = 0;
+  }
+
+  // Keeps the packed arrays in the precision asked for, and their sizes.
+  void Keep(bool doublePrecision)
+  {
+    this->NumberOfCells = static_cast<vtkIdType>(this->Double.Cells.size());
+    this->NumberOfFaces = static_cast<vtkIdType>(this->Double.Faces.size());
+    this->NumberOfBoundaryTriangles = static_cast<vtkIdType>(this->Double.Boundary.size());
+    this->NumberOfCornerPoints = static_cast<vtkIdType>(this->Double.CornerPoints.size() / 3);
+    if (!doublePrecision)
+    {
+      this->Double.RoundTo(this->Single);
+      this->Double.Clear();
+    }
+  }
+
+  // f(arrays) on the arrays held, whichever their precision.
+  template <class F>
+  auto Visit(F&& f) const
+  {
+    return this->Single.Cells.empty() ? f(this->Double) : f(this->Single);
   }
 };
 
@@ -450,6 +548,7 @@ bool vtkHexahedralMesh::Update(vtkUnstructuredGrid* grid, vtkDataArray* scalars,
     return false;
   }
   this->Pack(grid, scalars, component);
+  in.Keep(this->UseDoublePrecision);
   in.Grid = grid;
   in.Scalars = scalars;
   in.Component = component;
@@ -646,7 +745,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->ReportProgress(0.2);
 
   // Per cell: frame and coefficients.
-  in.Cells.resize(nCells);
+  in.Double.Cells.resize(nCells);
   in.Condition.resize(nCells);
   in.CellRanges.resize(2 * static_cast<size_t>(nCells));
   // 1: zero volume, 2: negative Jacobian, 3: vertices that do not determine a trilinear field
@@ -671,7 +770,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       const dvec3 axisW = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) / 8.0;
       const double det = glm::dot(axisU, glm::cross(axisV, axisW));
       const double scale = glm::length(axisU) * glm::length(axisV) * glm::length(axisW);
-      Cell& cell = in.Cells[c];
+      Cell& cell = in.Double.Cells[c];
       dvec3 origin = centroid;
       dmat3 toLocal(1.0);
       const bool flat = !(std::abs(det) > 1e-12 * scale);
@@ -858,8 +957,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     }
   });
   std::vector<int> faceLocal; // local face index in the face's first cell
-  in.Faces.reserve(4 * nCells);
-  faceLocal.reserve(in.Faces.capacity());
+  in.Double.Faces.reserve(4 * nCells);
+  faceLocal.reserve(in.Double.Faces.capacity());
   for (vtkIdType i = 0; i < nInstances; ++i)
   {
     const vtkIdType other = partner[i];
@@ -874,13 +973,13 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     Face face{};
     face.Cells[0] = static_cast<int>(i / 6);
     face.Cells[1] = other >= 0 ? static_cast<int>(other / 6) : -1;
-    const int index = static_cast<int>(in.Faces.size());
-    in.Faces.push_back(face);
+    const int index = static_cast<int>(in.Double.Faces.size());
+    in.Double.Faces.push_back(face);
     faceLocal.push_back(static_cast<int>(i % 6));
-    in.Cells[i / 6].FaceRefs[i % 6] = 2 * index;
+    in.Double.Cells[i / 6].FaceRefs[i % 6] = 2 * index;
     if (other >= 0)
     {
-      in.Cells[other / 6].FaceRefs[other % 6] = 2 * index + 1;
+      in.Double.Cells[other / 6].FaceRefs[other % 6] = 2 * index + 1;
     }
   }
   if (this->NumberOfNonManifoldFaces)
@@ -893,11 +992,11 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->ReportProgress(0.7);
 
   // Triangle planes, once per face, out of the face's first cell.
-  const vtkIdType nFaces = static_cast<vtkIdType>(in.Faces.size());
+  const vtkIdType nFaces = static_cast<vtkIdType>(in.Double.Faces.size());
   vtkSMPTools::For(0, nFaces, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType fi = begin; fi < end; ++fi)
     {
-      Face& face = in.Faces[fi];
+      Face& face = in.Double.Faces[fi];
       const std::array<vtkIdType, 8>& ids = cellPoints[face.Cells[0]];
       const int* corners = HexFaces[faceLocal[fi]];
       const int(*tri)[3] = FaceTriangles(ids, corners);
@@ -930,7 +1029,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   });
   this->ReportProgress(0.8);
   this->NumberOfNonConvexCells = KeepNonConvexCorners(
-    in.Cells, in.Faces, points, cellPoints, NonConvexTolerance, in.CornerIds, in.CornerPoints);
+    in.Double.Cells, in.Double.Faces, points, cellPoints, NonConvexTolerance, in.CornerIds, in.Double.CornerPoints);
   this->ReportProgress(0.85);
 
   // Boundary triangles, and boundary faces that share three points with another.
@@ -939,7 +1038,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   std::vector<unsigned char> partial(nFaces, 0);
   for (vtkIdType fi = 0; fi < nFaces; ++fi)
   {
-    const Face& face = in.Faces[fi];
+    const Face& face = in.Double.Faces[fi];
     if (face.Cells[1] >= 0)
     {
       continue;
@@ -986,7 +1085,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       }
       triangle.Face = static_cast<int>(fi);
       triangle.Triangle = t;
-      in.Boundary.push_back(triangle);
+      in.Double.Boundary.push_back(triangle);
     }
   }
   this->NumberOfPartiallyMatchedFaces = std::count(partial.begin(), partial.end(), 1);
@@ -1015,19 +1114,13 @@ const int* vtkHexahedralMesh::GetFaceTriangle(int split, int t)
 //------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetNumberOfCornerPoints() const
 {
-  return static_cast<vtkIdType>(this->Internals->CornerPoints.size() / 3);
+  return this->Internals->NumberOfCornerPoints;
 }
 
 //------------------------------------------------------------------------------
 const int* vtkHexahedralMesh::GetCornerIds() const
 {
   return this->Internals->CornerIds.data();
-}
-
-//------------------------------------------------------------------------------
-const double* vtkHexahedralMesh::GetCornerPoints() const
-{
-  return this->Internals->CornerPoints.data();
 }
 
 //------------------------------------------------------------------------------
@@ -1039,35 +1132,36 @@ const float* vtkHexahedralMesh::GetCellScalarRanges() const
 //------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetNumberOfCells() const
 {
-  return static_cast<vtkIdType>(this->Internals->Cells.size());
+  return this->Internals->NumberOfCells;
 }
 
 //------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetNumberOfFaces() const
 {
-  return static_cast<vtkIdType>(this->Internals->Faces.size());
+  return this->Internals->NumberOfFaces;
 }
 
 //------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetNumberOfBoundaryTriangles() const
 {
-  return static_cast<vtkIdType>(this->Internals->Boundary.size());
+  return this->Internals->NumberOfBoundaryTriangles;
 }
-
 //------------------------------------------------------------------------------
-double vtkHexahedralMesh::GetBytesPerCell() const
+double vtkHexahedralMesh::GetBytesPerCell(bool doublePrecision) const
 {
   const double cells = static_cast<double>(this->GetNumberOfCells());
   if (cells == 0.0)
   {
     return 0.0;
   }
-  const double cellBytes = 5 * 16 + 6 * 4 + 1, faceBytes = 2 * 16 + 8;
+  // Double precision doubles the floats of the cells, the planes and the corner points.
+  const double real = doublePrecision ? 2.0 : 1.0;
+  const double cellBytes = 5 * 16 * real + 6 * 4 + 1, faceBytes = 2 * 16 * real + 8;
   const double triangleBytes = 3 * 4 + 4, pointBytes = 3 * 4;
   // Non-convex cells: a corner block index per cell, 8 indices per such
   // cell, a vec4 per corner point.
   const double cornerBytes = this->NumberOfNonConvexCells > 0
-    ? 4 * cells + 8 * 4 * this->NumberOfNonConvexCells + 16 * this->GetNumberOfCornerPoints()
+    ? 4 * cells + 8 * 4 * this->NumberOfNonConvexCells + 16 * real * this->GetNumberOfCornerPoints()
     : 0.0;
   return (cellBytes * cells + faceBytes * this->GetNumberOfFaces() +
            triangleBytes * this->GetNumberOfBoundaryTriangles() +
@@ -1076,13 +1170,12 @@ double vtkHexahedralMesh::GetBytesPerCell() const
 }
 
 //------------------------------------------------------------------------------
-size_t vtkHexahedralMesh::GetReferenceBytes() const
+size_t vtkHexahedralMesh::GetArrayBytes() const
 {
   const vtkInternals& in = *this->Internals;
-  return in.Cells.size() * sizeof(Cell) + in.Faces.size() * sizeof(Face) +
-    in.Boundary.size() * sizeof(BoundaryTriangle) + in.InputCellIds.size() * sizeof(vtkIdType) +
+  return in.Double.Bytes() + in.Single.Bytes() + in.InputCellIds.size() * sizeof(vtkIdType) +
     in.Condition.size() * sizeof(double) + in.CornerIds.size() * sizeof(int) +
-    in.CornerPoints.size() * sizeof(double) + in.CellRanges.size() * sizeof(float);
+    in.CellRanges.size() * sizeof(float);
 }
 
 //------------------------------------------------------------------------------
@@ -1094,12 +1187,14 @@ vtkIdType vtkHexahedralMesh::GetInputCellId(vtkIdType cell) const
 //------------------------------------------------------------------------------
 void vtkHexahedralMesh::GetCellCoefficients(vtkIdType cell, double coefficients[8]) const
 {
-  for (int i = 0; i < 8; ++i)
-  {
-    coefficients[i] = (cell >= 0 && cell < this->GetNumberOfCells())
-      ? this->Internals->Cells[cell].Coefficients[i]
-      : 0.0;
-  }
+  const bool valid = cell >= 0 && cell < this->GetNumberOfCells();
+  this->Internals->Visit([&](const auto& arrays) {
+    for (int i = 0; i < 8; ++i)
+    {
+      coefficients[i] = valid ? arrays.Cells[cell].Coefficients[i] : 0.0;
+    }
+    return 0;
+  });
 }
 
 //------------------------------------------------------------------------------
@@ -1109,7 +1204,8 @@ vtkIdType vtkHexahedralMesh::GetCellFace(vtkIdType cell, int face) const
   {
     return -1;
   }
-  return this->Internals->Cells[cell].FaceRefs[face] / 2;
+  return this->Internals->Visit(
+    [&](const auto& arrays) -> vtkIdType { return arrays.Cells[cell].FaceRefs[face] / 2; });
 }
 
 //------------------------------------------------------------------------------
@@ -1119,8 +1215,10 @@ vtkIdType vtkHexahedralMesh::GetCellNeighbor(vtkIdType cell, int face) const
   {
     return -1;
   }
-  const int ref = this->Internals->Cells[cell].FaceRefs[face];
-  return this->Internals->Faces[ref / 2].Cells[1 - ref % 2];
+  return this->Internals->Visit([&](const auto& arrays) -> vtkIdType {
+    const int ref = arrays.Cells[cell].FaceRefs[face];
+    return arrays.Faces[ref / 2].Cells[1 - ref % 2];
+  });
 }
 
 //------------------------------------------------------------------------------
@@ -1136,20 +1234,22 @@ double vtkHexahedralMesh::EvaluateField(vtkIdType cell, const double worldPoint[
   {
     return 0.0;
   }
-  const Cell& c = this->Internals->Cells[cell];
-  double local[3];
-  for (int i = 0; i < 3; ++i)
-  {
-    local[i] = 0.0;
-    for (int j = 0; j < 3; ++j)
+  return this->Internals->Visit([&](const auto& arrays) {
+    const auto& c = arrays.Cells[cell];
+    double local[3];
+    for (int i = 0; i < 3; ++i)
     {
-      local[i] += c.ToLocal[i][j] * (worldPoint[j] - this->Shift[j] - c.Origin[j]);
+      local[i] = 0.0;
+      for (int j = 0; j < 3; ++j)
+      {
+        local[i] += c.ToLocal[i][j] * (worldPoint[j] - this->Shift[j] - c.Origin[j]);
+      }
     }
-  }
-  const double* k = c.Coefficients;
-  return k[0] + k[1] * local[0] + k[2] * local[1] + k[3] * local[2] +
-    k[4] * local[0] * local[1] + k[5] * local[1] * local[2] + k[6] * local[0] * local[2] +
-    k[7] * local[0] * local[1] * local[2];
+    const auto* k = c.Coefficients;
+    return k[0] + k[1] * local[0] + k[2] * local[1] + k[3] * local[2] +
+      k[4] * local[0] * local[1] + k[5] * local[1] * local[2] + k[6] * local[0] * local[2] +
+      k[7] * local[0] * local[1] * local[2];
+  });
 }
 
 //------------------------------------------------------------------------------
@@ -1160,30 +1260,39 @@ void vtkHexahedralMesh::GetFacePlane(vtkIdType face, int triangle, double plane[
     plane[0] = plane[1] = plane[2] = plane[3] = 0.0;
     return;
   }
-  const double* p = this->Internals->Faces[face].Plane[triangle];
-  for (int i = 0; i < 3; ++i)
+  this->Internals->Visit([&](const auto& arrays) {
+    const auto* p = arrays.Faces[face].Plane[triangle];
+    for (int i = 0; i < 3; ++i)
+    {
+      plane[i] = p[i];
+    }
+    plane[3] = p[3] + p[0] * this->Shift[0] + p[1] * this->Shift[1] + p[2] * this->Shift[2];
+    return 0;
+  });
+}
+
+//------------------------------------------------------------------------------
+bool vtkHexahedralMesh::GetArrays(ArraysOf<double>& arrays) const
+{
+  arrays = ArraysOf<double>();
+  if (!this->Internals->Single.Cells.empty())
   {
-    plane[i] = p[i];
+    return false;
   }
-  plane[3] = p[3] + p[0] * this->Shift[0] + p[1] * this->Shift[1] + p[2] * this->Shift[2];
+  this->Internals->Double.View(arrays);
+  return true;
 }
 
 //------------------------------------------------------------------------------
-const vtkHexahedralMesh::Cell* vtkHexahedralMesh::GetCells() const
+bool vtkHexahedralMesh::GetArrays(ArraysOf<float>& arrays) const
 {
-  return this->Internals->Cells.data();
-}
-
-//------------------------------------------------------------------------------
-const vtkHexahedralMesh::Face* vtkHexahedralMesh::GetFaces() const
-{
-  return this->Internals->Faces.data();
-}
-
-//------------------------------------------------------------------------------
-const vtkHexahedralMesh::BoundaryTriangle* vtkHexahedralMesh::GetBoundaryTriangles() const
-{
-  return this->Internals->Boundary.data();
+  arrays = ArraysOf<float>();
+  if (this->Internals->Single.Cells.empty())
+  {
+    return false;
+  }
+  this->Internals->Single.View(arrays);
+  return true;
 }
 
 //------------------------------------------------------------------------------
@@ -1192,6 +1301,7 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "CoefficientFrame: "
      << (this->CoefficientFrame == LOCAL_FRAME ? "LOCAL_FRAME" : "GLOBAL_FRAME") << "\n";
+  os << indent << "UseDoublePrecision: " << this->UseDoublePrecision << "\n";
   os << indent << "PackCount: " << this->PackCount << "\n";
   os << indent << "NumberOfCells: " << this->GetNumberOfCells() << "\n";
   os << indent << "NumberOfFaces: " << this->GetNumberOfFaces() << "\n";

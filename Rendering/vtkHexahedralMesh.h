@@ -55,8 +55,13 @@
  * indices and its face (16 B); per boundary point its position (12 B). A
  * large lattice has about 3 faces per cell, so about 105 + 120 = 225 B per
  * cell plus its boundary (the original method: 248 B). Double precision
- * doubles the float parts. This object's own arrays are in double precision,
- * for the CPU path and the reference (GetReferenceBytes).
+ * doubles the float parts.
+ *
+ * This object's own arrays (GetArrays, GetArrayBytes), which the C++ ray
+ * caster reads and the GPU uploads from, are in double precision by default,
+ * or, with UseDoublePrecision off, rounded once to single precision after
+ * the packing has computed them in double: about 250 to 330 B per cell
+ * instead of 480 to 690 B.
  */
 
 #ifndef vtkHexahedralMesh_h
@@ -93,6 +98,16 @@ public:
   vtkGetMacro(CoefficientFrame, int);
   ///@}
 
+  ///@{
+  /**
+   * Precision of the packed arrays (GetArrays): double (default) or, when
+   * off, single. Changing it repacks.
+   */
+  vtkSetMacro(UseDoublePrecision, bool);
+  vtkGetMacro(UseDoublePrecision, bool);
+  vtkBooleanMacro(UseDoublePrecision, bool);
+  ///@}
+
   /**
    * Pack `grid` with the point array `scalars`. `component` selects a
    * component of a multi-component array; -1 takes its magnitude. Packs only
@@ -112,11 +127,11 @@ public:
   vtkIdType GetNumberOfBoundaryTriangles() const;
   ///@}
 
-  /// Bytes per cell of the GPU layout in single precision (see class docs).
-  double GetBytesPerCell() const;
+  /// Bytes per cell of the GPU layout, in single (default) or double precision (see class docs).
+  double GetBytesPerCell(bool doublePrecision = false) const;
 
-  /// Bytes of this object's own double-precision arrays (the CPU reference's copy).
-  size_t GetReferenceBytes() const;
+  /// Bytes of this object's own arrays, in their precision (what the C++ ray caster reads).
+  size_t GetArrayBytes() const;
 
   /**
    * Largest 1-norm condition number of a cell's fitting system, over the
@@ -149,7 +164,7 @@ public:
    * triangle planes by more than 1e-6 of the cell's size. Rays leave them
    * through the triangle they cross rather than the nearest plane (see
    * vtkHexahedralRayCastMapper), so their corners are kept
-   * (GetCornerIds, GetCornerPoints).
+   * (GetCornerIds, ArraysOf::CornerPoints).
    */
   vtkGetMacro(NumberOfNonConvexCells, vtkIdType);
 
@@ -170,38 +185,58 @@ public:
   ///@}
 
 #ifndef __VTK_WRAP__
-  struct Cell
+  template <typename Real>
+  struct CellOf
   {
-    double Origin[3];     ///< frame origin, shifted coordinates
-    double ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
-    double Coefficients[8];
+    Real Origin[3];     ///< frame origin, shifted coordinates
+    Real ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
+    Real Coefficients[8];
     int FaceRefs[6]; ///< 2 * face + side; side 1 sees the planes flipped
     int CornerBlock; ///< -1 for a convex cell; else its 8 corners in GetCornerIds()
   };
-  struct Face
+  template <typename Real>
+  struct FaceOf
   {
-    double Plane[2][4]; ///< n.x = d, n unit, oriented out of Cells[0]
-    int Cells[2];       ///< Cells[1] is -1 at the boundary
+    Real Plane[2][4]; ///< n.x = d, n unit, oriented out of Cells[0]
+    int Cells[2];     ///< Cells[1] is -1 at the boundary
   };
-  struct BoundaryTriangle
+  template <typename Real>
+  struct BoundaryTriangleOf
   {
-    double Points[3][3]; ///< shifted coordinates
+    Real Points[3][3]; ///< shifted coordinates
     vtkIdType PointIds[3];
     int Face;
     int Triangle;
   };
-  const Cell* GetCells() const;
-  const Face* GetFaces() const;
-  const BoundaryTriangle* GetBoundaryTriangles() const;
+  using Cell = CellOf<double>;
+  using Face = FaceOf<double>;
+  using BoundaryTriangle = BoundaryTriangleOf<double>;
+
+  /// The packed arrays in one precision.
+  template <typename Real>
+  struct ArraysOf
+  {
+    const CellOf<Real>* Cells = nullptr;
+    const FaceOf<Real>* Faces = nullptr;
+    const BoundaryTriangleOf<Real>* BoundaryTriangles = nullptr;
+    const Real* CornerPoints = nullptr; ///< 3 per corner point, shifted coordinates
+  };
+  ///@{
   /**
-   * 8 per non-convex cell (Cell::CornerBlock): indices into GetCornerPoints()
+   * The packed arrays, if the mesh holds them in that precision
+   * (UseDoublePrecision); else all null and false. Computed in double
+   * precision, they are rounded once to float when single precision is used.
+   */
+  bool GetArrays(ArraysOf<double>& arrays) const;
+  bool GetArrays(ArraysOf<float>& arrays) const;
+  ///@}
+  /**
+   * 8 per non-convex cell (Cell::CornerBlock): indices into the corner points
    * of its corners, in VTK_HEXAHEDRON order. The indices grow with the input
    * point ids, so the lowest index of a face is its lowest point id (which
    * picks its diagonal).
    */
   const int* GetCornerIds() const;
-  /// 3 per corner point, shifted coordinates.
-  const double* GetCornerPoints() const;
   /**
    * 2 per cell: bounds on the field inside it (low, high), the fitted field's
    * range over the box that holds its corners in its frame (a trilinear
@@ -230,6 +265,7 @@ protected:
   static constexpr double NonConvexTolerance = 1e-6;
 
   int CoefficientFrame = LOCAL_FRAME;
+  bool UseDoublePrecision = true;
   int PackCount = 0;
   double WorstConditionNumber = 0.0;
   double ScalarRange[2] = { 0.0, 0.0 };

@@ -201,6 +201,24 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 
   void UploadMesh(vtkHexahedralRayCastMapper* self, bool fp64)
   {
+    vtkHexahedralMesh::ArraysOf<double> doubles;
+    vtkHexahedralMesh::ArraysOf<float> singles;
+    if (this->Mesh->GetArrays(singles))
+    {
+      this->UploadMesh(self, fp64, singles);
+    }
+    else
+    {
+      this->Mesh->GetArrays(doubles);
+      this->UploadMesh(self, fp64, doubles);
+    }
+  }
+
+  // The packed mesh's arrays, in the mesh's precision, into the buffers.
+  template <typename Real>
+  void UploadMesh(
+    vtkHexahedralRayCastMapper* self, bool fp64, const vtkHexahedralMesh::ArraysOf<Real>& arrays)
+  {
     const vtkHexahedralMesh* mesh = this->Mesh;
     const vtkIdType nCells = mesh->GetNumberOfCells();
     const vtkIdType nFaces = mesh->GetNumberOfFaces();
@@ -209,7 +227,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     std::vector<int> cellFaces(6 * nCells);
     for (vtkIdType c = 0; c < nCells; ++c)
     {
-      const vtkHexahedralMesh::Cell& cell = mesh->GetCells()[c];
+      const auto& cell = arrays.Cells[c];
       double* t = cells.data() + 20 * c;
       for (int i = 0; i < 3; ++i)
       {
@@ -233,7 +251,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     std::vector<int> faceCells(2 * nFaces);
     for (vtkIdType f = 0; f < nFaces; ++f)
     {
-      const vtkHexahedralMesh::Face& face = mesh->GetFaces()[f];
+      const auto& face = arrays.Faces[f];
       for (int k = 0; k < 8; ++k)
       {
         planes[8 * f + k] = face.Plane[k / 4][k % 4];
@@ -248,7 +266,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     std::vector<int> triangleFaces(nTriangles);
     for (vtkIdType t = 0; t < nTriangles; ++t)
     {
-      const vtkHexahedralMesh::BoundaryTriangle& triangle = mesh->GetBoundaryTriangles()[t];
+      const auto& triangle = arrays.BoundaryTriangles[t];
       for (int k = 0; k < 3; ++k)
       {
         auto inserted = pointIndex.emplace(
@@ -274,10 +292,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     std::vector<int> cellCorners(nonConvex > 0 ? nCells : 0);
     for (size_t c = 0; c < cellCorners.size(); ++c)
     {
-      cellCorners[c] = mesh->GetCells()[c].CornerBlock;
+      cellCorners[c] = arrays.Cells[c].CornerBlock;
     }
     const int* ids = mesh->GetCornerIds();
-    const double* corners = mesh->GetCornerPoints();
+    const Real* corners = arrays.CornerPoints;
     std::vector<double> cornerPoints;
     for (vtkIdType p = 0; p < mesh->GetNumberOfCornerPoints(); ++p)
     {
@@ -793,6 +811,7 @@ void vtkHexahedralRayCastMapper::RenderOnCPU(vtkRenderer* renderer, vtkVolume* v
   this->LastNumberOfCellSteps = cpu->GetLastNumberOfCellSteps();
   this->LastNumberOfSkippedCells = cpu->GetLastNumberOfSkippedCells();
   this->LastRenderTime = cpu->GetLastRenderTime();
+  this->LastBytesPerCell = cpu->GetLastBytesPerCell();
 }
 
 //------------------------------------------------------------------------------
@@ -1130,6 +1149,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   {
     glFinish(); // the frame's time, not its submission's, drives the next distance
   }
+  this->LastBytesPerCell = this->Mesh->GetBytesPerCell(fp64);
   this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, 0, 0);
 
   if (this->LastNumberOfTruncatedRays > 0)

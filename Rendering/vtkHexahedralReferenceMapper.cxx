@@ -29,6 +29,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <string>
+#include <tuple>
+#include <type_traits>
 
 vtkStandardNewMacro(vtkHexahedralReferenceMapper);
 
@@ -46,6 +48,7 @@ struct Ray
 };
 
 // Bounding volume hierarchy over the boundary triangles, for ray entry.
+template <typename Real>
 class BoundaryHierarchy
 {
 public:
@@ -56,7 +59,7 @@ public:
     bool Entering = false;
   };
 
-  void Build(const Mesh::BoundaryTriangle* triangles, int count, const Mesh::Face* faces)
+  void Build(const Mesh::BoundaryTriangleOf<Real>* triangles, int count, const Mesh::FaceOf<Real>* faces)
   {
     this->Triangles = triangles;
     this->Faces = faces;
@@ -122,6 +125,8 @@ public:
     return best;
   }
 
+  size_t Bytes() const { return this->Nodes.size() * sizeof(Node) + this->Order.size() * sizeof(int); }
+
 private:
   static constexpr int LeafSize = 4;
   struct Node
@@ -134,7 +139,7 @@ private:
 
   dvec3 Point(int tri, int k) const
   {
-    const double* p = this->Triangles[tri].Points[k];
+    const Real* p = this->Triangles[tri].Points[k];
     return dvec3(p[0], p[1], p[2]);
   }
 
@@ -229,16 +234,16 @@ private:
       return false;
     }
     t = glm::dot(e2, qv) * invDet;
-    const Mesh::BoundaryTriangle& b = this->Triangles[tri];
-    const double* plane = this->Faces[b.Face].Plane[b.Triangle];
+    const Mesh::BoundaryTriangleOf<Real>& b = this->Triangles[tri];
+    const Real* plane = this->Faces[b.Face].Plane[b.Triangle];
     entering = plane[0] * ray.Direction.x + plane[1] * ray.Direction.y +
         plane[2] * ray.Direction.z <
       0.0;
     return std::isfinite(t);
   }
 
-  const Mesh::BoundaryTriangle* Triangles = nullptr;
-  const Mesh::Face* Faces = nullptr;
+  const Mesh::BoundaryTriangleOf<Real>* Triangles = nullptr;
+  const Mesh::FaceOf<Real>* Faces = nullptr;
   std::vector<Node> Nodes;
   std::vector<int> Order;
 };
@@ -267,7 +272,8 @@ bool InTriangle(const dvec3& p, const dvec3& a, const dvec3& b, const dvec3& c, 
 // of the face's two triangles (split along the diagonal through its lowest
 // corner) the one whose off-diagonal corner lies on the plane; a flat face
 // takes either.
-bool OnFaceTriangle(const int ids[8], const double* points, int f, const double plane[4], const dvec3& p)
+template <typename Real>
+bool OnFaceTriangle(const int ids[8], const Real* points, int f, const Real plane[4], const dvec3& p)
 {
   const int* face = Mesh::GetFaceVertices(f);
   int corner[4];
@@ -332,13 +338,16 @@ struct SurfaceShading
   dvec3 Shift = dvec3(0.0);
 };
 
-// Walks one ray through the packed mesh; `integrate(fLocal, optics, length)`
+// Walks one ray through the packed mesh, stored in precision Real (the
+// arithmetic is double either way); `integrate(fLocal, optics, length)`
 // returns the SpanResult of each span and may record more.
+template <typename Real>
 class RayWalker
 {
 public:
   const Mesh* Packed = nullptr;
-  const BoundaryHierarchy* Boundary = nullptr;
+  Mesh::ArraysOf<Real> Arrays; // the packed mesh's
+  const BoundaryHierarchy<Real>* Boundary = nullptr;
   const TransferFunctionTable* Table = nullptr;
   const SurfaceShading* Shading = nullptr; // iso-surfaces, or none
   const unsigned char* Invisible = nullptr; // per cell: crossed without integrating, or none
@@ -357,8 +366,8 @@ public:
     RayStatistics& stats, std::vector<SegmentBreak>& breaks) const
   {
     RayAccumulator acc;
-    const Mesh::Face* faces = this->Packed->GetFaces();
-    const Mesh::BoundaryTriangle* triangles = this->Packed->GetBoundaryTriangles();
+    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
+    const Mesh::BoundaryTriangleOf<Real>* triangles = this->Arrays.BoundaryTriangles;
     double t = tMin;
     int steps = 0;
     int lastCell = -1;
@@ -373,7 +382,7 @@ public:
       // The next boundary triangle. The first search also takes an exiting
       // one: then the ray starts inside the mesh.
       const double tFrom = t;
-      const BoundaryHierarchy::Hit hit = this->Boundary->FirstHit(ray, tFrom, tMax,
+      const typename BoundaryHierarchy<Real>::Hit hit = this->Boundary->FirstHit(ray, tFrom, tMax,
         [&](int tri, double tHit, bool entering) {
           if (first)
           {
@@ -421,8 +430,8 @@ private:
   double NearestPlane(int cell, const Ray& ray, bool leaving, double tFrom, double tError,
     bool ahead, int& faceRef, double& error) const
   {
-    const Mesh::Cell& c = this->Packed->GetCells()[cell];
-    const Mesh::Face* faces = this->Packed->GetFaces();
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
     double best = leaving ? std::numeric_limits<double>::infinity()
                           : -std::numeric_limits<double>::infinity();
     faceRef = -1;
@@ -439,7 +448,7 @@ private:
       const double outward = ((ref & 1) ? -1.0 : 1.0) * (leaving ? 1.0 : -1.0);
       for (int k = 0; k < 2; ++k)
       {
-        const double* plane = faces[ref >> 1].Plane[k];
+        const Real* plane = faces[ref >> 1].Plane[k];
         const dvec3 n(plane[0], plane[1], plane[2]);
         const double rate = glm::dot(n, ray.Direction);
         if (outward * rate > 0.0)
@@ -455,7 +464,7 @@ private:
             error = rounding;
           }
           if (corners && usable && tPlane < bestOnTriangle &&
-            OnFaceTriangle(corners, this->Packed->GetCornerPoints(), f, plane,
+            OnFaceTriangle(corners, this->Arrays.CornerPoints, f, plane,
               ray.Origin + tPlane * ray.Direction))
           {
             bestOnTriangle = tPlane;
@@ -488,13 +497,13 @@ private:
     return std::max(tExit, tEnter);
   }
 
-  static int Across(const Mesh::Face* faces, int ref) { return faces[ref >> 1].Cells[1 - (ref & 1)]; }
+  static int Across(const Mesh::FaceOf<Real>* faces, int ref) { return faces[ref >> 1].Cells[1 - (ref & 1)]; }
 
   // The cell that holds ray(tStart), found by walking backwards from the cell
   // where the ray first leaves the mesh; -1 if the walk leaves the mesh first.
   int LocateBackwards(int cell, const Ray& ray, double tStart, int& steps) const
   {
-    const Mesh::Face* faces = this->Packed->GetFaces();
+    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
     while (cell >= 0 && steps++ < this->MaximumSteps)
     {
       int entryRef;
@@ -514,7 +523,7 @@ private:
     RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks, int& steps,
     int& lastCell) const
   {
-    const Mesh::Face* faces = this->Packed->GetFaces();
+    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
     int stalled = 0; // zero-length steps in a row
     // The entry triangle is found with a tolerance on its edges, so the ray
     // may miss it slightly: in the first cell every leaving plane counts.
@@ -558,16 +567,18 @@ private:
 
   // The field along the ray in `cell` from t0 on, as a cubic in t - t0, with
   // the ray's start and direction in the cell's frame.
-  Cubic CellCubic(int cell, const Ray& ray, double t0, dvec3& q0, dvec3& dq, glm::dmat3& toLocal) const
+  Cubic CellCubic(int cell, const Ray& ray, double t0, dvec3& q0, dvec3& dq, glm::dmat3& toLocal,
+    double coefficients[8]) const
   {
-    const Mesh::Cell& c = this->Packed->GetCells()[cell];
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
     const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
+    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
     toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
       c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0], c.ToLocal[2][1],
       c.ToLocal[2][2]));
     q0 = toLocal * (ray.Origin + t0 * ray.Direction - origin);
     dq = toLocal * ray.Direction;
-    return RayCubic(c.Coefficients, q0, dq);
+    return RayCubic(coefficients, q0, dq);
   }
 
   // Crosses an invisible cell without integrating: always without
@@ -581,7 +592,8 @@ private:
     }
     dvec3 q0, dq;
     glm::dmat3 toLocal;
-    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal);
+    double coefficients[8];
+    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal, coefficients);
     return PassSegment(f, t1 - t0, this->Shading->Iso.Value, track);
   }
 
@@ -590,10 +602,10 @@ private:
     RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks,
     IsoSurfaceTrack& track) const
   {
-    const Mesh::Cell& c = this->Packed->GetCells()[cell];
     dvec3 q0, dq;
     glm::dmat3 toLocal;
-    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal);
+    double coefficients[8];
+    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal, coefficients);
     const double length = t1 - t0;
     static const std::vector<double> noSurfaces;
     SplitSegment(f, length, this->Volume ? this->Table : nullptr,
@@ -611,7 +623,7 @@ private:
       s = std::max(s, b.S);
       if (b.Surface >= 0)
       {
-        const dvec3 gradient = glm::transpose(toLocal) * TrilinearGradient(c.Coefficients, q0 + s * dq);
+        const dvec3 gradient = glm::transpose(toLocal) * TrilinearGradient(coefficients, q0 + s * dq);
         this->AddSurface(b.Surface, ray, t0 + s, gradient, EvaluateCubicDerivative(f, s), acc, stats);
       }
       if (acc.Alpha() >= this->StopOpacity)
@@ -651,7 +663,8 @@ private:
 struct vtkHexahedralReferenceMapper::vtkInternals
 {
   vtkHexahedralMesh* Mesh = nullptr; // the mapper's, shared or its own
-  BoundaryHierarchy Boundary;
+  // The boundary's hierarchy in the precision of the mesh (the other is empty).
+  std::tuple<BoundaryHierarchy<float>, BoundaryHierarchy<double>> Boundaries;
   vtkHexahedralMesh* BoundaryMesh = nullptr;
   int BoundaryPackCount = -1;
   TransferFunctionTable Table;
@@ -681,11 +694,13 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   std::vector<double> InvisibleIsoValues;
   bool InvisibleVolume = true;
 
-  RayWalker Walker(vtkHexahedralReferenceMapper* self) const
+  template <typename Real>
+  RayWalker<Real> Walker(vtkHexahedralReferenceMapper* self) const
   {
-    RayWalker w;
+    RayWalker<Real> w;
     w.Packed = this->Mesh;
-    w.Boundary = &this->Boundary;
+    this->Mesh->GetArrays(w.Arrays);
+    w.Boundary = &std::get<BoundaryHierarchy<Real>>(this->Boundaries);
     w.Table = &this->Table;
     w.Volume = this->Volume;
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
@@ -754,11 +769,34 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     return ray;
   }
 
-  // Integrates one ray with the mapper's mode.
-  RayAccumulator Trace(vtkHexahedralReferenceMapper* self, const Ray& ray, double tMin,
-    double tMax, RayStatistics& stats, std::vector<SegmentBreak>& breaks) const
+  // What the rays read per cell: the mesh's arrays, the boundary's hierarchy
+  // and the invisible flags.
+  double BytesPerCell() const
   {
-    const RayWalker walker = this->Walker(self);
+    const vtkIdType cells = this->Mesh ? this->Mesh->GetNumberOfCells() : 0;
+    const size_t bytes = cells > 0 ? this->Mesh->GetArrayBytes() + std::get<0>(this->Boundaries).Bytes() +
+        std::get<1>(this->Boundaries).Bytes() + this->Invisible.size()
+                                   : 0;
+    return cells > 0 ? static_cast<double>(bytes) / cells : 0.0;
+  }
+
+  // f(walker) with the walker of the mesh's precision.
+  template <class F>
+  auto WithWalker(vtkHexahedralReferenceMapper* self, F&& f) const
+  {
+    Mesh::ArraysOf<float> singles;
+    if (this->Mesh->GetArrays(singles))
+    {
+      return f(this->Walker<float>(self));
+    }
+    return f(this->Walker<double>(self));
+  }
+
+  // Integrates one ray with the mapper's mode.
+  template <class Walker>
+  RayAccumulator Trace(vtkHexahedralReferenceMapper* self, const Walker& walker, const Ray& ray,
+    double tMin, double tMax, RayStatistics& stats, std::vector<SegmentBreak>& breaks) const
+  {
     if (self->GetIntegrationMode() == ADAPTIVE)
     {
       const double perLength = self->GetTolerance() / this->Mesh->GetLength();
@@ -783,6 +821,7 @@ vtkHexahedralReferenceMapper::vtkHexahedralReferenceMapper()
   : Internals(new vtkInternals)
 {
   this->MaximumStepsPerRay = 100000; // steps and re-entries of the whole ray
+  this->UseDoublePrecision = true;    // the ground truth
 }
 
 //------------------------------------------------------------------------------
@@ -795,8 +834,13 @@ vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
   in.Mesh = this->Superclass::UpdateMesh();
   if (in.BoundaryMesh != in.Mesh || in.BoundaryPackCount != in.Mesh->GetPackCount())
   {
-    in.Boundary.Build(in.Mesh->GetBoundaryTriangles(),
-      static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()), in.Mesh->GetFaces());
+    in.Boundaries = {};
+    in.WithWalker(this, [&](auto walker) {
+      using Hierarchy = std::remove_const_t<std::remove_pointer_t<decltype(walker.Boundary)>>;
+      std::get<Hierarchy>(in.Boundaries).Build(walker.Arrays.BoundaryTriangles,
+        static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()), walker.Arrays.Faces);
+      return 0;
+    });
     in.BoundaryMesh = in.Mesh;
     in.BoundaryPackCount = in.Mesh->GetPackCount();
   }
@@ -879,8 +923,10 @@ void vtkHexahedralReferenceMapper::TraceRay(vtkVolume* volume, const double orig
   }
   RayStatistics stats;
   std::vector<SegmentBreak> breaks;
-  const RayAccumulator acc = this->Internals->Trace(
-    this, this->Internals->MakeRay(origin, direction), tMin, tMax, stats, breaks);
+  const vtkInternals& in = *this->Internals;
+  const RayAccumulator acc = in.WithWalker(this, [&](const auto& walker) {
+    return in.Trace(this, walker, in.MakeRay(origin, direction), tMin, tMax, stats, breaks);
+  });
   rgba[0] = acc.Color.r;
   rgba[1] = acc.Color.g;
   rgba[2] = acc.Color.b;
@@ -909,20 +955,22 @@ double vtkHexahedralReferenceMapper::ComputeGaussErrorBound(vtkVolume* volume,
     return 0.0;
   }
   vtkInternals& in = *this->Internals;
-  RayWalker walker = in.Walker(this);
-  walker.StopOpacity = 2.0;
   RayStatistics stats;
   std::vector<SegmentBreak> breaks;
   double bound = 0.0;
   const int n = this->NumberOfGaussPoints;
-  walker.Walk(
-    in.MakeRay(origin, direction), tMin, tMax,
-    [&](const Cubic& f, const SpanOptics& o, double length, const RayAccumulator& acc) {
-      const dvec3 b = GaussErrorBound(f, o, length, n);
-      bound += acc.Transmittance() * std::max(b.x, std::max(b.y, b.z));
-      return IntegrateSpanGauss(f, o, length, in.Rule);
-    },
-    stats, breaks);
+  in.WithWalker(this, [&](auto walker) {
+    walker.StopOpacity = 2.0;
+    walker.Walk(
+      in.MakeRay(origin, direction), tMin, tMax,
+      [&](const Cubic& f, const SpanOptics& o, double length, const RayAccumulator& acc) {
+        const dvec3 b = GaussErrorBound(f, o, length, n);
+        bound += acc.Transmittance() * std::max(b.x, std::max(b.y, b.z));
+        return IntegrateSpanGauss(f, o, length, in.Rule);
+      },
+      stats, breaks);
+    return 0;
+  });
   return bound;
 }
 
@@ -1013,6 +1061,8 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   // cells, which then stay in the core's cache.
   const int tile = 16;
   const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
+  const vtkInternals& in = *this->Internals;
+  in.WithWalker(this, [&](const auto& walker) {
   ParallelFor(static_cast<vtkIdType>(tilesX) * tilesY, [&](vtkIdType tileBegin, vtkIdType tileEnd) {
     std::vector<SegmentBreak> breaks;
     vtkIdType rowTruncated = 0, rowSteps = 0, rowSkipped = 0;
@@ -1044,8 +1094,8 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
         const double length = std::sqrt(direction[0] * direction[0] +
           direction[1] * direction[1] + direction[2] * direction[2]);
         RayStatistics stats;
-        const RayAccumulator acc = this->Internals->Trace(
-          this, this->Internals->MakeRay(nearPoint, direction), 0.0, length, stats, breaks);
+        const RayAccumulator acc =
+          in.Trace(this, walker, in.MakeRay(nearPoint, direction), 0.0, length, stats, breaks);
         double* pixel = pixels + 4 * id;
         pixel[0] = acc.Color.r;
         pixel[1] = acc.Color.g;
@@ -1067,6 +1117,8 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
     truncated += rowTruncated;
     steps += rowSteps;
     skipped += rowSkipped;
+  });
+    return 0;
   });
   this->NumberOfTruncatedRays = truncated;
   this->NumberOfCellSteps = steps;
@@ -1103,6 +1155,7 @@ void vtkHexahedralReferenceMapper::Render(vtkRenderer* renderer, vtkVolume* volu
     in.Image);
   this->CaptureFloatRays();
   this->DisplayImage(renderer, volume);
+  this->LastBytesPerCell = in.BytesPerCell();
   this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, this->NumberOfCellSteps,
     this->NumberOfSkippedCells);
 }

@@ -7,6 +7,10 @@
  * the hexahedra of a vtkUnstructuredGrid exactly as the GPU mapper does, in
  * double precision on the CPU. It is the ground truth that the GPU mapper,
  * the quadrature orders and VTK's own volume mappers are measured against.
+ * Its mesh is packed in double precision (UseDoublePrecision, on by default
+ * here); with UseDoublePrecision off, as vtkHexahedralRayCastMapper's CPU
+ * path has it by default, it reads the mesh rounded to single precision
+ * (GetBytesPerCell) and still computes in double.
  *
  * A ray enters the mesh through a boundary triangle (found with a bounding
  * volume hierarchy; a ray that starts inside the mesh starts in the cell that

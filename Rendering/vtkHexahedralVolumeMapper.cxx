@@ -66,6 +66,7 @@ vtkHexahedralMesh* vtkHexahedralVolumeMapper::UpdateMesh()
   }
   const bool single = scalars && scalars->GetNumberOfComponents() == 1;
   const int component = this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent;
+  this->Mesh->SetUseDoublePrecision(this->UseDoublePrecision);
   this->Mesh->Update(grid, scalars, single ? 0 : component);
   return this->Mesh;
 }
@@ -189,6 +190,7 @@ void vtkHexahedralVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "LastNumberOfCellSteps: " << this->LastNumberOfCellSteps << "\n";
   os << indent << "LastNumberOfSkippedCells: " << this->LastNumberOfSkippedCells << "\n";
   os << indent << "LastRenderTime: " << this->LastRenderTime << "\n";
+  os << indent << "LastBytesPerCell: " << this->LastBytesPerCell << "\n";
   os << indent << "Mesh:\n";
   this->Mesh->PrintSelf(os, indent.GetNextIndent());
 }

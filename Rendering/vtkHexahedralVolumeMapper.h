@@ -117,8 +117,11 @@ public:
 
   ///@{
   /**
-   * Compute the OpenGL path in double precision (GL_ARB_gpu_shader_fp64;
-   * default off). The C++ path computes in double precision either way.
+   * Use double precision (default off). The packed mesh is kept in this
+   * precision (vtkHexahedralMesh::UseDoublePrecision): in single precision
+   * the OpenGL path stores and computes in float, and the C++ path reads the
+   * float mesh and computes in double. In double precision the OpenGL path
+   * needs GL_ARB_gpu_shader_fp64. vtkHexahedralReferenceMapper turns it on.
    */
   vtkSetMacro(UseDoublePrecision, bool);
   vtkGetMacro(UseDoublePrecision, bool);
@@ -194,13 +197,16 @@ public:
   /**
    * What the last frame did: the image sample distance it used, the rays it
    * cast, their cell steps, and the cells crossed without integration
-   * because their field range is invisible (C++ path).
+   * because their field range is invisible (C++ path); and the bytes per
+   * cell its path keeps for the mesh (the OpenGL path: its buffers; the C++
+   * path: the mesh's arrays, its boundary hierarchy and invisible flags).
    */
   vtkGetMacro(LastImageSampleDistance, float);
   vtkGetMacro(LastNumberOfRays, vtkIdType);
   vtkGetMacro(LastNumberOfCellSteps, vtkIdType);
   vtkGetMacro(LastNumberOfSkippedCells, vtkIdType);
   vtkGetMacro(LastRenderTime, double);
+  vtkGetMacro(LastBytesPerCell, double);
   ///@}
 
   /// The packed mesh (statistics after a render).
@@ -254,6 +260,7 @@ protected:
   vtkIdType LastNumberOfCellSteps = 0;
   vtkIdType LastNumberOfSkippedCells = 0;
   double LastRenderTime = 0.0;
+  double LastBytesPerCell = 0.0;
 
   vtkSmartPointer<vtkHexahedralMesh> Mesh;
   vtkSmartPointer<vtkImageData> FloatImage;

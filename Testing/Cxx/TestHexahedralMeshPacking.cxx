@@ -86,6 +86,18 @@ void TestVertexValuesAndConditioning(int argc, char* argv[])
   CheckVertexValues(fin, mesh, "blunt fin");
   std::cout << "blunt fin: worst condition number " << mesh->GetWorstConditionNumber()
             << ", " << mesh->GetBytesPerCell() << " B per cell" << std::endl;
+  // The C++ ray caster's copy in single precision: at most 450 B per cell on
+  // the shared meshes of 10,000 cells or more.
+  for (vtkUnstructuredGrid* grid : { hexa.GetPointer(), fin.GetPointer() })
+  {
+    vtkNew<vtkHexahedralMesh> singles;
+    singles->UseDoublePrecisionOff();
+    singles->Update(grid, grid->GetPointData()->GetScalars());
+    const double bytes = static_cast<double>(singles->GetArrayBytes()) / singles->GetNumberOfCells();
+    std::cout << grid->GetNumberOfCells() << " cells: " << bytes << " B per cell in single precision"
+              << std::endl;
+    HRC_CHECK(bytes <= 450.0, "single precision takes " << bytes << " B per cell");
+  }
 
   // A parallelepiped's local system is a Hadamard matrix: 1-norm condition 8,
   // wherever it is and however it is turned.
@@ -213,7 +225,9 @@ void TestTopology(vtkUnstructuredGrid* grid, const char* what, vtkIdType expecte
 
   // The boundary is closed: every edge of a boundary triangle is on exactly two.
   std::map<std::pair<std::vector<double>, std::vector<double>>, int> edges;
-  const vtkHexahedralMesh::BoundaryTriangle* triangles = mesh->GetBoundaryTriangles();
+  vtkHexahedralMesh::ArraysOf<double> arrays;
+  HRC_CHECK(mesh->GetArrays(arrays), what << ": packed in double precision by default");
+  const vtkHexahedralMesh::BoundaryTriangle* triangles = arrays.BoundaryTriangles;
   for (vtkIdType t = 0; t < mesh->GetNumberOfBoundaryTriangles(); ++t)
   {
     for (int k = 0; k < 3; ++k)
@@ -269,6 +283,75 @@ void TestRepackOnlyOnChange()
   mesh->SetCoefficientFrame(vtkHexahedralMesh::GLOBAL_FRAME);
   HRC_CHECK(mesh->Update(grid, scalars), "a new setting is repacked");
   HRC_CHECK(mesh->Update(grid, scalars, -1), "another component is repacked");
+  mesh->UseDoublePrecisionOff();
+  HRC_CHECK(mesh->Update(grid, scalars, -1), "another precision is repacked");
+}
+
+// Single precision holds the double packing rounded once, in about half the bytes.
+void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
+{
+  vtkNew<vtkHexahedralMesh> doubles, singles;
+  singles->UseDoublePrecisionOff();
+  vtkDataArray* scalars = grid->GetPointData()->GetScalars();
+  doubles->Update(grid, scalars);
+  singles->Update(grid, scalars);
+  vtkHexahedralMesh::ArraysOf<double> d;
+  vtkHexahedralMesh::ArraysOf<float> f, none;
+  vtkHexahedralMesh::ArraysOf<double> noDoubles;
+  HRC_CHECK(doubles->GetArrays(d) && !doubles->GetArrays(none) && none.Cells == nullptr,
+    what << ": the double mesh holds only double arrays");
+  HRC_CHECK(singles->GetArrays(f) && !singles->GetArrays(noDoubles) && noDoubles.Cells == nullptr,
+    what << ": the single mesh holds only float arrays");
+  const vtkIdType cells = doubles->GetNumberOfCells();
+  HRC_CHECK(cells > 0 && singles->GetNumberOfCells() == cells &&
+      singles->GetNumberOfFaces() == doubles->GetNumberOfFaces() &&
+      singles->GetNumberOfBoundaryTriangles() == doubles->GetNumberOfBoundaryTriangles() &&
+      singles->GetNumberOfCornerPoints() == doubles->GetNumberOfCornerPoints(),
+    what << ": the same sizes in both precisions");
+  int mismatches = 0;
+  for (vtkIdType c = 0; c < cells; ++c)
+  {
+    for (int i = 0; i < 8; ++i)
+    {
+      mismatches += f.Cells[c].Coefficients[i] == static_cast<float>(d.Cells[c].Coefficients[i]) ? 0 : 1;
+    }
+    for (int i = 0; i < 9; ++i)
+    {
+      mismatches += f.Cells[c].ToLocal[i / 3][i % 3] == static_cast<float>(d.Cells[c].ToLocal[i / 3][i % 3]) ? 0 : 1;
+    }
+    for (int k = 0; k < 6; ++k)
+    {
+      mismatches += f.Cells[c].FaceRefs[k] == d.Cells[c].FaceRefs[k] ? 0 : 1;
+    }
+  }
+  for (vtkIdType k = 0; k < doubles->GetNumberOfFaces(); ++k)
+  {
+    for (int i = 0; i < 8; ++i)
+    {
+      mismatches += f.Faces[k].Plane[i / 4][i % 4] == static_cast<float>(d.Faces[k].Plane[i / 4][i % 4]) ? 0 : 1;
+    }
+    mismatches += f.Faces[k].Cells[1] == d.Faces[k].Cells[1] ? 0 : 1;
+  }
+  for (vtkIdType k = 0; k < 3 * doubles->GetNumberOfCornerPoints(); ++k)
+  {
+    mismatches += f.CornerPoints[k] == static_cast<float>(d.CornerPoints[k]) ? 0 : 1;
+  }
+  HRC_CHECK(mismatches == 0, what << ": " << mismatches << " values not the double packing rounded");
+  const double doubleBytes = static_cast<double>(doubles->GetArrayBytes()) / cells;
+  const double singleBytes = static_cast<double>(singles->GetArrayBytes()) / cells;
+  std::cout << what << ": " << doubleBytes << " B per cell in double, " << singleBytes
+            << " in single" << std::endl;
+  HRC_CHECK(singleBytes < doubleBytes, what << ": single precision takes " << singleBytes
+                                            << " B per cell against " << doubleBytes);
+  double point[3];
+  vtkIdType size;
+  const vtkIdType* ids;
+  grid->GetCellPoints(singles->GetInputCellId(0), size, ids);
+  grid->GetPoint(ids[0], point);
+  const vtkIdType first = 0;
+  const double a = doubles->EvaluateField(first, point), b = singles->EvaluateField(first, point);
+  HRC_CHECK(std::abs(a - b) <= 1e-5 * (std::abs(a) + 1.0),
+    what << ": the field of cell 0 is " << a << " in double and " << b << " in single");
 }
 
 void TestVoxelsMatchHexahedra()
@@ -318,5 +401,9 @@ int TestHexahedralMeshPacking(int argc, char* argv[])
     "annulus", boundaryFaces);
   TestRepackOnlyOnChange();
   TestVoxelsMatchHexahedra();
+  TestSinglePrecision(Lattice(n, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.35), "jittered lattice");
+  TestSinglePrecision(Lattice(n, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.0,
+                        vtkHexahedralLatticeSource::ANNULUS),
+    "annulus");
   return Result("TestHexahedralMeshPacking");
 }

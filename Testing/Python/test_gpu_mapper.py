@@ -162,12 +162,14 @@ def depth_to_t(camera, depth):
     return near, direction, np.linalg.norm(hit - near, axis=-1), np.linalg.norm(direction, axis=-1)
 
 
-def reference_to_depth(scene, depth):
-    """(RGBA, cells per ray) of the reference, each pixel's ray stopped at
-    the scene's `depth` (window depth, 1: nothing there)."""
+def reference_to_depth(scene, depth, double=True):
+    """(RGBA, cells per ray) of the reference (its mesh in double precision,
+    or in single), each pixel's ray stopped at the scene's `depth` (window
+    depth, 1: nothing there)."""
     near, direction, t_scene, t_far = depth_to_t(scene.camera, depth)
     reference = hexraycast.vtkHexahedralReferenceMapper()
     reference.SetInputData(scene.grid)
+    reference.SetUseDoublePrecision(double)
     reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
     image = np.zeros((HEIGHT, WIDTH, 4))
     cells = np.zeros((HEIGHT, WIDTH))

@@ -44,10 +44,18 @@ def on_cpu(scene):
     return scene
 
 
-def reference_image(scene):
-    """RenderImage of the CPU reference, with the scene mapper's options."""
+def same_reference(scene):
+    """A vtkHexahedralReferenceMapper on the scene's grid whose mesh has the
+    precision of the scene mapper's (the CPU path reads the mesh in it)."""
     reference = hexraycast.vtkHexahedralReferenceMapper()
     reference.SetInputData(scene.grid)
+    reference.SetUseDoublePrecision(scene.mapper.GetUseDoublePrecision())
+    return reference
+
+
+def reference_image(scene):
+    """RenderImage of the CPU reference, with the scene mapper's options."""
+    reference = same_reference(scene)
     reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
     reference.SetNumberOfGaussPoints(scene.mapper.GetNumberOfGaussPoints())
     reference.SetBlendMode(scene.mapper.GetBlendMode())
@@ -75,9 +83,10 @@ def test_default_picks_the_cpu_on_a_software_rasterizer():
     assert scene.mapper.GetLastUsedRenderMode() == MAPPER.CPURenderMode
 
 
+@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
 @pytest.mark.parametrize("name", ["hexa", "bluntfin", "disk", "can"])
-def test_cpu_path_is_the_reference_image(name):
-    scene = on_cpu(mesh_scene(name))
+def test_cpu_path_is_the_reference_image(name, double):
+    scene = on_cpu(mesh_scene(name, double=double))
     cpu = scene.render()
     reference = image_to_rgba(reference_image(scene))
     assert scene.mapper.GetLastUsedRenderMode() == MAPPER.CPURenderMode
@@ -87,6 +96,26 @@ def test_cpu_path_is_the_reference_image(name):
     assert error <= FLOAT_STORAGE, f"{name}: {error:.3g}"
     assert scene.mapper.GetLastNumberOfRays() == WIDTH * HEIGHT
     assert scene.mapper.GetLastNumberOfCellSteps() > WIDTH * HEIGHT * 0.03
+
+
+@pytest.mark.parametrize("name", ["hexa", "bluntfin", "comb", "disk", "can"])
+def test_cpu_single_precision_against_double_reference(name):
+    """The CPU path's default reads the mesh rounded once to float32 and
+    computes in double: a perturbation of the same size as the GPU's float32
+    storage with fewer roundings after it, so within the GPU's float32 bound
+    (check_against_reference); and it takes at most 450 B per cell on the
+    meshes of 10,000 cells or more, less than in double precision."""
+    scene = on_cpu(mesh_scene(name))
+    single = scene.render()
+    check_against_reference(scene, single, f"{name} CPU fp32 against fp64")
+    single_bytes = scene.mapper.GetLastBytesPerCell()
+    scene.mapper.SetUseDoublePrecision(True)
+    scene.render()
+    double_bytes = scene.mapper.GetLastBytesPerCell()
+    print(f"{name}: {single_bytes:.0f} B per cell in fp32, {double_bytes:.0f} in fp64")
+    assert 0 < single_bytes < double_bytes
+    if scene.grid.GetNumberOfCells() >= 10000:
+        assert single_bytes <= 450.0, f"{name}: {single_bytes:.0f} B per cell"
 
 
 def gpu_and_cpu(scene):
@@ -139,7 +168,7 @@ def test_forced_paths_agree_on_iso_surfaces():
 
 def test_cpu_path_stops_at_opaque_geometry():
     scene, cpu, depth = sphere_in_hexa(MAPPER.CPURenderMode)
-    expected, _ = reference_to_depth(scene, depth)
+    expected, _ = reference_to_depth(scene, depth, double=scene.mapper.GetUseDoublePrecision())
     stopped = depth < 1.0
     assert stopped.mean() > 0.05, "the sphere should cover part of the view"
     # The same depth, unprojected in double here and in the mapper: the
@@ -155,8 +184,7 @@ def forced(scene, mode):
 
 
 def reference_at(scene, width, height):
-    reference = hexraycast.vtkHexahedralReferenceMapper()
-    reference.SetInputData(scene.grid)
+    reference = same_reference(scene)
     reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
     reference.SetNumberOfGaussPoints(scene.mapper.GetNumberOfGaussPoints())
     image = vtkImageData()
@@ -239,8 +267,7 @@ def test_invisible_cells_are_crossed_without_integrating(name, fraction):
     steps = scene.mapper.GetLastNumberOfCellSteps()
     avoided = scene.mapper.GetLastNumberOfSkippedCells()
     assert avoided > 0.2 * steps, f"{avoided} of {steps} cell steps skipped"
-    reference = hexraycast.vtkHexahedralReferenceMapper()
-    reference.SetInputData(scene.grid)
+    reference = same_reference(scene)
     reference.SetNumberOfGaussPoints(scene.mapper.GetNumberOfGaussPoints())
     reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
     reference.SetSkipInvisibleCells(False)
@@ -273,8 +300,7 @@ def test_invisible_cells_with_iso_surfaces_keep_every_crossing():
         scene.mapper.SetBlendMode(mode)
         skipped = scene.render()
         assert scene.mapper.GetLastNumberOfSkippedCells() > 0
-        reference = hexraycast.vtkHexahedralReferenceMapper()
-        reference.SetInputData(scene.grid)
+        reference = same_reference(scene)
         reference.SetBlendMode(mode)
         reference.SetEarlyTerminationOpacity(scene.mapper.GetEarlyTerminationOpacity())
         reference.SetSkipInvisibleCells(False)

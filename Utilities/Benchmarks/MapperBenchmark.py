@@ -125,7 +125,8 @@ def main():
     parser.add_argument("--resample", type=int, nargs="*", default=[128, 256])
     parser.add_argument("--modes", nargs="*", default=["default", "cpu", "gpu"])
     parser.add_argument("--points", type=int, nargs="*", default=[1, 2, 3, 4, 5])
-    parser.add_argument("--double", action="store_true", help="also fp64 rows (3 and 5 points)")
+    parser.add_argument("--double", action="store_true",
+                        help="also fp64 rows (UseDoublePrecision) at the same Gauss points")
     parser.add_argument("--distances", type=float, nargs="*", default=[1.0],
                         help="image sample distances (level of detail) of this mapper's rows")
     parser.add_argument("--stop", type=float, nargs="*", default=[0.9999],
@@ -161,7 +162,8 @@ def main():
     configurations = [(m, n, False, stop, d) for m in args.modes for n in args.points
                       for stop in args.stop for d in args.distances]
     if args.double:
-        configurations += [(m, n, True, stop, 1.0) for m in args.modes for n in (3, 5) for stop in args.stop]
+        configurations += [(m, n, True, stop, 1.0) for m in args.modes for n in args.points
+                           for stop in args.stop]
     for mode, n, double, stop, distance in configurations:
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         mapper.SetRequestedRenderMode(modes[mode])
@@ -190,7 +192,8 @@ def main():
         if used == "CPU":
             steps = mapper.GetLastNumberOfCellSteps()
             notes += (f"; {steps} cell steps, {median * cores / steps * 1e9:.0f} ns per step per "
-                      f"core ({cores} cores); {mapper.GetLastNumberOfSkippedCells()} not integrated")
+                      f"core ({cores} cores); {mapper.GetLastNumberOfSkippedCells()} not integrated; "
+                      f"{mapper.GetLastBytesPerCell():.0f} B per cell")
         else:
             notes += f"; {mapper.GetLastNumberOfPasses()} passes"
         rows.append((label, first, median, rms, worst, notes))

@@ -192,15 +192,8 @@ def truth_path(job):
 
 
 def bytes_per_cell(mesh, double):
-    """GPU bytes per cell of this mapper (vtkHexahedralMesh::GetBytesPerCell is
-    the fp32 layout; fp64 doubles the floats of the cells, the face planes and
-    the corner points of non-convex cells)."""
-    fp32 = mesh.GetBytesPerCell()
-    if not double:
-        return fp32
-    cells = mesh.GetNumberOfCells()
-    return fp32 + (80.0 * cells + 32.0 * mesh.GetNumberOfFaces()
-                   + 16.0 * mesh.GetNumberOfCornerPoints()) / cells
+    """GPU bytes per cell of this mapper (vtkHexahedralMesh::GetBytesPerCell)."""
+    return mesh.GetBytesPerCell(double)
 
 
 # ---------------------------------------------------------------------------
@@ -225,7 +218,7 @@ def job_truth(job, grid, volume, camera):
     truth = image_to_rgba(image).astype(np.float64)
     np.save(truth_path(job), truth)
     return {"seconds": seconds, "covered": float((truth[..., 3] > 0).mean()),
-            "reference_bytes_per_cell": mapper.GetMesh().GetReferenceBytes() / grid.GetNumberOfCells()}
+            "reference_bytes_per_cell": mapper.GetMesh().GetArrayBytes() / grid.GetNumberOfCells()}
 
 
 def job_cpu(job, grid, volume, camera, truth):
@@ -261,7 +254,7 @@ def job_cpu(job, grid, volume, camera, truth):
         keep_image(job, key, image)
         emit(rows, dict(key=key, method=CPU, label=label, first=times[0],
                          median=statistics.median(times[1:]), frames=len(times) - 1,
-                         bytes_per_cell=mapper.GetMesh().GetReferenceBytes() / grid.GetNumberOfCells(),
+                         bytes_per_cell=mapper.GetMesh().GetArrayBytes() / grid.GetNumberOfCells(),
                          bytes_note="CPU, double", **errors(image, truth)))
     return rows
 
@@ -316,9 +309,7 @@ def job_gpu(job, grid, volume, camera, truth):
                                       if steps else None),
                          label=f"this mapper{path}, {'fp64' if double else 'fp32'}, {n} Gauss, {frame_label}",
                          first=first, median=statistics.median(times), frames=len(times),
-                         bytes_per_cell=(bytes_per_cell(mapper.GetMesh(), double) if used == "GPU"
-                                         else mapper.GetMesh().GetReferenceBytes()
-                                         / mapper.GetMesh().GetNumberOfCells()),
+                         bytes_per_cell=mapper.GetLastBytesPerCell(),
                          bytes_note=used, packing=packing, rmse_8bit=eight["rmse"],
                          passes=mapper.GetLastNumberOfPasses(),
                          truncated=int(mapper.GetLastNumberOfTruncatedRays()),
