@@ -86,9 +86,11 @@
                          number_of_elements="1">
         <BooleanDomain name="bool" />
         <Documentation>
-          Compute the ray integral in double precision
-          (GL_ARB_gpu_shader_fp64). Off: single precision, faster, with
-          larger errors on thin cells and steep transfer functions.
+          Keep the mesh and, on the GPU path, compute the ray integral in
+          double precision (GL_ARB_gpu_shader_fp64). Off: the mesh in single
+          precision, in about 60 % of the memory; the GPU path is faster and
+          its errors larger on thin cells and steep transfer functions, and
+          the CPU path still computes in double.
         </Documentation>
       </IntVectorProperty>
 
