@@ -339,9 +339,15 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
   const std::vector<double>& iso, IsoSurfaceTrack& track, std::vector<SegmentBreak>& breaks)
 {
   breaks.clear();
-  const double band = IsoSurfaceBand(f, length, std::numeric_limits<double>::epsilon());
-  const double fStart = EvaluateCubic(f, 0.0);
-  ArriveAt(iso, track, fStart, band, 0.0, true, breaks);
+  // Without iso-surfaces the track has nothing to follow (the GLSL's
+  // variant without HRC_ISOSURFACES).
+  const bool surfaces = !iso.empty();
+  const double band =
+    surfaces ? IsoSurfaceBand(f, length, std::numeric_limits<double>::epsilon()) : 0.0;
+  if (surfaces)
+  {
+    ArriveAt(iso, track, EvaluateCubic(f, 0.0), band, 0.0, true, breaks);
+  }
 
   double ends[4] = { 0.0 };
   double extrema[2];
@@ -365,7 +371,11 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
     // band of an end are reached there instead.
     int nodeFirst, nodeLast, isoFirst, isoLast;
     ValuesInside(nodes, lo, hi, nodeFirst, nodeLast);
-    ValuesInside(iso, lo, hi, isoFirst, isoLast);
+    isoFirst = isoLast = 0;
+    if (surfaces)
+    {
+      ValuesInside(iso, lo, hi, isoFirst, isoLast);
+    }
     int i = 0, j = 0;
     while (i < nodeLast - nodeFirst || j < isoLast - isoFirst)
     {
@@ -391,9 +401,12 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
       breaks.push_back({ s, takeNode ? -1 : surface });
       last = s;
     }
-    const size_t before = breaks.size();
-    ArriveAt(iso, track, f1, band, s1, false, breaks);
-    last = breaks.size() > before ? s1 : last;
+    if (surfaces)
+    {
+      const size_t before = breaks.size();
+      ArriveAt(iso, track, f1, band, s1, false, breaks);
+      last = breaks.size() > before ? s1 : last;
+    }
     if (piece + 2 < nEnds && s1 > last)
     {
       // An extremum ends a span: where it touches a node, rounding may add

@@ -440,8 +440,15 @@ private:
     // crosses; the nearest plane only if it crosses none (rounding).
     const int* corners =
       leaving && c.CornerBlock >= 0 ? this->Packed->GetCornerIds() + 8 * c.CornerBlock : nullptr;
-    double bestOnTriangle = std::numeric_limits<double>::infinity(), errorOnTriangle = 0.0;
+    double bestOnTriangle = std::numeric_limits<double>::infinity();
     int refOnTriangle = -1;
+    // The rounding of a plane's t: needed only for a plane behind
+    // tFrom - tError, and for the plane chosen.
+    const auto rounding = [&](double d, double rate, double tPlane) {
+      return PlaneRounding * (std::abs(d) + ray.OriginSize + std::abs(tPlane) * ray.Speed) /
+        std::abs(rate);
+    };
+    double bestD = 0.0, bestRate = 1.0, onTriangleD = 0.0, onTriangleRate = 1.0;
     for (int f = 0; f < 6; ++f)
     {
       const int ref = c.FaceRefs[f];
@@ -454,14 +461,15 @@ private:
         if (outward * rate > 0.0)
         {
           const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
-          const double rounding = PlaneRounding *
-            (std::abs(plane[3]) + ray.OriginSize + std::abs(tPlane) * ray.Speed) / std::abs(rate);
-          const bool usable = ahead ? tPlane > tFrom : tPlane >= tFrom - tError - rounding;
+          const bool usable = ahead ? tPlane > tFrom
+                                    : (tPlane >= tFrom - tError ||
+                                        tPlane >= tFrom - tError - rounding(plane[3], rate, tPlane));
           if (leaving ? (tPlane < best && usable) : tPlane > best)
           {
             best = tPlane;
             faceRef = ref;
-            error = rounding;
+            bestD = plane[3];
+            bestRate = rate;
           }
           if (corners && usable && tPlane < bestOnTriangle &&
             OnFaceTriangle(corners, this->Arrays.CornerPoints, f, plane,
@@ -469,7 +477,8 @@ private:
           {
             bestOnTriangle = tPlane;
             refOnTriangle = ref;
-            errorOnTriangle = rounding;
+            onTriangleD = plane[3];
+            onTriangleRate = rate;
           }
         }
       }
@@ -477,9 +486,10 @@ private:
     if (refOnTriangle >= 0)
     {
       faceRef = refOnTriangle;
-      error = errorOnTriangle;
+      error = rounding(onTriangleD, onTriangleRate, bestOnTriangle);
       return bestOnTriangle;
     }
+    error = faceRef >= 0 ? rounding(bestD, bestRate, best) : 0.0;
     return best;
   }
 
