@@ -290,15 +290,15 @@ bool OnFaceTriangle(const int ids[8], const Real* points, int f, const Real plan
   const double flatness = 1e-6 * (glm::length(q[2] - q[0]) + glm::length(q[3] - q[1]));
   const double r0 = std::abs(glm::dot(n, q[OffDiagonal[split][0]]) - plane[3]);
   const double r1 = std::abs(glm::dot(n, q[OffDiagonal[split][1]]) - plane[3]);
-  const int* t0 = Mesh::GetFaceTriangle(split, 0);
-  const int* t1 = Mesh::GetFaceTriangle(split, 1);
-  const bool in0 = InTriangle(p, q[t0[0]], q[t0[1]], q[t0[2]], n);
-  const bool in1 = InTriangle(p, q[t1[0]], q[t1[1]], q[t1[2]], n);
+  const auto in = [&](int t) {
+    const int* k = Mesh::GetFaceTriangle(split, t);
+    return InTriangle(p, q[k[0]], q[k[1]], q[k[2]], n);
+  };
   if (r0 <= flatness && r1 <= flatness)
   {
-    return in0 || in1;
+    return in(0) || in(1);
   }
-  return r0 <= r1 ? in0 : in1;
+  return in(r0 <= r1 ? 0 : 1);
 }
 
 // vtkSMPTools::For over [0, n) on threads: Debian's VTK defaults to the
@@ -440,15 +440,23 @@ private:
     // crosses; the nearest plane only if it crosses none (rounding).
     const int* corners =
       leaving && c.CornerBlock >= 0 ? this->Packed->GetCornerIds() + 8 * c.CornerBlock : nullptr;
-    double bestOnTriangle = std::numeric_limits<double>::infinity();
-    int refOnTriangle = -1;
     // The rounding of a plane's t: needed only for a plane behind
     // tFrom - tError, and for the plane chosen.
     const auto rounding = [&](double d, double rate, double tPlane) {
       return PlaneRounding * (std::abs(d) + ray.OriginSize + std::abs(tPlane) * ray.Speed) /
         std::abs(rate);
     };
-    double bestD = 0.0, bestRate = 1.0, onTriangleD = 0.0, onTriangleRate = 1.0;
+    double bestD = 0.0, bestRate = 1.0;
+    // A non-convex cell's usable planes, nearest first once sorted: the
+    // first whose triangle the ray crosses is the nearest such.
+    struct Candidate
+    {
+      double T, D, Rate;
+      int Ref, Face;
+      const Real* Plane;
+    };
+    Candidate candidates[12];
+    int nCandidates = 0;
     for (int f = 0; f < 6; ++f)
     {
       const int ref = c.FaceRefs[f];
@@ -471,23 +479,29 @@ private:
             bestD = plane[3];
             bestRate = rate;
           }
-          if (corners && usable && tPlane < bestOnTriangle &&
-            OnFaceTriangle(corners, this->Arrays.CornerPoints, f, plane,
-              ray.Origin + tPlane * ray.Direction))
+          if (corners && usable)
           {
-            bestOnTriangle = tPlane;
-            refOnTriangle = ref;
-            onTriangleD = plane[3];
-            onTriangleRate = rate;
+            // Insertion keeps equal t in face order, as a scan in that order would take them.
+            int i = nCandidates++;
+            for (; i > 0 && candidates[i - 1].T > tPlane; --i)
+            {
+              candidates[i] = candidates[i - 1];
+            }
+            candidates[i] = { tPlane, plane[3], rate, ref, f, plane };
           }
         }
       }
     }
-    if (refOnTriangle >= 0)
+    for (int i = 0; i < nCandidates; ++i)
     {
-      faceRef = refOnTriangle;
-      error = rounding(onTriangleD, onTriangleRate, bestOnTriangle);
-      return bestOnTriangle;
+      const Candidate& k = candidates[i];
+      if (OnFaceTriangle(corners, this->Arrays.CornerPoints, k.Face, k.Plane,
+            ray.Origin + k.T * ray.Direction))
+      {
+        faceRef = k.Ref;
+        error = rounding(k.D, k.Rate, k.T);
+        return k.T;
+      }
     }
     error = faceRef >= 0 ? rounding(bestD, bestRate, best) : 0.0;
     return best;
