@@ -143,9 +143,10 @@ float vtkHexahedralVolumeMapper::BeginFrame(vtkRenderer* renderer, vtkVolume* vo
     else
     {
       // The time of a frame goes with its rays, the square of the distance's
-      // inverse; aim a little under the allocated time, which the window's
-      // other work shares.
-      const double target = 0.9 * allocated;
+      // inverse; aim under the allocated time, which the window's other work
+      // shares and which a frame slower than the last by the usual 10 to 20 %
+      // must still fit.
+      const double target = 0.8 * allocated;
       distance =
         static_cast<float>(this->LastImageSampleDistance * std::sqrt(this->LastRenderTime / target));
     }

@@ -23,7 +23,7 @@
  * **Level of detail** follows vtkUnstructuredGridVolumeRayCastMapper: a frame
  * casts one ray every ImageSampleDistance pixels and the image is stretched
  * over the viewport. With AutoAdjustSampleDistances on, the distance of a
- * frame is scaled by the square root of the last frame's time over 90 % of
+ * frame is scaled by the square root of the last frame's time over 80 % of
  * the volume's allocated render time (which the render window's desired
  * update rate sets; the rest is left to the window's other work) and held
  * within [MinimumImageSampleDistance,
