@@ -248,6 +248,11 @@ private:
   std::vector<int> Order;
 };
 
+// Roundings, in units of the stored precision, of a stored plane's offset
+// at a stored corner of its face: the plane and the corners are each
+// rounded once from the double packing.
+constexpr double StoredRounding = 8.0;
+
 // For a quad face split along its diagonal through positions (0, 2) or
 // (1, 3) (vtkHexahedralMesh::GetFaceTriangle), the corner off that diagonal
 // of each of its two triangles.
@@ -287,7 +292,12 @@ bool OnFaceTriangle(const int ids[8], const Real* points, int f, const Real plan
   }
   const int split = lowest % 2;
   const dvec3 n(plane[0], plane[1], plane[2]);
-  const double flatness = 1e-6 * (glm::length(q[2] - q[0]) + glm::length(q[3] - q[1]));
+  // Flat within 1e-6 of its size, or within the rounding of the stored plane
+  // and corners (in float, a face far from the mesh's centre is flat to
+  // rounding long before 1e-6 of its size).
+  const double size = std::max({ glm::length(q[0]), glm::length(q[1]), glm::length(q[2]), glm::length(q[3]) });
+  const double flatness = 1e-6 * (glm::length(q[2] - q[0]) + glm::length(q[3] - q[1])) +
+    StoredRounding * std::numeric_limits<Real>::epsilon() * (std::abs(plane[3]) + size);
   const double r0 = std::abs(glm::dot(n, q[OffDiagonal[split][0]]) - plane[3]);
   const double r1 = std::abs(glm::dot(n, q[OffDiagonal[split][1]]) - plane[3]);
   const auto in = [&](int t) {

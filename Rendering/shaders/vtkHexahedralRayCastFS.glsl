@@ -22,6 +22,7 @@
 #define HRC_EXIT_DEPTH_BIAS 1.0e-5
 // Rounding of a plane's t, in units of its operands (as in the CPU reference).
 #define HRC_PLANE_ROUNDING (16.0 * HRC_EPSILON)
+#define HRC_STORED_ROUNDING 8.0
 
 // Real-valued buffers hold vec4s (single precision) or dvec4s packed as two
 // uvec4 texels (double precision): hrcFetch reads the i-th vec4 either way.
@@ -251,7 +252,11 @@ bool hrcOnFaceTriangle(hrc_vec3 corners[8], int ids[8], int f, hrc_vec4 plane, h
     lowest = ids[v] < ids[hrcHexFaces[4 * f + lowest]] ? j : lowest;
   }
   int split = lowest % 2;
-  hrc_real flatness = 1.0e-6 * (length(q[2] - q[0]) + length(q[3] - q[1]));
+  // Flat within 1e-6 of its size, or within the rounding of the stored
+  // plane and corners (StoredRounding in vtkHexahedralReferenceMapper).
+  hrc_real size = max(max(length(q[0]), length(q[1])), max(length(q[2]), length(q[3])));
+  hrc_real flatness = 1.0e-6 * (length(q[2] - q[0]) + length(q[3] - q[1])) +
+    HRC_STORED_ROUNDING * HRC_EPSILON * (abs(plane.w) + size);
   hrc_real r0 = abs(dot(plane.xyz, q[hrcOffDiagonal[2 * split]]) - plane.w);
   hrc_real r1 = abs(dot(plane.xyz, q[hrcOffDiagonal[2 * split + 1]]) - plane.w);
   int t0 = 6 * split, t1 = 6 * split + 3;

@@ -484,5 +484,35 @@ def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size
             assert gpu_error <= 64 * 2.0 ** -24 * (1 + cells), f"{name} pixel {x},{y}: GPU {gpu_error:.2e}"
 
 
+
+def test_nearly_flat_faces_in_single_precision():
+    """A non-convex cell's face is flat when its off-diagonal corners lie on
+    each other's triangle plane within 1e-6 of its size; stored in float, a
+    face far from the mesh's centre is flat to rounding only, and the test
+    must allow that rounding (8 units of the stored precision of the plane's
+    offset and the corners) or it picks one triangle by noise and the ray
+    leaves by a plane beyond the face. This combustor ray (the benchmark's
+    view at 1024 x 1024) lost 3 of its 43 cells that way in single precision:
+    it must cross the cells the double-precision walk crosses, to the float32
+    bound m u (1 + N) of test_gpu_mapper."""
+    grid = scenes.load("comb")
+    volume = scenes.data_volume(grid)
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    results = {}
+    for double in (False, True):
+        reference = hexraycast.vtkHexahedralReferenceMapper()
+        reference.SetInputData(grid)
+        reference.SetUseDoublePrecision(double)
+        reference.SetNumberOfGaussPoints(2)
+        volume.SetMapper(reference)
+        for (x, y), origin, direction, length in pixel_rays(camera, 1024, 1024, [(715, 712)]):
+            rgba = [0.0] * 4
+            reference.IntegrateRay(volume, origin, direction, 0.0, length, rgba)
+            results[double] = (np.array(rgba), reference.GetLastRayNumberOfCells())
+    (single, cells_single), (exact, cells) = results[False], results[True]
+    assert cells_single == cells == 43, f"{cells_single} cells in single precision, {cells} in double"
+    assert np.abs(single - exact).max() <= 64 * 2.0 ** -24 * (1 + cells)
+
+
 if __name__ == "__main__":
     sys.exit(main())
