@@ -8,6 +8,7 @@
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
+#include "vtkIdList.h"
 #include "vtkImageData.h"
 #include "vtkIntArray.h"
 #include "vtkMatrix4x4.h"
@@ -331,6 +332,7 @@ struct RayStatistics
   int Skipped = 0; // cells crossed without integrating
   int Entries = 0;
   bool Truncated = false;
+  std::vector<int>* Path = nullptr; // the cells visited, if wanted
   double SurfaceT = -1.0;            // the first iso-surface crossing, if any
   dvec3 SurfaceNormal = dvec3(0.0);  // its unit field gradient, world coordinates
   double SurfaceSlope = 0.0;         // |df/dt| there
@@ -566,6 +568,10 @@ private:
     while (cell >= 0)
     {
       lastCell = cell;
+      if (stats.Path)
+      {
+        stats.Path->push_back(cell);
+      }
       int exitRef;
       const double tExit = this->ExitOf(cell, ray, t, tError, stalled >= StallLimit, exitRef);
       stalled = tExit > t ? 0 : stalled + 1;
@@ -710,6 +716,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   bool Surfaces = false; // and the iso-surfaces
   SurfaceShading Shading;
   std::vector<SurfaceLight> Lights; // for the next PrepareScene
+  std::vector<int> LastRayPath;      // the cells of the last TraceRay
   vtkNew<vtkImageData> Image;
   std::vector<float> SceneDepth; // per ray: the opaque geometry's depth, or empty
   // The image over the scene: a float texture and the OpenGL path's composite shader.
@@ -951,11 +958,13 @@ void vtkHexahedralReferenceMapper::TraceRay(vtkVolume* volume, const double orig
   rgba[0] = rgba[1] = rgba[2] = rgba[3] = 0.0;
   this->LastRayNumberOfCells = this->LastRayNumberOfSpans = this->LastRayNumberOfEntries = 0;
   this->LastRaySurfaceDistance = -1.0;
+  this->Internals->LastRayPath.clear();
   if (!this->PrepareScene(volume))
   {
     return;
   }
   RayStatistics stats;
+  stats.Path = &this->Internals->LastRayPath;
   std::vector<SegmentBreak> breaks;
   const vtkInternals& in = *this->Internals;
   const RayAccumulator acc = in.WithWalker(this, [&](const auto& walker) {
@@ -977,6 +986,21 @@ void vtkHexahedralReferenceMapper::TraceRay(vtkVolume* volume, const double orig
   {
     vtkWarningMacro(<< "The ray stopped at MaximumStepsPerRay (" << this->MaximumStepsPerRay
                     << ").");
+  }
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralReferenceMapper::GetLastRayCells(vtkIdList* cells)
+{
+  if (!cells)
+  {
+    return;
+  }
+  const std::vector<int>& path = this->Internals->LastRayPath;
+  cells->SetNumberOfIds(static_cast<vtkIdType>(path.size()));
+  for (size_t i = 0; i < path.size(); ++i)
+  {
+    cells->SetId(static_cast<vtkIdType>(i), path[i]);
   }
 }
 

@@ -91,6 +91,7 @@
 class vtkCamera;
 class vtkDataArray;
 class vtkHexahedralMesh;
+class vtkIdList;
 class vtkImageData;
 class vtkRenderer;
 class vtkVolume;
@@ -184,6 +185,13 @@ public:
   vtkGetMacro(LastRayNumberOfSpans, int);
   vtkGetMacro(LastRayNumberOfEntries, int);
   ///@}
+
+  /**
+   * The packed cells the last IntegrateRay visited, in order (a cell left
+   * at once, through an edge or a vertex, counts too); for tests that follow
+   * the walk.
+   */
+  void GetLastRayCells(vtkIdList* cells);
 
   ///@{
   /**

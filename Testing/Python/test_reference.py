@@ -9,7 +9,7 @@ import pytest
 import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
-from vtkmodules.vtkCommonCore import vtkCommand
+from vtkmodules.vtkCommonCore import vtkCommand, vtkIdList
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
 from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolume, vtkVolumeProperty
 
@@ -59,6 +59,34 @@ def test_single_ray_constant_field(mode):
     assert rgba == pytest.approx([0.2 * alpha, 0.5 * alpha, 0.8 * alpha, alpha], abs=1e-12)
     assert mapper.GetLastRayNumberOfEntries() == 1
     assert mapper.GetLastRayNumberOfCells() == 4
+
+
+@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
+def test_last_ray_cells_are_the_cells_crossed_in_order(double):
+    """A ray along x through a 4 x 3 x 3 box crosses the 4 cells of its row,
+    in order; each cell reported holds the ray's point at its middle."""
+    grid = constant_box()
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetUseDoublePrecision(double)
+    mapper.SetEarlyTerminationOpacity(1.0)
+    rgba = [0.0] * 4
+    mapper.IntegrateRay(flat_volume((0.2, 0.5, 0.8), 0.3, 0.5), (-1.0, 0.37, 0.61), (1.0, 0.0, 0.0),
+                        0.0, 100.0, rgba)
+    cells = vtkIdList()
+    mapper.GetLastRayCells(cells)
+    mesh = mapper.GetMesh()
+    visited = [mesh.GetInputCellId(cells.GetId(i)) for i in range(cells.GetNumberOfIds())]
+    assert len(visited) == mapper.GetLastRayNumberOfCells() == 4
+    x0, x1 = grid.GetBounds()[0:2]
+    for k, cell in enumerate(visited):
+        lo, hi, ylo, yhi, zlo, zhi = grid.GetCell(cell).GetBounds()
+        x = x0 + (k + 0.5) * (x1 - x0) / 4
+        assert lo < x < hi and ylo < 0.37 < yhi and zlo < 0.61 < zhi, (k, cell)
+    mapper.IntegrateRay(flat_volume((0.2, 0.5, 0.8), 0.3, 0.5), (-1.0, 0.37, 0.61), (-1.0, 0.0, 0.0),
+                        0.0, 100.0, rgba)
+    mapper.GetLastRayCells(cells)
+    assert cells.GetNumberOfIds() == 0, "a ray that misses the mesh visits no cell"
 
 
 def test_image_of_default_scene():
