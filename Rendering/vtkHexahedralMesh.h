@@ -60,8 +60,8 @@
  * This object's own arrays (GetArrays, GetArrayBytes), which the C++ ray
  * caster reads and the GPU uploads from, are in double precision by default,
  * or, with UseDoublePrecision off, rounded once to single precision after
- * the packing has computed them in double: about 250 to 330 B per cell
- * instead of 480 to 690 B.
+ * the packing has computed them in double: about 60 % of the bytes (blunt
+ * fin: 281 B per cell instead of 476 B).
  */
 
 #ifndef vtkHexahedralMesh_h
@@ -216,6 +216,7 @@ public:
   template <typename Real>
   struct ArraysOf
   {
+    using RealType = Real;
     const CellOf<Real>* Cells = nullptr;
     const FaceOf<Real>* Faces = nullptr;
     const BoundaryTriangleOf<Real>* BoundaryTriangles = nullptr;
@@ -230,6 +231,20 @@ public:
   bool GetArrays(ArraysOf<double>& arrays) const;
   bool GetArrays(ArraysOf<float>& arrays) const;
   ///@}
+
+  /// f(arrays) on the arrays the mesh holds, in whichever precision.
+  template <class F>
+  auto VisitArrays(F&& f) const
+  {
+    ArraysOf<float> singles;
+    if (this->GetArrays(singles))
+    {
+      return f(singles);
+    }
+    ArraysOf<double> doubles;
+    this->GetArrays(doubles);
+    return f(doubles);
+  }
   /**
    * 8 per non-convex cell (Cell::CornerBlock): indices into the corner points
    * of its corners, in VTK_HEXAHEDRON order. The indices grow with the input

@@ -201,17 +201,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 
   void UploadMesh(vtkHexahedralRayCastMapper* self, bool fp64)
   {
-    vtkHexahedralMesh::ArraysOf<double> doubles;
-    vtkHexahedralMesh::ArraysOf<float> singles;
-    if (this->Mesh->GetArrays(singles))
-    {
-      this->UploadMesh(self, fp64, singles);
-    }
-    else
-    {
-      this->Mesh->GetArrays(doubles);
-      this->UploadMesh(self, fp64, doubles);
-    }
+    this->Mesh->VisitArrays([&](const auto& arrays) {
+      this->UploadMesh(self, fp64, arrays);
+      return 0;
+    });
   }
 
   // The packed mesh's arrays, in the mesh's precision, into the buffers.

@@ -463,7 +463,7 @@ private:
     // first whose triangle the ray crosses is the nearest such.
     struct Candidate
     {
-      double T, D, Rate;
+      double T, Rate;
       int Ref, Face;
       const Real* Plane;
     };
@@ -499,7 +499,7 @@ private:
             {
               candidates[i] = candidates[i - 1];
             }
-            candidates[i] = { tPlane, plane[3], rate, ref, f, plane };
+            candidates[i] = { tPlane, rate, ref, f, plane };
           }
         }
       }
@@ -511,7 +511,7 @@ private:
             ray.Origin + k.T * ray.Direction))
       {
         faceRef = k.Ref;
-        error = rounding(k.D, k.Rate, k.T);
+        error = rounding(k.Plane[3], k.Rate, k.T);
         return k.T;
       }
     }
@@ -825,12 +825,10 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   template <class F>
   auto WithWalker(vtkHexahedralReferenceMapper* self, F&& f) const
   {
-    Mesh::ArraysOf<float> singles;
-    if (this->Mesh->GetArrays(singles))
-    {
-      return f(this->Walker<float>(self));
-    }
-    return f(this->Walker<double>(self));
+    return this->Mesh->VisitArrays([&](const auto& arrays) {
+      using Real = typename std::decay_t<decltype(arrays)>::RealType;
+      return f(this->Walker<Real>(self));
+    });
   }
 
   // Integrates one ray with the mapper's mode.
@@ -876,10 +874,11 @@ vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
   if (in.BoundaryMesh != in.Mesh || in.BoundaryPackCount != in.Mesh->GetPackCount())
   {
     in.Boundaries = {};
-    in.WithWalker(this, [&](auto walker) {
-      using Hierarchy = std::remove_const_t<std::remove_pointer_t<decltype(walker.Boundary)>>;
-      std::get<Hierarchy>(in.Boundaries).Build(walker.Arrays.BoundaryTriangles,
-        static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()), walker.Arrays.Faces);
+    in.Mesh->VisitArrays([&](const auto& arrays) {
+      using Real = typename std::decay_t<decltype(arrays)>::RealType;
+      std::get<BoundaryHierarchy<Real>>(in.Boundaries)
+        .Build(arrays.BoundaryTriangles, static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()),
+          arrays.Faces);
       return 0;
     });
     in.BoundaryMesh = in.Mesh;
