@@ -8,11 +8,13 @@ set(classes
 
 set(private_sources
   vtkHexahedralImageComposite.cxx
-  vtkHexahedralRayIntegration.cxx)
+  vtkHexahedralRayIntegration.cxx
+  vtkHexahedralWalk.cxx)
 
 set(private_headers
   vtkHexahedralImageComposite.h
-  vtkHexahedralRayIntegration.h)
+  vtkHexahedralRayIntegration.h
+  vtkHexahedralWalk.h)
 
 # GLSL sources, compiled into the library as strings.
 set(shader_files
@@ -39,11 +41,24 @@ vtk_encode_string(
   SOURCE_OUTPUT shader_source)
 list(APPEND private_sources "${shader_source}")
 list(APPEND private_headers "${shader_header}")
+# The walk's exit test, shared with the walk test; its C++ twin is vtkHexahedralWalk.h.
+vtk_encode_string(
+  INPUT         shaders/vtkHexahedralWalk.glsl
+  NAME          vtkHexahedralWalkGLSL
+  HEADER_OUTPUT shader_header
+  SOURCE_OUTPUT shader_source)
+list(APPEND private_sources "${shader_source}")
+list(APPEND private_headers "${shader_header}")
 
 vtk_module_add_module(HexRayCast::RenderingHexRayCast
   CLASSES ${classes}
   SOURCES ${private_sources}
   PRIVATE_HEADERS ${private_headers})
+
+# No fused multiply-adds: the walk's side products must round alike in
+# every cell and as the GLSL twin's (precise) do.
+vtk_module_compile_options(HexRayCast::RenderingHexRayCast
+  PRIVATE $<$<OR:$<CXX_COMPILER_ID:GNU>,$<CXX_COMPILER_ID:Clang>>:-ffp-contract=off>)
 
 vtk_module_include(HexRayCast::RenderingHexRayCast
   PRIVATE "${HEXRAYCAST_GLM_INCLUDE_DIR}")

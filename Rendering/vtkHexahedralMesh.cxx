@@ -5,6 +5,7 @@
 #include "vtkCellType.h"
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
+#include "vtkHexahedralWalk.h"
 #include "vtkIdList.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
@@ -29,13 +30,10 @@ using glm::dmat3;
 using glm::dvec3;
 using glm::dvec4;
 
-// The six faces of a VTK hexahedron, by local vertex index.
-constexpr int HexFaces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
-  { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
-
+using vtkHexahedralWalk::DiagonalSplit;
+using vtkHexahedralWalk::HexFaces;
 // A quad face is split along the diagonal through its lowest point id, so the
-// two cells that share it split it alike: corners (0,2) or (1,3).
-constexpr int DiagonalSplit[2][2][3] = { { { 0, 1, 2 }, { 0, 2, 3 } }, { { 0, 1, 3 }, { 1, 2, 3 } } };
+// two cells that share it split it alike.
 
 // VTK_VOXEL's vertex i is VTK_HEXAHEDRON's vertex VoxelToHex[i].
 constexpr int VoxelToHex[8] = { 0, 1, 3, 2, 4, 5, 7, 6 };
@@ -317,83 +315,6 @@ double ScalarOf(vtkDataArray* array, vtkIdType tuple, int component)
   }
   return std::sqrt(sum);
 }
-// A cell is not convex where one of its vertices lies outside one of its own
-// triangle planes: there the nearest plane a ray leaves through can lie
-// beyond the face, off the cell, and send the ray to the wrong neighbour.
-// Such cells keep their corners, so that the walk can test the triangles.
-// Returns how many cells are not convex.
-vtkIdType KeepNonConvexCorners(std::vector<vtkHexahedralMesh::Cell>& cells,
-  const std::vector<vtkHexahedralMesh::Face>& faces, const std::vector<dvec3>& points,
-  const std::vector<std::array<vtkIdType, 8>>& cellPoints, double relativeTolerance,
-  std::vector<int>& cornerIds, std::vector<double>& cornerPoints)
-{
-  const vtkIdType nCells = static_cast<vtkIdType>(cells.size());
-  std::vector<unsigned char> nonConvex(nCells, 0);
-  vtkSMPTools::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
-    for (vtkIdType c = begin; c < end; ++c)
-    {
-      dvec3 lo(std::numeric_limits<double>::max()), hi(std::numeric_limits<double>::lowest());
-      for (vtkIdType id : cellPoints[c])
-      {
-        lo = glm::min(lo, points[id]);
-        hi = glm::max(hi, points[id]);
-      }
-      const double tolerance = relativeTolerance * glm::length(hi - lo);
-      for (int lf = 0; lf < 6 && !nonConvex[c]; ++lf)
-      {
-        const int ref = cells[c].FaceRefs[lf];
-        const double side = (ref & 1) ? -1.0 : 1.0;
-        for (int k = 0; k < 2 && !nonConvex[c]; ++k)
-        {
-          const double* plane = faces[ref >> 1].Plane[k];
-          const dvec3 n(plane[0], plane[1], plane[2]);
-          for (vtkIdType id : cellPoints[c])
-          {
-            if (side * (glm::dot(n, points[id]) - plane[3]) > tolerance)
-            {
-              nonConvex[c] = 1;
-              break;
-            }
-          }
-        }
-      }
-    }
-  });
-  // Corner points numbered in the order of their input ids.
-  std::vector<int> compact(points.size(), -1);
-  for (vtkIdType c = 0; c < nCells; ++c)
-  {
-    cells[c].CornerBlock = -1;
-    if (nonConvex[c])
-    {
-      for (vtkIdType id : cellPoints[c])
-      {
-        compact[id] = 0;
-      }
-    }
-  }
-  int next = 0;
-  for (size_t id = 0; id < compact.size(); ++id)
-  {
-    if (compact[id] == 0)
-    {
-      compact[id] = next++;
-      cornerPoints.insert(cornerPoints.end(), { points[id].x, points[id].y, points[id].z });
-    }
-  }
-  for (vtkIdType c = 0; c < nCells; ++c)
-  {
-    if (nonConvex[c])
-    {
-      cells[c].CornerBlock = static_cast<int>(cornerIds.size() / 8);
-      for (vtkIdType id : cellPoints[c])
-      {
-        cornerIds.push_back(compact[id]);
-      }
-    }
-  }
-  return static_cast<vtkIdType>(cornerIds.size() / 8);
-}
 
 } // namespace
 
@@ -406,7 +327,7 @@ struct MeshArrays
   std::vector<vtkHexahedralMesh::CellOf<Real>> Cells;
   std::vector<vtkHexahedralMesh::FaceOf<Real>> Faces;
   std::vector<vtkHexahedralMesh::BoundaryTriangleOf<Real>> Boundary;
-  std::vector<Real> CornerPoints; // 3 per point the non-convex cells use
+  std::vector<Real> Points; // 3 per point the cells use
 
   void Clear() { *this = MeshArrays(); } // frees the memory too
 
@@ -414,7 +335,8 @@ struct MeshArrays
   {
     return this->Cells.size() * sizeof(this->Cells[0]) +
       this->Faces.size() * sizeof(this->Faces[0]) +
-      this->Boundary.size() * sizeof(this->Boundary[0]) + this->CornerPoints.size() * sizeof(Real);
+      this->Boundary.size() * sizeof(this->Boundary[0]) +
+      this->Points.size() * sizeof(Real);
   }
 
   void View(vtkHexahedralMesh::ArraysOf<Real>& arrays) const
@@ -422,7 +344,7 @@ struct MeshArrays
     arrays.Cells = this->Cells.data();
     arrays.Faces = this->Faces.data();
     arrays.BoundaryTriangles = this->Boundary.data();
-    arrays.CornerPoints = this->CornerPoints.data();
+    arrays.Points = this->Points.data();
   }
 
   // These arrays rounded to another precision, once each value.
@@ -445,7 +367,8 @@ struct MeshArrays
         round(&from.ToLocal[0][0], &to.ToLocal[0][0], 9);
         round(from.Coefficients, to.Coefficients, 8);
         std::copy(from.FaceRefs, from.FaceRefs + 6, to.FaceRefs);
-        to.CornerBlock = from.CornerBlock;
+        std::copy(from.PointIds, from.PointIds + 8, to.PointIds);
+        to.Topology = from.Topology;
       }
     });
     out.Faces.resize(this->Faces.size());
@@ -467,7 +390,7 @@ struct MeshArrays
       to.Face = from.Face;
       to.Triangle = from.Triangle;
     }
-    out.CornerPoints.assign(this->CornerPoints.begin(), this->CornerPoints.end());
+    out.Points.assign(this->Points.begin(), this->Points.end());
   }
 };
 }
@@ -480,10 +403,9 @@ struct vtkHexahedralMesh::vtkInternals
   MeshArrays<float> Single;
   std::vector<vtkIdType> InputCellIds;
   std::vector<double> Condition;
-  std::vector<int> CornerIds;        // 8 per non-convex cell
   std::vector<float> CellRanges;     // 2 per cell
   vtkIdType NumberOfCells = 0, NumberOfFaces = 0, NumberOfBoundaryTriangles = 0,
-            NumberOfCornerPoints = 0;
+            NumberOfPoints = 0;
 
   // What the last packing was made from.
   vtkUnstructuredGrid* Grid = nullptr;
@@ -499,10 +421,9 @@ struct vtkHexahedralMesh::vtkInternals
     this->Single.Clear();
     this->InputCellIds.clear();
     this->Condition.clear();
-    this->CornerIds.clear();
     this->CellRanges.clear();
     this->NumberOfCells = this->NumberOfFaces = this->NumberOfBoundaryTriangles = 0;
-    this->NumberOfCornerPoints = 0;
+    this->NumberOfPoints = 0;
   }
 
   // Keeps the packed arrays in the precision asked for, and their sizes.
@@ -511,7 +432,7 @@ struct vtkHexahedralMesh::vtkInternals
     this->NumberOfCells = static_cast<vtkIdType>(this->Double.Cells.size());
     this->NumberOfFaces = static_cast<vtkIdType>(this->Double.Faces.size());
     this->NumberOfBoundaryTriangles = static_cast<vtkIdType>(this->Double.Boundary.size());
-    this->NumberOfCornerPoints = static_cast<vtkIdType>(this->Double.CornerPoints.size() / 3);
+    this->NumberOfPoints = static_cast<vtkIdType>(this->Double.Points.size() / 3);
     if (!doublePrecision)
     {
       this->Double.RoundTo(this->Single);
@@ -575,7 +496,6 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->NumberOfSkippedCells = this->NumberOfDegenerateCells = this->NumberOfInvertedCells = 0;
   this->NumberOfUnderdeterminedCells = this->NumberOfBoundaryPoints = 0;
   this->NumberOfNonManifoldFaces = this->NumberOfPartiallyMatchedFaces = 0;
-  this->NumberOfNonConvexCells = 0;
   this->ReportProgress(0.0);
 
   if (!grid || grid->GetNumberOfCells() == 0 || !grid->GetPoints())
@@ -744,6 +664,27 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   }
   this->ReportProgress(0.2);
 
+  // The points the cells use, numbered in the order of their input ids, so
+  // that an edge's canonical direction (from its lower id) is the order of
+  // its packed indices too.
+  std::vector<int> packedPoint(nPoints, -1);
+  for (const std::array<vtkIdType, 8>& ids : cellPoints)
+  {
+    for (vtkIdType id : ids)
+    {
+      packedPoint[id] = 0;
+    }
+  }
+  in.Double.Points.clear();
+  for (vtkIdType id = 0; id < nPoints; ++id)
+  {
+    if (packedPoint[id] == 0)
+    {
+      packedPoint[id] = static_cast<int>(in.Double.Points.size() / 3);
+      in.Double.Points.insert(in.Double.Points.end(), { points[id].x, points[id].y, points[id].z });
+    }
+  }
+
   // Per cell: frame and coefficients.
   in.Double.Cells.resize(nCells);
   in.Condition.resize(nCells);
@@ -783,6 +724,15 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         toLocal = glm::inverse(dmat3(axisU, axisV, axisW));
       }
       cellFlags[c] = flat ? 1 : (det < 0.0 ? 2 : 0);
+      cell.Topology = cellFlags[c] == 2 ? 1 << InvertedBit : 0;
+      for (int lf = 0; lf < 6; ++lf)
+      {
+        cell.Topology |= FaceTriangles(ids, HexFaces[lf]) == DiagonalSplit[1] ? 1 << lf : 0;
+      }
+      for (int i = 0; i < 8; ++i)
+      {
+        cell.PointIds[i] = packedPoint[ids[i]];
+      }
       for (int i = 0; i < 3; ++i)
       {
         cell.Origin[i] = origin[i];
@@ -1028,9 +978,6 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     }
   });
   this->ReportProgress(0.8);
-  this->NumberOfNonConvexCells = KeepNonConvexCorners(
-    in.Double.Cells, in.Double.Faces, points, cellPoints, NonConvexTolerance, in.CornerIds, in.Double.CornerPoints);
-  this->ReportProgress(0.85);
 
   // Boundary triangles, and boundary faces that share three points with another.
   std::unordered_map<TriangleKey, vtkIdType, TriangleKeyHash> triples;
@@ -1077,7 +1024,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       for (int k = 0; k < 3; ++k)
       {
         onBoundary[ids[corners[tri[t][k]]]] = 1;
-        triangle.PointIds[k] = ids[corners[tri[t][k]]];
+        triangle.PointIds[k] = packedPoint[ids[corners[tri[t][k]]]];
         const dvec3& p = points[ids[corners[tri[t][k]]]];
         triangle.Points[k][0] = p.x;
         triangle.Points[k][1] = p.y;
@@ -1112,15 +1059,9 @@ const int* vtkHexahedralMesh::GetFaceTriangle(int split, int t)
 }
 
 //------------------------------------------------------------------------------
-vtkIdType vtkHexahedralMesh::GetNumberOfCornerPoints() const
+vtkIdType vtkHexahedralMesh::GetNumberOfPoints() const
 {
-  return this->Internals->NumberOfCornerPoints;
-}
-
-//------------------------------------------------------------------------------
-const int* vtkHexahedralMesh::GetCornerIds() const
-{
-  return this->Internals->CornerIds.data();
+  return this->Internals->NumberOfPoints;
 }
 
 //------------------------------------------------------------------------------
@@ -1154,18 +1095,20 @@ double vtkHexahedralMesh::GetBytesPerCell(bool doublePrecision) const
   {
     return 0.0;
   }
-  // Double precision doubles the floats of the cells, the planes and the corner points.
+  // Double precision doubles the floats of the cells and of the points.
   const double real = doublePrecision ? 2.0 : 1.0;
-  const double cellBytes = 5 * 16 * real + 6 * 4 + 1, faceBytes = 2 * 16 * real + 8;
-  const double triangleBytes = 3 * 4 + 4, pointBytes = 3 * 4;
-  // Non-convex cells: a corner block index per cell, 8 indices per such
-  // cell, a vec4 per corner point.
-  const double cornerBytes = this->NumberOfNonConvexCells > 0
-    ? 4 * cells + 8 * 4 * this->NumberOfNonConvexCells + 16 * real * this->GetNumberOfCornerPoints()
-    : 0.0;
+  // Per cell: frame and coefficients (5 vec4), face references and topology
+  // (2 RGBA32I), point indices (2 RGBA32I), the invisible flag (R8UI).
+  const double cellBytes = 5 * 16 * real + 2 * 16 + 2 * 16 + 1;
+  const double faceBytes = 2 * 4;          // its two cells
+  const double pointBytes = 16 * real;     // a vec4 per point
+  // Per boundary triangle: its point indices and face (RGBA32I), and its
+  // three indices in each pass's index buffer; a position per boundary point.
+  const double triangleBytes = 16 + 2 * 3 * 4, boundaryPointBytes = 3 * 4;
   return (cellBytes * cells + faceBytes * this->GetNumberOfFaces() +
+           pointBytes * this->GetNumberOfPoints() +
            triangleBytes * this->GetNumberOfBoundaryTriangles() +
-           pointBytes * this->NumberOfBoundaryPoints + cornerBytes) /
+           boundaryPointBytes * this->NumberOfBoundaryPoints) /
     cells;
 }
 
@@ -1174,7 +1117,7 @@ size_t vtkHexahedralMesh::GetArrayBytes() const
 {
   const vtkInternals& in = *this->Internals;
   return in.Double.Bytes() + in.Single.Bytes() + in.InputCellIds.size() * sizeof(vtkIdType) +
-    in.Condition.size() * sizeof(double) + in.CornerIds.size() * sizeof(int) +
+    in.Condition.size() * sizeof(double) +
     in.CellRanges.size() * sizeof(float);
 }
 
@@ -1319,5 +1262,4 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfBoundaryPoints: " << this->NumberOfBoundaryPoints << "\n";
   os << indent << "NumberOfNonManifoldFaces: " << this->NumberOfNonManifoldFaces << "\n";
   os << indent << "NumberOfPartiallyMatchedFaces: " << this->NumberOfPartiallyMatchedFaces << "\n";
-  os << indent << "NumberOfNonConvexCells: " << this->NumberOfNonConvexCells << "\n";
 }

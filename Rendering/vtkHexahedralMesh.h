@@ -21,11 +21,16 @@
  *   frame and keeps its parameter t. SetCoefficientFrame(GLOBAL_FRAME) gives
  *   the original method's fit in global x, y, z instead, for comparison; it is
  *   singular for common cells (a cube turned 45 degrees about z).
+ * - **Points.** The points the cells use, numbered in the order of their
+ *   input ids; each cell lists its 8 (CellOf::PointIds), so that the walk's
+ *   exit test (vtkHexahedralWalk.h) reads the positions the cells share and
+ *   takes every edge in one direction, from its lower id.
  * - **Faces.** Each quad face is split along the diagonal through its lowest
- *   point id, so both cells that share it split it the same way, and its two
- *   triangle planes are stored once, oriented out of its first cell. A cell
- *   refers to its 6 faces; the cell on the other side is its neighbour (-1 at
- *   the boundary). Faces are matched by a hash of their sorted point ids in
+ *   point id, so both cells that share it split it the same way (the
+ *   cells' CellOf::Topology bits), and its two triangle planes are stored
+ *   once, oriented out of its first cell (GetFacePlane; the walk does not
+ *   read them). A cell refers to its 6 faces; the cell on the other side is
+ *   its neighbour (-1 at the boundary). Faces are matched by a hash of their sorted point ids in
  *   expected O(n). Faces shared by more than two cells, and faces that share
  *   only three of their points with another face, are boundary and counted in
  *   a warning.
@@ -47,15 +52,17 @@
  * packing with its count and the first offending input cell id.
  *
  * GPU layout (GetBytesPerCell), the buffers vtkHexahedralRayCastMapper
- * uploads: per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8 coefficients:
- * 80 B), 2 RGB32I texels (6 face references 2*face+side: 24 B) and 1 R8UI
- * texel (whether its field range is invisible for the transfer function and
- * iso values shown, GetCellScalarRanges: 1 B); per face 2 RGBA32F texels (its two triangle planes:
- * 32 B) and 1 RG32I texel (its two cells: 8 B); per boundary triangle 3 point
- * indices and its face (16 B); per boundary point its position (12 B). A
- * large lattice has about 3 faces per cell, so about 105 + 120 = 225 B per
- * cell plus its boundary (the original method: 248 B). Double precision
- * doubles the float parts.
+ * uploads: per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8
+ * coefficients: 80 B), 2 RGBA32I texels (6 face references 2*face+side and
+ * the topology bits: 32 B), 2 RGBA32I texels (8 point indices: 32 B) and 1
+ * R8UI texel (whether its field range is invisible for the transfer
+ * function and iso values shown, GetCellScalarRanges: 1 B); per point an
+ * RGBA32F texel (16 B); per face 1 RG32I texel (its two cells: 8 B); per
+ * boundary triangle its point indices and face (16 B) and its 3 indices in
+ * each of the two passes' index buffers (24 B); per boundary point its
+ * position (12 B). A large lattice has about one point and 3 faces per
+ * cell, so about 145 + 16 + 24 = 185 B per cell plus its boundary (the
+ * original method: 248 B). Double precision doubles the float parts.
  *
  * This object's own arrays (GetArrays, GetArrayBytes), which the C++ ray
  * caster reads and the GPU uploads from, are in double precision by default,
@@ -159,17 +166,8 @@ public:
   vtkGetMacro(NumberOfPartiallyMatchedFaces, vtkIdType);
   ///@}
 
-  /**
-   * Cells that are not convex: a vertex lies outside one of the cell's own
-   * triangle planes by more than 1e-6 of the cell's size. Rays leave them
-   * through the triangle they cross rather than the nearest plane (see
-   * vtkHexahedralRayCastMapper), so their corners are kept
-   * (GetCornerIds, ArraysOf::CornerPoints).
-   */
-  vtkGetMacro(NumberOfNonConvexCells, vtkIdType);
-
-  /// Points that the non-convex cells' corners use.
-  vtkIdType GetNumberOfCornerPoints() const;
+  /// Points that the packed cells use (ArraysOf::Points).
+  vtkIdType GetNumberOfPoints() const;
 
   ///@{
   /// Access for tests and inspection, by packed cell index.
@@ -192,8 +190,16 @@ public:
     Real ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
     Real Coefficients[8];
     int FaceRefs[6]; ///< 2 * face + side; side 1 sees the planes flipped
-    int CornerBlock; ///< -1 for a convex cell; else its 8 corners in GetCornerIds()
+    /// Its vertices (VTK_HEXAHEDRON order) in ArraysOf::Points, numbered in
+    /// the order of their input point ids: the canonical order of an edge.
+    int PointIds[8];
+    /// Bit f (0 to 5): local face f is split along its diagonal through
+    /// positions (1, 3) of GetFaceVertices (GetFaceTriangle's split 1); bit
+    /// InvertedBit: the cell's vertex order is inverted (negative Jacobian),
+    /// so its faces' vertex order turns inwards.
+    int Topology;
   };
+  static constexpr int InvertedBit = 6;
   template <typename Real>
   struct FaceOf
   {
@@ -204,7 +210,7 @@ public:
   struct BoundaryTriangleOf
   {
     Real Points[3][3]; ///< shifted coordinates
-    vtkIdType PointIds[3];
+    int PointIds[3]; ///< in ArraysOf::Points, in the order of the face (out of its cell)
     int Face;
     int Triangle;
   };
@@ -220,7 +226,7 @@ public:
     const CellOf<Real>* Cells = nullptr;
     const FaceOf<Real>* Faces = nullptr;
     const BoundaryTriangleOf<Real>* BoundaryTriangles = nullptr;
-    const Real* CornerPoints = nullptr; ///< 3 per corner point, shifted coordinates
+    const Real* Points = nullptr; ///< 3 per point the cells use (CellOf::PointIds), shifted
   };
   ///@{
   /**
@@ -246,13 +252,6 @@ public:
     return f(doubles);
   }
   /**
-   * 8 per non-convex cell (Cell::CornerBlock): indices into the corner points
-   * of its corners, in VTK_HEXAHEDRON order. The indices grow with the input
-   * point ids, so the lowest index of a face is its lowest point id (which
-   * picks its diagonal).
-   */
-  const int* GetCornerIds() const;
-  /**
    * 2 per cell: bounds on the field inside it (low, high), the fitted field's
    * range over the box that holds its corners in its frame (a trilinear
    * polynomial takes its extremes over a box at the box's corners), widened
@@ -276,9 +275,6 @@ protected:
   vtkHexahedralMesh();
   ~vtkHexahedralMesh() override;
 
-  /// Relative to a cell's size: how far outside its own planes a vertex may be in a convex cell.
-  static constexpr double NonConvexTolerance = 1e-6;
-
   int CoefficientFrame = LOCAL_FRAME;
   bool UseDoublePrecision = true;
   int PackCount = 0;
@@ -287,7 +283,6 @@ protected:
   double Shift[3] = { 0.0, 0.0, 0.0 };
   double Length = 1.0;
   vtkIdType NumberOfSkippedCells = 0;
-  vtkIdType NumberOfNonConvexCells = 0;
   vtkIdType NumberOfDegenerateCells = 0;
   vtkIdType NumberOfInvertedCells = 0;
   vtkIdType NumberOfUnderdeterminedCells = 0;

@@ -9,6 +9,7 @@
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
+#include "vtkHexahedralWalk.h"
 #include "vtkImageData.h"
 #include "vtkMatrix4x4.h"
 #include "vtkObjectFactory.h"
@@ -37,6 +38,7 @@
 #include "vtkHexahedralRayCastFS.h"
 #include "vtkHexahedralRayIntegrationGLSL.h"
 #include "vtkHexahedralTruncatedFS.h"
+#include "vtkHexahedralWalkGLSL.h"
 
 #include <algorithm>
 #include <cctype>
@@ -152,14 +154,11 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   vtkOpenGLRenderWindow* Window = nullptr;
 
   // The packed mesh and the transfer function, as the shader reads them.
-  TextureBuffer Cells, CellFaces, FacePlanes, FaceCells, TriangleFaces;
+  TextureBuffer Cells, CellFaces, CellPoints, MeshPoints, FaceCells, TriangleCorners;
   TextureBuffer NodeScalars, NodeOptics;
   int NodeCount = 0;
   TextureBuffer IsoValues, IsoOptics;
   int IsoCount = 0;
-  // The non-convex cells' corners (a one-texel placeholder if there are none).
-  TextureBuffer CellCorners, CornerIds, CornerPoints;
-  bool NonConvex = false;
   // Per cell, 1 where its field range is invisible and holds no iso value
   // shown: the walk crosses it without integrating. What it was classified for.
   TextureBuffer CellInvisible;
@@ -217,7 +216,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     const vtkIdType nFaces = mesh->GetNumberOfFaces();
     const vtkIdType nTriangles = mesh->GetNumberOfBoundaryTriangles();
     std::vector<double> cells(20 * nCells);
-    std::vector<int> cellFaces(6 * nCells);
+    std::vector<int> cellFaces(8 * nCells), cellPoints(8 * nCells);
     for (vtkIdType c = 0; c < nCells; ++c)
     {
       const auto& cell = arrays.Cells[c];
@@ -235,28 +234,32 @@ struct vtkHexahedralRayCastMapper::vtkInternals
         t[4 * k + 3] = cell.Coefficients[k];
         t[16 + k] = cell.Coefficients[4 + k];
       }
+      // (refs 0-2, topology), (refs 3-5, unused)
+      int* refs = cellFaces.data() + 8 * c;
       for (int f = 0; f < 6; ++f)
       {
-        cellFaces[6 * c + f] = cell.FaceRefs[f];
+        refs[f + f / 3] = cell.FaceRefs[f];
       }
+      refs[3] = cell.Topology;
+      std::copy(cell.PointIds, cell.PointIds + 8, cellPoints.data() + 8 * c);
     }
-    std::vector<double> planes(8 * nFaces);
+    std::vector<double> meshPoints(4 * mesh->GetNumberOfPoints());
+    for (vtkIdType p = 0; p < mesh->GetNumberOfPoints(); ++p)
+    {
+      std::copy(arrays.Points + 3 * p, arrays.Points + 3 * p + 3, meshPoints.data() + 4 * p);
+    }
     std::vector<int> faceCells(2 * nFaces);
     for (vtkIdType f = 0; f < nFaces; ++f)
     {
-      const auto& face = arrays.Faces[f];
-      for (int k = 0; k < 8; ++k)
-      {
-        planes[8 * f + k] = face.Plane[k / 4][k % 4];
-      }
-      faceCells[2 * f] = face.Cells[0];
-      faceCells[2 * f + 1] = face.Cells[1];
+      faceCells[2 * f] = arrays.Faces[f].Cells[0];
+      faceCells[2 * f + 1] = arrays.Faces[f].Cells[1];
     }
-    // Boundary: compact points and indices, and each triangle's plane.
-    std::unordered_map<vtkIdType, unsigned int> pointIndex;
+    // Boundary: compact points and indices to rasterise, and each
+    // triangle's point indices and face for the fragments.
+    std::unordered_map<int, unsigned int> pointIndex;
     std::vector<float> points;
     std::vector<unsigned int> indices(3 * nTriangles);
-    std::vector<int> triangleFaces(nTriangles);
+    std::vector<int> triangleCorners(4 * nTriangles);
     for (vtkIdType t = 0; t < nTriangles; ++t)
     {
       const auto& triangle = arrays.BoundaryTriangles[t];
@@ -272,33 +275,17 @@ struct vtkHexahedralRayCastMapper::vtkInternals
           }
         }
         indices[3 * t + k] = inserted.first->second;
+        triangleCorners[4 * t + k] = triangle.PointIds[k];
       }
-      triangleFaces[t] = 2 * triangle.Face + triangle.Triangle;
+      triangleCorners[4 * t + 3] = 2 * triangle.Face + triangle.Triangle;
     }
     vtkOpenGLRenderWindow* w = this->Window;
     bool ok = this->Cells.UploadReal(w, cells, fp64) &&
-      this->CellFaces.Upload(w, cellFaces, 3, VTK_INT) &&
-      this->FacePlanes.UploadReal(w, planes, fp64) &&
+      this->CellFaces.Upload(w, cellFaces, 4, VTK_INT) &&
+      this->CellPoints.Upload(w, cellPoints, 4, VTK_INT) &&
+      this->MeshPoints.UploadReal(w, meshPoints, fp64) &&
       this->FaceCells.Upload(w, faceCells, 2, VTK_INT) &&
-      this->TriangleFaces.Upload(w, triangleFaces, 1, VTK_INT);
-    const vtkIdType nonConvex = this->Mesh->GetNumberOfNonConvexCells();
-    std::vector<int> cellCorners(nonConvex > 0 ? nCells : 0);
-    for (size_t c = 0; c < cellCorners.size(); ++c)
-    {
-      cellCorners[c] = arrays.Cells[c].CornerBlock;
-    }
-    const int* ids = mesh->GetCornerIds();
-    const Real* corners = arrays.CornerPoints;
-    std::vector<double> cornerPoints;
-    for (vtkIdType p = 0; p < mesh->GetNumberOfCornerPoints(); ++p)
-    {
-      cornerPoints.insert(
-        cornerPoints.end(), { corners[3 * p], corners[3 * p + 1], corners[3 * p + 2], 0.0 });
-    }
-    ok = ok && this->CellCorners.Upload(w, cellCorners, 1, VTK_INT) &&
-      this->CornerIds.Upload(w, std::vector<int>(ids, ids + 8 * nonConvex), 4, VTK_INT) &&
-      this->CornerPoints.UploadReal(w, cornerPoints, fp64);
-    this->NonConvex = nonConvex > 0;
+      this->TriangleCorners.Upload(w, triangleCorners, 4, VTK_INT);
     // A placeholder until a composite frame classifies the cells.
     ok = ok && this->CellInvisible.Upload(w, std::vector<unsigned char>(), 1, VTK_UNSIGNED_CHAR);
     this->InvisiblePackCount = -1;
@@ -399,10 +386,6 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     const int n = std::min(self->GetNumberOfGaussPoints(), maximumGaussPoints);
     const bool fp64 = self->GetUseDoublePrecision();
     std::string variant;
-    if (this->NonConvex)
-    {
-      variant += "#define HRC_NONCONVEX\n";
-    }
     if (this->InvisibleCount > 0)
     {
       variant += "#define HRC_SKIP_INVISIBLE\n";
@@ -418,8 +401,12 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     {
       return true;
     }
+    // The walk's side products in double where the card has it, so that
+    // single precision decides them exactly (vtkHexahedralWalk.h).
+    const bool exactSides = GLEW_ARB_gpu_shader_fp64 != 0;
     std::string declarations =
       fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+    declarations += exactSides ? "#define HRC_EXACT_SIDES\n" : "";
     declarations += vtkHexahedralRayIntegration::GaussLegendreGLSL(n, fp64);
     declarations += variant;
     for (int entry = 0; entry < 2; ++entry)
@@ -427,12 +414,16 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       std::string fs = vtkHexahedralRayCastFS;
       // The extension must directly follow the #version line.
       bool ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Extensions",
-        fp64 ? "#extension GL_ARB_gpu_shader_fp64 : enable" : "");
+        std::string(fp64 || exactSides ? "#extension GL_ARB_gpu_shader_fp64 : enable\n" : "") +
+          "#extension GL_ARB_gpu_shader5 : enable");
       ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Dec",
              declarations + (entry ? "#define HRC_ENTRY_PASS\n" : "")) &&
         ok;
       ok = vtkShaderProgram::Substitute(
              fs, "//VTK::HexRayCast::Kernels", vtkHexahedralRayIntegrationGLSL) &&
+        ok;
+      ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Walk",
+             vtkHexahedralWalk::TablesGLSL() + vtkHexahedralWalkGLSL) &&
         ok;
       if (!ok)
       {
@@ -624,10 +615,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 
   void Release(vtkWindow* window)
   {
-    for (TextureBuffer* b : { &this->Cells, &this->CellFaces, &this->FacePlanes, &this->FaceCells,
-           &this->TriangleFaces, &this->NodeScalars, &this->NodeOptics, &this->IsoValues,
-           &this->IsoOptics, &this->CellCorners, &this->CornerIds, &this->CornerPoints,
-           &this->CellInvisible })
+    for (TextureBuffer* b : { &this->Cells, &this->CellFaces, &this->CellPoints, &this->MeshPoints,
+           &this->FaceCells, &this->TriangleCorners, &this->NodeScalars, &this->NodeOptics,
+           &this->IsoValues, &this->IsoOptics, &this->CellInvisible })
     {
       b->Release(window);
     }
@@ -715,9 +705,9 @@ vtkIdType vtkHexahedralRayCastMapper::GetLargestTextureBuffer(vtkHexahedralMesh*
 {
   // vec4 per texel in single precision, half a dvec4 in double.
   const vtkIdType perVec4 = fp64 ? 2 : 1;
-  return std::max({ 5 * mesh->GetNumberOfCells() * perVec4,
-    2 * mesh->GetNumberOfFaces() * perVec4, 2 * mesh->GetNumberOfCells(),
-    mesh->GetNumberOfBoundaryTriangles(), mesh->GetNumberOfCornerPoints() * perVec4 });
+  return std::max({ 5 * mesh->GetNumberOfCells() * perVec4, 2 * mesh->GetNumberOfCells(),
+    mesh->GetNumberOfFaces(), mesh->GetNumberOfBoundaryTriangles(),
+    mesh->GetNumberOfPoints() * perVec4 });
 }
 
 //------------------------------------------------------------------------------
@@ -1015,11 +1005,10 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     program->SetUniformi("maximumSteps", this->MaximumStepsPerRay);
     program->SetUniformi("nodeCount", in.NodeCount);
     const std::pair<const char*, TextureBuffer*> buffers[] = { { "cells", &in.Cells },
-      { "cellFaces", &in.CellFaces }, { "facePlanes", &in.FacePlanes },
-      { "faceCells", &in.FaceCells }, { "triangleFaces", &in.TriangleFaces },
-      { "nodeScalars", &in.NodeScalars }, { "nodeOptics", &in.NodeOptics },
-      { "cellCorners", &in.CellCorners }, { "cornerIds", &in.CornerIds },
-      { "cornerPoints", &in.CornerPoints }, { "cellInvisible", &in.CellInvisible } };
+      { "cellFaces", &in.CellFaces }, { "cellPoints", &in.CellPoints },
+      { "meshPoints", &in.MeshPoints }, { "faceCells", &in.FaceCells },
+      { "triangleCorners", &in.TriangleCorners }, { "nodeScalars", &in.NodeScalars },
+      { "nodeOptics", &in.NodeOptics }, { "cellInvisible", &in.CellInvisible } };
     for (const auto& b : buffers)
     {
       b.second->Texture->Activate();
@@ -1033,9 +1022,9 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     }
   };
   auto deactivate = [&]() {
-    for (TextureBuffer* b : { &in.Cells, &in.CellFaces, &in.FacePlanes, &in.FaceCells,
-           &in.TriangleFaces, &in.NodeScalars, &in.NodeOptics, &in.CellCorners, &in.CornerIds,
-           &in.CornerPoints, &in.CellInvisible })
+    for (TextureBuffer* b : { &in.Cells, &in.CellFaces, &in.CellPoints, &in.MeshPoints,
+           &in.FaceCells, &in.TriangleCorners, &in.NodeScalars, &in.NodeOptics,
+           &in.CellInvisible })
     {
       b->Texture->Deactivate();
     }

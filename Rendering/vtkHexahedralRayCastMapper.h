@@ -26,11 +26,11 @@
  *   per change of the grid or of the selected array; the transfer function
  *   as a table of its nodes once per change of the volume property; a camera
  *   change uploads nothing.
- * - Rays enter by rasterising the mesh's boundary triangles that face the
- *   camera; each fragment knows its face and walks from cell to cell through
- *   the triangle planes and neighbours (a non-convex cell, see
- *   vtkHexahedralMesh::GetNumberOfNonConvexCells, is left through the
- *   triangle the ray crosses), integrating each cell's cubic with
+ * - Rays enter by rasterising the mesh's boundary triangles; each fragment
+ *   knows its triangle and walks from cell to cell, leaving each through the
+ *   triangle its line crosses outwards (the watertight test of
+ *   vtkHexahedralWalk.h, the same in C++ and GLSL, decided from the points
+ *   the cells share), integrating each cell's cubic with
  *   the transfer-function node crossings, Gauss-Legendre quadrature and the
  *   exact optical depth, front to back.
  * - Where the mesh is not convex or has holes, depth-peeling passes find the

@@ -8,6 +8,7 @@
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
+#include "vtkHexahedralWalk.h"
 #include "vtkIdList.h"
 #include "vtkImageData.h"
 #include "vtkIntArray.h"
@@ -44,8 +45,24 @@ struct Ray
 {
   dvec3 Origin;    // shifted data coordinates
   dvec3 Direction; // data units per world unit
-  double OriginSize = 0.0; // |Origin| and |Direction|, for the planes' rounding
-  double Speed = 0.0;
+};
+
+// The ray's line for the walk's side tests, in the precision of the stored
+// points, and the ray's t at the line's anchor (t along the line counts from there).
+template <typename Real>
+struct WalkLine
+{
+  vtkHexahedralWalk::Line<Real> Line;
+  double AnchorT = 0.0;
+
+  explicit WalkLine(const Ray& ray)
+  {
+    const double o[3] = { ray.Origin.x, ray.Origin.y, ray.Origin.z };
+    const double d[3] = { ray.Direction.x, ray.Direction.y, ray.Direction.z };
+    this->Line = vtkHexahedralWalk::MakeLine<Real>(o, d, this->AnchorT);
+  }
+  double RayT(Real t) const { return this->AnchorT + static_cast<double>(t); }
+  Real LineT(double t) const { return static_cast<Real>(t - this->AnchorT); }
 };
 
 // Bounding volume hierarchy over the boundary triangles, for ray entry.
@@ -56,14 +73,17 @@ public:
   struct Hit
   {
     int Triangle = -1;
-    double T = 0.0;
+    double T = 0.0;   // on the ray
+    Real LineT = 0;   // on the line (WalkLine)
     bool Entering = false;
   };
 
-  void Build(const Mesh::BoundaryTriangleOf<Real>* triangles, int count, const Mesh::FaceOf<Real>* faces)
+  void Build(const Mesh::BoundaryTriangleOf<Real>* triangles, int count,
+    const Mesh::FaceOf<Real>* faces, const Mesh::CellOf<Real>* cells)
   {
     this->Triangles = triangles;
     this->Faces = faces;
+    this->Cells = cells;
     this->Nodes.clear();
     this->Order.resize(count);
     std::vector<dvec3> centres(count);
@@ -81,7 +101,8 @@ public:
 
   /// The nearest triangle with tLow <= t <= tHigh that `accept(triangle, t, entering)` takes.
   template <class Accept>
-  Hit FirstHit(const Ray& ray, double tLow, double tHigh, Accept&& accept) const
+  Hit FirstHit(
+    const Ray& ray, const WalkLine<Real>& line, double tLow, double tHigh, Accept&& accept) const
   {
     Hit best;
     if (this->Nodes.empty())
@@ -105,14 +126,19 @@ public:
         for (int k = node.First; k < node.First + node.Count; ++k)
         {
           const int tri = this->Order[k];
-          double t;
+          Real lineT;
           bool entering;
-          if (this->Intersect(tri, ray, t, entering) && t >= tLow && t <= bestT &&
-            accept(tri, t, entering))
+          if (!this->Intersect(tri, line.Line, lineT, entering))
+          {
+            continue;
+          }
+          const double t = line.RayT(lineT);
+          if (t >= tLow && t <= bestT && accept(tri, t, entering))
           {
             bestT = t;
             best.Triangle = tri;
             best.T = t;
+            best.LineT = lineT;
             best.Entering = entering;
           }
         }
@@ -208,109 +234,28 @@ private:
     return true;
   }
 
-  // Moller-Trumbore with a small tolerance on the edges, so a ray through a
-  // shared edge hits at least one of its triangles.
-  bool Intersect(int tri, const Ray& ray, double& t, bool& entering) const
+  // The watertight test of vtkHexahedralWalk, with the same side products
+  // as the cells' (the triangle's vertices in the face's order, which turns
+  // out of its cell unless the cell is inverted).
+  bool Intersect(int tri, const vtkHexahedralWalk::Line<Real>& line, Real& t, bool& entering) const
   {
-    const dvec3 p0 = this->Point(tri, 0);
-    const dvec3 e1 = this->Point(tri, 1) - p0, e2 = this->Point(tri, 2) - p0;
-    const dvec3 pv = glm::cross(ray.Direction, e2);
-    const double det = glm::dot(e1, pv);
-    if (det == 0.0 || !std::isfinite(det))
-    {
-      return false;
-    }
-    const double invDet = 1.0 / det;
-    const dvec3 tv = ray.Origin - p0;
-    const double u = glm::dot(tv, pv) * invDet;
-    const double tolerance = 1e-9;
-    if (u < -tolerance || u > 1.0 + tolerance)
-    {
-      return false;
-    }
-    const dvec3 qv = glm::cross(tv, e1);
-    const double v = glm::dot(ray.Direction, qv) * invDet;
-    if (v < -tolerance || u + v > 1.0 + tolerance)
-    {
-      return false;
-    }
-    t = glm::dot(e2, qv) * invDet;
     const Mesh::BoundaryTriangleOf<Real>& b = this->Triangles[tri];
-    const Real* plane = this->Faces[b.Face].Plane[b.Triangle];
-    entering = plane[0] * ray.Direction.x + plane[1] * ray.Direction.y +
-        plane[2] * ray.Direction.z <
-      0.0;
-    return std::isfinite(t);
+    int way;
+    const int crossing = vtkHexahedralWalk::TriangleCrossing(
+      b.Points[0], b.Points[1], b.Points[2], b.PointIds, line, t, way);
+    const int cell = this->Faces[b.Face].Cells[0];
+    const int outward =
+      ((this->Cells[cell].Topology >> Mesh::InvertedBit) & 1) != 0 ? -1 : 1;
+    entering = crossing == -outward;
+    return crossing != 0 && std::isfinite(t);
   }
 
   const Mesh::BoundaryTriangleOf<Real>* Triangles = nullptr;
   const Mesh::FaceOf<Real>* Faces = nullptr;
+  const Mesh::CellOf<Real>* Cells = nullptr;
   std::vector<Node> Nodes;
   std::vector<int> Order;
 };
-
-// Roundings, in units of the stored precision, of a stored plane's offset
-// at a stored corner of its face: the plane and the corners are each
-// rounded once from the double packing.
-constexpr double StoredRounding = 8.0;
-
-// For a quad face split along its diagonal through positions (0, 2) or
-// (1, 3) (vtkHexahedralMesh::GetFaceTriangle), the corner off that diagonal
-// of each of its two triangles.
-constexpr int OffDiagonal[2][2] = { { 1, 3 }, { 0, 2 } };
-
-// Whether p, on the plane with normal n, lies in the triangle (a, b, c),
-// with a margin of 1e-4 of its perimeter squared, so that a ray through an
-// edge is in both triangles that share it.
-bool InTriangle(const dvec3& p, const dvec3& a, const dvec3& b, const dvec3& c, const dvec3& n)
-{
-  const double e0 = glm::dot(glm::cross(b - a, p - a), n);
-  const double e1 = glm::dot(glm::cross(c - b, p - b), n);
-  const double e2 = glm::dot(glm::cross(a - c, p - c), n);
-  const double perimeter = glm::length(b - a) + glm::length(c - b) + glm::length(a - c);
-  const double margin = 1e-4 * perimeter * perimeter;
-  return (e0 >= -margin && e1 >= -margin && e2 >= -margin) ||
-    (e0 <= margin && e1 <= margin && e2 <= margin);
-}
-
-// Whether p, where a ray meets `plane` (a triangle plane of local face f of
-// a non-convex cell with corners `ids` in `points`), lies on that triangle:
-// of the face's two triangles (split along the diagonal through its lowest
-// corner) the one whose off-diagonal corner lies on the plane; a flat face
-// takes either.
-template <typename Real>
-bool OnFaceTriangle(const int ids[8], const Real* points, int f, const Real plane[4], const dvec3& p)
-{
-  const int* face = Mesh::GetFaceVertices(f);
-  int corner[4];
-  dvec3 q[4];
-  int lowest = 0;
-  for (int j = 0; j < 4; ++j)
-  {
-    corner[j] = ids[face[j]];
-    q[j] = dvec3(points[3 * corner[j]], points[3 * corner[j] + 1], points[3 * corner[j] + 2]);
-    lowest = corner[j] < corner[lowest] ? j : lowest;
-  }
-  const int split = lowest % 2;
-  const dvec3 n(plane[0], plane[1], plane[2]);
-  // Flat within 1e-6 of its size, or within the rounding of the stored plane
-  // and corners (in float, a face far from the mesh's centre is flat to
-  // rounding long before 1e-6 of its size).
-  const double size = std::max({ glm::length(q[0]), glm::length(q[1]), glm::length(q[2]), glm::length(q[3]) });
-  const double flatness = 1e-6 * (glm::length(q[2] - q[0]) + glm::length(q[3] - q[1])) +
-    StoredRounding * std::numeric_limits<Real>::epsilon() * (std::abs(plane[3]) + size);
-  const double r0 = std::abs(glm::dot(n, q[OffDiagonal[split][0]]) - plane[3]);
-  const double r1 = std::abs(glm::dot(n, q[OffDiagonal[split][1]]) - plane[3]);
-  const auto in = [&](int t) {
-    const int* k = Mesh::GetFaceTriangle(split, t);
-    return InTriangle(p, q[k[0]], q[k[1]], q[k[2]], n);
-  };
-  if (r0 <= flatness && r1 <= flatness)
-  {
-    return in(0) || in(1);
-  }
-  return in(r0 <= r1 ? 0 : 1);
-}
 
 // vtkSMPTools::For over [0, n) on threads: Debian's VTK defaults to the
 // sequential backend, which would leave all cores but one idle; a backend
@@ -357,7 +302,6 @@ template <typename Real>
 class RayWalker
 {
 public:
-  const Mesh* Packed = nullptr;
   Mesh::ArraysOf<Real> Arrays; // the packed mesh's
   const BoundaryHierarchy<Real>* Boundary = nullptr;
   const TransferFunctionTable* Table = nullptr;
@@ -366,18 +310,12 @@ public:
   bool Volume = true;                      // integrate the emission
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
-  // Zero-length steps (a ray through an edge or vertex visits the cells
-  // around it at one t) allowed before the walk insists on moving forward.
-  static constexpr int StallLimit = 4;
-
-  // Rounding of a plane's t in units of its operands: a few double roundings.
-  static constexpr double PlaneRounding = 16.0 * std::numeric_limits<double>::epsilon();
-
   template <class Integrate>
   RayAccumulator Walk(const Ray& ray, double tMin, double tMax, Integrate&& integrate,
     RayStatistics& stats, std::vector<SegmentBreak>& breaks) const
   {
     RayAccumulator acc;
+    const WalkLine<Real> line(ray);
     const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
     const Mesh::BoundaryTriangleOf<Real>* triangles = this->Arrays.BoundaryTriangles;
     double t = tMin;
@@ -394,7 +332,7 @@ public:
       // The next boundary triangle. The first search also takes an exiting
       // one: then the ray starts inside the mesh.
       const double tFrom = t;
-      const typename BoundaryHierarchy<Real>::Hit hit = this->Boundary->FirstHit(ray, tFrom, tMax,
+      const typename BoundaryHierarchy<Real>::Hit hit = this->Boundary->FirstHit(ray, line, tFrom, tMax,
         [&](int tri, double tHit, bool entering) {
           if (first)
           {
@@ -408,11 +346,11 @@ public:
         break;
       }
       int cell = faces[triangles[hit.Triangle].Face].Cells[0];
-      double tEnter = hit.T;
+      Real tEnter = hit.LineT;
       if (first && !hit.Entering)
       {
-        cell = this->LocateBackwards(cell, ray, tMin, steps);
-        tEnter = tMin;
+        tEnter = line.LineT(tMin);
+        cell = this->LocateBackwards(cell, line.Line, tEnter, hit.LineT, steps);
       }
       first = false;
       if (cell < 0)
@@ -421,7 +359,7 @@ public:
         continue;
       }
       ++stats.Entries;
-      t = this->WalkCells(cell, ray, tEnter, tMax, integrate, acc, stats, breaks, steps, lastCell);
+      t = this->WalkCells(cell, ray, line, tEnter, tMax, integrate, acc, stats, breaks, steps, lastCell);
       if (acc.Alpha() >= this->StopOpacity)
       {
         break;
@@ -431,168 +369,87 @@ public:
   }
 
 private:
-  // The plane of `cell` that the ray crosses last on its way in (entering)
-  // or first on its way out (leaving), and its face reference. A plane's t is
-  // the same in both cells of a face: only the sign of the test differs.
-  // Leaving planes behind tFrom by more than the rounding of both (tError
-  // for tFrom, the plane's own) are skipped: a convex cell has none, but a
-  // non-convex cell's folded face can be behind the ray and trap it. With
-  // `ahead`, every plane at or behind tFrom is skipped. `error` receives the
-  // rounding of the plane's t.
-  double NearestPlane(int cell, const Ray& ray, bool leaving, double tFrom, double tError,
-    bool ahead, int& faceRef, double& error) const
+  // The triangle of `cell` that the line crosses (vtkHexahedralWalk::CellCrossing).
+  vtkHexahedralWalk::Crossing<Real> CrossingOf(int cell, const vtkHexahedralWalk::Line<Real>& line,
+    bool leaving, Real tFrom, bool ahead) const
   {
     const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
-    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
-    double best = leaving ? std::numeric_limits<double>::infinity()
-                          : -std::numeric_limits<double>::infinity();
-    faceRef = -1;
-    error = 0.0;
-    // A non-convex cell is left through the nearest triangle the ray
-    // crosses; the nearest plane only if it crosses none (rounding).
-    const int* corners =
-      leaving && c.CornerBlock >= 0 ? this->Packed->GetCornerIds() + 8 * c.CornerBlock : nullptr;
-    // The rounding of a plane's t: needed only for a plane behind
-    // tFrom - tError, and for the plane chosen.
-    const auto rounding = [&](double d, double rate, double tPlane) {
-      return PlaneRounding * (std::abs(d) + ray.OriginSize + std::abs(tPlane) * ray.Speed) /
-        std::abs(rate);
-    };
-    double bestD = 0.0, bestRate = 1.0;
-    // A non-convex cell's usable planes, nearest first once sorted: the
-    // first whose triangle the ray crosses is the nearest such.
-    struct Candidate
-    {
-      double T, Rate;
-      int Ref, Face;
-      const Real* Plane;
-    };
-    Candidate candidates[12];
-    int nCandidates = 0;
-    for (int f = 0; f < 6; ++f)
-    {
-      const int ref = c.FaceRefs[f];
-      const double outward = ((ref & 1) ? -1.0 : 1.0) * (leaving ? 1.0 : -1.0);
-      for (int k = 0; k < 2; ++k)
-      {
-        const Real* plane = faces[ref >> 1].Plane[k];
-        const dvec3 n(plane[0], plane[1], plane[2]);
-        const double rate = glm::dot(n, ray.Direction);
-        if (outward * rate > 0.0)
-        {
-          const double tPlane = (plane[3] - glm::dot(n, ray.Origin)) / rate;
-          const bool usable = ahead ? tPlane > tFrom
-                                    : (tPlane >= tFrom - tError ||
-                                        tPlane >= tFrom - tError - rounding(plane[3], rate, tPlane));
-          if (leaving ? (tPlane < best && usable) : tPlane > best)
-          {
-            best = tPlane;
-            faceRef = ref;
-            bestD = plane[3];
-            bestRate = rate;
-          }
-          if (corners && usable)
-          {
-            // Insertion keeps equal t in face order, as a scan in that order would take them.
-            int i = nCandidates++;
-            for (; i > 0 && candidates[i - 1].T > tPlane; --i)
-            {
-              candidates[i] = candidates[i - 1];
-            }
-            candidates[i] = { tPlane, rate, ref, f, plane };
-          }
-        }
-      }
-    }
-    for (int i = 0; i < nCandidates; ++i)
-    {
-      const Candidate& k = candidates[i];
-      if (OnFaceTriangle(corners, this->Arrays.CornerPoints, k.Face, k.Plane,
-            ray.Origin + k.T * ray.Direction))
-      {
-        faceRef = k.Ref;
-        error = rounding(k.Plane[3], k.Rate, k.T);
-        return k.T;
-      }
-    }
-    error = faceRef >= 0 ? rounding(bestD, bestRate, best) : 0.0;
-    return best;
+    return vtkHexahedralWalk::CellCrossing(
+      this->Arrays.Points, c.PointIds, c.Topology, line, leaving, tFrom, ahead);
   }
 
-  // Exit of `cell` for a ray inside it since tEnter (tEnter itself, with no
-  // exit face, if no plane qualifies: the walk then leaves the mesh there).
-  double ExitOf(int cell, const Ray& ray, double tEnter, double& tError, bool ahead, int& exitRef) const
+  int Across(int cell, int face) const
   {
-    double error;
-    const double tExit = this->NearestPlane(cell, ray, true, tEnter, tError, ahead, exitRef, error);
-    if (exitRef < 0)
-    {
-      return tEnter;
-    }
-    tError = tExit > tEnter ? error : std::max(error, tError);
-    return std::max(tExit, tEnter);
+    const int ref = this->Arrays.Cells[cell].FaceRefs[face];
+    return this->Arrays.Faces[ref >> 1].Cells[1 - (ref & 1)];
   }
 
-  static int Across(const Mesh::FaceOf<Real>* faces, int ref) { return faces[ref >> 1].Cells[1 - (ref & 1)]; }
-
-  // The cell that holds ray(tStart), found by walking backwards from the cell
-  // where the ray first leaves the mesh; -1 if the walk leaves the mesh first.
-  int LocateBackwards(int cell, const Ray& ray, double tStart, int& steps) const
+  // The cell that holds the line's point tStart, found by walking backwards
+  // from `cell`, which the line leaves at tLeave; -1 if the walk leaves the
+  // mesh first.
+  int LocateBackwards(
+    int cell, const vtkHexahedralWalk::Line<Real>& line, Real tStart, Real tLeave, int& steps) const
   {
-    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
+    int stalled = 0; // zero-length steps back in a row
     while (cell >= 0 && steps++ < this->MaximumSteps)
     {
-      int entryRef;
-      double error;
-      const double tIn = this->NearestPlane(cell, ray, false, tStart, 0.0, false, entryRef, error);
-      if (tIn <= tStart || entryRef < 0)
+      const vtkHexahedralWalk::Crossing<Real> entry = this->CrossingOf(cell, line, false, tLeave, false);
+      stalled = entry.T < tLeave ? 0 : stalled + 1;
+      if (entry.Face < 0 || entry.T <= tStart || stalled > vtkHexahedralWalk::StallLimit)
       {
         return cell;
       }
-      cell = Across(faces, entryRef);
+      tLeave = entry.T;
+      cell = this->Across(cell, entry.Face);
     }
     return -1;
   }
 
+  // Walks from `cell`, entered at tEnter on the line, until the ray leaves
+  // the mesh, reaches tMax or is opaque; returns the ray's t there.
   template <class Integrate>
-  double WalkCells(int cell, const Ray& ray, double t, double tMax, Integrate& integrate,
-    RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks, int& steps,
-    int& lastCell) const
+  double WalkCells(int cell, const Ray& ray, const WalkLine<Real>& line, Real tEnter, double tMax,
+    Integrate& integrate, RayAccumulator& acc, RayStatistics& stats,
+    std::vector<SegmentBreak>& breaks, int& steps, int& lastCell) const
   {
-    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
     int stalled = 0; // zero-length steps in a row
-    // The entry triangle is found with a tolerance on its edges, so the ray
-    // may miss it slightly: in the first cell every leaving plane counts.
-    double tError = std::numeric_limits<double>::infinity();
+    Real t = tEnter;
     IsoSurfaceTrack track; // the field is not continuous from one entry to the next
-    while (cell >= 0)
+    while (true)
     {
       lastCell = cell;
       if (stats.Path)
       {
         stats.Path->push_back(cell);
       }
-      int exitRef;
-      const double tExit = this->ExitOf(cell, ray, t, tError, stalled >= StallLimit, exitRef);
-      stalled = tExit > t ? 0 : stalled + 1;
-      const double tEnd = std::min(tExit, tMax);
+      const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+      const vtkHexahedralWalk::Crossing<Real> exit = vtkHexahedralWalk::ExitCrossing(
+        this->Arrays.Points, c.PointIds, c.Topology, line.Line, t, stalled);
+      if (exit.Face < 0)
+      {
+        // No way out (overlapping cells send the line back and forth at one
+        // t): leave the mesh here; the next boundary entry goes on.
+        return line.RayT(t);
+      }
+      const Real tExit = exit.T;
+      const double t0 = line.RayT(t), t1 = std::min(line.RayT(tExit), tMax);
       ++stats.Cells;
-      if (tEnd > t && this->Invisible && this->Invisible[cell] &&
-        this->PassInvisibleCell(cell, ray, t, tEnd, track))
+      if (t1 > t0 && this->Invisible && this->Invisible[cell] &&
+        this->PassInvisibleCell(cell, ray, t0, t1, track))
       {
         ++stats.Skipped; // nothing to add, and no surface inside
       }
-      else if (tEnd > t)
+      else if (t1 > t0)
       {
-        this->IntegrateCell(cell, ray, t, tEnd, integrate, acc, stats, breaks, track);
+        this->IntegrateCell(cell, ray, t0, t1, integrate, acc, stats, breaks, track);
         if (acc.Alpha() >= this->StopOpacity)
         {
-          return tEnd;
+          return t1;
         }
       }
-      if (tExit >= tMax || exitRef < 0)
+      if (line.RayT(tExit) >= tMax)
       {
-        return tEnd;
+        return t1;
       }
       t = tExit;
       if (++steps > this->MaximumSteps)
@@ -600,9 +457,12 @@ private:
         stats.Truncated = true;
         return tMax;
       }
-      cell = Across(faces, exitRef);
+      cell = this->Across(cell, exit.Face);
+      if (cell < 0)
+      {
+        return line.RayT(t);
+      }
     }
-    return t;
   }
 
   // The field along the ray in `cell` from t0 on, as a cubic in t - t0, with
@@ -739,7 +599,6 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   RayWalker<Real> Walker(vtkHexahedralReferenceMapper* self) const
   {
     RayWalker<Real> w;
-    w.Packed = this->Mesh;
     this->Mesh->GetArrays(w.Arrays);
     w.Boundary = &std::get<BoundaryHierarchy<Real>>(this->Boundaries);
     w.Table = &this->Table;
@@ -805,8 +664,6 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     Ray ray;
     ray.Origin = dvec3(o) / o.w - dvec3(shift[0], shift[1], shift[2]);
     ray.Direction = dvec3(v);
-    ray.OriginSize = glm::length(ray.Origin);
-    ray.Speed = glm::length(ray.Direction);
     return ray;
   }
 
@@ -878,7 +735,7 @@ vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
       using Real = typename std::decay_t<decltype(arrays)>::RealType;
       std::get<BoundaryHierarchy<Real>>(in.Boundaries)
         .Build(arrays.BoundaryTriangles, static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()),
-          arrays.Faces);
+          arrays.Faces, arrays.Cells);
       return 0;
     });
     in.BoundaryMesh = in.Mesh;

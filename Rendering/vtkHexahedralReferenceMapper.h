@@ -14,9 +14,11 @@
  *
  * A ray enters the mesh through a boundary triangle (found with a bounding
  * volume hierarchy; a ray that starts inside the mesh starts in the cell that
- * holds its origin), walks from cell to cell through the triangle planes and
- * face neighbours of vtkHexahedralMesh (leaving a non-convex cell through the
- * triangle it crosses, as the GPU mapper does), and re-enters at the next boundary
+ * holds its origin), walks from cell to cell through the face neighbours of
+ * vtkHexahedralMesh, leaving each cell through the triangle its line crosses
+ * outwards (vtkHexahedralWalk.h: signed-volume tests of the line against the
+ * edges, decided alike in both cells of a face and by the GPU mapper's
+ * twin), and re-enters at the next boundary
  * triangle where the mesh has holes or is not convex. In each cell the field
  * along the ray is a cubic in t; it is split at its extrema and at the
  * crossings of transfer-function nodes (bracketed Newton), and each piece is

@@ -10,6 +10,7 @@
 #define hrc_mat4 dmat4
 #define HRC_EPSILON 2.220446049250313e-16lf
 #define HRC_REAL_SAMPLER usamplerBuffer
+#define HRC_DOUBLE_PRECISION
 
 dvec4 hrcFetch(usamplerBuffer source, int i)
 {
@@ -30,10 +31,21 @@ double hrcExp(double x)
   x = min(x, 709.0lf);
   double k = floor(x * 1.4426950408889634lf + 0.5lf);
   double r = (x - k * 6.93147180369123816490e-01lf) - k * 1.90821492927058770002e-10lf;
-  double p = 1.0lf;
-  for (int n = 13; n >= 1; --n)
-  {
-    p = 1.0lf + p * r / double(n);
-  }
+  // Written out rather than looped: llvmpipe caps the loop iterations of a
+  // shader invocation (65535), and a ray through many cells and nodes would
+  // spend them here.
+  double p = 1.0lf + r / 13.0lf;
+  p = 1.0lf + p * r / 12.0lf;
+  p = 1.0lf + p * r / 11.0lf;
+  p = 1.0lf + p * r / 10.0lf;
+  p = 1.0lf + p * r / 9.0lf;
+  p = 1.0lf + p * r / 8.0lf;
+  p = 1.0lf + p * r / 7.0lf;
+  p = 1.0lf + p * r / 6.0lf;
+  p = 1.0lf + p * r / 5.0lf;
+  p = 1.0lf + p * r / 4.0lf;
+  p = 1.0lf + p * r / 3.0lf;
+  p = 1.0lf + p * r / 2.0lf;
+  p = 1.0lf + p * r / 1.0lf;
   return p * packDouble2x32(uvec2(0u, uint(int(k) + 1023) << 20));
 }

@@ -8,29 +8,23 @@
 // without, it walks that ray from cell to cell and integrates it. Variants:
 // HRC_ISOSURFACES (iso-surfaces), HRC_SURFACES_ONLY (no emission),
 // HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3),
-// HRC_NONCONVEX (the mesh has non-convex cells, left by triangle),
 // HRC_SKIP_INVISIBLE (cells whose field range is invisible and holds no iso
 // value are crossed without integrating).
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
 
-// Zero-length steps (a ray through an edge or vertex visits the cells around
-// it at one t) allowed before the walk insists on moving forward.
-#define HRC_STALL_LIMIT 4
 // How far exits are pushed back in window depth in the first pass.
 #define HRC_EXIT_DEPTH_BIAS 1.0e-5
-// Rounding of a plane's t, in units of its operands (as in the CPU reference).
-#define HRC_PLANE_ROUNDING (16.0 * HRC_EPSILON)
-#define HRC_STORED_ROUNDING 8.0
 
 // Real-valued buffers hold vec4s (single precision) or dvec4s packed as two
 // uvec4 texels (double precision): hrcFetch reads the i-th vec4 either way.
 uniform HRC_REAL_SAMPLER cells;       // 5 vec4 per cell: frame, coefficients
-uniform isamplerBuffer cellFaces;     // 2 texels per cell: 6 face references
-uniform HRC_REAL_SAMPLER facePlanes;  // 2 vec4 per face: its triangle planes
+uniform isamplerBuffer cellFaces;     // 2 texels per cell: 6 face references and its topology
+uniform isamplerBuffer cellPoints;    // 2 texels per cell: its 8 point indices
+uniform HRC_REAL_SAMPLER meshPoints;  // 1 vec4 per point: its position
 uniform isamplerBuffer faceCells;     // 1 texel per face: its two cells
-uniform isamplerBuffer triangleFaces; // 1 texel per boundary triangle: 2 face + triangle
+uniform isamplerBuffer triangleCorners; // 1 texel per boundary triangle: 3 point indices, 2 face + triangle
 uniform HRC_REAL_SAMPLER nodeScalars; // transfer-function nodes, sorted (vec4: 4 nodes)
 uniform HRC_REAL_SAMPLER nodeOptics;  // their colour and extinction
 uniform int nodeCount;
@@ -93,6 +87,13 @@ hrc_real hrcIsoValue(int i)
 #endif
 
 //VTK::HexRayCast::Kernels
+
+hrc_vec3 hrcMeshPoint(int i)
+{
+  return hrcFetch(meshPoints, i).xyz;
+}
+
+//VTK::HexRayCast::Walk
 
 #ifdef HRC_ISOSURFACES
 // The cell being integrated, for the surfaces crossed in it.
@@ -199,9 +200,16 @@ hrc_real hrcSceneT(hrcRay ray, hrc_vec2 ndc, float depth)
   return length(hrc_mat3(MCWCMatrix) * (p - ray.Origin));
 }
 
-hrc_vec4 hrcFacePlane(int face, int k)
+// t as the float of the exits texture, never before t: a later pass takes
+// only entries after it, and must not take the one this walk began from.
+float hrcFloatAtOrAfter(hrc_real t)
 {
-  return hrcFetch(facePlanes, 2 * face + k);
+  float f = float(t);
+  if (hrc_real(f) < t)
+  {
+    f = f >= 0.0 ? uintBitsToFloat(floatBitsToUint(f) + 1u) : uintBitsToFloat(floatBitsToUint(f) - 1u);
+  }
+  return f;
 }
 
 // The cell across a face reference (2 face + side).
@@ -211,232 +219,34 @@ int hrcAcross(int ref)
   return (ref & 1) != 0 ? pair.x : pair.y;
 }
 
-#ifdef HRC_NONCONVEX
-uniform isamplerBuffer cellCorners;   // 1 texel per cell: its corner block, or -1
-uniform isamplerBuffer cornerIds;     // 2 texels per block: 8 corner indices
-uniform HRC_REAL_SAMPLER cornerPoints; // 1 vec4 per corner point
-
-// The faces of a VTK hexahedron by local vertex, a quad's two triangles for
-// its diagonal through corners (0, 2) or (1, 3), and each one's corner off
-// the diagonal (vtkHexahedralMesh::GetFaceVertices and GetFaceTriangle).
-const int hrcHexFaces[24] = int[24](0, 4, 7, 3, 1, 2, 6, 5, 0, 1, 5, 4, 3, 7, 6, 2, 0, 3, 2, 1, 4, 5, 6, 7);
-const int hrcQuadTriangles[12] = int[12](0, 1, 2, 0, 2, 3, 0, 1, 3, 1, 2, 3);
-const int hrcOffDiagonal[4] = int[4](1, 3, 0, 2);
-
-// Whether p, on the plane with normal n, lies in the triangle (a, b, c),
-// with a margin of 1e-4 of its perimeter squared (a ray through an edge is
-// in both triangles that share it).
-bool hrcInTriangle(hrc_vec3 p, hrc_vec3 a, hrc_vec3 b, hrc_vec3 c, hrc_vec3 n)
+// A cell's 8 point indices, and its 6 face references and topology.
+void hrcCellTopology(int cell, out int ids[8], out int refs[6], out int topology)
 {
-  hrc_real e0 = dot(cross(b - a, p - a), n);
-  hrc_real e1 = dot(cross(c - b, p - b), n);
-  hrc_real e2 = dot(cross(a - c, p - c), n);
-  hrc_real perimeter = length(b - a) + length(c - b) + length(a - c);
-  hrc_real margin = 1.0e-4 * perimeter * perimeter;
-  return (e0 >= -margin && e1 >= -margin && e2 >= -margin) ||
-    (e0 <= margin && e1 <= margin && e2 <= margin);
+  ivec4 low = texelFetch(cellPoints, 2 * cell), high = texelFetch(cellPoints, 2 * cell + 1);
+  ids = int[8](low.x, low.y, low.z, low.w, high.x, high.y, high.z, high.w);
+  ivec4 first = texelFetch(cellFaces, 2 * cell), second = texelFetch(cellFaces, 2 * cell + 1);
+  refs = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
+  topology = first.w;
 }
 
-// Whether p, where the ray meets `plane` (a triangle plane of local face f of
-// the non-convex cell with `corners` and their indices `ids`), lies on that
-// triangle: of the face's two triangles the one whose off-diagonal corner
-// lies on the plane; a flat face takes either.
-bool hrcOnFaceTriangle(hrc_vec3 corners[8], int ids[8], int f, hrc_vec4 plane, hrc_vec3 p)
+// The cell that holds the line's point tStart, walking backwards from
+// `cell`, which the line leaves at tLeave; -1 if that walk leaves the mesh
+// first (the C++ walk's LocateBackwards).
+int hrcLocateBackwards(int cell, hrcLine line, hrc_real tStart, hrc_real tLeave)
 {
-  hrc_vec3 q[4];
-  int lowest = 0;
-  for (int j = 0; j < 4; ++j)
-  {
-    int v = hrcHexFaces[4 * f + j];
-    q[j] = corners[v];
-    lowest = ids[v] < ids[hrcHexFaces[4 * f + lowest]] ? j : lowest;
-  }
-  int split = lowest % 2;
-  // Flat within 1e-6 of its size, or within the rounding of the stored
-  // plane and corners (StoredRounding in vtkHexahedralReferenceMapper).
-  hrc_real size = max(max(length(q[0]), length(q[1])), max(length(q[2]), length(q[3])));
-  hrc_real flatness = 1.0e-6 * (length(q[2] - q[0]) + length(q[3] - q[1])) +
-    HRC_STORED_ROUNDING * HRC_EPSILON * (abs(plane.w) + size);
-  hrc_real r0 = abs(dot(plane.xyz, q[hrcOffDiagonal[2 * split]]) - plane.w);
-  hrc_real r1 = abs(dot(plane.xyz, q[hrcOffDiagonal[2 * split + 1]]) - plane.w);
-  int t0 = 6 * split, t1 = 6 * split + 3;
-  bool in0 = hrcInTriangle(p, q[hrcQuadTriangles[t0]], q[hrcQuadTriangles[t0 + 1]],
-    q[hrcQuadTriangles[t0 + 2]], plane.xyz);
-  bool in1 = hrcInTriangle(p, q[hrcQuadTriangles[t1]], q[hrcQuadTriangles[t1 + 1]],
-    q[hrcQuadTriangles[t1 + 2]], plane.xyz);
-  if (r0 <= flatness && r1 <= flatness)
-  {
-    return in0 || in1;
-  }
-  return r0 <= r1 ? in0 : in1;
-}
-#endif
-
-// Whether the ray leaves through plane k of the face `ref` at or after
-// tEnter (as hrcExitOf counts it), and where (tPlane, within rounding).
-bool hrcLeavesThrough(int ref, int k, hrcRay ray, hrc_real originSize, hrc_real speed,
-  hrc_real tEnter, hrc_real tError, bool ahead, out hrc_vec4 plane, out hrc_real tPlane,
-  out hrc_real rounding)
-{
-  hrc_real side = (ref & 1) != 0 ? -1.0 : 1.0;
-  plane = hrcFacePlane(ref >> 1, k);
-  hrc_real rate = dot(plane.xyz, ray.Direction);
-  tPlane = 0.0;
-  rounding = 0.0;
-  if (!(side * rate > 0.0))
-  {
-    return false;
-  }
-  tPlane = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
-  rounding = HRC_PLANE_ROUNDING * (abs(plane.w) + originSize + abs(tPlane) * speed) / abs(rate);
-  return ahead ? tPlane > tEnter : tPlane >= tEnter - tError - rounding;
-}
-
-// The exit t from the chosen plane, with tError updated (see hrcExitOf).
-hrc_real hrcExitAt(hrc_real best, hrc_real bestError, hrc_real tEnter, inout hrc_real tError,
-  int exitRef)
-{
-  if (exitRef < 0)
-  {
-    return tEnter;
-  }
-  tError = best > tEnter ? bestError : max(bestError, tError);
-  return max(best, tEnter);
-}
-
-#ifdef HRC_NONCONVEX
-// hrcExitOf for a non-convex cell (corner block `block`): the nearest
-// triangle the ray crosses, the nearest plane only if it crosses none
-// (rounding). Apart from the convex cells' search, so that those, most
-// cells of most meshes, do not pay for the corners and the triangle tests.
-hrc_real hrcExitOfNonConvex(int refs[6], int block, hrcRay ray, hrc_real tEnter,
-  inout hrc_real tError, bool ahead, out int exitRef)
-{
-  ivec4 low = texelFetch(cornerIds, 2 * block), high = texelFetch(cornerIds, 2 * block + 1);
-  int ids[8] = int[8](low.x, low.y, low.z, low.w, high.x, high.y, high.z, high.w);
-  hrc_vec3 corners[8];
-  for (int v = 0; v < 8; ++v)
-  {
-    corners[v] = hrcFetch(cornerPoints, ids[v]).xyz;
-  }
-  hrc_real originSize = length(ray.Origin), speed = length(ray.Direction);
-  hrc_real best = hrc_real(3.0e38), bestError = 0.0;
-  hrc_real bestOnTriangle = hrc_real(3.0e38), errorOnTriangle = 0.0;
-  int refOnTriangle = -1;
-  exitRef = -1;
-  for (int f = 0; f < 6; ++f)
-  {
-    for (int k = 0; k < 2; ++k)
-    {
-      hrc_vec4 plane;
-      hrc_real tPlane, rounding;
-      if (!hrcLeavesThrough(refs[f], k, ray, originSize, speed, tEnter, tError, ahead, plane,
-            tPlane, rounding))
-      {
-        continue;
-      }
-      if (tPlane < best)
-      {
-        best = tPlane;
-        bestError = rounding;
-        exitRef = refs[f];
-      }
-      if (tPlane < bestOnTriangle &&
-        hrcOnFaceTriangle(corners, ids, f, plane, ray.Origin + tPlane * ray.Direction))
-      {
-        bestOnTriangle = tPlane;
-        errorOnTriangle = rounding;
-        refOnTriangle = refs[f];
-      }
-    }
-  }
-  if (refOnTriangle >= 0)
-  {
-    best = bestOnTriangle;
-    bestError = errorOnTriangle;
-    exitRef = refOnTriangle;
-  }
-  return hrcExitAt(best, bestError, tEnter, tError, exitRef);
-}
-#endif
-
-// Exit of `cell` for a ray inside it since tEnter: the nearest plane the ray
-// leaves through (tEnter, with no face, if none qualifies). A plane's t is the
-// same in both cells of a face. Planes behind tEnter by more than the rounding
-// of both (tError for tEnter, which is updated, and the plane's own) are
-// skipped: the other triangle of a folded face can be behind the ray and send
-// it back. With `ahead`, every plane at or behind tEnter is skipped. A
-// non-convex cell is left through the triangle crossed (hrcExitOfNonConvex).
-hrc_real hrcExitOf(int cell, hrcRay ray, hrc_real tEnter, inout hrc_real tError, bool ahead,
-  out int exitRef)
-{
-  ivec3 first = texelFetch(cellFaces, 2 * cell).xyz;
-  ivec3 second = texelFetch(cellFaces, 2 * cell + 1).xyz;
-  int refs[6] = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
-#ifdef HRC_NONCONVEX
-  int block = texelFetch(cellCorners, cell).r;
-  if (block >= 0)
-  {
-    return hrcExitOfNonConvex(refs, block, ray, tEnter, tError, ahead, exitRef);
-  }
-#endif
-  hrc_real originSize = length(ray.Origin), speed = length(ray.Direction);
-  hrc_real best = hrc_real(3.0e38), bestError = 0.0;
-  exitRef = -1;
-  for (int f = 0; f < 6; ++f)
-  {
-    for (int k = 0; k < 2; ++k)
-    {
-      hrc_vec4 plane;
-      hrc_real tPlane, rounding;
-      if (hrcLeavesThrough(refs[f], k, ray, originSize, speed, tEnter, tError, ahead, plane,
-            tPlane, rounding) &&
-        tPlane < best)
-      {
-        best = tPlane;
-        bestError = rounding;
-        exitRef = refs[f];
-      }
-    }
-  }
-  return hrcExitAt(best, bestError, tEnter, tError, exitRef);
-}
-
-// The cell that holds the ray's origin (t = 0), walking backwards from the
-// cell where it first leaves the mesh through the planes it entered by;
-// -1 if that walk leaves the mesh first.
-int hrcLocateBackwards(int cell, hrcRay ray)
-{
+  int stalled = 0; // zero-length steps back in a row
   for (int step = 0; step < maximumSteps && cell >= 0; ++step)
   {
-    ivec3 first = texelFetch(cellFaces, 2 * cell).xyz;
-    ivec3 second = texelFetch(cellFaces, 2 * cell + 1).xyz;
-    int refs[6] = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
-    hrc_real latest = hrc_real(-3.0e38);
-    int entryRef = -1;
-    for (int f = 0; f < 6; ++f)
-    {
-      hrc_real side = (refs[f] & 1) != 0 ? -1.0 : 1.0;
-      for (int k = 0; k < 2; ++k)
-      {
-        hrc_vec4 plane = hrcFacePlane(refs[f] >> 1, k);
-        hrc_real rate = dot(plane.xyz, ray.Direction);
-        if (side * rate < 0.0)
-        {
-          hrc_real tPlane = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
-          if (tPlane > latest)
-          {
-            latest = tPlane;
-            entryRef = refs[f];
-          }
-        }
-      }
-    }
-    if (latest <= 0.0 || entryRef < 0)
+    int ids[8], refs[6], topology;
+    hrcCellTopology(cell, ids, refs, topology);
+    hrcCrossing entry = hrcCellCrossing(ids, topology, line, false, tLeave, false);
+    stalled = entry.T < tLeave ? 0 : stalled + 1;
+    if (entry.Face < 0 || entry.T <= tStart || stalled > HRC_STALL_LIMIT)
     {
       return cell;
     }
-    cell = hrcAcross(entryRef);
+    tLeave = entry.T;
+    cell = hrcAcross(refs[entry.Face]);
   }
   return -1;
 }
@@ -496,17 +306,28 @@ void main()
 {
   hrc_vec2 ndc = hrc_vec2(gl_FragCoord.xy) / hrc_vec2(viewportSize) * 2.0 - 1.0;
   hrcRay ray = hrcPixelRay(ndc);
-  int triangle = texelFetch(triangleFaces, gl_PrimitiveID).r;
-  hrc_vec4 plane = hrcFacePlane(triangle >> 1, triangle & 1);
-  hrc_real rate = dot(plane.xyz, ray.Direction);
+  hrc_real anchorT;
+  hrcLine line = hrcMakeLine(ray.Origin, ray.Direction, anchorT);
+  // The boundary triangle rasterised here, and where the line meets it
+  // (the line may miss it by a fraction of a pixel: rasterisation decides
+  // coverage on a sub-pixel grid).
+  ivec4 corner = texelFetch(triangleCorners, gl_PrimitiveID);
+  int cell = texelFetch(faceCells, corner.w >> 1).x;
+  int ids[8], refs[6], topology;
+  hrcCellTopology(cell, ids, refs, topology);
+  hrc_real tLine;
+  int way;
+  hrcTriangleCrossing(hrcMeshPoint(corner.x), hrcMeshPoint(corner.y), hrcMeshPoint(corner.z),
+    corner.xyz, line, tLine, way);
+  int outward = ((topology >> HRC_INVERTED_BIT) & 1) != 0 ? -1 : 1;
   // A triangle the ray leaves through counts only in the first pass, where
   // it is the first crossing of a ray that starts inside the mesh.
-  bool startsInside = !(rate < 0.0);
-  if (startsInside && (firstPass == 0 || rate == 0.0))
+  bool startsInside = way != -outward;
+  if (startsInside && (firstPass == 0 || way == 0))
   {
     discard;
   }
-  hrc_real tEntry = (plane.w - dot(plane.xyz, ray.Origin)) / rate;
+  hrc_real tEntry = anchorT + tLine;
   // An exit drawn at (nearly) the depth of an entry, as through a very thin
   // cell, must not win the depth test over it: push exits back a little.
   // Both passes write the same depth, so the second pass's EQUAL test holds.
@@ -521,12 +342,12 @@ void main()
   }
   gl_FragData[0] = vec4(0.0);
 #else
-  int cell = texelFetch(faceCells, triangle >> 1).x;
-  hrc_real t = max(tEntry, hrc_real(0.0));
+  // The walk's t is the line's (from its anchor); the ray's is anchorT more.
+  hrc_real t = max(tLine, -anchorT);
   if (startsInside)
   {
-    cell = hrcLocateBackwards(cell, ray);
-    t = 0.0;
+    t = -anchorT;
+    cell = hrcLocateBackwards(cell, line, t, tLine);
     if (cell < 0)
     {
       gl_FragData[0] = vec4(0.0);
@@ -548,34 +369,35 @@ void main()
   track.Band = -1.0;
   track.Surface = -1;
   track.Near = false;
-  // The entry comes from rasterisation, whose coverage is decided on a
-  // sub-pixel grid: the ray may miss the entry triangle by a fraction of a
-  // pixel, so in the first cell every leaving plane counts.
-  hrc_real tError = hrc_real(3.0e38);
   for (int step = 0; step < maximumSteps; ++step)
   {
-    int exitRef;
-    hrc_real tExit = hrcExitOf(cell, ray, t, tError, stalled >= HRC_STALL_LIMIT, exitRef);
-    stalled = tExit > t ? 0 : stalled + 1;
+    hrcCellTopology(cell, ids, refs, topology);
+    hrcCrossing exit = hrcExitCrossing(ids, topology, line, t, stalled);
+    if (exit.Face < 0)
+    {
+      exitT = hrcFloatAtOrAfter(anchorT + t); // no way out within rounding: leave the mesh here
+      break;
+    }
+    hrc_real t0 = anchorT + t, tExit = anchorT + exit.T;
     hrc_real tEnd = min(tExit, tScene);
 #ifdef HRC_SKIP_INVISIBLE
-    if (tEnd > t && !hrcPassInvisibleCell(cell, ray, t, tEnd, track))
+    if (tEnd > t0 && !hrcPassInvisibleCell(cell, ray, t0, tEnd, track))
 #else
-    if (tEnd > t)
+    if (tEnd > t0)
 #endif
     {
-      hrcIntegrateCell(cell, ray, t, tEnd, acc, track);
+      hrcIntegrateCell(cell, ray, t0, tEnd, acc, track);
     }
     if (acc.Opacity >= stopOpacity || tExit >= tScene)
     {
       exitT = 3.0e38; // done: nothing behind counts
       break;
     }
-    int next = exitRef < 0 ? -1 : hrcAcross(exitRef);
-    t = tExit;
+    int next = hrcAcross(refs[exit.Face]);
+    t = exit.T;
     if (next < 0)
     {
-      exitT = float(tExit); // left the mesh: a later pass looks for a re-entry
+      exitT = hrcFloatAtOrAfter(tExit); // left the mesh: a later pass looks for a re-entry
       break;
     }
     cell = next;

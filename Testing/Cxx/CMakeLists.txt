@@ -57,3 +57,25 @@ target_compile_definitions(HexRayCastKernelTests PRIVATE VTKRENDERINGHEXRAYCAST_
 target_link_libraries(HexRayCastKernelTests
   PRIVATE "${HEXRAYCAST_OSMESA_LIBRARY}" VTK::CommonCore VTK::RenderingCore)
 add_test(NAME HexRayCast.Cxx.TestHexahedralKernels COMMAND HexRayCastKernelTests 100000)
+
+# The GLSL walk against its C++ twin, in an OSMesa context as above; the
+# packing and the C++ walk are compiled in.
+add_executable(HexRayCastWalkTests
+  TestHexahedralWalk.cxx
+  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralMesh.cxx"
+  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralWalk.cxx"
+  "${generated}/vtkHexahedralWalkGLSL.cxx"
+  "${generated}/vtkHexahedralPrecisionDouble.cxx"
+  "${generated}/vtkHexahedralPrecisionSingle.cxx")
+set_source_files_properties("${generated}/vtkHexahedralWalkGLSL.cxx" PROPERTIES GENERATED TRUE)
+add_dependencies(HexRayCastWalkTests RenderingHexRayCast)
+target_include_directories(HexRayCastWalkTests
+  PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${generated}" "${HEXRAYCAST_GLM_INCLUDE_DIR}")
+target_compile_definitions(HexRayCastWalkTests
+  PRIVATE VTKRENDERINGHEXRAYCAST_STATIC_DEFINE HEXRAYCAST_DATA_DIR="${HEXRAYCAST_DATA_DIR}")
+target_compile_options(HexRayCastWalkTests
+  PRIVATE $<$<OR:$<CXX_COMPILER_ID:GNU>,$<CXX_COMPILER_ID:Clang>>:-ffp-contract=off>)
+target_link_libraries(HexRayCastWalkTests
+  PRIVATE "${HEXRAYCAST_OSMESA_LIBRARY}" VTK::CommonCore VTK::CommonDataModel VTK::FiltersCore
+    VTK::IOLegacy VTK::IOXML VTK::IOParallel VTK::RenderingCore)
+add_test(NAME HexRayCast.Cxx.TestHexahedralWalk COMMAND HexRayCastWalkTests 4000 -D "${HEXRAYCAST_DATA_DIR}")

@@ -53,10 +53,7 @@
 #include "vtkHexahedralPrecisionSingle.h"
 #include "vtkHexahedralRayIntegrationGLSL.h"
 
-#define GL_GLEXT_PROTOTYPES 1
-#include <GL/gl.h>
-#include <GL/glext.h>
-#include <GL/osmesa.h>
+#include "HexRayCastOSMesa.h"
 
 #include <algorithm>
 #include <cmath>
@@ -67,6 +64,8 @@
 #include <vector>
 
 namespace hri = vtkHexahedralRayIntegration;
+using hexraycast_osmesa::Compile;
+using hexraycast_osmesa::Replace;
 
 namespace
 {
@@ -126,15 +125,6 @@ void main()
 }
 )";
 
-void Replace(std::string& text, const std::string& tag, const std::string& with)
-{
-  const size_t at = text.find(tag);
-  if (at != std::string::npos)
-  {
-    text.replace(at, tag.size(), with);
-  }
-}
-
 struct Table
 {
   int Offset;
@@ -177,47 +167,11 @@ double RoundTo(double value, bool fp64)
   return fp64 ? value : static_cast<double>(static_cast<float>(value));
 }
 
-GLuint Compile(const std::string& source)
-{
-  const GLuint shader = glCreateShader(GL_COMPUTE_SHADER);
-  const char* text = source.c_str();
-  glShaderSource(shader, 1, &text, nullptr);
-  glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok)
-  {
-    char log[4096];
-    glGetShaderInfoLog(shader, sizeof(log), nullptr, log);
-    std::cerr << "compute shader did not compile:\n" << log << std::endl;
-    return 0;
-  }
-  const GLuint program = glCreateProgram();
-  glAttachShader(program, shader);
-  glLinkProgram(program);
-  glGetProgramiv(program, GL_LINK_STATUS, &ok);
-  if (!ok)
-  {
-    std::cerr << "compute shader did not link" << std::endl;
-    return 0;
-  }
-  return program;
-}
-
+// A storage buffer of `values` rounded to the shader's precision.
 template <class Real>
 GLuint Buffer(int binding, const std::vector<double>& values)
 {
-  std::vector<Real> data(values.begin(), values.end());
-  if (data.empty())
-  {
-    data.push_back(Real(0));
-  }
-  GLuint buffer;
-  glGenBuffers(1, &buffer);
-  glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffer);
-  glBufferData(GL_SHADER_STORAGE_BUFFER, data.size() * sizeof(Real), data.data(), GL_STATIC_DRAW);
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, buffer);
-  return buffer;
+  return hexraycast_osmesa::Buffer(binding, std::vector<Real>(values.begin(), values.end()));
 }
 
 // The C++ twin of one case: the segment's colour and opacity, and what its
@@ -581,16 +535,12 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
 int main(int argc, char* argv[])
 {
   const int caseCount = argc > 1 ? std::max(1, std::atoi(argv[1])) : 100000;
-  const int attributes[] = { OSMESA_FORMAT, OSMESA_RGBA, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
-    OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0 };
-  OSMesaContext context = OSMesaCreateContextAttribs(attributes, nullptr);
-  std::vector<unsigned char> pixels(4 * 16 * 16);
-  if (!context || !OSMesaMakeCurrent(context, pixels.data(), GL_UNSIGNED_BYTE, 16, 16))
+  std::vector<unsigned char> pixels;
+  OSMesaContext context = hexraycast_osmesa::MakeContext(pixels);
+  if (!context)
   {
-    std::cerr << "no OSMesa 4.5 core context" << std::endl;
     return EXIT_FAILURE;
   }
-  std::cout << "OpenGL " << glGetString(GL_VERSION) << ", " << glGetString(GL_RENDERER) << std::endl;
   std::mt19937_64 random(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 20261213);
   int failed = 0;
   for (int n : { 1, 3, 5 })

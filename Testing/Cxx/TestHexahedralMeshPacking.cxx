@@ -223,6 +223,51 @@ void TestTopology(vtkUnstructuredGrid* grid, const char* what, vtkIdType expecte
   }
   HRC_CHECK(worstOffPlane < 1e-12, what << ": diagonal off its planes by " << worstOffPlane);
 
+  // The walk's data: each cell's packed points are its input points in
+  // order, numbered in the order of their input ids (so an edge's canonical
+  // direction is the same in both numberings); its topology bits say which
+  // diagonal splits each face (the one through its lowest point id) and
+  // whether its vertex order is inverted.
+  vtkHexahedralMesh::ArraysOf<double> walkData;
+  mesh->GetArrays(walkData);
+  const double* shift = mesh->GetShift();
+  int wrongPoint = 0, wrongOrder = 0, wrongSplit = 0, inverted = 0;
+  for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
+  {
+    vtkIdType npts;
+    const vtkIdType* pts;
+    grid->GetCellPoints(mesh->GetInputCellId(c), npts, pts);
+    const vtkHexahedralMesh::Cell& cell = walkData.Cells[c];
+    for (int i = 0; i < 8; ++i)
+    {
+      double p[3];
+      grid->GetPoint(pts[i], p);
+      const double* q = walkData.Points + 3 * cell.PointIds[i];
+      wrongPoint += (q[0] == p[0] - shift[0] && q[1] == p[1] - shift[1] && q[2] == p[2] - shift[2]) ? 0 : 1;
+      for (int j = 0; j < 8; ++j)
+      {
+        wrongOrder += ((pts[i] < pts[j]) == (cell.PointIds[i] < cell.PointIds[j])) ? 0 : 1;
+      }
+    }
+    for (int f = 0; f < 6; ++f)
+    {
+      int lowest = 0;
+      for (int k = 1; k < 4; ++k)
+      {
+        lowest = pts[hexFaces[f][k]] < pts[hexFaces[f][lowest]] ? k : lowest;
+      }
+      wrongSplit += ((cell.Topology >> f) & 1) == lowest % 2 ? 0 : 1;
+    }
+    inverted += (cell.Topology >> vtkHexahedralMesh::InvertedBit) & 1;
+  }
+  HRC_CHECK(wrongPoint == 0 && wrongOrder == 0,
+    what << ": " << wrongPoint << " packed points not the input's, " << wrongOrder
+         << " pairs out of input id order");
+  HRC_CHECK(wrongSplit == 0, what << ": " << wrongSplit << " faces split off their lowest point id");
+  HRC_CHECK(inverted == mesh->GetNumberOfInvertedCells(),
+    what << ": " << inverted << " cells marked inverted, " << mesh->GetNumberOfInvertedCells()
+         << " counted");
+
   // The boundary is closed: every edge of a boundary triangle is on exactly two.
   std::map<std::pair<std::vector<double>, std::vector<double>>, int> edges;
   vtkHexahedralMesh::ArraysOf<double> arrays;
@@ -306,7 +351,7 @@ void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
   HRC_CHECK(cells > 0 && singles->GetNumberOfCells() == cells &&
       singles->GetNumberOfFaces() == doubles->GetNumberOfFaces() &&
       singles->GetNumberOfBoundaryTriangles() == doubles->GetNumberOfBoundaryTriangles() &&
-      singles->GetNumberOfCornerPoints() == doubles->GetNumberOfCornerPoints(),
+      singles->GetNumberOfPoints() == doubles->GetNumberOfPoints(),
     what << ": the same sizes in both precisions");
   int mismatches = 0;
   for (vtkIdType c = 0; c < cells; ++c)
@@ -323,6 +368,11 @@ void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
     {
       mismatches += f.Cells[c].FaceRefs[k] == d.Cells[c].FaceRefs[k] ? 0 : 1;
     }
+    for (int k = 0; k < 8; ++k)
+    {
+      mismatches += f.Cells[c].PointIds[k] == d.Cells[c].PointIds[k] ? 0 : 1;
+    }
+    mismatches += f.Cells[c].Topology == d.Cells[c].Topology ? 0 : 1;
   }
   for (vtkIdType k = 0; k < doubles->GetNumberOfFaces(); ++k)
   {
@@ -332,9 +382,9 @@ void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
     }
     mismatches += f.Faces[k].Cells[1] == d.Faces[k].Cells[1] ? 0 : 1;
   }
-  for (vtkIdType k = 0; k < 3 * doubles->GetNumberOfCornerPoints(); ++k)
+  for (vtkIdType k = 0; k < 3 * doubles->GetNumberOfPoints(); ++k)
   {
-    mismatches += f.CornerPoints[k] == static_cast<float>(d.CornerPoints[k]) ? 0 : 1;
+    mismatches += f.Points[k] == static_cast<float>(d.Points[k]) ? 0 : 1;
   }
   HRC_CHECK(mismatches == 0, what << ": " << mismatches << " values not the double packing rounded");
   const double doubleBytes = static_cast<double>(doubles->GetArrayBytes()) / cells;

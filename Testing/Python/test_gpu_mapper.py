@@ -381,17 +381,19 @@ def test_new_state_after_changes_between_frames():
 
 def test_texture_buffer_sizes_follow_the_layout():
     # The check Render() makes against GL_MAX_TEXTURE_BUFFER_SIZE: the largest
-    # buffer is the face planes (2 texels a face), doubled in double precision.
+    # buffer is the cells' frames and coefficients (5 vec4 a cell), doubled in
+    # double precision; the points (1 vec4 each, 21^3 of them) come next.
     source = hexraycast.vtkHexahedralLatticeSource()
     source.SetDimensions(20, 20, 20)
     source.Update()
     mesh = hexraycast.vtkHexahedralMesh()
     mesh.Update(source.GetOutput(), source.GetOutput().GetPointData().GetScalars(), 0)
-    faces = mesh.GetNumberOfFaces()
-    assert faces == 3 * 20 * 20 * 21
+    cells = mesh.GetNumberOfCells()
+    assert cells == 20 * 20 * 20
+    assert mesh.GetNumberOfPoints() == 21 * 21 * 21
     largest = hexraycast.vtkHexahedralRayCastMapper.GetLargestTextureBuffer
-    assert largest(mesh, False) == 2 * faces
-    assert largest(mesh, True) == 4 * faces
+    assert largest(mesh, False) == 5 * cells
+    assert largest(mesh, True) == 10 * cells
 
 
 def test_a_mesh_over_the_texture_buffer_limit_is_refused_with_an_error():

@@ -407,6 +407,38 @@ def point_location_integral(grid, mesh, volume, origin, direction, length, sampl
     return np.append(color, 1.0 - transmittance)
 
 
+HEX_FACES = np.array([[0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2], [0, 3, 2, 1], [4, 5, 6, 7]])
+
+
+def count_non_convex_cells(grid, tolerance=1e-6):
+    """Hexahedra with a vertex outside one of their own triangle planes (each
+    face split along the diagonal through its lowest point id) by more than
+    `tolerance` of their size."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    points = vtk_to_numpy(grid.GetPoints().GetData()).astype(np.float64)
+    types = vtk_to_numpy(grid.GetCellTypesArray())
+    ids = vtk_to_numpy(grid.GetCells().GetConnectivityArray())
+    offsets = vtk_to_numpy(grid.GetCells().GetOffsetsArray())
+    hexes = np.array([ids[offsets[c]:offsets[c] + 8] for c in np.nonzero(types == 12)[0]])
+    p = points[hexes]                                   # cells x 8 x 3
+    centre = p.mean(axis=1)
+    size = np.linalg.norm(p.max(axis=1) - p.min(axis=1), axis=1)
+    outside = np.zeros(len(hexes), dtype=bool)
+    for face in HEX_FACES:
+        corners = hexes[:, face]
+        lowest = np.argmin(corners, axis=1) % 2
+        for k in range(2):
+            split = np.where(lowest[:, None] == 0, [[0, 1, 2], [0, 2, 3]][k], [[0, 1, 3], [1, 2, 3]][k])
+            q = np.take_along_axis(p[:, face], split[:, :, None], axis=1)
+            n = np.cross(q[:, 1] - q[:, 0], q[:, 2] - q[:, 0])
+            n *= np.sign(np.einsum("ij,ij->i", n, q.mean(axis=1) - centre))[:, None]
+            n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+            height = np.einsum("ijk,ik->ij", p - q[:, :1], n)
+            outside |= height.max(axis=1) > tolerance * size
+    return int(outside.sum())
+
+
 def pixel_rays(camera, width, height, pixels):
     from vtkmodules.vtkCommonMath import vtkMatrix4x4
 
@@ -450,7 +482,7 @@ def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size
     reference.SetEarlyTerminationOpacity(1.0)
     reference.SetNumberOfGaussPoints(5)
     mesh = reference.UpdateMesh()
-    assert mesh.GetNumberOfNonConvexCells() > 0
+    assert count_non_convex_cells(grid) > 1000
     gpu_image = None
     if os.environ.get("DISPLAY"):
         mapper = hexraycast.vtkHexahedralRayCastMapper()

@@ -976,7 +976,7 @@ def write_report(records, cases, sizes, args, renderer, load_start, load_end, wa
         plot_bytes(table, os.path.join(out, "bytes-per-cell.png"))
         lines += ["## Bytes per cell", "",
                   "This mapper's GPU layout (`vtkHexahedralMesh::GetBytesPerCell`; fp64 doubles the "
-                  "floats of the cells, the face planes and the corners of non-convex cells) against the seed's 248 B and this mapper's layout applied "
+                  "floats of the cells and the points) against the seed's 248 B and this mapper's layout applied "
                   "to tetrahedra (a model, not a measured mapper: per tetrahedron a linear field and 4 "
                   f"face references, {TET_CELL_BYTES} B; per triangle face a plane and its two cells, "
                   f"{TET_FACE_BYTES} B; the same boundary bytes). With q quad faces per hexahedron, a "

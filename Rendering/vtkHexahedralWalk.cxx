@@ -1,0 +1,81 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include "vtkHexahedralWalk.h"
+
+#include <sstream>
+
+namespace vtkHexahedralWalk
+{
+namespace
+{
+void WriteArray(std::ostringstream& out, const char* name, const int* values, int n)
+{
+  out << "const int " << name << "[" << n << "] = int[" << n << "](";
+  for (int i = 0; i < n; ++i)
+  {
+    out << (i ? ", " : "") << values[i];
+  }
+  out << ");\n";
+}
+}
+
+//------------------------------------------------------------------------------
+std::string TablesGLSL()
+{
+  std::ostringstream out;
+  out << "#define HRC_NUMBER_OF_EDGES " << NumberOfEdges << "\n";
+  out << "#define HRC_INVERTED_BIT " << vtkHexahedralMesh::InvertedBit << "\n";
+  out << "#define HRC_STALL_LIMIT " << StallLimit << "\n";
+  WriteArray(out, "hrcHexFaces", &HexFaces[0][0], 24);
+  WriteArray(out, "hrcHexEdges", &HexEdges[0][0], 24);
+  WriteArray(out, "hrcTriangleEdge", &Triangles.Edge[0][0][0][0], 72);
+  WriteArray(out, "hrcTriangleSense", &Triangles.Sense[0][0][0][0], 72);
+  WriteArray(out, "hrcTriangleVertex", &Triangles.Vertex[0][0][0][0], 72);
+  // hrcCellCrossing's edges and triangles, written out with constant indices.
+  out << "#define HRC_CELL_SIDES \\\n";
+  const auto edge = [&](int e, int a, int b) {
+    out << "  side[" << e << "] = hrcEdgeSide(ids[" << a << "], ids[" << b << "], offsets[" << a
+        << "], offsets[" << b << "], sign[" << e << "]);";
+  };
+  for (int e = 0; e < 12; ++e)
+  {
+    edge(e, HexEdges[e][0], HexEdges[e][1]);
+    out << " \\\n";
+  }
+  for (int f = 0; f < 6; ++f)
+  {
+    out << "  if (((topology >> " << f << ") & 1) == 0) {";
+    edge(12 + f, HexFaces[f][0], HexFaces[f][2]);
+    out << " } else {";
+    edge(12 + f, HexFaces[f][1], HexFaces[f][3]);
+    out << " }" << (f < 5 ? " \\" : "") << "\n";
+  }
+  out << "#define HRC_CELL_TRIANGLES \\\n";
+  for (int f = 0; f < 6; ++f)
+  {
+    for (int s = 0; s < 2; ++s)
+    {
+      out << (s == 0 ? "  if (((topology >> " + std::to_string(f) + ") & 1) == 0) { \\\n"
+                     : "  } else { \\\n");
+      for (int k = 0; k < 2; ++k)
+      {
+        const int* e = Triangles.Edge[f][s][k];
+        const int* sense = Triangles.Sense[f][s][k];
+        const int* v = Triangles.Vertex[f][s][k];
+        out << "    hrcConsiderTriangle(" << f << ", " << k;
+        for (int j = 0; j < 3; ++j)
+        {
+          out << ", " << sense[j] << " * sign[" << e[j] << "]";
+        }
+        for (int j = 0; j < 3; ++j)
+        {
+          out << ", hrc_real(" << sense[j] << ") * side[" << e[j] << "]";
+        }
+        out << ", offsets[" << v[0] << "], offsets[" << v[1] << "], offsets[" << v[2]
+            << "], wanted, leaving, tFrom, ahead, line, nearMissPass, best, other, nearMissGap); \\\n";
+      }
+    }
+    out << "  }" << (f < 5 ? " \\" : "") << "\n";
+  }
+  return out.str();
+}
+} // namespace vtkHexahedralWalk

@@ -1,0 +1,101 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Helpers of the tests that run GLSL twins as compute shaders in an OSMesa
+// 4.5 core context, with no X server and no VTK window (libOSMesa provides
+// the GL entry points): the context, the shader, storage buffers.
+#ifndef HexRayCastOSMesa_h
+#define HexRayCastOSMesa_h
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <GL/osmesa.h>
+
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace hexraycast_osmesa
+{
+/// An OSMesa 4.5 core context, made current (null if there is none).
+inline OSMesaContext MakeContext(std::vector<unsigned char>& pixels)
+{
+  const int attributes[] = { OSMESA_FORMAT, OSMESA_RGBA, OSMESA_PROFILE, OSMESA_CORE_PROFILE,
+    OSMESA_CONTEXT_MAJOR_VERSION, 4, OSMESA_CONTEXT_MINOR_VERSION, 5, 0 };
+  OSMesaContext context = OSMesaCreateContextAttribs(attributes, nullptr);
+  pixels.assign(4 * 16 * 16, 0);
+  if (!context || !OSMesaMakeCurrent(context, pixels.data(), GL_UNSIGNED_BYTE, 16, 16))
+  {
+    std::cerr << "no OSMesa 4.5 core context" << std::endl;
+    return nullptr;
+  }
+  std::cout << "OpenGL " << glGetString(GL_VERSION) << ", " << glGetString(GL_RENDERER) << std::endl;
+  return context;
+}
+
+/// Replaces the first `tag` in `text`.
+inline void Replace(std::string& text, const std::string& tag, const std::string& with)
+{
+  const size_t at = text.find(tag);
+  if (at != std::string::npos)
+  {
+    text.replace(at, tag.size(), with);
+  }
+}
+
+/// A linked compute program, or 0 with the compiler's log on stderr.
+inline GLuint Compile(const std::string& source)
+{
+  const GLuint shader = glCreateShader(GL_COMPUTE_SHADER);
+  const char* text = source.c_str();
+  glShaderSource(shader, 1, &text, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  if (!ok)
+  {
+    char log[4096];
+    glGetShaderInfoLog(shader, sizeof(log), nullptr, log);
+    std::cerr << "compute shader did not compile:\n" << log << std::endl;
+    return 0;
+  }
+  const GLuint program = glCreateProgram();
+  glAttachShader(program, shader);
+  glLinkProgram(program);
+  glGetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok)
+  {
+    std::cerr << "compute shader did not link" << std::endl;
+    return 0;
+  }
+  return program;
+}
+
+/// A shader storage buffer at `binding` holding `values` (one zero if empty).
+template <class T>
+GLuint Buffer(int binding, const std::vector<T>& values)
+{
+  std::vector<T> data = values;
+  if (data.empty())
+  {
+    data.push_back(T(0));
+  }
+  GLuint buffer;
+  glGenBuffers(1, &buffer);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffer);
+  glBufferData(GL_SHADER_STORAGE_BUFFER, data.size() * sizeof(T), data.data(), GL_DYNAMIC_COPY);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, buffer);
+  return buffer;
+}
+
+/// The first n values of a storage buffer.
+template <class T>
+std::vector<T> ReadBuffer(GLuint buffer, size_t n)
+{
+  std::vector<T> data(n);
+  glBindBuffer(GL_SHADER_STORAGE_BUFFER, buffer);
+  glGetBufferSubData(GL_SHADER_STORAGE_BUFFER, 0, n * sizeof(T), data.data());
+  return data;
+}
+} // namespace hexraycast_osmesa
+
+#endif

@@ -1,0 +1,623 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// The GLSL walk against its C++ twin, and the walk's watertightness.
+//
+// Compiles Rendering/shaders/vtkHexahedralWalk.glsl (the file the GPU mapper
+// uses) into a compute shader in an OSMesa 4.5 core context, and walks the
+// same rays through the same packed meshes on both sides, in single and in
+// double precision: the crushed can and the combustor (the shared meshes
+// whose faces are least planar), a lattice whose interior points are
+// jittered by 0.4 of a cell (twisted cells), a lattice with one vertex
+// pushed through its neighbours (folded cells) and one with every cell's
+// vertex order inverted.
+//
+// - Twins. Both sides get the same line (anchor and direction in the
+//   mesh's precision) and the same first cell and entry t, found in C++ by
+//   the boundary triangles' own test. Each walks with ExitCrossing until it
+//   leaves the mesh, and must visit the same cells in the same order, with
+//   bit-identical exit t; then each finds every visited cell's entry back
+//   from its exit (CellCrossing inwards, as the walk back to a camera inside
+//   the mesh does), alike. The only exceptions allowed are rays on which the
+//   C++ walk meets a tie within rounding: a cell it leaves by its near miss
+//   (no triangle crossed) or whose nearest exits lie within rounding of each
+//   other. They are counted and reported, and so are the rays that a fold
+//   traps (two overlapping cells that each leave through their shared face
+//   at one t), which only the can and the folded lattice may have.
+// - Watertight. Rays exactly through vertices and along edges of an
+//   axis-aligned lattice (every side product of those edges is 0), and
+//   random rays through its vertices: the walk must cross the box from its
+//   entry to its exit with no cell left by a near miss, its exits' t never
+//   decreasing, and the length walked equal to the box's chord.
+//
+//   HexRayCastWalkTests [number of rays per mesh, default 4000] [-D data folder]
+#include "vtkHexahedralMesh.h"
+#include "vtkHexahedralWalk.h"
+
+#include "vtkHexahedralPrecisionDouble.h"
+#include "vtkHexahedralPrecisionSingle.h"
+#include "vtkHexahedralWalkGLSL.h"
+
+#include "vtkCellArray.h"
+#include "vtkDataSet.h"
+#include "vtkDoubleArray.h"
+#include "vtkNew.h"
+#include "vtkPointData.h"
+#include "vtkPoints.h"
+#include "vtkSmartPointer.h"
+#include "vtkUnstructuredGrid.h"
+#include "vtkXMLUnstructuredGridReader.h"
+
+#include "HexRayCastOSMesa.h"
+#include "HexRayCastTestUtilities.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace walk = vtkHexahedralWalk;
+using hexraycast_osmesa::Buffer;
+using hexraycast_osmesa::Compile;
+using hexraycast_osmesa::ReadBuffer;
+using hexraycast_osmesa::Replace;
+using hexraycast_test::DataFile;
+
+namespace
+{
+constexpr int MaximumSteps = 1024;
+constexpr int CellInts = 15; // 8 point indices, topology, 6 neighbours
+
+const char* ComputeHeader = R"(#version 430
+#extension GL_ARB_gpu_shader_fp64 : enable
+layout(local_size_x = 64) in;
+)";
+
+const char* ComputeMain = R"(
+layout(std430, binding = 0) readonly buffer Points { hrc_real points[]; };
+layout(std430, binding = 1) readonly buffer Cells { int cells[]; };
+layout(std430, binding = 2) readonly buffer Rays { hrc_real rays[]; };
+layout(std430, binding = 3) buffer Paths { int paths[]; };
+layout(std430, binding = 4) buffer Exits { hrc_real exits[]; };
+layout(std430, binding = 5) writeonly buffer Entries { int entries[]; };
+layout(std430, binding = 6) writeonly buffer EntryT { hrc_real entryT[]; };
+uniform int rayCount;
+uniform int maximumSteps;
+hrc_vec3 hrcMeshPoint(int i)
+{
+  return hrc_vec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+}
+//VTK::Walk
+void main()
+{
+  int id = int(gl_GlobalInvocationID.x);
+  if (id >= rayCount)
+  {
+    return;
+  }
+  int r = 8 * id;
+  hrcLine line = hrcLineThrough(hrc_vec3(rays[r], rays[r + 1], rays[r + 2]),
+    hrc_vec3(rays[r + 3], rays[r + 4], rays[r + 5]));
+  hrc_real t = rays[r + 6];
+  int cell = int(rays[r + 7]);
+  int stalled = 0;
+  int k = 0;
+  for (; k < maximumSteps && cell >= 0; ++k)
+  {
+    int ids[8];
+    for (int v = 0; v < 8; ++v)
+    {
+      ids[v] = cells[15 * cell + v];
+    }
+    paths[maximumSteps * id + k] = cell;
+    hrcCrossing exit = hrcExitCrossing(ids, cells[15 * cell + 8], line, t, stalled);
+    exits[maximumSteps * id + k] = exit.T;
+    if (exit.Face < 0)
+    {
+      cell = -2;
+      ++k;
+      break;
+    }
+    t = exit.T;
+    cell = cells[15 * cell + 9 + exit.Face];
+  }
+  if (k < maximumSteps)
+  {
+    paths[maximumSteps * id + k] = cell < -1 ? -2 : -1;
+  }
+  // Back through every cell visited: the crossing it was entered by.
+  for (int j = 0; j < k && j < maximumSteps; ++j)
+  {
+    int c = paths[maximumSteps * id + j];
+    if (c < 0)
+    {
+      break;
+    }
+    int ids[8];
+    for (int v = 0; v < 8; ++v)
+    {
+      ids[v] = cells[15 * c + v];
+    }
+    hrcCrossing entry = hrcCellCrossing(ids, cells[15 * c + 8], line, false, exits[maximumSteps * id + j], false);
+    entries[maximumSteps * id + j] = 8 * entry.Face + entry.Triangle;
+    entryT[maximumSteps * id + j] = entry.T;
+  }
+}
+)";
+
+// A point array the packing can take (the walk does not read the field).
+void AddCoordinateField(vtkUnstructuredGrid* grid)
+{
+  vtkNew<vtkDoubleArray> field;
+  field->SetName("x");
+  field->SetNumberOfTuples(grid->GetNumberOfPoints());
+  for (vtkIdType i = 0; i < grid->GetNumberOfPoints(); ++i)
+  {
+    field->SetValue(i, grid->GetPoint(i)[0]);
+  }
+  grid->GetPointData()->SetScalars(field);
+}
+
+// An n^3 lattice of unit cubes; `move(i, j, k, p)` may move point (i, j, k).
+template <class Move>
+vtkSmartPointer<vtkUnstructuredGrid> Lattice(int n, Move&& move, bool inverted = false)
+{
+  vtkNew<vtkPoints> points;
+  points->SetDataTypeToDouble();
+  for (int k = 0; k <= n; ++k)
+  {
+    for (int j = 0; j <= n; ++j)
+    {
+      for (int i = 0; i <= n; ++i)
+      {
+        double p[3] = { double(i), double(j), double(k) };
+        move(i, j, k, p);
+        points->InsertNextPoint(p);
+      }
+    }
+  }
+  auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
+  grid->SetPoints(points);
+  const auto id = [n](int i, int j, int k) { return vtkIdType(i + (n + 1) * (j + (n + 1) * k)); };
+  for (int k = 0; k < n; ++k)
+  {
+    for (int j = 0; j < n; ++j)
+    {
+      for (int i = 0; i < n; ++i)
+      {
+        vtkIdType ids[8] = { id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k),
+          id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1) };
+        if (inverted)
+        {
+          std::swap(ids[1], ids[3]);
+          std::swap(ids[5], ids[7]);
+        }
+        grid->InsertNextCell(VTK_HEXAHEDRON, 8, ids);
+      }
+    }
+  }
+  AddCoordinateField(grid);
+  return grid;
+}
+
+struct Ray
+{
+  double Origin[3];
+  double Direction[3];
+  bool Exact = false; // through vertices or along edges of the plain lattice
+};
+
+// What the C++ twin did with one ray.
+template <typename Real>
+struct Walked
+{
+  std::vector<int> Cells; // then -1 (left the mesh) or -2 (no way out)
+  std::vector<Real> Exits;
+  std::vector<int> Entries; // 8 face + triangle of each cell's entry, back from its exit
+  std::vector<Real> EntryT;
+  bool Tie = false; // a near miss, or exits within rounding of each other
+  bool Trapped = false; // left with no way out after StallLimit zero-length steps
+};
+
+template <typename Real>
+class WalkTwins
+{
+public:
+  WalkTwins(vtkHexahedralMesh* mesh)
+    : Mesh(mesh)
+  {
+    mesh->GetArrays(this->Arrays);
+    const vtkIdType n = mesh->GetNumberOfCells();
+    this->CellData.resize(CellInts * n);
+    for (vtkIdType c = 0; c < n; ++c)
+    {
+      const auto& cell = this->Arrays.Cells[c];
+      int* to = this->CellData.data() + CellInts * c;
+      std::copy(cell.PointIds, cell.PointIds + 8, to);
+      to[8] = cell.Topology;
+      for (int f = 0; f < 6; ++f)
+      {
+        const int ref = cell.FaceRefs[f];
+        to[9 + f] = this->Arrays.Faces[ref >> 1].Cells[1 - (ref & 1)];
+      }
+    }
+  }
+
+  // The first cell the line enters, by the boundary triangles' test, and its t.
+  bool Enter(const walk::Line<Real>& line, int& cell, Real& t) const
+  {
+    cell = -1;
+    for (vtkIdType k = 0; k < this->Mesh->GetNumberOfBoundaryTriangles(); ++k)
+    {
+      const auto& b = this->Arrays.BoundaryTriangles[k];
+      Real tk;
+      int way;
+      const int crossing =
+        walk::TriangleCrossing(b.Points[0], b.Points[1], b.Points[2], b.PointIds, line, tk, way);
+      const int c = this->Arrays.Faces[b.Face].Cells[0];
+      const int outward = (this->CellData[CellInts * c + 8] >> vtkHexahedralMesh::InvertedBit) & 1 ? -1 : 1;
+      if (crossing == -outward && (cell < 0 || tk < t))
+      {
+        cell = c;
+        t = tk;
+      }
+    }
+    return cell >= 0;
+  }
+
+  Walked<Real> Walk(const walk::Line<Real>& line, int cell, Real t) const
+  {
+    Walked<Real> w;
+    int stalled = 0;
+    int k = 0;
+    for (; k < MaximumSteps && cell >= 0; ++k)
+    {
+      const int* c = this->CellData.data() + CellInts * cell;
+      w.Cells.push_back(cell);
+      const walk::Crossing<Real> exit =
+        walk::ExitCrossing(this->Arrays.Points, c, c[8], line, t, stalled);
+      w.Exits.push_back(exit.T);
+      w.Tie = w.Tie || exit.Candidates == 0 ||
+        exit.Spread <= 64 * std::numeric_limits<Real>::epsilon() * this->Mesh->GetLength();
+      if (exit.Face < 0)
+      {
+        w.Trapped = stalled >= walk::StallLimit;
+        cell = -2;
+        break;
+      }
+      t = exit.T;
+      cell = c[9 + exit.Face];
+    }
+    if (k < MaximumSteps)
+    {
+      w.Cells.push_back(cell < -1 ? -2 : -1);
+    }
+    for (size_t j = 0; j < w.Exits.size() && w.Cells[j] >= 0; ++j)
+    {
+      const int* c = this->CellData.data() + CellInts * w.Cells[j];
+      const walk::Crossing<Real> entry =
+        walk::CellCrossing(this->Arrays.Points, c, c[8], line, false, w.Exits[j], false);
+      w.Entries.push_back(8 * entry.Face + entry.Triangle);
+      w.EntryT.push_back(entry.T);
+      w.Tie = w.Tie || entry.Candidates == 0 ||
+        entry.Spread <= 64 * std::numeric_limits<Real>::epsilon() * this->Mesh->GetLength();
+    }
+    return w;
+  }
+
+  vtkHexahedralMesh* Mesh;
+  vtkHexahedralMesh::ArraysOf<Real> Arrays;
+  std::vector<int> CellData;
+};
+
+struct Outcome
+{
+  int Rays = 0, Mismatches = 0, Ties = 0, Lost = 0, Trapped = 0, ChordErrors = 0;
+  double WorstChord = 0.0;
+};
+
+template <typename Real>
+Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::vector<Ray>& rays,
+  GLuint program, const double* chordBox)
+{
+  const bool fp64 = std::is_same<Real, double>::value;
+  vtkNew<vtkHexahedralMesh> mesh;
+  mesh->SetUseDoublePrecision(fp64);
+  mesh->Update(grid, grid->GetPointData()->GetScalars(), 0);
+  WalkTwins<Real> twins(mesh);
+  const double* shift = mesh->GetShift();
+
+  // The rays' lines and first cells, as both sides get them.
+  std::vector<Real> rayData;
+  std::vector<walk::Line<Real>> lines;
+  std::vector<int> used;
+  for (size_t r = 0; r < rays.size(); ++r)
+  {
+    double origin[3];
+    for (int i = 0; i < 3; ++i)
+    {
+      origin[i] = rays[r].Origin[i] - shift[i];
+    }
+    double anchorT;
+    const walk::Line<Real> line = walk::MakeLine<Real>(origin, rays[r].Direction, anchorT);
+    int cell;
+    Real t;
+    if (!twins.Enter(line, cell, t))
+    {
+      continue;
+    }
+    lines.push_back(line);
+    used.push_back(static_cast<int>(r));
+    rayData.insert(rayData.end(), { line.Anchor[0], line.Anchor[1], line.Anchor[2],
+      line.Direction[0], line.Direction[1], line.Direction[2], t, static_cast<Real>(cell) });
+  }
+  const int n = static_cast<int>(lines.size());
+  std::vector<Real> points(twins.Arrays.Points, twins.Arrays.Points + 3 * mesh->GetNumberOfPoints());
+  const size_t slots = static_cast<size_t>(MaximumSteps) * n;
+  const GLuint buffers[] = { Buffer(0, points), Buffer(1, twins.CellData), Buffer(2, rayData),
+    Buffer(3, std::vector<int>(slots, -3)), Buffer(4, std::vector<Real>(slots, Real(0))),
+    Buffer(5, std::vector<int>(slots, -9)), Buffer(6, std::vector<Real>(slots, Real(0))) };
+  glUseProgram(program);
+  glUniform1i(glGetUniformLocation(program, "rayCount"), n);
+  glUniform1i(glGetUniformLocation(program, "maximumSteps"), MaximumSteps);
+  glDispatchCompute((n + 63) / 64, 1, 1);
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  const std::vector<int> paths = ReadBuffer<int>(buffers[3], slots);
+  const std::vector<Real> exits = ReadBuffer<Real>(buffers[4], slots);
+  const std::vector<int> entries = ReadBuffer<int>(buffers[5], slots);
+  const std::vector<Real> entryT = ReadBuffer<Real>(buffers[6], slots);
+  glDeleteBuffers(7, buffers);
+
+  Outcome out;
+  out.Rays = n;
+  for (int r = 0; r < n; ++r)
+  {
+    const Walked<Real> cpu = twins.Walk(lines[r], static_cast<int>(rayData[8 * r + 7]), rayData[8 * r + 6]);
+    bool same = true;
+    for (size_t k = 0; k < cpu.Cells.size() && same; ++k)
+    {
+      same = paths[MaximumSteps * r + k] == cpu.Cells[k] &&
+        (k >= cpu.Exits.size() || std::memcmp(&exits[MaximumSteps * r + k], &cpu.Exits[k], sizeof(Real)) == 0);
+    }
+    for (size_t k = 0; k < cpu.Entries.size() && same; ++k)
+    {
+      same = entries[MaximumSteps * r + k] == cpu.Entries[k] &&
+        std::memcmp(&entryT[MaximumSteps * r + k], &cpu.EntryT[k], sizeof(Real)) == 0;
+      if (!same && std::getenv("HRC_WALK_DEBUG"))
+      {
+        std::cerr << "  entry " << k << ": C++ " << cpu.Entries[k] << " " << cpu.EntryT[k] << " GLSL "
+                  << entries[MaximumSteps * r + k] << " " << entryT[MaximumSteps * r + k] << std::endl;
+      }
+    }
+    out.Ties += cpu.Tie ? 1 : 0;
+    out.Trapped += cpu.Trapped ? 1 : 0;
+    out.Lost += cpu.Cells.back() == -2 && !cpu.Trapped ? 1 : 0;
+    if (!same)
+    {
+      ++out.Mismatches;
+      if (!cpu.Tie)
+      {
+        std::cerr << name << (fp64 ? " fp64" : " fp32") << ": ray " << used[r]
+                  << ": the GLSL walk differs from the C++ walk with no tie" << std::endl;
+        if (std::getenv("HRC_WALK_DEBUG"))
+        {
+          for (size_t k = 0; k < cpu.Cells.size(); ++k)
+          {
+            std::cerr << "  " << k << ": C++ " << cpu.Cells[k] << " "
+                      << (k < cpu.Exits.size() ? cpu.Exits[k] : Real(0)) << "  GLSL "
+                      << paths[MaximumSteps * r + k] << " " << exits[MaximumSteps * r + k] << std::endl;
+          }
+        }
+      }
+    }
+    if (chordBox && rays[used[r]].Exact)
+    {
+      // The line's chord through the box, against the walk's entry and last exit.
+      double low = -std::numeric_limits<double>::infinity(), high = -low;
+      for (int i = 0; i < 3; ++i)
+      {
+        const double o = lines[r].Anchor[i], d = lines[r].Direction[i];
+        if (d != 0.0)
+        {
+          double t0 = (chordBox[2 * i] - shift[i] - o) / d, t1 = (chordBox[2 * i + 1] - shift[i] - o) / d;
+          low = std::max(low, std::min(t0, t1));
+          high = std::min(high, std::max(t0, t1));
+        }
+      }
+      const double walked = static_cast<double>(cpu.Exits.back()) - rayData[8 * r + 6];
+      const double error = std::abs(walked - (high - low)) / (high - low);
+      out.WorstChord = std::max(out.WorstChord, error);
+      bool monotone = true;
+      for (size_t k = 1; k < cpu.Exits.size(); ++k)
+      {
+        monotone = monotone && cpu.Exits[k] >= cpu.Exits[k - 1];
+      }
+      if (!(error < 1e3 * std::numeric_limits<Real>::epsilon()) || !monotone || cpu.Tie)
+      {
+        ++out.ChordErrors;
+      }
+    }
+  }
+  std::cout << "| " << name << " | " << (fp64 ? "double" : "single") << " | " << out.Rays << " | "
+            << out.Mismatches << " | " << out.Ties << " | " << out.Trapped << " | " << out.Lost << " |";
+  if (chordBox)
+  {
+    std::cout << " worst chord error " << out.WorstChord << ", " << out.ChordErrors << " failed";
+  }
+  std::cout << std::endl;
+  return out;
+}
+
+std::vector<Ray> RandomRays(vtkDataSet* grid, int count, std::mt19937_64& random)
+{
+  double b[6];
+  grid->GetBounds(b);
+  const double centre[3] = { 0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5]) };
+  const double radius = std::sqrt((b[1] - b[0]) * (b[1] - b[0]) + (b[3] - b[2]) * (b[3] - b[2]) +
+    (b[5] - b[4]) * (b[5] - b[4]));
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::vector<Ray> rays(count);
+  for (Ray& ray : rays)
+  {
+    double v[3] = { normal(random), normal(random), normal(random) };
+    const double length = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    double target[3];
+    for (int i = 0; i < 3; ++i)
+    {
+      ray.Origin[i] = centre[i] + 2.0 * radius * v[i] / length;
+      target[i] = b[2 * i] + (b[2 * i + 1] - b[2 * i]) * unit(random);
+    }
+    double norm = 0.0;
+    for (int i = 0; i < 3; ++i)
+    {
+      ray.Direction[i] = target[i] - ray.Origin[i];
+      norm += ray.Direction[i] * ray.Direction[i];
+    }
+    for (int i = 0; i < 3; ++i)
+    {
+      ray.Direction[i] /= std::sqrt(norm);
+    }
+  }
+  return rays;
+}
+
+// Rays of the plain n^3 lattice where every side is a tie: along grid
+// lines (through edges), through vertices along the diagonals of faces and
+// of cells, and from random points through random vertices.
+std::vector<Ray> ExactRays(int n, std::mt19937_64& random)
+{
+  std::vector<Ray> rays;
+  std::uniform_int_distribution<int> index(1, n - 1);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double directions[][3] = { { 0, 0, 1 }, { 1, 0, 0 }, { 0, -1, 0 }, { 1, 1, 0 },
+    { 1, 0, 1 }, { 0, 1, -1 }, { 1, 1, 1 }, { -1, 1, 1 } };
+  for (int k = 0; k < 400; ++k)
+  {
+    Ray ray;
+    ray.Exact = true;
+    const double vertex[3] = { double(index(random)), double(index(random)), double(index(random)) };
+    const double* d = directions[k % 8];
+    double length = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (k >= 320)
+    {
+      // From anywhere outside through a vertex.
+      double from[3] = { -2.0 + (n + 4) * unit(random), -2.0 + (n + 4) * unit(random), -3.0 };
+      length = 0.0;
+      for (int i = 0; i < 3; ++i)
+      {
+        ray.Direction[i] = vertex[i] - from[i];
+        length += ray.Direction[i] * ray.Direction[i];
+      }
+      length = std::sqrt(length);
+      for (int i = 0; i < 3; ++i)
+      {
+        ray.Direction[i] /= length;
+        ray.Origin[i] = from[i];
+      }
+      rays.push_back(ray);
+      continue;
+    }
+    for (int i = 0; i < 3; ++i)
+    {
+      ray.Direction[i] = d[i] / length;
+      ray.Origin[i] = vertex[i] - 3.0 * n * ray.Direction[i];
+    }
+    rays.push_back(ray);
+  }
+  return rays;
+}
+
+template <typename Real>
+int RunPrecision(int argc, char* argv[], int rayCount)
+{
+  const bool fp64 = std::is_same<Real, double>::value;
+  std::string source = ComputeHeader;
+  source += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+  source += "#define HRC_EXACT_SIDES\n";
+  std::string main = ComputeMain;
+  Replace(main, "//VTK::Walk", walk::TablesGLSL() + vtkHexahedralWalkGLSL);
+  source += main;
+  const GLuint program = Compile(source);
+  if (!program)
+  {
+    return 1;
+  }
+  std::mt19937_64 random(20261216);
+  int failed = 0;
+  const auto check = [&](const Outcome& o, bool exact, bool folds = false) {
+    // Every difference must come with a tie on the C++ side, and the walk
+    // is never left without a way out but by a tie, or where overlapping
+    // cells (a fold) send it back and forth at one t (then it stops there:
+    // the CPU re-enters at the next boundary entry, the GPU in its next pass).
+    failed += o.Mismatches > o.Ties ? 1 : 0;
+    failed += o.Lost > o.Ties ? 1 : 0;
+    failed += !folds && o.Trapped > 0 ? 1 : 0;
+    failed += exact && o.ChordErrors > 0 ? 1 : 0;
+    failed += o.Rays < 10 ? 1 : 0;
+  };
+
+  vtkNew<vtkXMLUnstructuredGridReader> canReader;
+  canReader->SetFileName(DataFile(argc, argv, "can.vtu").c_str());
+  canReader->Update();
+  vtkSmartPointer<vtkUnstructuredGrid> can = canReader->GetOutput();
+  AddCoordinateField(can);
+  check(RunMesh<Real>("can", can, RandomRays(can, rayCount, random), program, nullptr), false, true);
+
+  vtkSmartPointer<vtkUnstructuredGrid> comb = hexraycast_test::ReadPlot3D(argc, argv, "comb");
+  AddCoordinateField(comb);
+  check(RunMesh<Real>("combustor", comb, RandomRays(comb, rayCount, random), program, nullptr), false);
+
+  std::uniform_real_distribution<double> jitter(-0.4, 0.4);
+  const int n = 6;
+  auto twisted = Lattice(n, [&](int i, int j, int k, double p[3]) {
+    if (i > 0 && i < n && j > 0 && j < n && k > 0 && k < n)
+    {
+      for (int a = 0; a < 3; ++a)
+      {
+        p[a] += jitter(random);
+      }
+    }
+  });
+  check(RunMesh<Real>("twisted lattice", twisted, RandomRays(twisted, rayCount, random), program, nullptr), false);
+
+  auto folded = Lattice(n, [&](int i, int j, int k, double p[3]) {
+    if (i == 3 && j == 3 && k == 3)
+    {
+      p[0] += 1.3; // through the next cells' faces
+      p[1] += 0.4;
+    }
+  });
+  check(RunMesh<Real>("folded lattice", folded, RandomRays(folded, rayCount, random), program, nullptr), false, true);
+
+  auto inverted = Lattice(n, [](int, int, int, double*) {}, true);
+  check(RunMesh<Real>("inverted lattice", inverted, RandomRays(inverted, rayCount, random), program, nullptr), false);
+
+  auto plain = Lattice(n, [](int, int, int, double*) {});
+  const double box[6] = { 0.0, double(n), 0.0, double(n), 0.0, double(n) };
+  check(RunMesh<Real>("plain lattice, exact ties", plain, ExactRays(n, random), program, box), true);
+  glDeleteProgram(program);
+  return failed;
+}
+} // namespace
+
+int main(int argc, char* argv[])
+{
+  const int rayCount = argc > 1 && argv[1][0] != '-' ? std::max(1, std::atoi(argv[1])) : 4000;
+  std::vector<unsigned char> pixels;
+  OSMesaContext context = hexraycast_osmesa::MakeContext(pixels);
+  if (!context)
+  {
+    return EXIT_FAILURE;
+  }
+  std::cout << "| mesh | precision | rays | GLSL differs | C++ ties | trapped by a fold | no way out |"
+            << std::endl;
+  int failed = RunPrecision<float>(argc, argv, rayCount);
+  failed += RunPrecision<double>(argc, argv, rayCount);
+  OSMesaDestroyContext(context);
+  std::cout << (failed ? "walk checks failed" : "walk checks passed") << std::endl;
+  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
