@@ -375,7 +375,6 @@ struct MeshArrays
     vtkSMPTools::For(0, static_cast<vtkIdType>(this->Faces.size()), [&](vtkIdType b, vtkIdType e) {
       for (vtkIdType f = b; f < e; ++f)
       {
-        round(&this->Faces[f].Plane[0][0], &out.Faces[f].Plane[0][0], 8);
         out.Faces[f].Cells[0] = this->Faces[f].Cells[0];
         out.Faces[f].Cells[1] = this->Faces[f].Cells[1];
       }
@@ -941,42 +940,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   bucketed.clear();
   this->ReportProgress(0.7);
 
-  // Triangle planes, once per face, out of the face's first cell.
   const vtkIdType nFaces = static_cast<vtkIdType>(in.Double.Faces.size());
-  vtkSMPTools::For(0, nFaces, [&](vtkIdType begin, vtkIdType end) {
-    for (vtkIdType fi = begin; fi < end; ++fi)
-    {
-      Face& face = in.Double.Faces[fi];
-      const std::array<vtkIdType, 8>& ids = cellPoints[face.Cells[0]];
-      const int* corners = HexFaces[faceLocal[fi]];
-      const int(*tri)[3] = FaceTriangles(ids, corners);
-      dvec3 q[4], faceCentre(0.0), cellCentre(0.0);
-      for (int k = 0; k < 4; ++k)
-      {
-        q[k] = points[ids[corners[k]]];
-        faceCentre += q[k] / 4.0;
-      }
-      for (vtkIdType id : ids)
-      {
-        cellCentre += points[id] / 8.0;
-      }
-      dvec3 normal[2];
-      for (int t = 0; t < 2; ++t)
-      {
-        normal[t] = glm::cross(q[tri[t][1]] - q[tri[t][0]], q[tri[t][2]] - q[tri[t][0]]);
-      }
-      const double outward = glm::dot(normal[0] + normal[1], faceCentre - cellCentre) < 0.0 ? -1.0 : 1.0;
-      for (int t = 0; t < 2; ++t)
-      {
-        const double length = glm::length(normal[t]);
-        const dvec3 n = length > 0.0 ? outward * normal[t] / length : dvec3(0.0);
-        face.Plane[t][0] = n.x;
-        face.Plane[t][1] = n.y;
-        face.Plane[t][2] = n.z;
-        face.Plane[t][3] = glm::dot(n, q[tri[t][0]]);
-      }
-    }
-  });
   this->ReportProgress(0.8);
 
   // Boundary triangles, and boundary faces that share three points with another.
@@ -1016,7 +980,10 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     const int(*tri)[3] = FaceTriangles(ids, corners);
     for (int t = 0; t < 2; ++t)
     {
-      if (face.Plane[t][0] == 0.0 && face.Plane[t][1] == 0.0 && face.Plane[t][2] == 0.0)
+      const dvec3& a = points[ids[corners[tri[t][0]]]];
+      const dvec3 normal = glm::cross(
+        points[ids[corners[tri[t][1]]]] - a, points[ids[corners[tri[t][2]]]] - a);
+      if (normal.x == 0.0 && normal.y == 0.0 && normal.z == 0.0)
       {
         continue; // no area
       }
@@ -1204,12 +1171,41 @@ void vtkHexahedralMesh::GetFacePlane(vtkIdType face, int triangle, double plane[
     return;
   }
   this->Internals->Visit([&](const auto& arrays) {
-    const auto* p = arrays.Faces[face].Plane[triangle];
-    for (int i = 0; i < 3; ++i)
+    // From the stored points of the face's first cell, split as the walk
+    // splits it, the normal turned away from the cell's centre.
+    const auto& cell = arrays.Cells[arrays.Faces[face].Cells[0]];
+    int local = 0;
+    while (local < 5 && cell.FaceRefs[local] != 2 * face)
     {
-      plane[i] = p[i];
+      ++local;
     }
-    plane[3] = p[3] + p[0] * this->Shift[0] + p[1] * this->Shift[1] + p[2] * this->Shift[2];
+    const auto point = [&](int v) {
+      const auto* q = arrays.Points.data() + 3 * cell.PointIds[v];
+      return dvec3(q[0], q[1], q[2]) + dvec3(this->Shift[0], this->Shift[1], this->Shift[2]);
+    };
+    dvec3 cellCentre(0.0), faceCentre(0.0), q[4];
+    for (int v = 0; v < 8; ++v)
+    {
+      cellCentre += point(v) / 8.0;
+    }
+    for (int k = 0; k < 4; ++k)
+    {
+      q[k] = point(HexFaces[local][k]);
+      faceCentre += q[k] / 4.0;
+    }
+    const int(*tri)[3] = DiagonalSplit[(cell.Topology >> local) & 1];
+    dvec3 normal[2];
+    for (int t = 0; t < 2; ++t)
+    {
+      normal[t] = glm::cross(q[tri[t][1]] - q[tri[t][0]], q[tri[t][2]] - q[tri[t][0]]);
+    }
+    const double outward = glm::dot(normal[0] + normal[1], faceCentre - cellCentre) < 0.0 ? -1.0 : 1.0;
+    const double length = glm::length(normal[triangle]);
+    const dvec3 n = length > 0.0 ? outward * normal[triangle] / length : dvec3(0.0);
+    plane[0] = n.x;
+    plane[1] = n.y;
+    plane[2] = n.z;
+    plane[3] = glm::dot(n, q[tri[triangle][0]]);
     return 0;
   });
 }

@@ -27,11 +27,10 @@
  *   takes every edge in one direction, from its lower id.
  * - **Faces.** Each quad face is split along the diagonal through its lowest
  *   point id, so both cells that share it split it the same way (the
- *   cells' CellOf::Topology bits), and its two triangle planes are stored
- *   once, oriented out of its first cell (GetFacePlane; the walk does not
- *   read them). A cell refers to its 6 faces; the cell on the other side is
- *   its neighbour (-1 at the boundary). Faces are matched by a hash of their sorted point ids in
- *   expected O(n). Faces shared by more than two cells, and faces that share
+ *   cells' CellOf::Topology bits). A cell refers to its 6 faces, and a face
+ *   record holds its two cells: the cell on the other side is its neighbour
+ *   (-1 at the boundary). Faces are matched by a hash of their sorted point
+ *   ids in expected O(n). Faces shared by more than two cells, and faces that share
  *   only three of their points with another face, are boundary and counted in
  *   a warning.
  * - **Boundary.** The triangles of boundary faces, with their face, for rays
@@ -67,8 +66,8 @@
  * This object's own arrays (GetArrays, GetArrayBytes), which the C++ ray
  * caster reads and the GPU uploads from, are in double precision by default,
  * or, with UseDoublePrecision off, rounded once to single precision after
- * the packing has computed them in double: about 60 % of the bytes (blunt
- * fin: 281 B per cell instead of 476 B).
+ * the packing has computed them in double: about two thirds of the bytes
+ * (blunt fin: 222 B per cell instead of 333 B).
  */
 
 #ifndef vtkHexahedralMesh_h
@@ -178,7 +177,8 @@ public:
   double GetCellConditionNumber(vtkIdType cell) const;
   /// The fitted field of `cell` at a world point.
   double EvaluateField(vtkIdType cell, const double worldPoint[3]) const;
-  /// Plane (nx, ny, nz, d) of triangle 0 or 1 of a face, out of its first cell, in world space.
+  /// Plane (nx, ny, nz, d) of triangle 0 or 1 of a face, out of its first
+  /// cell, in world space, from the stored points (the walk does not use it).
   void GetFacePlane(vtkIdType face, int triangle, double plane[4]) const;
   ///@}
 
@@ -203,7 +203,6 @@ public:
   template <typename Real>
   struct FaceOf
   {
-    Real Plane[2][4]; ///< n.x = d, n unit, oriented out of Cells[0]
     int Cells[2];     ///< Cells[1] is -1 at the boundary
   };
   template <typename Real>

@@ -376,10 +376,6 @@ void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
   }
   for (vtkIdType k = 0; k < doubles->GetNumberOfFaces(); ++k)
   {
-    for (int i = 0; i < 8; ++i)
-    {
-      mismatches += f.Faces[k].Plane[i / 4][i % 4] == static_cast<float>(d.Faces[k].Plane[i / 4][i % 4]) ? 0 : 1;
-    }
     mismatches += f.Faces[k].Cells[1] == d.Faces[k].Cells[1] ? 0 : 1;
   }
   for (vtkIdType k = 0; k < 3 * doubles->GetNumberOfPoints(); ++k)
