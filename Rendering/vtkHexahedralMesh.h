@@ -23,8 +23,7 @@
  *   singular for common cells (a cube turned 45 degrees about z).
  * - **Points.** The points the cells use, numbered in the order of their
  *   input ids; each cell lists its 8 (CellOf::PointIds), so that the walk's
- *   exit test (vtkHexahedralWalk.h) reads the positions the cells share and
- *   takes every edge in one direction, from its lower id.
+ *   exit test (vtkHexahedralWalk.h) reads the positions the cells share.
  * - **Faces.** Each quad face is split along the diagonal through its lowest
  *   point id, so both cells that share it split it the same way (the
  *   cells' CellOf::Topology bits). A cell refers to its 6 faces, and a face
@@ -189,9 +188,9 @@ public:
     Real Origin[3];     ///< frame origin, shifted coordinates
     Real ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
     Real Coefficients[8];
-    int FaceRefs[6]; ///< 2 * face + side; side 1 sees the planes flipped
+    int FaceRefs[6]; ///< 2 * face + side: the face record, and which of its two cells this is
     /// Its vertices (VTK_HEXAHEDRON order) in ArraysOf::Points, numbered in
-    /// the order of their input point ids: the canonical order of an edge.
+    /// the order of their input point ids.
     int PointIds[8];
     /// Bit f (0 to 5): local face f is split along its diagonal through
     /// positions (1, 3) of GetFaceVertices (GetFaceTriangle's split 1); bit
@@ -203,7 +202,7 @@ public:
   template <typename Real>
   struct FaceOf
   {
-    int Cells[2];     ///< Cells[1] is -1 at the boundary
+    int Cells[2]; ///< Cells[1] is -1 at the boundary
   };
   template <typename Real>
   struct BoundaryTriangleOf

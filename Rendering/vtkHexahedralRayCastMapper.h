@@ -153,8 +153,8 @@ public:
   vtkGetMacro(LastNumberOfInvisibleCells, vtkIdType);
 
   /**
-   * The most texels the packed `mesh` needs in one texture buffer (its face
-   * planes, or its cells), in the given precision. Render() refuses, with an
+   * The most texels the packed `mesh` needs in one texture buffer (its
+   * cells' frames and coefficients, or its points), in the given precision. Render() refuses, with an
    * error, a mesh that needs more than the context's
    * GL_MAX_TEXTURE_BUFFER_SIZE (or MaximumTextureBufferSize, if lower).
    */

@@ -5,19 +5,6 @@
 
 namespace vtkHexahedralWalk
 {
-namespace
-{
-void WriteArray(std::ostringstream& out, const char* name, const int* values, int n)
-{
-  out << "const int " << name << "[" << n << "] = int[" << n << "](";
-  for (int i = 0; i < n; ++i)
-  {
-    out << (i ? ", " : "") << values[i];
-  }
-  out << ");\n";
-}
-}
-
 //------------------------------------------------------------------------------
 std::string TablesGLSL()
 {
@@ -25,11 +12,6 @@ std::string TablesGLSL()
   out << "#define HRC_NUMBER_OF_EDGES " << NumberOfEdges << "\n";
   out << "#define HRC_INVERTED_BIT " << vtkHexahedralMesh::InvertedBit << "\n";
   out << "#define HRC_STALL_LIMIT " << StallLimit << "\n";
-  WriteArray(out, "hrcHexFaces", &HexFaces[0][0], 24);
-  WriteArray(out, "hrcHexEdges", &HexEdges[0][0], 24);
-  WriteArray(out, "hrcTriangleEdge", &Triangles.Edge[0][0][0][0], 72);
-  WriteArray(out, "hrcTriangleSense", &Triangles.Sense[0][0][0][0], 72);
-  WriteArray(out, "hrcTriangleVertex", &Triangles.Vertex[0][0][0][0], 72);
   // hrcCellCrossing's edges and triangles, written out with constant indices.
   out << "#define HRC_CELL_SIDES \\\n";
   const auto edge = [&](int e, int a, int b) {

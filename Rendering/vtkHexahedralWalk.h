@@ -512,7 +512,8 @@ int TriangleCrossing(const Real* p0, const Real* p1, const Real* p2, const Id id
   return sign[0];
 }
 
-/// The tables above as GLSL constants, for shaders/vtkHexahedralWalk.glsl.
+/// The constants above, and CellCrossing's edges and triangles written out
+/// from the tables with constant indices, as GLSL for shaders/vtkHexahedralWalk.glsl.
 std::string TablesGLSL();
 } // namespace vtkHexahedralWalk
 

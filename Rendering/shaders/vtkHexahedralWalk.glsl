@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
 //
 // The walk's exit test, watertight by construction: the GLSL twin of
-// vtkHexahedralWalk.h, which explains the method. Its tables (hrcHexFaces,
-// hrcHexEdges, hrcTriangleEdge, hrcTriangleSense, hrcTriangleVertex) and
-// constants (HRC_NUMBER_OF_EDGES, HRC_INVERTED_BIT, HRC_STALL_LIMIT) come
-// from vtkHexahedralWalk::TablesGLSL. The includer defines
+// vtkHexahedralWalk.h, which explains the method. Its constants
+// (HRC_NUMBER_OF_EDGES, HRC_INVERTED_BIT, HRC_STALL_LIMIT) and its edges and
+// triangles, written out with constant indices (HRC_CELL_SIDES,
+// HRC_CELL_TRIANGLES), come from vtkHexahedralWalk::TablesGLSL. The
+// includer defines
 //   hrc_vec3 hrcMeshPoint(int i)
 // the position of packed point i. Every product is `precise`, so that no
 // multiply and add are fused: every cell computes a shared edge's side from
@@ -20,9 +21,9 @@ struct hrcLine
 {
   hrc_vec3 Anchor;    // shifted data coordinates, near the mesh's centre
   hrc_vec3 Direction; // the ray's direction (t is the ray's parameter)
-  ivec3 Axes;         // the ray's frame: z the direction's largest component
-  hrc_vec2 Shear;     // takes the direction to z: x - Shear.x z, y - Shear.y z
-  hrc_vec3 RowX;      // x = dot(RowX, u), y = dot(RowY, u): the same roundings
+  // The position across the ray, x = dot(RowX, u) and y = dot(RowY, u): the
+  // direction's largest component is z, and the shear takes the direction to z.
+  hrc_vec3 RowX;
   hrc_vec3 RowY;
 };
 
@@ -42,14 +43,13 @@ hrcLine hrcLineThrough(hrc_vec3 anchor, hrc_vec3 direction)
     x = y;
     y = swapped;
   }
-  line.Axes = ivec3(x, y, z);
-  line.Shear = d[z] != 0.0 ? hrc_vec2(d[x] / d[z], d[y] / d[z]) : hrc_vec2(0.0);
+  hrc_vec2 shear = d[z] != 0.0 ? hrc_vec2(d[x] / d[z], d[y] / d[z]) : hrc_vec2(0.0);
   line.RowX = hrc_vec3(0.0);
   line.RowY = hrc_vec3(0.0);
   line.RowX[x] = 1.0;
-  line.RowX[z] = -line.Shear.x;
+  line.RowX[z] = -shear.x;
   line.RowY[y] = 1.0;
-  line.RowY[z] = -line.Shear.y;
+  line.RowY[z] = -shear.y;
   return line;
 }
 
@@ -74,7 +74,7 @@ hrcPointOffset hrcOffsetPoint(hrc_vec3 p, hrcLine line)
   hrcPointOffset o;
   HRC_PRECISE hrc_vec3 u = p - line.Anchor;
   // One product is rounded (the shear's), the others are by 1 and 0: as
-  // u[x] - Shear.x u[z] in the C++ twin, without indexing u by a variable.
+  // u[x] - Shear[0] u[z] in the C++ twin, without indexing u by a variable.
   HRC_PRECISE hrc_real x = (u.x * line.RowX.x + u.y * line.RowX.y) + u.z * line.RowX.z;
   HRC_PRECISE hrc_real y = (u.x * line.RowY.x + u.y * line.RowY.y) + u.z * line.RowY.z;
   o.U = u;
