@@ -525,10 +525,28 @@ inline double OpticalDepth(const Cubic& fLocal, const SpanOptics& o, double h)
   return std::max(tau, 0.0);
 }
 
-/// 1 - exp(-tau) without cancellation for small tau.
+/**
+ * 1 - exp(-tau) without cancellation for small tau, as hrcOpacity does: below
+ * 1/16 its series to tau^10 (the rest is below 3e-20 of the result), else
+ * from exp (exp's rounding, about 1e-16, over a result of at least 0.06:
+ * within 4e-15 of it). Cheaper than std::expm1, which cost a twentieth of a
+ * cell step.
+ */
 inline double Opacity(double tau)
 {
-  return -std::expm1(-tau);
+  if (tau < 0.0625)
+  {
+    // tau (1/1! - tau (1/2! - tau (1/3! - ... - tau / 10!))), by Horner
+    constexpr double c[10] = { 1.0, 1.0 / 2, 1.0 / 6, 1.0 / 24, 1.0 / 120, 1.0 / 720, 1.0 / 5040,
+      1.0 / 40320, 1.0 / 362880, 1.0 / 3628800 };
+    double series = c[9];
+    for (int k = 8; k >= 0; --k)
+    {
+      series = c[k] - tau * series;
+    }
+    return tau * series;
+  }
+  return 1.0 - std::exp(-tau);
 }
 
 /// The part of the emission integrand that the quadrature sees: C'(h) E(h).

@@ -145,8 +145,10 @@ public:
       }
       else if (top + 2 <= 128)
       {
-        stack[top++] = node.First;
-        stack[top++] = node.Right;
+        // The nearer child first, so that bestT prunes the farther one.
+        const bool leftFirst = ray.Direction[node.Axis] >= 0.0;
+        stack[top++] = leftFirst ? node.Right : node.First;
+        stack[top++] = leftFirst ? node.First : node.Right;
       }
     }
     return best;
@@ -155,13 +157,14 @@ public:
   size_t Bytes() const { return this->Nodes.size() * sizeof(Node) + this->Order.size() * sizeof(int); }
 
 private:
-  static constexpr int LeafSize = 4;
+  static constexpr int LeafSize = 2;
   struct Node
   {
     dvec3 Low, High;
     int First; // left child (inner node) or first triangle in Order (leaf)
     int Right; // right child of an inner node
     int Count; // triangles in a leaf, 0 for an inner node
+    int Axis;  // of an inner node: its children split along it, the left one lower
   };
 
   dvec3 Point(int tri, int k) const
@@ -190,6 +193,7 @@ private:
     {
       this->Nodes[index].First = begin;
       this->Nodes[index].Count = end - begin;
+      this->Nodes[index].Axis = 0;
       return index;
     }
     const dvec3 extent = high - low;
@@ -203,35 +207,22 @@ private:
     this->Nodes[index].First = left;
     this->Nodes[index].Right = right;
     this->Nodes[index].Count = 0;
+    this->Nodes[index].Axis = axis;
     return index;
   }
 
-  bool HitsBox(const Node& node, const Ray& ray, const dvec3& inverse, double tLow, double tHigh) const
+  // Slabs: an axis the ray runs along (inverse infinite) gives infinite t
+  // outside the slab, and NaN on its planes, which the comparisons ignore.
+  static bool HitsBox(const Node& node, const Ray& ray, const dvec3& inverse, double tLow, double tHigh)
   {
     for (int a = 0; a < 3; ++a)
     {
-      if (ray.Direction[a] == 0.0)
-      {
-        if (ray.Origin[a] < node.Low[a] || ray.Origin[a] > node.High[a])
-        {
-          return false;
-        }
-        continue;
-      }
-      double t0 = (node.Low[a] - ray.Origin[a]) * inverse[a];
-      double t1 = (node.High[a] - ray.Origin[a]) * inverse[a];
-      if (t0 > t1)
-      {
-        std::swap(t0, t1);
-      }
-      tLow = std::max(tLow, t0);
-      tHigh = std::min(tHigh, t1);
-      if (tLow > tHigh)
-      {
-        return false;
-      }
+      const double t0 = (node.Low[a] - ray.Origin[a]) * inverse[a];
+      const double t1 = (node.High[a] - ray.Origin[a]) * inverse[a];
+      tLow = std::max(tLow, std::min(t0, t1));
+      tHigh = std::min(tHigh, std::max(t0, t1));
     }
-    return true;
+    return tLow <= tHigh;
   }
 
   // The watertight test of vtkHexahedralWalk, with the same side products

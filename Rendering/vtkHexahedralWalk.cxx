@@ -29,7 +29,12 @@ std::string TablesGLSL()
     edge(12 + f, HexFaces[f][0], HexFaces[f][2]);
     out << " } else {";
     edge(12 + f, HexFaces[f][1], HexFaces[f][3]);
-    out << " }" << (f < 5 ? " \\" : "") << "\n";
+    out << " } \\\n";
+  }
+  for (int e = 0; e < NumberOfEdges; ++e)
+  {
+    out << "  positive |= uint(sign[" << e << "] > 0) << " << e << "; negative |= uint(sign[" << e
+        << "] < 0) << " << e << ";" << (e + 1 < NumberOfEdges ? " \\" : "") << "\n";
   }
   out << "#define HRC_CELL_TRIANGLES \\\n";
   for (int f = 0; f < 6; ++f)
@@ -43,17 +48,15 @@ std::string TablesGLSL()
         const int* e = Triangles.Edge[f][s][k];
         const int* sense = Triangles.Sense[f][s][k];
         const int* v = Triangles.Vertex[f][s][k];
-        out << "    hrcConsiderTriangle(" << f << ", " << k;
-        for (int j = 0; j < 3; ++j)
-        {
-          out << ", " << sense[j] << " * sign[" << e[j] << "]";
-        }
+        out << "    hrcConsiderTriangle(" << f << ", " << k << ", " << Masks.Forward[f][s][k] << "u, "
+            << Masks.Backward[f][s][k] << "u";
         for (int j = 0; j < 3; ++j)
         {
           out << ", hrc_real(" << sense[j] << ") * side[" << e[j] << "]";
         }
         out << ", offsets[" << v[0] << "], offsets[" << v[1] << "], offsets[" << v[2]
-            << "], wanted, leaving, tFrom, ahead, line, nearMissPass, best, other, nearMissGap); \\\n";
+            << "], withWanted, withOther, wanted, leaving, tFrom, ahead, line, nearMissPass, best, "
+               "other, nearMissGap); \\\n";
       }
     }
     out << "  }" << (f < 5 ? " \\" : "") << "\n";

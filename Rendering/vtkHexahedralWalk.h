@@ -74,6 +74,15 @@
 #include <type_traits>
 #include <utility>
 
+// The exit test's loops over points, edges and triangles, unrolled: they are
+// then a fixed pattern of constant indices (about 4 % of a cell step).
+#if defined(__GNUC__) && !defined(__clang__)
+#define HRC_WALK_STRINGIFY(x) #x
+#define HRC_WALK_UNROLL(n) _Pragma(HRC_WALK_STRINGIFY(GCC unroll n))
+#else
+#define HRC_WALK_UNROLL(n)
+#endif
+
 namespace vtkHexahedralWalk
 {
 /// The six faces of a VTK hexahedron by local vertex, each turning outwards.
@@ -140,6 +149,38 @@ constexpr TriangleTables MakeTriangleTables()
   return tables;
 }
 inline constexpr TriangleTables Triangles = MakeTriangleTables();
+
+/// For face f, split s and triangle k: the edges (bit e for edge e) that the
+/// triangle goes along forwards (Forward) and backwards (Backward). The line
+/// crosses the triangle the way whose sign w its edges' signs, each taken
+/// the way the triangle goes, all have: w = +1 where the edges with sign +1
+/// hold Forward and those with sign -1 hold Backward.
+struct TriangleMasks
+{
+  unsigned Forward[6][2][2];
+  unsigned Backward[6][2][2];
+};
+
+constexpr TriangleMasks MakeTriangleMasks()
+{
+  TriangleMasks masks{};
+  for (int f = 0; f < 6; ++f)
+  {
+    for (int s = 0; s < 2; ++s)
+    {
+      for (int k = 0; k < 2; ++k)
+      {
+        for (int j = 0; j < 3; ++j)
+        {
+          const unsigned bit = 1u << Triangles.Edge[f][s][k][j];
+          (Triangles.Sense[f][s][k][j] > 0 ? masks.Forward : masks.Backward)[f][s][k] |= bit;
+        }
+      }
+    }
+  }
+  return masks;
+}
+inline constexpr TriangleMasks Masks = MakeTriangleMasks();
 
 /// The ray's line for the side tests, in the precision of the stored points.
 template <typename Real>
@@ -344,37 +385,48 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   const Line<Real>& line, bool leaving, Real tFrom, bool ahead)
 {
   PointOffset<Real> offsets[8];
+  HRC_WALK_UNROLL(8)
   for (int v = 0; v < 8; ++v)
   {
     OffsetPoint(points + 3 * ids[v], line, offsets[v]);
   }
+  // The edges' sides, and their signs as bits: positive, negative (neither:
+  // collapsed, or along the ray).
   Real side[NumberOfEdges];
-  int sign[NumberOfEdges];
+  unsigned positive = 0, negative = 0;
+  const auto edgeSide = [&](int e, int a, int b) {
+    int sign;
+    side[e] = EdgeSide(ids[a], ids[b], offsets[a], offsets[b], sign);
+    positive |= static_cast<unsigned>(sign > 0) << e;
+    negative |= static_cast<unsigned>(sign < 0) << e;
+  };
+  HRC_WALK_UNROLL(12)
   for (int e = 0; e < 12; ++e)
   {
-    const int a = HexEdges[e][0], b = HexEdges[e][1];
-    side[e] = EdgeSide(ids[a], ids[b], offsets[a], offsets[b], sign[e]);
+    edgeSide(e, HexEdges[e][0], HexEdges[e][1]);
   }
+  HRC_WALK_UNROLL(6)
   for (int f = 0; f < 6; ++f)
   {
     const int s = (topology >> f) & 1;
-    const int a = HexFaces[f][s], b = HexFaces[f][s + 2];
-    side[12 + f] = EdgeSide(ids[a], ids[b], offsets[a], offsets[b], sign[12 + f]);
+    edgeSide(12 + f, HexFaces[f][s], HexFaces[f][s + 2]);
   }
   const bool inverted = ((topology >> vtkHexahedralMesh::InvertedBit) & 1) != 0;
   const int wanted = (inverted ? -1 : 1) * (leaving ? 1 : -1);
-  // The triangles crossed the way asked, by their edges' signs alone.
+  // The triangles crossed the way asked, by their edges' signs alone: those
+  // whose forward edges have the sign wanted and backward edges the other.
+  const unsigned withWanted = wanted > 0 ? positive : negative;
+  const unsigned withOther = wanted > 0 ? negative : positive;
   int crossed[12];
   int nCrossed = 0;
+  HRC_WALK_UNROLL(6)
   for (int f = 0; f < 6; ++f)
   {
     const int s = (topology >> f) & 1;
     for (int k = 0; k < 2; ++k)
     {
-      const int* edge = Triangles.Edge[f][s][k];
-      const int* sense = Triangles.Sense[f][s][k];
-      if (sign[edge[0]] * sense[0] == wanted && sign[edge[1]] * sense[1] == wanted &&
-        sign[edge[2]] * sense[2] == wanted)
+      const unsigned forward = Masks.Forward[f][s][k], backward = Masks.Backward[f][s][k];
+      if (((withWanted & forward) | (withOther & backward)) == (forward | backward))
       {
         crossed[nCrossed++] = 2 * f + k;
       }
@@ -435,9 +487,10 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
     {
       const int* edge = Triangles.Edge[f][s][k];
       const int* sense = Triangles.Sense[f][s][k];
-      if (sign[edge[0]] == 0 || sign[edge[1]] == 0 || sign[edge[2]] == 0)
+      const unsigned edges = Masks.Forward[f][s][k] | Masks.Backward[f][s][k];
+      if (((positive | negative) & edges) != edges)
       {
-        continue;
+        continue; // a collapsed edge, or one along the ray
       }
       const Real gap = -std::min(std::min(wanted * sense[0] * side[edge[0]],
                                    wanted * sense[1] * side[edge[1]]),

@@ -187,21 +187,25 @@ hrc_real hrcNearMissT(hrcPointOffset offsets[8], hrc_real t, hrc_real tFrom, boo
   return !(t > tFrom) ? tFrom : (t < tFrom + extent ? t : tFrom + extent);
 }
 
-// One triangle of hrcCellCrossing (its oriented edge signs and sides, its
-// vertices): kept as the crossing asked for if the line crosses it and it is
-// nearer; or, in the near-miss pass, kept if the line misses it by less.
-void hrcConsiderTriangle(int f, int k, int sign0, int sign1, int sign2, hrc_real ab, hrc_real bc,
-  hrc_real ca, hrcPointOffset a, hrcPointOffset b, hrcPointOffset c, int wanted, bool leaving,
-  hrc_real tFrom, bool ahead, hrcLine line, bool nearMissPass, inout hrcCrossing best,
-  inout hrcCrossing other, inout hrc_real nearMissGap)
+// One triangle of hrcCellCrossing (the edges it goes along forwards and
+// backwards as bits, its oriented edge sides, its vertices): kept as the
+// crossing asked for if the line crosses it (its forward edges have the sign
+// wanted, its backward edges the other) and it is nearer; or, in the
+// near-miss pass, kept if none of its edges lacks a sign and the line misses
+// it by less.
+void hrcConsiderTriangle(int f, int k, uint forward, uint backward, hrc_real ab, hrc_real bc,
+  hrc_real ca, hrcPointOffset a, hrcPointOffset b, hrcPointOffset c, uint withWanted,
+  uint withOther, int wanted, bool leaving, hrc_real tFrom, bool ahead, hrcLine line,
+  bool nearMissPass, inout hrcCrossing best, inout hrcCrossing other, inout hrc_real nearMissGap)
 {
-  bool crossed = sign0 == wanted && sign1 == wanted && sign2 == wanted;
+  uint edges = forward | backward;
+  bool crossed = ((withWanted & forward) | (withOther & backward)) == edges;
   if (nearMissPass)
   {
     // How far the line passes outside it, in side units.
     hrc_real w = hrc_real(wanted);
     HRC_PRECISE hrc_real gap = -min(min(w * ab, w * bc), w * ca);
-    if (sign0 != 0 && sign1 != 0 && sign2 != 0 && (best.Face < 0 || gap < nearMissGap))
+    if (((withWanted | withOther) & edges) == edges && (best.Face < 0 || gap < nearMissGap))
     {
       best = hrcCrossing(f, k, hrcCrossingT(a, b, c, ab, bc, ca, line));
       nearMissGap = gap;
@@ -245,9 +249,14 @@ hrcCrossing hrcCellCrossing(int ids[8], int topology, hrcLine line, bool leaving
   }
   hrc_real side[HRC_NUMBER_OF_EDGES];
   int sign[HRC_NUMBER_OF_EDGES];
+  // The edges' sides, and their signs as bits: positive, negative (neither:
+  // collapsed, or along the ray).
+  uint positive = 0u, negative = 0u;
   HRC_CELL_SIDES
   bool inverted = ((topology >> HRC_INVERTED_BIT) & 1) != 0;
   int wanted = (inverted ? -1 : 1) * (leaving ? 1 : -1);
+  uint withWanted = wanted > 0 ? positive : negative;
+  uint withOther = wanted > 0 ? negative : positive;
   hrcCrossing best = hrcCrossing(-1, 0, hrc_real(0.0));
   hrcCrossing other = hrcCrossing(-1, 0, hrc_real(0.0));
   hrc_real nearMissGap = 0.0;
