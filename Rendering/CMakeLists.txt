@@ -14,6 +14,7 @@ set(private_sources
 set(private_headers
   vtkHexahedralImageComposite.h
   vtkHexahedralRayIntegration.h
+  vtkHexahedralThreads.h
   vtkHexahedralWalk.h)
 
 # GLSL sources, compiled into the library as strings.

@@ -5,18 +5,17 @@
 #include "vtkCellType.h"
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
+#include "vtkHexahedralThreads.h"
 #include "vtkHexahedralWalk.h"
 #include "vtkIdList.h"
 #include "vtkNew.h"
 #include "vtkObjectFactory.h"
 #include "vtkPoints.h"
-#include "vtkSMPTools.h"
 #include "vtkUnstructuredGrid.h"
 
 #include <glm/glm.hpp>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -39,6 +38,21 @@ using vtkHexahedralWalk::HexFaces;
 constexpr int VoxelToHex[8] = { 0, 1, 3, 2, 4, 5, 7, 6 };
 
 using QuadKey = std::array<vtkIdType, 4>;
+
+// Sorts a face's 4 point ids (a sorting network of 5 exchanges).
+void SortQuadKey(QuadKey& key)
+{
+  const auto order = [&key](int a, int b) {
+    const vtkIdType low = std::min(key[a], key[b]), high = std::max(key[a], key[b]);
+    key[a] = low;
+    key[b] = high;
+  };
+  order(0, 1);
+  order(2, 3);
+  order(0, 2);
+  order(1, 3);
+  order(1, 2);
+}
 
 // The triangles of face `corners` of the cell with point ids `ids`.
 const int (*FaceTriangles(const std::array<vtkIdType, 8>& ids, const int corners[4]))[3]
@@ -96,17 +110,15 @@ void TrilinearRow(const dvec3& q, double row[8])
 }
 
 // The range of the fitted field over the box that holds the cell's corners
-// p in its frame, widened by 1e-3 of the box: a trilinear polynomial takes
+// (q, in its frame), widened by 1e-3 of the box: a trilinear polynomial takes
 // its extremes over a box at its corners. Rounded outwards to float.
-void BoundCellField(const double coefficients[8], const dmat3& toLocal, const dvec3& origin,
-  const dvec3 p[8], float range[2])
+void BoundCellField(const double coefficients[8], const dvec3 q[8], float range[2])
 {
   dvec3 low(std::numeric_limits<double>::max()), high(std::numeric_limits<double>::lowest());
   for (int i = 0; i < 8; ++i)
   {
-    const dvec3 q = toLocal * (p[i] - origin);
-    low = glm::min(low, q);
-    high = glm::max(high, q);
+    low = glm::min(low, q[i]);
+    high = glm::max(high, q[i]);
   }
   const dvec3 pad = 1e-3 * (high - low);
   low -= pad;
@@ -114,9 +126,9 @@ void BoundCellField(const double coefficients[8], const dmat3& toLocal, const dv
   double fLow = std::numeric_limits<double>::infinity(), fHigh = -fLow, size = 0.0;
   for (int k = 0; k < 8; ++k)
   {
-    const dvec3 q((k & 1) ? high.x : low.x, (k & 2) ? high.y : low.y, (k & 4) ? high.z : low.z);
+    const dvec3 corner((k & 1) ? high.x : low.x, (k & 2) ? high.y : low.y, (k & 4) ? high.z : low.z);
     double row[8], f = 0.0;
-    TrilinearRow(q, row);
+    TrilinearRow(corner, row);
     for (int i = 0; i < 8; ++i)
     {
       f += coefficients[i] * row[i];
@@ -151,61 +163,62 @@ double MatrixNorm1(const double m[8][8])
   return norm;
 }
 
-// Inverse by Gauss-Jordan elimination with partial pivoting; false if singular.
-bool InvertMatrix8(const double m[8][8], double inverse[8][8])
+// Inverse by Gauss-Jordan elimination with partial pivoting, in place (the
+// inverse's columns take the eliminated ones'); false if singular: a pivot
+// not above 1e-13 of `norm`, the matrix's 1-norm.
+bool InvertMatrix8(const double m[8][8], double norm, double inverse[8][8])
 {
-  double a[8][16];
-  for (int i = 0; i < 8; ++i)
-  {
-    for (int j = 0; j < 8; ++j)
-    {
-      a[i][j] = m[i][j];
-      a[i][j + 8] = (i == j) ? 1.0 : 0.0;
-    }
-  }
-  const double tiny = 1e-13 * MatrixNorm1(m);
+  double a[8][8];
+  std::copy(&m[0][0], &m[0][0] + 64, &a[0][0]);
+  const double tiny = 1e-13 * norm;
+  int swapped[8];
   for (int col = 0; col < 8; ++col)
   {
     int pivot = col;
     for (int i = col + 1; i < 8; ++i)
     {
-      if (std::abs(a[i][col]) > std::abs(a[pivot][col]))
-      {
-        pivot = i;
-      }
+      pivot = std::abs(a[i][col]) > std::abs(a[pivot][col]) ? i : pivot;
     }
     if (!(std::abs(a[pivot][col]) > tiny))
     {
       return false;
     }
-    for (int j = 0; j < 16; ++j)
+    swapped[col] = pivot;
+    if (pivot != col)
     {
-      std::swap(a[col][j], a[pivot][j]);
+      std::swap_ranges(a[col], a[col] + 8, a[pivot]);
     }
     const double scale = 1.0 / a[col][col];
-    for (int j = 0; j < 16; ++j)
+    a[col][col] = 1.0;
+    for (int j = 0; j < 8; ++j)
     {
       a[col][j] *= scale;
     }
     for (int i = 0; i < 8; ++i)
     {
-      if (i != col && a[i][col] != 0.0)
+      if (i != col)
       {
         const double factor = a[i][col];
-        for (int j = col; j < 16; ++j)
+        a[i][col] = 0.0;
+        for (int j = 0; j < 8; ++j)
         {
           a[i][j] -= factor * a[col][j];
         }
       }
     }
   }
-  for (int i = 0; i < 8; ++i)
+  // Row interchanges of the matrix are column interchanges of its inverse.
+  for (int col = 7; col >= 0; --col)
   {
-    for (int j = 0; j < 8; ++j)
+    if (swapped[col] != col)
     {
-      inverse[i][j] = a[i][j + 8];
+      for (int i = 0; i < 8; ++i)
+      {
+        std::swap(a[i][col], a[i][swapped[col]]);
+      }
     }
   }
+  std::copy(&a[0][0], &a[0][0] + 64, &inverse[0][0]);
   return true;
 }
 
@@ -358,7 +371,7 @@ struct MeshArrays
       }
     };
     out.Cells.resize(this->Cells.size());
-    vtkSMPTools::For(0, static_cast<vtkIdType>(this->Cells.size()), [&](vtkIdType b, vtkIdType e) {
+    vtkHexahedralThreads::For(0, static_cast<vtkIdType>(this->Cells.size()), [&](vtkIdType b, vtkIdType e) {
       for (vtkIdType c = b; c < e; ++c)
       {
         const auto& from = this->Cells[c];
@@ -372,7 +385,7 @@ struct MeshArrays
       }
     });
     out.Faces.resize(this->Faces.size());
-    vtkSMPTools::For(0, static_cast<vtkIdType>(this->Faces.size()), [&](vtkIdType b, vtkIdType e) {
+    vtkHexahedralThreads::For(0, static_cast<vtkIdType>(this->Faces.size()), [&](vtkIdType b, vtkIdType e) {
       for (vtkIdType f = b; f < e; ++f)
       {
         out.Faces[f].Cells[0] = this->Faces[f].Cells[0];
@@ -537,7 +550,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   std::vector<dvec3> points(nPoints);
   std::vector<double> values(nPoints);
   vtkPoints* gridPoints = grid->GetPoints();
-  vtkSMPTools::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
+  vtkHexahedralThreads::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType i = begin; i < end; ++i)
     {
       double p[3];
@@ -554,7 +567,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   cellPoints.reserve(grid->GetNumberOfCells());
   vtkCellArray* connectivity = grid->GetCells();
   vtkNew<vtkIdList> scratch;
-  for (vtkIdType cellId = 0; cellId < grid->GetNumberOfCells(); ++cellId)
+  const vtkIdType nInputCells = grid->GetNumberOfCells();
+  for (vtkIdType cellId = 0; cellId < nInputCells; ++cellId)
   {
     const int type = grid->GetCellType(cellId);
     vtkIdType npts = 0;
@@ -691,7 +705,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   // 1: zero volume, 2: negative Jacobian, 3: vertices that do not determine a trilinear field
   std::vector<unsigned char> cellFlags(nCells, 0);
   const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
-  vtkSMPTools::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+  vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
     {
       const std::array<vtkIdType, 8>& ids = cellPoints[c];
@@ -742,19 +756,22 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       }
 
       double m[8][8], inverse[8][8];
+      dvec3 q[8]; // the vertices in the frame
       for (int i = 0; i < 8; ++i)
       {
-        TrilinearRow(toLocal * (p[i] - origin), m[i]);
+        q[i] = toLocal * (p[i] - origin);
+        TrilinearRow(q[i], m[i]);
       }
+      const double norm = MatrixNorm1(m);
       bool solved = false;
       if (flat && !globalFrame)
       {
         // No volume, no interior: the ray only passes through. Keep the mean.
         in.Condition[c] = std::numeric_limits<double>::infinity();
       }
-      else if ((!globalFrame && InvertMatrix8(m, inverse)) || PseudoInvertMatrix8(m, inverse))
+      else if ((!globalFrame && InvertMatrix8(m, norm, inverse)) || PseudoInvertMatrix8(m, inverse))
       {
-        in.Condition[c] = MatrixNorm1(m) * MatrixNorm1(inverse);
+        in.Condition[c] = norm * MatrixNorm1(inverse);
         solved = true;
       }
       else
@@ -784,7 +801,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         }
         cell.Coefficients[i] = sum;
       }
-      BoundCellField(cell.Coefficients, toLocal, origin, p, &in.CellRanges[2 * c]);
+      BoundCellField(cell.Coefficients, q, &in.CellRanges[2 * c]);
     }
   });
   Offenders flat, inverted, underdetermined;
@@ -843,7 +860,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   const vtkIdType nInstances = 6 * nCells;
   std::vector<QuadKey> keys(nInstances);
   std::vector<vtkIdType> bucketStart(nPoints + 1, 0);
-  vtkSMPTools::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+  vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
     {
       for (int lf = 0; lf < 6; ++lf)
@@ -853,7 +870,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         {
           key[k] = cellPoints[c][HexFaces[lf][k]];
         }
-        std::sort(key.begin(), key.end());
+        SortQuadKey(key);
       }
     }
   });
@@ -875,7 +892,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   }
   // partner[i]: the instance sharing face i, -1 if none; -2 if more than two share it.
   std::vector<vtkIdType> partner(nInstances, -1);
-  vtkSMPTools::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
+  vtkHexahedralThreads::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType p = begin; p < end; ++p)
     {
       vtkIdType* first = bucketed.data() + bucketStart[p];
@@ -957,7 +974,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     const std::array<vtkIdType, 8>& ids = cellPoints[face.Cells[0]];
     const int* corners = HexFaces[faceLocal[fi]];
     QuadKey quad = { ids[corners[0]], ids[corners[1]], ids[corners[2]], ids[corners[3]] };
-    std::sort(quad.begin(), quad.end());
+    SortQuadKey(quad);
     if (!IsCollapsed(quad) && partner[6 * face.Cells[0] + faceLocal[fi]] != -2)
     {
       for (int skip = 0; skip < 4; ++skip)

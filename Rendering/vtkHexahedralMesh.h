@@ -38,8 +38,10 @@
  * Packing is redone by Update() only when the grid, the array, the selected
  * component or this object's settings have changed since the last packing
  * (their MTime); camera or transfer-function changes never repack. It runs
- * in O(n), in parallel with vtkSMPTools for the per-cell and per-face work, and
- * reports progress with vtkCommand::ProgressEvent.
+ * in O(n), in parallel with vtkSMPTools for the per-point, per-cell and
+ * per-face work (on its STDThread backend where the default is Sequential,
+ * as in Debian's VTK, and VTK_SMP_BACKEND_IN_USE names none), and reports
+ * progress with vtkCommand::ProgressEvent.
  *
  * Higher-order hexahedra (and VTK_HEXAHEDRON cells listing more than 8
  * points) are rendered as trilinear cells through their 8 corners, with a

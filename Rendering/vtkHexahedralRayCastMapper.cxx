@@ -9,6 +9,7 @@
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
+#include "vtkHexahedralThreads.h"
 #include "vtkHexahedralWalk.h"
 #include "vtkImageData.h"
 #include "vtkMatrix4x4.h"
@@ -25,7 +26,6 @@
 #include "vtkPixelBufferObject.h"
 #include "vtkPointData.h"
 #include "vtkRenderer.h"
-#include "vtkSMPTools.h"
 #include "vtkShaderProgram.h"
 #include "vtkTextureObject.h"
 #include "vtkVolume.h"
@@ -362,7 +362,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     const float* ranges = this->Mesh->GetCellScalarRanges();
     std::vector<unsigned char> invisible(n, 0);
     const std::vector<double> shown = parts.Surfaces ? this->IsoTable : std::vector<double>();
-    vtkSMPTools::For(0, n, [&](vtkIdType begin, vtkIdType end) {
+    vtkHexahedralThreads::For(0, n, [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType c = begin; c < end; ++c)
       {
         invisible[c] = vtkHexahedralRayIntegration::IsInvisibleCell(

@@ -8,6 +8,7 @@
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
+#include "vtkHexahedralThreads.h"
 #include "vtkHexahedralWalk.h"
 #include "vtkIdList.h"
 #include "vtkImageData.h"
@@ -20,7 +21,6 @@
 #include "vtkOpenGLRenderWindow.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
-#include "vtkSMPTools.h"
 #include "vtkTextureObject.h"
 #include "vtkUnsignedCharArray.h"
 #include "vtkUnstructuredGrid.h"
@@ -247,18 +247,6 @@ private:
   std::vector<Node> Nodes;
   std::vector<int> Order;
 };
-
-// vtkSMPTools::For over [0, n) on threads: Debian's VTK defaults to the
-// sequential backend, which would leave all cores but one idle; a backend
-// chosen with VTK_SMP_BACKEND_IN_USE, or any other default, is kept.
-template <class Functor>
-void ParallelFor(vtkIdType n, Functor&& functor)
-{
-  const std::string backend = vtkSMPTools::GetBackend() ? vtkSMPTools::GetBackend() : "";
-  const bool chosen = std::getenv("VTK_SMP_BACKEND_IN_USE") != nullptr;
-  const vtkSMPTools::Config config(chosen || backend != "Sequential" ? backend : "STDThread");
-  vtkSMPTools::LocalScope(config, [&]() { vtkSMPTools::For(0, n, functor); });
-}
 
 // What one ray did.
 struct RayStatistics
@@ -628,7 +616,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     this->Invisible.assign(n, 0);
     const float* ranges = this->Mesh->GetCellScalarRanges();
     const bool volume = this->Volume;
-    ParallelFor(n, [&](vtkIdType begin, vtkIdType end) {
+    vtkHexahedralThreads::For(0, n, [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType c = begin; c < end; ++c)
       {
         this->Invisible[c] =
@@ -968,7 +956,7 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
   const vtkInternals& in = *this->Internals;
   in.WithWalker(this, [&](const auto& walker) {
-  ParallelFor(static_cast<vtkIdType>(tilesX) * tilesY, [&](vtkIdType tileBegin, vtkIdType tileEnd) {
+  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(tilesX) * tilesY, [&](vtkIdType tileBegin, vtkIdType tileEnd) {
     std::vector<SegmentBreak> breaks;
     vtkIdType rowTruncated = 0, rowSteps = 0, rowSkipped = 0;
     for (vtkIdType k = tileBegin; k < tileEnd; ++k)

@@ -143,8 +143,8 @@ public:
    * a double point array "RGBA" (premultiplied colour, alpha), one ray through
    * each pixel centre, and an int array "Cells" (cells each ray visited).
    * The camera's clipping range bounds the rays. Pixels are computed in
-   * parallel with vtkSMPTools (whose backend Debian's VTK sets to
-   * Sequential: set VTK_SMP_BACKEND_IN_USE=STDThread to use all cores).
+   * parallel with vtkSMPTools, on its STDThread backend where the default
+   * is Sequential (as in Debian's VTK) and VTK_SMP_BACKEND_IN_USE names none.
    * Iso-surfaces are lit by a white headlight. When the blend mode shows
    * iso-surfaces the output also has, per pixel, the first surface
    * crossing: "SurfaceDepth" (its t, world distance from the near plane; -1
