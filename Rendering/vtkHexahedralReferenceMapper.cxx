@@ -101,8 +101,7 @@ public:
 
   /// The nearest triangle with tLow <= t <= tHigh that `accept(triangle, t, entering)` takes.
   template <class Accept>
-  Hit FirstHit(
-    const Ray& ray, const WalkLine<Real>& line, double tLow, double tHigh, Accept&& accept) const
+  Hit FirstHit(const WalkLine<Real>& line, double tLow, double tHigh, Accept&& accept) const
   {
     Hit best;
     if (this->Nodes.empty())
@@ -110,14 +109,20 @@ public:
       return best;
     }
     double bestT = tHigh;
-    const dvec3 inverse = 1.0 / ray.Direction;
+    // The boxes are tested against the line the triangles are (in the
+    // stored precision, t from its anchor), not the ray: in single precision
+    // the two differ by more than the boxes' padding, and a box the ray
+    // missed could hold the triangle the line crosses.
+    const dvec3 origin(line.Line.Anchor[0], line.Line.Anchor[1], line.Line.Anchor[2]);
+    const dvec3 direction(line.Line.Direction[0], line.Line.Direction[1], line.Line.Direction[2]);
+    const dvec3 inverse = 1.0 / direction;
     int stack[128];
     int top = 0;
     stack[top++] = 0;
     while (top > 0)
     {
       const Node& node = this->Nodes[stack[--top]];
-      if (!this->HitsBox(node, ray, inverse, tLow, bestT))
+      if (!HitsBox(node, origin, inverse, tLow - line.AnchorT, bestT - line.AnchorT))
       {
         continue;
       }
@@ -146,7 +151,7 @@ public:
       else if (top + 2 <= 128)
       {
         // The nearer child first, so that bestT prunes the farther one.
-        const bool leftFirst = ray.Direction[node.Axis] >= 0.0;
+        const bool leftFirst = direction[node.Axis] >= 0.0;
         stack[top++] = leftFirst ? node.Right : node.First;
         stack[top++] = leftFirst ? node.First : node.Right;
       }
@@ -186,7 +191,10 @@ private:
         high = glm::max(high, this->Point(this->Order[k], v));
       }
     }
-    const dvec3 pad = 1e-9 * (high - low) + dvec3(1e-300);
+    // Padded by 1e-9 of its largest extent (not of each: a box of one flat
+    // face would have none across it), for the rounding of the slab tests.
+    const dvec3 extents = high - low;
+    const dvec3 pad(1e-9 * std::max(extents.x, std::max(extents.y, extents.z)) + 1e-300);
     this->Nodes[index].Low = low - pad;
     this->Nodes[index].High = high + pad;
     if (end - begin <= LeafSize)
@@ -196,7 +204,7 @@ private:
       this->Nodes[index].Axis = 0;
       return index;
     }
-    const dvec3 extent = high - low;
+    const dvec3& extent = extents;
     const int axis = extent.x > extent.y ? (extent.x > extent.z ? 0 : 2) : (extent.y > extent.z ? 1 : 2);
     const int middle = (begin + end) / 2;
     std::nth_element(this->Order.begin() + begin, this->Order.begin() + middle,
@@ -211,14 +219,16 @@ private:
     return index;
   }
 
-  // Slabs: an axis the ray runs along (inverse infinite) gives infinite t
-  // outside the slab, and NaN on its planes, which the comparisons ignore.
-  static bool HitsBox(const Node& node, const Ray& ray, const dvec3& inverse, double tLow, double tHigh)
+  // Whether the line origin + t / inverse meets the box for some t in [tLow,
+  // tHigh], by slabs: an axis the line runs along (inverse infinite) gives
+  // infinite t outside the slab, and NaN on its planes, which the
+  // comparisons ignore.
+  static bool HitsBox(const Node& node, const dvec3& origin, const dvec3& inverse, double tLow, double tHigh)
   {
     for (int a = 0; a < 3; ++a)
     {
-      const double t0 = (node.Low[a] - ray.Origin[a]) * inverse[a];
-      const double t1 = (node.High[a] - ray.Origin[a]) * inverse[a];
+      const double t0 = (node.Low[a] - origin[a]) * inverse[a];
+      const double t1 = (node.High[a] - origin[a]) * inverse[a];
       tLow = std::max(tLow, std::min(t0, t1));
       tHigh = std::min(tHigh, std::max(t0, t1));
     }
@@ -311,7 +321,7 @@ public:
       // The next boundary triangle. The first search also takes an exiting
       // one: then the ray starts inside the mesh.
       const double tFrom = t;
-      const typename BoundaryHierarchy<Real>::Hit hit = this->Boundary->FirstHit(ray, line, tFrom, tMax,
+      const typename BoundaryHierarchy<Real>::Hit hit = this->Boundary->FirstHit(line, tFrom, tMax,
         [&](int tri, double tHit, bool entering) {
           if (first)
           {

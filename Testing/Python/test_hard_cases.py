@@ -546,5 +546,42 @@ def test_nearly_flat_faces_in_single_precision():
     assert np.abs(single - exact).max() <= 64 * 2.0 ** -24 * (1 + cells)
 
 
+def test_boundary_hierarchy_boxes_hold_the_line_of_the_triangle_test():
+    """The boundary triangles are tested against the ray's line in the stored
+    precision (vtkHexahedralWalk's watertight test); in single precision that
+    line is the ray rounded to float, off the ray by more than the boxes'
+    padding. The boxes must be tested against the same line, or a box the ray
+    misses can hold the triangle the line enters through, and the ray misses
+    the mesh. These two blunt-fin rays (the benchmark's view at 1024 x 1024,
+    as a window grab re-rendered them) missed it in single precision that
+    way: they must enter once and give the double-precision integral, to the
+    float32 bound m u (1 + N) of test_gpu_mapper."""
+    grid = scenes.load("bluntfin")
+    volume = scenes.data_volume(grid)
+    rays = [  # origin, direction, length (world)
+        ((16.253323797435904, -2.5029392680894005, 3.1399947170088143),
+         (-9.0288287146018114, 18.806632607216638, -14.903688279936183), 25.63843018450914),
+        ((13.7988007510238, -3.9405647069777432, 4.1617493780023835),
+         (-11.272580439364368, 17.492456900949239, -13.969672285977746), 25.064095075847472),
+    ]
+    for origin, direction, length in rays:
+        results = {}
+        for double in (False, True):
+            reference = hexraycast.vtkHexahedralReferenceMapper()
+            reference.SetInputData(grid)
+            reference.SetUseDoublePrecision(double)
+            reference.SetNumberOfGaussPoints(2)
+            volume.SetMapper(reference)
+            rgba = [0.0] * 4
+            reference.IntegrateRay(volume, list(origin), list(direction), 0.0, length, rgba)
+            results[double] = (np.array(rgba), reference.GetLastRayNumberOfCells(),
+                               reference.GetLastRayNumberOfEntries())
+        (single, cells_single, entries_single), (exact, cells, entries) = results[False], results[True]
+        print(f"single: {cells_single} cells, {entries_single} entries; double: {cells}, {entries}")
+        assert entries_single == entries == 1, "the ray enters the mesh once"
+        assert exact[3] > 1e-3
+        assert np.abs(single - exact).max() <= 64 * 2.0 ** -24 * (1 + cells)
+
+
 if __name__ == "__main__":
     sys.exit(main())
