@@ -517,6 +517,23 @@ def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size
 
 
 
+def single_and_double_ray(grid, volume, origin, direction, length):
+    """The reference's 2-point integral of one ray with the mesh in single and
+    in double precision: {double: (rgba, cells, entries)}."""
+    results = {}
+    for double in (False, True):
+        reference = hexraycast.vtkHexahedralReferenceMapper()
+        reference.SetInputData(grid)
+        reference.SetUseDoublePrecision(double)
+        reference.SetNumberOfGaussPoints(2)
+        volume.SetMapper(reference)
+        rgba = [0.0] * 4
+        reference.IntegrateRay(volume, list(origin), list(direction), 0.0, length, rgba)
+        results[double] = (np.array(rgba), reference.GetLastRayNumberOfCells(),
+                           reference.GetLastRayNumberOfEntries())
+    return results
+
+
 def test_nearly_flat_faces_in_single_precision():
     """A non-convex cell's face is flat when its off-diagonal corners lie on
     each other's triangle plane within 1e-6 of its size; stored in float, a
@@ -530,18 +547,9 @@ def test_nearly_flat_faces_in_single_precision():
     grid = scenes.load("comb")
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
-    results = {}
-    for double in (False, True):
-        reference = hexraycast.vtkHexahedralReferenceMapper()
-        reference.SetInputData(grid)
-        reference.SetUseDoublePrecision(double)
-        reference.SetNumberOfGaussPoints(2)
-        volume.SetMapper(reference)
-        for (x, y), origin, direction, length in pixel_rays(camera, 1024, 1024, [(715, 712)]):
-            rgba = [0.0] * 4
-            reference.IntegrateRay(volume, origin, direction, 0.0, length, rgba)
-            results[double] = (np.array(rgba), reference.GetLastRayNumberOfCells())
-    (single, cells_single), (exact, cells) = results[False], results[True]
+    [(_, origin, direction, length)] = pixel_rays(camera, 1024, 1024, [(715, 712)])
+    results = single_and_double_ray(grid, volume, origin, direction, length)
+    (single, cells_single, _), (exact, cells, _) = results[False], results[True]
     assert cells_single == cells == 43, f"{cells_single} cells in single precision, {cells} in double"
     assert np.abs(single - exact).max() <= 64 * 2.0 ** -24 * (1 + cells)
 
@@ -565,17 +573,7 @@ def test_boundary_hierarchy_boxes_hold_the_line_of_the_triangle_test():
          (-11.272580439364368, 17.492456900949239, -13.969672285977746), 25.064095075847472),
     ]
     for origin, direction, length in rays:
-        results = {}
-        for double in (False, True):
-            reference = hexraycast.vtkHexahedralReferenceMapper()
-            reference.SetInputData(grid)
-            reference.SetUseDoublePrecision(double)
-            reference.SetNumberOfGaussPoints(2)
-            volume.SetMapper(reference)
-            rgba = [0.0] * 4
-            reference.IntegrateRay(volume, list(origin), list(direction), 0.0, length, rgba)
-            results[double] = (np.array(rgba), reference.GetLastRayNumberOfCells(),
-                               reference.GetLastRayNumberOfEntries())
+        results = single_and_double_ray(grid, volume, origin, direction, length)
         (single, cells_single, entries_single), (exact, cells, entries) = results[False], results[True]
         print(f"single: {cells_single} cells, {entries_single} entries; double: {cells}, {entries}")
         assert entries_single == entries == 1, "the ray enters the mesh once"
