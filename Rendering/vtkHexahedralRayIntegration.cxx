@@ -130,7 +130,12 @@ std::string GaussLegendreGLSL(int n, bool fp64)
   return out.str();
 }
 
-SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)
+int PieceIndex(const TransferFunctionTable& tf, double scalar)
+{
+  return static_cast<int>(std::upper_bound(tf.Scalar.begin(), tf.Scalar.end(), scalar) - tf.Scalar.begin());
+}
+
+SpanOptics PieceOptics(const TransferFunctionTable& tf, int piece)
 {
   SpanOptics o;
   const int n = tf.Size();
@@ -138,8 +143,7 @@ SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)
   {
     return o;
   }
-  const int k =
-    static_cast<int>(std::upper_bound(tf.Scalar.begin(), tf.Scalar.end(), scalar) - tf.Scalar.begin()) - 1;
+  const int k = piece - 1;
   const int base = std::min(std::max(k, 0), n - 1);
   o.ScalarBase = tf.Scalar[base];
   o.ColorBase = tf.Color[base];
@@ -156,6 +160,10 @@ SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)
   return o;
 }
 
+SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar)
+{
+  return PieceOptics(tf, PieceIndex(tf, scalar));
+}
 
 IsoSurfaceTable MakeIsoSurfaceTable(vtkVolumeProperty* property)
 {

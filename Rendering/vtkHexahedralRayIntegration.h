@@ -260,8 +260,18 @@ struct SpanOptics
   dvec3 ColorHigh = dvec3(0.0);
 };
 
-/// The linear piece of the table that holds `scalar`.
+/// The linear piece of the table that holds `scalar`: PieceOptics(tf, PieceIndex(tf, scalar)).
 VTKRENDERINGHEXRAYCAST_EXPORT SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar);
+
+/**
+ * Which linear piece of the table holds `scalar`: k + 1 for the piece from
+ * node k to node k + 1 (ends included as std::upper_bound places them), 0
+ * below the first node and Size() above the last.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT int PieceIndex(const TransferFunctionTable& tf, double scalar);
+
+/// The optics of piece `piece` (PieceIndex) of the table; a renderer may keep all Size() + 1.
+VTKRENDERINGHEXRAYCAST_EXPORT SpanOptics PieceOptics(const TransferFunctionTable& tf, int piece);
 
 /**
  * Whether the table's extinction is zero for every scalar in [low, high]:

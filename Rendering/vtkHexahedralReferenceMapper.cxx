@@ -294,6 +294,7 @@ public:
   Mesh::ArraysOf<Real> Arrays; // the packed mesh's
   const BoundaryHierarchy<Real>* Boundary = nullptr;
   const TransferFunctionTable* Table = nullptr;
+  const SpanOptics* Pieces = nullptr; // PieceOptics of each of the table's pieces
   const SurfaceShading* Shading = nullptr; // iso-surfaces, or none
   const unsigned char* Invisible = nullptr; // per cell: crossed without integrating, or none
   bool Volume = true;                      // integrate the emission
@@ -504,8 +505,8 @@ private:
     {
       if (this->Volume && b.S > s)
       {
-        const SpanOptics optics =
-          OpticsAt(*this->Table, EvaluateCubic(f, SpanSample(f, length, s, b.S)));
+        const SpanOptics& optics =
+          this->Pieces[PieceIndex(*this->Table, EvaluateCubic(f, SpanSample(f, length, s, b.S)))];
         acc.Add(integrate(ShiftCubic(f, s), optics, b.S - s, acc));
         ++stats.Spans;
       }
@@ -557,6 +558,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   vtkHexahedralMesh* BoundaryMesh = nullptr;
   int BoundaryPackCount = -1;
   TransferFunctionTable Table;
+  std::vector<SpanOptics> Pieces; // PieceOptics of each piece of Table, made with it
   vtkMTimeType TableTime = 0;
   vtkVolumeProperty* TableProperty = nullptr;
   GaussLegendreRule Rule;
@@ -591,6 +593,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     this->Mesh->GetArrays(w.Arrays);
     w.Boundary = &std::get<BoundaryHierarchy<Real>>(this->Boundaries);
     w.Table = &this->Table;
+    w.Pieces = this->Pieces.data();
     w.Volume = this->Volume;
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
     w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data();
@@ -747,6 +750,11 @@ bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
   if (in.TableProperty != property || in.TableTime != property->GetMTime())
   {
     in.Table = MakeTransferFunctionTable(property);
+    in.Pieces.clear();
+    for (int piece = 0; piece <= in.Table.Size(); ++piece)
+    {
+      in.Pieces.push_back(PieceOptics(in.Table, piece));
+    }
     in.TableProperty = property;
     in.TableTime = property->GetMTime();
   }
