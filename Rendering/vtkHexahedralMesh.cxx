@@ -37,13 +37,15 @@ using vtkHexahedralWalk::HexFaces;
 // VTK_VOXEL's vertex i is VTK_HEXAHEDRON's vertex VoxelToHex[i].
 constexpr int VoxelToHex[8] = { 0, 1, 3, 2, 4, 5, 7, 6 };
 
-using QuadKey = std::array<vtkIdType, 4>;
+using QuadKey = std::array<vtkIdType, 4>; // a face's input point ids
+using FaceKey = std::array<int, 4>;       // a face's packed point indices (same order)
 
 // Sorts a face's 4 point ids (a sorting network of 5 exchanges).
-void SortQuadKey(QuadKey& key)
+template <class Key>
+void SortQuadKey(Key& key)
 {
   const auto order = [&key](int a, int b) {
-    const vtkIdType low = std::min(key[a], key[b]), high = std::max(key[a], key[b]);
+    const auto low = std::min(key[a], key[b]), high = std::max(key[a], key[b]);
     key[a] = low;
     key[b] = high;
   };
@@ -65,7 +67,8 @@ const int (*FaceTriangles(const std::array<vtkIdType, 8>& ids, const int corners
   return DiagonalSplit[lowest % 2];
 }
 
-bool IsCollapsed(const QuadKey& sorted)
+template <class Key>
+bool IsCollapsed(const Key& sorted)
 {
   return sorted[0] == sorted[1] || sorted[1] == sorted[2] || sorted[2] == sorted[3];
 }
@@ -855,57 +858,60 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   }
   this->ReportProgress(0.5);
 
-  // Faces: bucket the 6n face instances by their lowest point id (a counting
-  // sort, O(n)), then match equal sorted keys inside each small bucket.
+  // Faces: bucket the 6n face instances by their lowest point (a counting
+  // sort, O(n)), then match equal sorted keys inside each small bucket. The
+  // keys hold packed point indices, which keep the input ids' order in half
+  // the memory (6n < 2^31: checked above).
   const vtkIdType nInstances = 6 * nCells;
-  std::vector<QuadKey> keys(nInstances);
-  std::vector<vtkIdType> bucketStart(nPoints + 1, 0);
+  const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
+  std::vector<FaceKey> keys(nInstances);
+  std::vector<int> bucketStart(nPacked + 1, 0);
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
     {
       for (int lf = 0; lf < 6; ++lf)
       {
-        QuadKey& key = keys[6 * c + lf];
+        FaceKey& key = keys[6 * c + lf];
         for (int k = 0; k < 4; ++k)
         {
-          key[k] = cellPoints[c][HexFaces[lf][k]];
+          key[k] = packedPoint[cellPoints[c][HexFaces[lf][k]]];
         }
         SortQuadKey(key);
       }
     }
   });
-  for (const QuadKey& key : keys)
+  for (const FaceKey& key : keys)
   {
     ++bucketStart[key[0] + 1];
   }
-  for (vtkIdType p = 0; p < nPoints; ++p)
+  for (vtkIdType p = 0; p < nPacked; ++p)
   {
     bucketStart[p + 1] += bucketStart[p];
   }
-  std::vector<vtkIdType> bucketed(nInstances);
+  std::vector<int> bucketed(nInstances);
   {
-    std::vector<vtkIdType> fill(bucketStart.begin(), bucketStart.end() - 1);
+    std::vector<int> fill(bucketStart.begin(), bucketStart.end() - 1);
     for (vtkIdType i = 0; i < nInstances; ++i)
     {
-      bucketed[fill[keys[i][0]]++] = i;
+      bucketed[fill[keys[i][0]]++] = static_cast<int>(i);
     }
   }
   // partner[i]: the instance sharing face i, -1 if none; -2 if more than two share it.
-  std::vector<vtkIdType> partner(nInstances, -1);
-  vtkHexahedralThreads::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
+  std::vector<int> partner(nInstances, -1);
+  vtkHexahedralThreads::For(0, nPacked, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType p = begin; p < end; ++p)
     {
-      vtkIdType* first = bucketed.data() + bucketStart[p];
-      vtkIdType* last = bucketed.data() + bucketStart[p + 1];
-      std::sort(first, last, [&](vtkIdType a, vtkIdType b) { return keys[a] < keys[b]; });
-      for (vtkIdType* run = first; run != last;)
+      int* first = bucketed.data() + bucketStart[p];
+      int* last = bucketed.data() + bucketStart[p + 1];
+      std::sort(first, last, [&](int a, int b) { return keys[a] < keys[b]; });
+      for (int* run = first; run != last;)
       {
-        vtkIdType* runEnd = run + 1;
+        int* runEnd = run + 1;
         while (runEnd != last && keys[*runEnd] == keys[*run])
         {
           ++runEnd;
         }
-        const QuadKey& key = keys[*run];
+        const FaceKey& key = keys[*run];
         if (runEnd - run == 2 && !IsCollapsed(key) && run[0] / 6 != run[1] / 6)
         {
           partner[run[0]] = run[1];
@@ -913,7 +919,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         }
         else if (runEnd - run > 2)
         {
-          for (vtkIdType* i = run; i != runEnd; ++i)
+          for (int* i = run; i != runEnd; ++i)
           {
             partner[*i] = -2;
           }

@@ -204,8 +204,8 @@ private:
       this->Nodes[index].Axis = 0;
       return index;
     }
-    const dvec3& extent = extents;
-    const int axis = extent.x > extent.y ? (extent.x > extent.z ? 0 : 2) : (extent.y > extent.z ? 1 : 2);
+    const int axis = extents.x > extents.y ? (extents.x > extents.z ? 0 : 2)
+                                           : (extents.y > extents.z ? 1 : 2);
     const int middle = (begin + end) / 2;
     std::nth_element(this->Order.begin() + begin, this->Order.begin() + middle,
       this->Order.begin() + end,

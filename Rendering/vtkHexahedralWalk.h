@@ -150,11 +150,11 @@ constexpr TriangleTables MakeTriangleTables()
 }
 inline constexpr TriangleTables Triangles = MakeTriangleTables();
 
-/// For face f, split s and triangle k: the edges (bit e for edge e) that the
-/// triangle goes along forwards (Forward) and backwards (Backward). The line
-/// crosses the triangle the way whose sign w its edges' signs, each taken
-/// the way the triangle goes, all have: w = +1 where the edges with sign +1
-/// hold Forward and those with sign -1 hold Backward.
+/// For face f, split s and triangle k, as bits (bit e for edge e): the edges
+/// the triangle goes along in their own direction (Forward) and against it
+/// (Backward). The line crosses the triangle the way w (+1: along the normal
+/// its vertex order gives) where all its forward edges' signs are w and all
+/// its backward edges' signs are -w.
 struct TriangleMasks
 {
   unsigned Forward[6][2][2];
