@@ -536,11 +536,12 @@ inline double OpticalDepth(const Cubic& fLocal, const SpanOptics& o, double h)
 }
 
 /**
- * 1 - exp(-tau) without cancellation for small tau, as hrcOpacity does: below
- * 1/16 its series to tau^10 (the rest is below 3e-20 of the result), else
- * from exp (exp's rounding, about 1e-16, over a result of at least 0.06:
- * within 4e-15 of it). Cheaper than std::expm1, which cost a twentieth of a
- * cell step.
+ * 1 - exp(-tau) without cancellation for small tau, in hrcOpacity's form (a
+ * series for small tau, else from exp), with a double's reach: below 1/16
+ * its series to tau^10 (the rest is below 3e-20 of the result), else from
+ * exp (exp's rounding, about 1e-16, over a result of at least 0.06: within
+ * 4e-15 of it). hrcOpacity switches at 1e-3 with 4 terms, enough for float.
+ * Cheaper than std::expm1, which cost a twentieth of a cell step.
  */
 inline double Opacity(double tau)
 {

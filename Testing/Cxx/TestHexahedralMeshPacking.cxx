@@ -3,7 +3,8 @@
 // trilinear in parallelepipeds and well conditioned whatever the position or
 // orientation of the cell; face adjacency is symmetric, shared faces are
 // split along the same diagonal, the boundary is closed; packing is redone
-// only when its input changes, and reports progress.
+// only when its input changes, and reports progress; the packing's loops
+// run on threads whatever vtkSMPTools' default backend (vtkHexahedralThreads).
 #include "HexRayCastTestUtilities.h"
 
 #include "vtkCallbackCommand.h"
@@ -11,13 +12,20 @@
 #include "vtkDataArray.h"
 #include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralMesh.h"
+#include "vtkHexahedralThreads.h"
 #include "vtkMinimalStandardRandomSequence.h"
 #include "vtkPoints.h"
 #include "vtkTransform.h"
 #include "vtkTransformFilter.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <map>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
 #include <vector>
 
 using namespace hexraycast_test;
@@ -433,8 +441,40 @@ void TestVoxelsMatchHexahedra()
 }
 } // namespace
 
+// vtkHexahedralThreads::For runs on more than one thread where no backend is
+// chosen (Debian's default is Sequential), and leaves the default as it was.
+void TestThreadsByDefault()
+{
+  if (std::getenv("VTK_SMP_BACKEND_IN_USE") || std::thread::hardware_concurrency() < 2)
+  {
+    std::cout << "threads by default: not checked (a backend is chosen, or one core)\n";
+    return;
+  }
+  const std::string before = vtkSMPTools::GetBackend() ? vtkSMPTools::GetBackend() : "";
+  std::mutex mutex;
+  std::set<std::thread::id> threads;
+  std::vector<double> work(20000, 0.0);
+  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(work.size()), [&](vtkIdType b, vtkIdType e) {
+    for (vtkIdType i = b; i < e; ++i)
+    {
+      for (int k = 1; k < 2000; ++k)
+      {
+        work[i] += std::sqrt(static_cast<double>(i + k));
+      }
+    }
+    std::lock_guard<std::mutex> lock(mutex);
+    threads.insert(std::this_thread::get_id());
+  });
+  const std::string after = vtkSMPTools::GetBackend() ? vtkSMPTools::GetBackend() : "";
+  std::cout << "threads by default: " << threads.size() << " threads (default backend " << before
+            << ")\n";
+  HRC_CHECK(threads.size() > 1, "the loop ran on " << threads.size() << " thread");
+  HRC_CHECK(after == before, "the default backend changed from " << before << " to " << after);
+}
+
 int TestHexahedralMeshPacking(int argc, char* argv[])
 {
+  TestThreadsByDefault();
   TestVertexValuesAndConditioning(argc, argv);
   TestTrilinearInsideParallelepipeds();
   // n x (n+1) x (n+2) cells: 2 (n(n+1) + (n+1)(n+2) + n(n+2)) boundary faces.
