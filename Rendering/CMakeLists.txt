@@ -2,6 +2,7 @@ set(classes
   vtkHexahedralEXRWriter
   vtkHexahedralLatticeSource
   vtkHexahedralMesh
+  vtkHexahedralMeshBuffers
   vtkHexahedralRayCastMapper
   vtkHexahedralReferenceMapper
   vtkHexahedralVolumeMapper)
@@ -14,6 +15,7 @@ set(private_sources
 set(private_headers
   vtkHexahedralImageComposite.h
   vtkHexahedralRayIntegration.h
+  vtkHexahedralTextureBuffer.h
   vtkHexahedralThreads.h
   vtkHexahedralWalk.h)
 
@@ -38,6 +40,14 @@ endforeach ()
 vtk_encode_string(
   INPUT         shaders/vtkHexahedralRayIntegration.glsl
   NAME          vtkHexahedralRayIntegrationGLSL
+  HEADER_OUTPUT shader_header
+  SOURCE_OUTPUT shader_source)
+list(APPEND private_sources "${shader_source}")
+list(APPEND private_headers "${shader_header}")
+# The mesh's buffers and their accessors; their C++ owner is vtkHexahedralMeshBuffers.
+vtk_encode_string(
+  INPUT         shaders/vtkHexahedralMeshBuffers.glsl
+  NAME          vtkHexahedralMeshBuffersGLSL
   HEADER_OUTPUT shader_header
   SOURCE_OUTPUT shader_source)
 list(APPEND private_sources "${shader_source}")

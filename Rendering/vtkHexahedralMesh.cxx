@@ -316,6 +316,62 @@ bool PseudoInvertMatrix8(const double m[8][8], double inverse[8][8])
   return fullRank;
 }
 
+// vtkHexahedralMesh::ComputeCellFrame in the precision Real.
+template <typename Real>
+bool CellFrameOf(const Real vertices[8][3], Real origin[3], Real toLocal[3][3])
+{
+  using vec3 = glm::vec<3, Real>;
+  vec3 p[8];
+  vec3 sum(0);
+  for (int i = 0; i < 8; ++i)
+  {
+    p[i] = vec3(vertices[i][0], vertices[i][1], vertices[i][2]);
+    sum += p[i];
+  }
+  const Real eighth(0.125);
+  const vec3 o = sum * eighth;
+  const vec3 u = ((p[1] - p[0]) + (p[2] - p[3]) + (p[5] - p[4]) + (p[6] - p[7])) * eighth;
+  const vec3 v = ((p[3] - p[0]) + (p[2] - p[1]) + (p[7] - p[4]) + (p[6] - p[5])) * eighth;
+  const vec3 w = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) * eighth;
+  const vec3 vw = glm::cross(v, w), wu = glm::cross(w, u), uv = glm::cross(u, v);
+  const Real det = glm::dot(u, vw);
+  const bool framed = std::abs(det) > Real(1e-12) * (glm::length(u) * glm::length(v) * glm::length(w));
+  const vec3 rows[3] = { framed ? vw / det : vec3(1, 0, 0), framed ? wu / det : vec3(0, 1, 0),
+    framed ? uv / det : vec3(0, 0, 1) };
+  for (int i = 0; i < 3; ++i)
+  {
+    origin[i] = o[i];
+    for (int j = 0; j < 3; ++j)
+    {
+      toLocal[i][j] = rows[i][j];
+    }
+  }
+  return framed;
+}
+
+// The frame of the vertices p rounded to Real, as doubles (GLM's column-major toLocal).
+template <typename Real>
+void FrameOf(const dvec3 p[8], dvec3& origin, dmat3& toLocal)
+{
+  Real vertices[8][3], o[3], rows[3][3];
+  for (int i = 0; i < 8; ++i)
+  {
+    for (int k = 0; k < 3; ++k)
+    {
+      vertices[i][k] = static_cast<Real>(p[i][k]);
+    }
+  }
+  CellFrameOf(vertices, o, rows);
+  for (int i = 0; i < 3; ++i)
+  {
+    origin[i] = o[i];
+    for (int j = 0; j < 3; ++j)
+    {
+      toLocal[j][i] = rows[i][j];
+    }
+  }
+}
+
 double ScalarOf(vtkDataArray* array, vtkIdType tuple, int component)
 {
   const int nc = array->GetNumberOfComponents();
@@ -341,7 +397,6 @@ template <typename Real>
 struct MeshArrays
 {
   std::vector<vtkHexahedralMesh::CellOf<Real>> Cells;
-  std::vector<vtkHexahedralMesh::FaceOf<Real>> Faces;
   std::vector<vtkHexahedralMesh::BoundaryTriangleOf<Real>> Boundary;
   std::vector<Real> Points; // 3 per point the cells use
 
@@ -350,7 +405,6 @@ struct MeshArrays
   size_t Bytes() const
   {
     return this->Cells.size() * sizeof(this->Cells[0]) +
-      this->Faces.size() * sizeof(this->Faces[0]) +
       this->Boundary.size() * sizeof(this->Boundary[0]) +
       this->Points.size() * sizeof(Real);
   }
@@ -358,7 +412,6 @@ struct MeshArrays
   void View(vtkHexahedralMesh::ArraysOf<Real>& arrays) const
   {
     arrays.Cells = this->Cells.data();
-    arrays.Faces = this->Faces.data();
     arrays.BoundaryTriangles = this->Boundary.data();
     arrays.Points = this->Points.data();
   }
@@ -382,17 +435,9 @@ struct MeshArrays
         round(from.Origin, to.Origin, 3);
         round(&from.ToLocal[0][0], &to.ToLocal[0][0], 9);
         round(from.Coefficients, to.Coefficients, 8);
-        std::copy(from.FaceRefs, from.FaceRefs + 6, to.FaceRefs);
+        std::copy(from.Neighbors, from.Neighbors + 6, to.Neighbors);
         std::copy(from.PointIds, from.PointIds + 8, to.PointIds);
         to.Topology = from.Topology;
-      }
-    });
-    out.Faces.resize(this->Faces.size());
-    vtkHexahedralThreads::For(0, static_cast<vtkIdType>(this->Faces.size()), [&](vtkIdType b, vtkIdType e) {
-      for (vtkIdType f = b; f < e; ++f)
-      {
-        out.Faces[f].Cells[0] = this->Faces[f].Cells[0];
-        out.Faces[f].Cells[1] = this->Faces[f].Cells[1];
       }
     });
     out.Boundary.resize(this->Boundary.size());
@@ -402,8 +447,7 @@ struct MeshArrays
       auto& to = out.Boundary[t];
       round(&from.Points[0][0], &to.Points[0][0], 9);
       std::copy(from.PointIds, from.PointIds + 3, to.PointIds);
-      to.Face = from.Face;
-      to.Triangle = from.Triangle;
+      to.Cell = from.Cell;
     }
     out.Points.assign(this->Points.begin(), this->Points.end());
   }
@@ -445,7 +489,6 @@ struct vtkHexahedralMesh::vtkInternals
   void Keep(bool doublePrecision)
   {
     this->NumberOfCells = static_cast<vtkIdType>(this->Double.Cells.size());
-    this->NumberOfFaces = static_cast<vtkIdType>(this->Double.Faces.size());
     this->NumberOfBoundaryTriangles = static_cast<vtkIdType>(this->Double.Boundary.size());
     this->NumberOfPoints = static_cast<vtkIdType>(this->Double.Points.size() / 3);
     if (!doublePrecision)
@@ -708,36 +751,40 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   // 1: zero volume, 2: negative Jacobian, 3: vertices that do not determine a trilinear field
   std::vector<unsigned char> cellFlags(nCells, 0);
   const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
+  const bool singleFrame = !this->UseDoublePrecision;
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
     {
       const std::array<vtkIdType, 8>& ids = cellPoints[c];
       dvec3 p[8];
       double f[8];
-      dvec3 centroid(0.0);
       for (int i = 0; i < 8; ++i)
       {
         p[i] = points[ids[i]];
         f[i] = values[ids[i]];
-        centroid += p[i];
       }
-      centroid /= 8.0;
       const dvec3 axisU = ((p[1] - p[0]) + (p[2] - p[3]) + (p[5] - p[4]) + (p[6] - p[7])) / 8.0;
       const dvec3 axisV = ((p[3] - p[0]) + (p[2] - p[1]) + (p[7] - p[4]) + (p[6] - p[5])) / 8.0;
       const dvec3 axisW = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) / 8.0;
       const double det = glm::dot(axisU, glm::cross(axisV, axisW));
       const double scale = glm::length(axisU) * glm::length(axisV) * glm::length(axisW);
       Cell& cell = in.Double.Cells[c];
-      dvec3 origin = centroid;
-      dmat3 toLocal(1.0);
       const bool flat = !(std::abs(det) > 1e-12 * scale);
+      // The frame of the stored points, in their precision (what the GPU
+      // computes again), fitted to in double.
+      dvec3 origin(0.0);
+      dmat3 toLocal(1.0);
       if (globalFrame)
       {
         origin = -shift;
       }
-      else if (!flat)
+      else if (singleFrame)
       {
-        toLocal = glm::inverse(dmat3(axisU, axisV, axisW));
+        FrameOf<float>(p, origin, toLocal);
+      }
+      else
+      {
+        FrameOf<double>(p, origin, toLocal);
       }
       cellFlags[c] = flat ? 1 : (det < 0.0 ? 2 : 0);
       cell.Topology = cellFlags[c] == 2 ? 1 << InvertedBit : 0;
@@ -928,32 +975,20 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       }
     }
   });
-  std::vector<int> faceLocal; // local face index in the face's first cell
-  in.Double.Faces.reserve(4 * nCells);
-  faceLocal.reserve(in.Double.Faces.capacity());
-  for (vtkIdType i = 0; i < nInstances; ++i)
-  {
-    const vtkIdType other = partner[i];
-    if (other >= 0 && other < i)
+  // Each face instance's neighbour; a face shared by two cells counts once.
+  vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType c = begin; c < end; ++c)
     {
-      continue; // assigned with its partner
+      for (int lf = 0; lf < 6; ++lf)
+      {
+        const int other = partner[6 * c + lf];
+        in.Double.Cells[c].Neighbors[lf] = other >= 0 ? other / 6 : -1;
+      }
     }
-    if (other == -2)
-    {
-      ++this->NumberOfNonManifoldFaces;
-    }
-    Face face{};
-    face.Cells[0] = static_cast<int>(i / 6);
-    face.Cells[1] = other >= 0 ? static_cast<int>(other / 6) : -1;
-    const int index = static_cast<int>(in.Double.Faces.size());
-    in.Double.Faces.push_back(face);
-    faceLocal.push_back(static_cast<int>(i % 6));
-    in.Double.Cells[i / 6].FaceRefs[i % 6] = 2 * index;
-    if (other >= 0)
-    {
-      in.Double.Cells[other / 6].FaceRefs[other % 6] = 2 * index + 1;
-    }
-  }
+  });
+  const vtkIdType nPaired = std::count_if(partner.begin(), partner.end(), [](int o) { return o >= 0; });
+  this->NumberOfNonManifoldFaces = std::count(partner.begin(), partner.end(), -2);
+  in.NumberOfFaces = nInstances - nPaired / 2;
   if (this->NumberOfNonManifoldFaces)
   {
     vtkWarningMacro(<< this->NumberOfNonManifoldFaces << " faces are shared by more than two "
@@ -961,27 +996,24 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   }
   keys.clear();
   bucketed.clear();
-  this->ReportProgress(0.7);
-
-  const vtkIdType nFaces = static_cast<vtkIdType>(in.Double.Faces.size());
   this->ReportProgress(0.8);
 
   // Boundary triangles, and boundary faces that share three points with another.
   std::unordered_map<TriangleKey, vtkIdType, TriangleKeyHash> triples;
   std::vector<unsigned char> onBoundary(nPoints, 0);
-  std::vector<unsigned char> partial(nFaces, 0);
-  for (vtkIdType fi = 0; fi < nFaces; ++fi)
+  std::vector<unsigned char> partial(nInstances, 0); // per face instance
+  for (vtkIdType fi = 0; fi < nInstances; ++fi)
   {
-    const Face& face = in.Double.Faces[fi];
-    if (face.Cells[1] >= 0)
+    if (partner[fi] >= 0)
     {
       continue;
     }
-    const std::array<vtkIdType, 8>& ids = cellPoints[face.Cells[0]];
-    const int* corners = HexFaces[faceLocal[fi]];
+    const int cell = static_cast<int>(fi / 6);
+    const std::array<vtkIdType, 8>& ids = cellPoints[cell];
+    const int* corners = HexFaces[fi % 6];
     QuadKey quad = { ids[corners[0]], ids[corners[1]], ids[corners[2]], ids[corners[3]] };
     SortQuadKey(quad);
-    if (!IsCollapsed(quad) && partner[6 * face.Cells[0] + faceLocal[fi]] != -2)
+    if (!IsCollapsed(quad) && partner[fi] != -2)
     {
       for (int skip = 0; skip < 4; ++skip)
       {
@@ -1020,8 +1052,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         triangle.Points[k][1] = p.y;
         triangle.Points[k][2] = p.z;
       }
-      triangle.Face = static_cast<int>(fi);
-      triangle.Triangle = t;
+      triangle.Cell = cell;
       in.Double.Boundary.push_back(triangle);
     }
   }
@@ -1034,6 +1065,20 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
                     << "are treated as boundary.");
   }
   this->ReportProgress(1.0);
+}
+
+//------------------------------------------------------------------------------
+bool vtkHexahedralMesh::ComputeCellFrame(
+  const float vertices[8][3], float origin[3], float toLocal[3][3])
+{
+  return CellFrameOf(vertices, origin, toLocal);
+}
+
+//------------------------------------------------------------------------------
+bool vtkHexahedralMesh::ComputeCellFrame(
+  const double vertices[8][3], double origin[3], double toLocal[3][3])
+{
+  return CellFrameOf(vertices, origin, toLocal);
 }
 
 //------------------------------------------------------------------------------
@@ -1078,31 +1123,6 @@ vtkIdType vtkHexahedralMesh::GetNumberOfBoundaryTriangles() const
   return this->Internals->NumberOfBoundaryTriangles;
 }
 //------------------------------------------------------------------------------
-double vtkHexahedralMesh::GetBytesPerCell(bool doublePrecision) const
-{
-  const double cells = static_cast<double>(this->GetNumberOfCells());
-  if (cells == 0.0)
-  {
-    return 0.0;
-  }
-  // Double precision doubles the floats of the cells and of the points.
-  const double real = doublePrecision ? 2.0 : 1.0;
-  // Per cell: frame and coefficients (5 vec4), face references and topology
-  // (2 RGBA32I), point indices (2 RGBA32I), the invisible flag (R8UI).
-  const double cellBytes = 5 * 16 * real + 2 * 16 + 2 * 16 + 1;
-  const double faceBytes = 2 * 4;          // its two cells
-  const double pointBytes = 16 * real;     // a vec4 per point
-  // Per boundary triangle: its point indices and face (RGBA32I), and its
-  // three indices in each pass's index buffer; a position per boundary point.
-  const double triangleBytes = 16 + 2 * 3 * 4, boundaryPointBytes = 3 * 4;
-  return (cellBytes * cells + faceBytes * this->GetNumberOfFaces() +
-           pointBytes * this->GetNumberOfPoints() +
-           triangleBytes * this->GetNumberOfBoundaryTriangles() +
-           boundaryPointBytes * this->NumberOfBoundaryPoints) /
-    cells;
-}
-
-//------------------------------------------------------------------------------
 size_t vtkHexahedralMesh::GetArrayBytes() const
 {
   const vtkInternals& in = *this->Internals;
@@ -1131,27 +1151,14 @@ void vtkHexahedralMesh::GetCellCoefficients(vtkIdType cell, double coefficients[
 }
 
 //------------------------------------------------------------------------------
-vtkIdType vtkHexahedralMesh::GetCellFace(vtkIdType cell, int face) const
-{
-  if (cell < 0 || cell >= this->GetNumberOfCells() || face < 0 || face > 5)
-  {
-    return -1;
-  }
-  return this->Internals->Visit(
-    [&](const auto& arrays) -> vtkIdType { return arrays.Cells[cell].FaceRefs[face] / 2; });
-}
-
-//------------------------------------------------------------------------------
 vtkIdType vtkHexahedralMesh::GetCellNeighbor(vtkIdType cell, int face) const
 {
   if (cell < 0 || cell >= this->GetNumberOfCells() || face < 0 || face > 5)
   {
     return -1;
   }
-  return this->Internals->Visit([&](const auto& arrays) -> vtkIdType {
-    const int ref = arrays.Cells[cell].FaceRefs[face];
-    return arrays.Faces[ref / 2].Cells[1 - ref % 2];
-  });
+  return this->Internals->Visit(
+    [&](const auto& arrays) -> vtkIdType { return arrays.Cells[cell].Neighbors[face]; });
 }
 
 //------------------------------------------------------------------------------
@@ -1186,22 +1193,19 @@ double vtkHexahedralMesh::EvaluateField(vtkIdType cell, const double worldPoint[
 }
 
 //------------------------------------------------------------------------------
-void vtkHexahedralMesh::GetFacePlane(vtkIdType face, int triangle, double plane[4]) const
+void vtkHexahedralMesh::GetCellFacePlane(
+  vtkIdType cellId, int local, int triangle, double plane[4]) const
 {
-  if (face < 0 || face >= this->GetNumberOfFaces() || triangle < 0 || triangle > 1)
+  if (cellId < 0 || cellId >= this->GetNumberOfCells() || local < 0 || local > 5 ||
+    triangle < 0 || triangle > 1)
   {
     plane[0] = plane[1] = plane[2] = plane[3] = 0.0;
     return;
   }
   this->Internals->Visit([&](const auto& arrays) {
-    // From the stored points of the face's first cell, split as the walk
-    // splits it, the normal turned away from the cell's centre.
-    const auto& cell = arrays.Cells[arrays.Faces[face].Cells[0]];
-    int local = 0;
-    while (local < 5 && cell.FaceRefs[local] != 2 * face)
-    {
-      ++local;
-    }
+    // From the stored points of the cell, split as the walk splits the
+    // face, the normal turned away from the cell's centre.
+    const auto& cell = arrays.Cells[cellId];
     const auto point = [&](int v) {
       const auto* q = arrays.Points.data() + 3 * cell.PointIds[v];
       return dvec3(q[0], q[1], q[2]) + dvec3(this->Shift[0], this->Shift[1], this->Shift[2]);
@@ -1268,7 +1272,6 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfCells: " << this->GetNumberOfCells() << "\n";
   os << indent << "NumberOfFaces: " << this->GetNumberOfFaces() << "\n";
   os << indent << "NumberOfBoundaryTriangles: " << this->GetNumberOfBoundaryTriangles() << "\n";
-  os << indent << "BytesPerCell: " << this->GetBytesPerCell() << "\n";
   os << indent << "WorstConditionNumber: " << this->WorstConditionNumber << "\n";
   os << indent << "ScalarRange: " << this->ScalarRange[0] << " " << this->ScalarRange[1] << "\n";
   os << indent << "Length: " << this->Length << "\n";

@@ -26,13 +26,12 @@
  *   exit test (vtkHexahedralWalk.h) reads the positions the cells share.
  * - **Faces.** Each quad face is split along the diagonal through its lowest
  *   point id, so both cells that share it split it the same way (the
- *   cells' CellOf::Topology bits). A cell refers to its 6 faces, and a face
- *   record holds its two cells: the cell on the other side is its neighbour
- *   (-1 at the boundary). Faces are matched by a hash of their sorted point
- *   ids in expected O(n). Faces shared by more than two cells, and faces that share
- *   only three of their points with another face, are boundary and counted in
- *   a warning.
- * - **Boundary.** The triangles of boundary faces, with their face, for rays
+ *   cells' CellOf::Topology bits). Faces are matched by a hash of their
+ *   sorted point ids in expected O(n), and each cell lists the cell across
+ *   each of its 6 faces (CellOf::Neighbors, -1 at the boundary). Faces
+ *   shared by more than two cells, and faces that share only three of their
+ *   points with another face, are boundary and counted in a warning.
+ * - **Boundary.** The triangles of boundary faces, with their cell, for rays
  *   to enter the mesh.
  *
  * Packing is redone by Update() only when the grid, the array, the selected
@@ -51,18 +50,10 @@
  * negative Jacobian are packed as they are; each kind is reported once per
  * packing with its count and the first offending input cell id.
  *
- * GPU layout (GetBytesPerCell), the buffers vtkHexahedralRayCastMapper
- * uploads: per cell 5 RGBA32F texels (frame origin, frame inverse axes, 8
- * coefficients: 80 B), 2 RGBA32I texels (6 face references 2*face+side and
- * the topology bits: 32 B), 2 RGBA32I texels (8 point indices: 32 B) and 1
- * R8UI texel (whether its field range is invisible for the transfer
- * function and iso values shown, GetCellScalarRanges: 1 B); per point an
- * RGBA32F texel (16 B); per face 1 RG32I texel (its two cells: 8 B); per
- * boundary triangle its point indices and face (16 B) and its 3 indices in
- * each of the two passes' index buffers (24 B); per boundary point its
- * position (12 B). A large lattice has about one point and 3 faces per
- * cell, so about 145 + 16 + 24 = 185 B per cell plus its boundary (the
- * original method: 248 B). Double precision doubles the float parts.
+ * The frame is a function of the cell's stored points (ComputeCellFrame),
+ * computed in the precision of the arrays and fitted to in double, so the
+ * GPU computes it again from the same points instead of storing it
+ * (vtkHexahedralMeshBuffers owns that layout and counts its bytes).
  *
  * This object's own arrays (GetArrays, GetArrayBytes), which the C++ ray
  * caster reads and the GPU uploads from, are in double precision by default,
@@ -128,14 +119,11 @@ public:
   vtkGetMacro(PackCount, int);
 
   ///@{
-  /// Sizes of the packed mesh.
+  /// Sizes of the packed mesh (a face shared by two cells counts once).
   vtkIdType GetNumberOfCells() const;
   vtkIdType GetNumberOfFaces() const;
   vtkIdType GetNumberOfBoundaryTriangles() const;
   ///@}
-
-  /// Bytes per cell of the GPU layout, in single (default) or double precision (see class docs).
-  double GetBytesPerCell(bool doublePrecision = false) const;
 
   /// Bytes of this object's own arrays, in their precision (what the C++ ray caster reads).
   size_t GetArrayBytes() const;
@@ -173,14 +161,15 @@ public:
   /// Access for tests and inspection, by packed cell index.
   vtkIdType GetInputCellId(vtkIdType cell) const;
   void GetCellCoefficients(vtkIdType cell, double coefficients[8]) const;
+  /// The cell across local face `face` (0 to 5), -1 at the boundary.
   vtkIdType GetCellNeighbor(vtkIdType cell, int face) const;
-  vtkIdType GetCellFace(vtkIdType cell, int face) const;
   double GetCellConditionNumber(vtkIdType cell) const;
   /// The fitted field of `cell` at a world point.
   double EvaluateField(vtkIdType cell, const double worldPoint[3]) const;
-  /// Plane (nx, ny, nz, d) of triangle 0 or 1 of a face, out of its first
-  /// cell, in world space, from the stored points (the walk does not use it).
-  void GetFacePlane(vtkIdType face, int triangle, double plane[4]) const;
+  /// Plane (nx, ny, nz, d) of triangle 0 or 1 of local face `face` of
+  /// `cell`, out of it, in world space, from the stored points (the walk
+  /// does not use it).
+  void GetCellFacePlane(vtkIdType cell, int face, int triangle, double plane[4]) const;
   ///@}
 
 #ifndef __VTK_WRAP__
@@ -190,7 +179,7 @@ public:
     Real Origin[3];     ///< frame origin, shifted coordinates
     Real ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
     Real Coefficients[8];
-    int FaceRefs[6]; ///< 2 * face + side: the face record, and which of its two cells this is
+    int Neighbors[6]; ///< the cell across each local face (GetFaceVertices), -1 at the boundary
     /// Its vertices (VTK_HEXAHEDRON order) in ArraysOf::Points, numbered in
     /// the order of their input point ids.
     int PointIds[8];
@@ -202,20 +191,13 @@ public:
   };
   static constexpr int InvertedBit = 6;
   template <typename Real>
-  struct FaceOf
-  {
-    int Cells[2]; ///< Cells[1] is -1 at the boundary
-  };
-  template <typename Real>
   struct BoundaryTriangleOf
   {
     Real Points[3][3]; ///< shifted coordinates
     int PointIds[3]; ///< in ArraysOf::Points, in the order of the face (out of its cell)
-    int Face;
-    int Triangle;
+    int Cell;        ///< the cell it bounds
   };
   using Cell = CellOf<double>;
-  using Face = FaceOf<double>;
   using BoundaryTriangle = BoundaryTriangleOf<double>;
 
   /// The packed arrays in one precision.
@@ -224,7 +206,6 @@ public:
   {
     using RealType = Real;
     const CellOf<Real>* Cells = nullptr;
-    const FaceOf<Real>* Faces = nullptr;
     const BoundaryTriangleOf<Real>* BoundaryTriangles = nullptr;
     const Real* Points = nullptr; ///< 3 per point the cells use (CellOf::PointIds), shifted
   };
@@ -260,7 +241,20 @@ public:
    */
   const float* GetCellScalarRanges() const;
 
-  /// The 4 vertices (VTK_HEXAHEDRON order) of local face f (0 to 5, as in Cell::FaceRefs).
+  ///@{
+  /**
+   * A cell's frame from its 8 vertices (VTK_HEXAHEDRON order, shifted
+   * coordinates), in the arrays' precision: the origin at their mean, and the
+   * rows of the inverse of the axes (half the mean edge vectors along the
+   * three parametric directions), local = toLocal * (x - origin). A cell
+   * whose axes are (nearly) coplanar, |det| <= 1e-12 |u| |v| |w|, gets the
+   * identity instead, and false. The shader's hrcCellFrame is its twin.
+   */
+  static bool ComputeCellFrame(const float vertices[8][3], float origin[3], float toLocal[3][3]);
+  static bool ComputeCellFrame(const double vertices[8][3], double origin[3], double toLocal[3][3]);
+  ///@}
+
+  /// The 4 vertices (VTK_HEXAHEDRON order) of local face f (0 to 5, as in Cell::Neighbors).
   static const int* GetFaceVertices(int f);
   /**
    * Triangle t (0 or 1) of a quad face, as 3 positions (0 to 3) in its

@@ -8,7 +8,9 @@
 #include "vtkHexahedralReferenceMapper.h"
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralMesh.h"
+#include "vtkHexahedralMeshBuffers.h"
 #include "vtkHexahedralRayIntegration.h"
+#include "vtkHexahedralTextureBuffer.h"
 #include "vtkHexahedralThreads.h"
 #include "vtkHexahedralWalk.h"
 #include "vtkImageData.h"
@@ -53,58 +55,7 @@ vtkStandardNewMacro(vtkHexahedralRayCastMapper);
 
 namespace
 {
-// A texture buffer and the buffer object behind it.
-struct TextureBuffer
-{
-  vtkNew<vtkOpenGLBufferObject> Buffer;
-  vtkNew<vtkTextureObject> Texture;
-
-  template <class T>
-  bool Upload(vtkOpenGLRenderWindow* window, const std::vector<T>& values, int components,
-    int vtkType)
-  {
-    this->Texture->ReleaseGraphicsResources(window);
-    this->Buffer->ReleaseGraphicsResources();
-    std::vector<T> data = values;
-    if (data.empty())
-    {
-      data.resize(components); // a buffer texture may not be empty
-    }
-    if (!this->Buffer->Upload(data, vtkOpenGLBufferObject::TextureBuffer))
-    {
-      return false;
-    }
-    this->Texture->SetContext(window);
-    if (vtkType == VTK_INT || vtkType == VTK_UNSIGNED_INT || vtkType == VTK_UNSIGNED_CHAR)
-    {
-      this->Texture->GetInternalFormat(vtkType, components, true);
-    }
-    return this->Texture->CreateTextureBuffer(
-      static_cast<unsigned int>(data.size() / components), components, vtkType, this->Buffer);
-  }
-
-  // Real values, 4 per vec4: as floats, or as doubles split into 32-bit
-  // words, two doubles per RGBA32UI texel (read by hrcFetch).
-  bool UploadReal(vtkOpenGLRenderWindow* window, std::vector<double> values, bool fp64)
-  {
-    values.resize((values.size() + 3) / 4 * 4, 0.0);
-    if (!fp64)
-    {
-      return this->Upload(window, std::vector<float>(values.begin(), values.end()), 4, VTK_FLOAT);
-    }
-    std::vector<unsigned int> words(2 * values.size());
-    std::memcpy(words.data(), values.data(), values.size() * sizeof(double));
-    this->Texture->SetContext(window);
-    this->Texture->GetInternalFormat(VTK_UNSIGNED_INT, 4, true);
-    return this->Upload(window, words, 4, VTK_UNSIGNED_INT);
-  }
-
-  void Release(vtkWindow* window)
-  {
-    this->Texture->ReleaseGraphicsResources(window);
-    this->Buffer->ReleaseGraphicsResources();
-  }
-};
+using TextureBuffer = vtkHexahedralTextureBuffer;
 
 // The column-vector matrix m, as vtkShaderProgram::SetUniformMatrix wants it.
 void SetMatrixUniform(vtkShaderProgram* program, const char* name, const vtkMatrix4x4* m)
@@ -133,6 +84,18 @@ void SetRealMatrixUniform(vtkShaderProgram* program, const char* name, const vtk
   glUniformMatrix4dv(glGetUniformLocation(program->GetHandle(), name), 1, GL_FALSE, columns);
 }
 
+// A vector the ray-cast shader reads in its precision (hrc_vec3).
+void SetRealVectorUniform(vtkShaderProgram* program, const char* name, const double v[3], bool fp64)
+{
+  if (fp64)
+  {
+    glUniform3dv(glGetUniformLocation(program->GetHandle(), name), 1, v);
+    return;
+  }
+  const float f[3] = { static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]) };
+  program->SetUniform3f(name, f);
+}
+
 // What a frame renders: the volume's emission, its iso-surfaces, or both.
 struct BlendParts
 {
@@ -154,14 +117,13 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   vtkOpenGLRenderWindow* Window = nullptr;
 
   // The packed mesh and the transfer function, as the shader reads them.
-  TextureBuffer Cells, CellFaces, CellPoints, MeshPoints, FaceCells, TriangleCorners;
+  vtkNew<vtkHexahedralMeshBuffers> MeshBuffers;
   TextureBuffer NodeScalars, NodeOptics;
   int NodeCount = 0;
   TextureBuffer IsoValues, IsoOptics;
   int IsoCount = 0;
-  // Per cell, 1 where its field range is invisible and holds no iso value
-  // shown: the walk crosses it without integrating. What it was classified for.
-  TextureBuffer CellInvisible;
+  // The cells whose field range is invisible and holds no iso value shown
+  // (the walk crosses them without integrating), and what for.
   vtkIdType InvisibleCount = 0;    // in this frame (0: the skip is off)
   vtkIdType ClassifiedCount = 0;   // in the flags uploaded
   int InvisiblePackCount = -1;
@@ -172,9 +134,6 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   vtkVolumeProperty* UploadedProperty = nullptr;
   vtkMTimeType UploadedPropertyTime = 0;
 
-  // Boundary triangles to rasterise.
-  vtkNew<vtkOpenGLBufferObject> BoundaryPoints;
-  size_t BoundaryIndexCount = 0;
   vtkOpenGLHelper EntryPass, IntegrationPass;
   std::string ShaderKey;
   vtkOpenGLQuadHelper* Composite = nullptr;
@@ -198,115 +157,17 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 
   vtkImageData* FloatImage = nullptr; // the mapper's
 
+  // The packed mesh into the buffers; every cell visible until classified.
   void UploadMesh(vtkHexahedralRayCastMapper* self, bool fp64)
   {
-    this->Mesh->VisitArrays([&](const auto& arrays) {
-      this->UploadMesh(self, fp64, arrays);
-      return 0;
-    });
-  }
-
-  // The packed mesh's arrays, in the mesh's precision, into the buffers.
-  template <typename Real>
-  void UploadMesh(
-    vtkHexahedralRayCastMapper* self, bool fp64, const vtkHexahedralMesh::ArraysOf<Real>& arrays)
-  {
-    const vtkHexahedralMesh* mesh = this->Mesh;
-    const vtkIdType nCells = mesh->GetNumberOfCells();
-    const vtkIdType nFaces = mesh->GetNumberOfFaces();
-    const vtkIdType nTriangles = mesh->GetNumberOfBoundaryTriangles();
-    std::vector<double> cells(20 * nCells);
-    std::vector<int> cellFaces(8 * nCells), cellPoints(8 * nCells);
-    for (vtkIdType c = 0; c < nCells; ++c)
-    {
-      const auto& cell = arrays.Cells[c];
-      double* t = cells.data() + 20 * c;
-      for (int i = 0; i < 3; ++i)
-      {
-        t[i] = cell.Origin[i];
-        for (int j = 0; j < 3; ++j)
-        {
-          t[4 * (i + 1) + j] = cell.ToLocal[i][j];
-        }
-      }
-      for (int k = 0; k < 4; ++k)
-      {
-        t[4 * k + 3] = cell.Coefficients[k];
-        t[16 + k] = cell.Coefficients[4 + k];
-      }
-      // (refs 0-2, topology), (refs 3-5, unused)
-      int* refs = cellFaces.data() + 8 * c;
-      for (int f = 0; f < 6; ++f)
-      {
-        refs[f + f / 3] = cell.FaceRefs[f];
-      }
-      refs[3] = cell.Topology;
-      std::copy(cell.PointIds, cell.PointIds + 8, cellPoints.data() + 8 * c);
-    }
-    std::vector<double> meshPoints(4 * mesh->GetNumberOfPoints());
-    for (vtkIdType p = 0; p < mesh->GetNumberOfPoints(); ++p)
-    {
-      std::copy(arrays.Points + 3 * p, arrays.Points + 3 * p + 3, meshPoints.data() + 4 * p);
-    }
-    std::vector<int> faceCells(2 * nFaces);
-    for (vtkIdType f = 0; f < nFaces; ++f)
-    {
-      faceCells[2 * f] = arrays.Faces[f].Cells[0];
-      faceCells[2 * f + 1] = arrays.Faces[f].Cells[1];
-    }
-    // Boundary: compact points and indices to rasterise, and each
-    // triangle's point indices and face for the fragments.
-    std::unordered_map<int, unsigned int> pointIndex;
-    std::vector<float> points;
-    std::vector<unsigned int> indices(3 * nTriangles);
-    std::vector<int> triangleCorners(4 * nTriangles);
-    for (vtkIdType t = 0; t < nTriangles; ++t)
-    {
-      const auto& triangle = arrays.BoundaryTriangles[t];
-      for (int k = 0; k < 3; ++k)
-      {
-        auto inserted = pointIndex.emplace(
-          triangle.PointIds[k], static_cast<unsigned int>(points.size() / 3));
-        if (inserted.second)
-        {
-          for (int i = 0; i < 3; ++i)
-          {
-            points.push_back(static_cast<float>(triangle.Points[k][i]));
-          }
-        }
-        indices[3 * t + k] = inserted.first->second;
-        triangleCorners[4 * t + k] = triangle.PointIds[k];
-      }
-      triangleCorners[4 * t + 3] = 2 * triangle.Face + triangle.Triangle;
-    }
-    vtkOpenGLRenderWindow* w = this->Window;
-    bool ok = this->Cells.UploadReal(w, cells, fp64) &&
-      this->CellFaces.Upload(w, cellFaces, 4, VTK_INT) &&
-      this->CellPoints.Upload(w, cellPoints, 4, VTK_INT) &&
-      this->MeshPoints.UploadReal(w, meshPoints, fp64) &&
-      this->FaceCells.Upload(w, faceCells, 2, VTK_INT) &&
-      this->TriangleCorners.Upload(w, triangleCorners, 4, VTK_INT);
-    // A placeholder until a composite frame classifies the cells.
-    ok = ok && this->CellInvisible.Upload(w, std::vector<unsigned char>(), 1, VTK_UNSIGNED_CHAR);
-    this->InvisiblePackCount = -1;
-    this->ClassifiedCount = 0;
-    this->BoundaryPoints->ReleaseGraphicsResources();
-    ok = ok && (points.empty() || this->BoundaryPoints->Upload(points, vtkOpenGLBufferObject::ArrayBuffer));
-    for (vtkOpenGLHelper* pass : { &this->EntryPass, &this->IntegrationPass })
-    {
-      pass->IBO->ReleaseGraphicsResources();
-      ok = ok && (indices.empty() || pass->IBO->Upload(indices, vtkOpenGLBufferObject::ElementArrayBuffer));
-      pass->IBO->IndexCount = indices.size();
-      pass->VAO->ReleaseGraphicsResources();
-      pass->ShaderSourceTime.Modified(); // rebind attributes to the new buffer
-    }
-    this->BoundaryIndexCount = indices.size();
-    if (!ok)
+    if (!this->MeshBuffers->Upload(this->Window, this->Mesh, fp64))
     {
       vtkErrorWithObjectMacro(self, << "Could not upload the packed mesh ("
-                                    << nCells << " cells); it may exceed the texture buffer size.");
-      this->BoundaryIndexCount = 0;
+                                    << this->Mesh->GetNumberOfCells()
+                                    << " cells); it may exceed the texture buffer size.");
     }
+    this->InvisiblePackCount = -1;
+    this->ClassifiedCount = 0;
     ++self->NumberOfCellUploads;
   }
 
@@ -372,7 +233,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       }
     });
     this->ClassifiedCount = std::count(invisible.begin(), invisible.end(), 1);
-    this->CellInvisible.Upload(this->Window, invisible, 1, VTK_UNSIGNED_CHAR);
+    this->MeshBuffers->UploadInvisibleCells(this->Mesh, invisible);
     this->InvisiblePackCount = this->Mesh->GetPackCount();
     this->InvisibleUploads = self->NumberOfTransferFunctionUploads;
     this->InvisibleParts = partsKey;
@@ -389,6 +250,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     if (this->InvisibleCount > 0)
     {
       variant += "#define HRC_SKIP_INVISIBLE\n";
+    }
+    if (this->Mesh->GetCoefficientFrame() == vtkHexahedralMesh::GLOBAL_FRAME)
+    {
+      variant += "#define HRC_GLOBAL_FRAME\n";
     }
     if (parts.Surfaces)
     {
@@ -423,7 +288,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
              fs, "//VTK::HexRayCast::Kernels", vtkHexahedralRayIntegrationGLSL) &&
         ok;
       ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Walk",
-             vtkHexahedralWalk::TablesGLSL() + vtkHexahedralWalkGLSL) &&
+             vtkHexahedralMeshBuffers::GetShaderDeclarations() + vtkHexahedralWalk::TablesGLSL() +
+               vtkHexahedralWalkGLSL) &&
         ok;
       if (!ok)
       {
@@ -576,26 +442,6 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->SceneFramebuffer->RestorePreviousBindingsAndBuffers(GL_DRAW_FRAMEBUFFER);
   }
 
-  void BindBoundary(vtkOpenGLHelper& pass)
-  {
-    this->Window->GetShaderCache()->ReadyShaderProgram(pass.Program);
-    pass.VAO->Bind();
-    if (pass.AttributeUpdateTime < pass.ShaderSourceTime)
-    {
-      pass.VAO->AddAttributeArray(
-        pass.Program, this->BoundaryPoints, "vertexMC", 0, 3 * sizeof(float), VTK_FLOAT, 3, false);
-      pass.AttributeUpdateTime.Modified();
-    }
-  }
-
-  void DrawBoundary(vtkOpenGLHelper& pass)
-  {
-    pass.IBO->Bind();
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(this->BoundaryIndexCount), GL_UNSIGNED_INT, nullptr);
-    pass.IBO->Release();
-    pass.VAO->Release();
-  }
-
   GLuint CountSamples(bool begin)
   {
     if (begin)
@@ -615,15 +461,13 @@ struct vtkHexahedralRayCastMapper::vtkInternals
 
   void Release(vtkWindow* window)
   {
-    for (TextureBuffer* b : { &this->Cells, &this->CellFaces, &this->CellPoints, &this->MeshPoints,
-           &this->FaceCells, &this->TriangleCorners, &this->NodeScalars, &this->NodeOptics,
-           &this->IsoValues, &this->IsoOptics, &this->CellInvisible })
+    for (TextureBuffer* b : { &this->NodeScalars, &this->NodeOptics, &this->IsoValues, &this->IsoOptics })
     {
       b->Release(window);
     }
+    this->MeshBuffers->ReleaseGraphicsResources(window);
     this->InvisiblePackCount = -1;
     this->ClassifiedCount = 0;
-    this->BoundaryPoints->ReleaseGraphicsResources();
     this->EntryPass.ReleaseGraphicsResources(window);
     this->IntegrationPass.ReleaseGraphicsResources(window);
     delete this->Composite;
@@ -703,11 +547,7 @@ bool vtkHexahedralRayCastMapper::IsSoftwareRenderer(vtkRenderWindow* window)
 //------------------------------------------------------------------------------
 vtkIdType vtkHexahedralRayCastMapper::GetLargestTextureBuffer(vtkHexahedralMesh* mesh, bool fp64)
 {
-  // vec4 per texel in single precision, half a dvec4 in double.
-  const vtkIdType perVec4 = fp64 ? 2 : 1;
-  return std::max({ 5 * mesh->GetNumberOfCells() * perVec4, 2 * mesh->GetNumberOfCells(),
-    mesh->GetNumberOfFaces(), mesh->GetNumberOfBoundaryTriangles(),
-    mesh->GetNumberOfPoints() * perVec4 });
+  return vtkHexahedralMeshBuffers::GetLargestTextureBuffer(mesh, fp64);
 }
 
 //------------------------------------------------------------------------------
@@ -855,7 +695,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     in.InvisibleCount = in.ClassifiedCount;
   }
   this->LastNumberOfInvisibleCells = in.InvisibleCount;
-  if (in.BoundaryIndexCount == 0 || (!parts.Volume && !parts.Surfaces) ||
+  if (in.MeshBuffers->GetNumberOfBoundaryTriangles() == 0 || (!parts.Volume && !parts.Surfaces) ||
     (parts.Volume && in.NodeCount == 0) || !in.ReadyPrograms(this, parts, captureSurfaces))
   {
     return;
@@ -1004,11 +844,15 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     program->SetUniformf("stopOpacity", stop);
     program->SetUniformi("maximumSteps", this->MaximumStepsPerRay);
     program->SetUniformi("nodeCount", in.NodeCount);
-    const std::pair<const char*, TextureBuffer*> buffers[] = { { "cells", &in.Cells },
-      { "cellFaces", &in.CellFaces }, { "cellPoints", &in.CellPoints },
-      { "meshPoints", &in.MeshPoints }, { "faceCells", &in.FaceCells },
-      { "triangleCorners", &in.TriangleCorners }, { "nodeScalars", &in.NodeScalars },
-      { "nodeOptics", &in.NodeOptics }, { "cellInvisible", &in.CellInvisible } };
+    in.MeshBuffers->Bind(program);
+    if (in.Mesh->GetCoefficientFrame() == vtkHexahedralMesh::GLOBAL_FRAME)
+    {
+      const double* shift = in.Mesh->GetShift();
+      const double origin[3] = { -shift[0], -shift[1], -shift[2] };
+      SetRealVectorUniform(program, "globalOrigin", origin, fp64);
+    }
+    const std::pair<const char*, TextureBuffer*> buffers[] = { { "nodeScalars", &in.NodeScalars },
+      { "nodeOptics", &in.NodeOptics } };
     for (const auto& b : buffers)
     {
       b.second->Texture->Activate();
@@ -1022,9 +866,8 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     }
   };
   auto deactivate = [&]() {
-    for (TextureBuffer* b : { &in.Cells, &in.CellFaces, &in.CellPoints, &in.MeshPoints,
-           &in.FaceCells, &in.TriangleCorners, &in.NodeScalars, &in.NodeOptics,
-           &in.CellInvisible })
+    in.MeshBuffers->Unbind();
+    for (TextureBuffer* b : { &in.NodeScalars, &in.NodeOptics })
     {
       b->Texture->Deactivate();
     }
@@ -1050,13 +893,13 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     state->vtkglClearDepth(1.0);
     state->vtkglClear(GL_DEPTH_BUFFER_BIT);
     state->vtkglDisable(GL_BLEND);
-    in.BindBoundary(in.EntryPass);
+    in.MeshBuffers->BindBoundary(in.EntryPass);
     setUniforms(in.EntryPass.Program);
     in.EntryPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
     in.Exits[read]->Activate();
     in.EntryPass.Program->SetUniformi("previousExits", in.Exits[read]->GetTextureUnit());
     in.CountSamples(true);
-    in.DrawBoundary(in.EntryPass);
+    in.MeshBuffers->DrawBoundary(in.EntryPass);
     const GLuint entering = in.CountSamples(false);
     in.Exits[read]->Deactivate();
     deactivate();
@@ -1076,10 +919,10 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     state->vtkglEnable(GL_BLEND);
     state->vtkglBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
     glDisablei(GL_BLEND, 1);
-    in.BindBoundary(in.IntegrationPass);
+    in.MeshBuffers->BindBoundary(in.IntegrationPass);
     setUniforms(in.IntegrationPass.Program);
     in.IntegrationPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
-    in.DrawBoundary(in.IntegrationPass);
+    in.MeshBuffers->DrawBoundary(in.IntegrationPass);
     glEnablei(GL_BLEND, 1);
     deactivate();
 
@@ -1131,7 +974,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   {
     glFinish(); // the frame's time, not its submission's, drives the next distance
   }
-  this->LastBytesPerCell = this->Mesh->GetBytesPerCell(fp64);
+  this->LastBytesPerCell = vtkHexahedralMeshBuffers::GetBytesPerCell(this->Mesh, fp64);
   this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, 0, 0);
 
   if (this->LastNumberOfTruncatedRays > 0)

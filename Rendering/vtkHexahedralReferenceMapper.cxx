@@ -78,11 +78,10 @@ public:
     bool Entering = false;
   };
 
-  void Build(const Mesh::BoundaryTriangleOf<Real>* triangles, int count,
-    const Mesh::FaceOf<Real>* faces, const Mesh::CellOf<Real>* cells)
+  void Build(
+    const Mesh::BoundaryTriangleOf<Real>* triangles, int count, const Mesh::CellOf<Real>* cells)
   {
     this->Triangles = triangles;
-    this->Faces = faces;
     this->Cells = cells;
     this->Nodes.clear();
     this->Order.resize(count);
@@ -244,7 +243,7 @@ private:
     int way;
     const int crossing = vtkHexahedralWalk::TriangleCrossing(
       b.Points[0], b.Points[1], b.Points[2], b.PointIds, line, t, way);
-    const int cell = this->Faces[b.Face].Cells[0];
+    const int cell = b.Cell;
     const int outward =
       ((this->Cells[cell].Topology >> Mesh::InvertedBit) & 1) != 0 ? -1 : 1;
     entering = crossing == -outward;
@@ -252,7 +251,6 @@ private:
   }
 
   const Mesh::BoundaryTriangleOf<Real>* Triangles = nullptr;
-  const Mesh::FaceOf<Real>* Faces = nullptr;
   const Mesh::CellOf<Real>* Cells = nullptr;
   std::vector<Node> Nodes;
   std::vector<int> Order;
@@ -306,7 +304,6 @@ public:
   {
     RayAccumulator acc;
     const WalkLine<Real> line(ray);
-    const Mesh::FaceOf<Real>* faces = this->Arrays.Faces;
     const Mesh::BoundaryTriangleOf<Real>* triangles = this->Arrays.BoundaryTriangles;
     double t = tMin;
     int steps = 0;
@@ -328,14 +325,14 @@ public:
           {
             return true;
           }
-          const int cell = faces[triangles[tri].Face].Cells[0];
+          const int cell = triangles[tri].Cell;
           return entering && (tHit > tFrom || cell != lastCell);
         });
       if (hit.Triangle < 0)
       {
         break;
       }
-      int cell = faces[triangles[hit.Triangle].Face].Cells[0];
+      int cell = triangles[hit.Triangle].Cell;
       Real tEnter = hit.LineT;
       if (first && !hit.Entering)
       {
@@ -370,8 +367,7 @@ private:
 
   int Across(int cell, int face) const
   {
-    const int ref = this->Arrays.Cells[cell].FaceRefs[face];
-    return this->Arrays.Faces[ref >> 1].Cells[1 - (ref & 1)];
+    return this->Arrays.Cells[cell].Neighbors[face];
   }
 
   // The cell that holds the line's point tStart, found by walking backwards
@@ -727,7 +723,7 @@ vtkHexahedralMesh* vtkHexahedralReferenceMapper::UpdateMesh()
       using Real = typename std::decay_t<decltype(arrays)>::RealType;
       std::get<BoundaryHierarchy<Real>>(in.Boundaries)
         .Build(arrays.BoundaryTriangles, static_cast<int>(in.Mesh->GetNumberOfBoundaryTriangles()),
-          arrays.Faces, arrays.Cells);
+          arrays.Cells);
       return 0;
     });
     in.BoundaryMesh = in.Mesh;

@@ -112,7 +112,7 @@ def main():
 
     mesh = mapper.GetMesh()
     print(f"default scene: {mesh.GetNumberOfCells()} hexahedra, "
-          f"{mesh.GetBytesPerCell():.0f} B per cell")
+          f"{hexraycast.vtkHexahedralMeshBuffers.GetBytesPerCell(mesh, False):.0f} B per cell")
     print(f"first frame {times[0]:.3f} s (packing and upload included), "
           f"median frame {statistics.median(times[1:] or times):.3f} s "
           f"({args.size}x{args.size}, {what}, {args.gauss_points} Gauss points)")

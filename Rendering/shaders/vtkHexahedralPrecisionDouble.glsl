@@ -8,6 +8,7 @@
 #define hrc_vec4 dvec4
 #define hrc_mat3 dmat3
 #define hrc_mat4 dmat4
+#define HRC_FLAT_FRAME 1.0e-12lf // vtkHexahedralMesh::ComputeCellFrame
 #define HRC_EPSILON 2.220446049250313e-16lf
 #define HRC_REAL_SAMPLER usamplerBuffer
 #define HRC_DOUBLE_PRECISION

@@ -6,6 +6,7 @@
 #define hrc_vec4 vec4
 #define hrc_mat3 mat3
 #define hrc_mat4 mat4
+#define HRC_FLAT_FRAME 1.0e-12 // vtkHexahedralMesh::ComputeCellFrame
 #define HRC_EPSILON 1.1920929e-07
 #define HRC_REAL_SAMPLER samplerBuffer
 #define hrcExp(x) exp(x)

@@ -9,7 +9,8 @@
 // HRC_ISOSURFACES (iso-surfaces), HRC_SURFACES_ONLY (no emission),
 // HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3),
 // HRC_SKIP_INVISIBLE (cells whose field range is invisible and holds no iso
-// value are crossed without integrating).
+// value are crossed without integrating), HRC_GLOBAL_FRAME (the coefficients'
+// frame). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
@@ -19,12 +20,6 @@
 
 // Real-valued buffers hold vec4s (single precision) or dvec4s packed as two
 // uvec4 texels (double precision): hrcFetch reads the i-th vec4 either way.
-uniform HRC_REAL_SAMPLER cells;       // 5 vec4 per cell: frame, coefficients
-uniform isamplerBuffer cellFaces;     // 2 texels per cell: 6 face references and its topology
-uniform isamplerBuffer cellPoints;    // 2 texels per cell: its 8 point indices
-uniform HRC_REAL_SAMPLER meshPoints;  // 1 vec4 per point: its position
-uniform isamplerBuffer faceCells;     // 1 texel per face: its two cells
-uniform isamplerBuffer triangleCorners; // 1 texel per boundary triangle: 3 point indices, 2 face + triangle
 uniform HRC_REAL_SAMPLER nodeScalars; // transfer-function nodes, sorted (vec4: 4 nodes)
 uniform HRC_REAL_SAMPLER nodeOptics;  // their colour and extinction
 uniform int nodeCount;
@@ -36,7 +31,6 @@ uniform hrc_mat4 MCWCMatrix; // shifted data to world coordinates
 uniform vec2 viewportSize;
 uniform float stopOpacity;
 uniform int maximumSteps;
-uniform usamplerBuffer cellInvisible; // 1 texel per cell: 1 if its field range is invisible
 
 int hrcNodeCount()
 {
@@ -87,11 +81,6 @@ hrc_real hrcIsoValue(int i)
 #endif
 
 //VTK::HexRayCast::Kernels
-
-hrc_vec3 hrcMeshPoint(int i)
-{
-  return hrcFetch(meshPoints, i).xyz;
-}
 
 //VTK::HexRayCast::Walk
 
@@ -212,23 +201,6 @@ float hrcFloatAtOrAfter(hrc_real t)
   return f;
 }
 
-// The cell across a face reference (2 face + side).
-int hrcAcross(int ref)
-{
-  ivec2 pair = texelFetch(faceCells, ref >> 1).xy;
-  return (ref & 1) != 0 ? pair.x : pair.y;
-}
-
-// A cell's 8 point indices, and its 6 face references and topology.
-void hrcCellTopology(int cell, out int ids[8], out int refs[6], out int topology)
-{
-  ivec4 low = texelFetch(cellPoints, 2 * cell), high = texelFetch(cellPoints, 2 * cell + 1);
-  ids = int[8](low.x, low.y, low.z, low.w, high.x, high.y, high.z, high.w);
-  ivec4 first = texelFetch(cellFaces, 2 * cell), second = texelFetch(cellFaces, 2 * cell + 1);
-  refs = int[6](first.x, first.y, first.z, second.x, second.y, second.z);
-  topology = first.w;
-}
-
 // The cell that holds the line's point tStart, walking backwards from
 // `cell`, which the line leaves at tLeave; -1 if that walk leaves the mesh
 // first (the C++ walk's LocateBackwards).
@@ -237,8 +209,8 @@ int hrcLocateBackwards(int cell, hrcLine line, hrc_real tStart, hrc_real tLeave)
   int stalled = 0; // zero-length steps back in a row
   for (int step = 0; step < maximumSteps && cell >= 0; ++step)
   {
-    int ids[8], refs[6], topology;
-    hrcCellTopology(cell, ids, refs, topology);
+    int ids[8], topology;
+    hrcCellTopology(cell, ids, topology);
     hrcCrossing entry = hrcCellCrossing(ids, topology, line, false, tLeave, false);
     stalled = entry.T < tLeave ? 0 : stalled + 1;
     if (entry.Face < 0 || entry.T <= tStart || stalled > HRC_STALL_LIMIT)
@@ -246,29 +218,28 @@ int hrcLocateBackwards(int cell, hrcLine line, hrc_real tStart, hrc_real tLeave)
       return cell;
     }
     tLeave = entry.T;
-    cell = hrcAcross(refs[entry.Face]);
+    cell = hrcCellNeighbor(cell, entry.Face);
   }
   return -1;
 }
 
-// The field along the ray in `cell` from t0 on, as a cubic in t - t0 (and,
-// with iso-surfaces, the cell's frame for their normals).
-hrc_vec4 hrcCellCubic(int cell, hrcRay ray, hrc_real t0)
+// The field along the ray in `cell` (points `ids`) from t0 on, as a cubic in
+// t - t0 (and, with iso-surfaces, the cell's frame for their normals).
+hrc_vec4 hrcCellCubic(int cell, int ids[8], hrcRay ray, hrc_real t0)
 {
-  hrc_vec4 a0 = hrcFetch(cells, 5 * cell);
-  hrc_vec4 a1 = hrcFetch(cells, 5 * cell + 1);
-  hrc_vec4 a2 = hrcFetch(cells, 5 * cell + 2);
-  hrc_vec4 a3 = hrcFetch(cells, 5 * cell + 3);
-  hrc_vec4 a4 = hrcFetch(cells, 5 * cell + 4);
-  hrc_vec3 x = ray.Origin + t0 * ray.Direction - a0.xyz;
-  hrc_vec3 q0 = hrc_vec3(dot(a1.xyz, x), dot(a2.xyz, x), dot(a3.xyz, x));
-  hrc_vec3 dq = hrc_vec3(dot(a1.xyz, ray.Direction), dot(a2.xyz, ray.Direction),
-    dot(a3.xyz, ray.Direction));
-  hrc_vec4 f = hrcRayCubic(hrc_vec4(a0.w, a1.w, a2.w, a3.w), a4, q0, dq);
+  hrc_vec3 origin, rows[3];
+  hrcCellFrame(ids, origin, rows);
+  hrc_vec4 k0, k1;
+  hrcCellCoefficients(cell, k0, k1);
+  hrc_vec3 x = ray.Origin + t0 * ray.Direction - origin;
+  hrc_vec3 q0 = hrc_vec3(dot(rows[0], x), dot(rows[1], x), dot(rows[2], x));
+  hrc_vec3 dq = hrc_vec3(dot(rows[0], ray.Direction), dot(rows[1], ray.Direction),
+    dot(rows[2], ray.Direction));
+  hrc_vec4 f = hrcRayCubic(k0, k1, q0, dq);
 #ifdef HRC_ISOSURFACES
-  hrcCellK0 = hrc_vec4(a0.w, a1.w, a2.w, a3.w);
-  hrcCellK1 = a4;
-  hrcCellRows = hrc_vec3[3](a1.xyz, a2.xyz, a3.xyz);
+  hrcCellK0 = k0;
+  hrcCellK1 = k1;
+  hrcCellRows = rows;
   hrcCellQ0 = q0;
   hrcCellDq = dq;
   hrcCellT0 = t0;
@@ -278,24 +249,25 @@ hrc_vec4 hrcCellCubic(int cell, hrcRay ray, hrc_real t0)
   return f;
 }
 
-void hrcIntegrateCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcRayAccumulator acc,
-  inout hrcIsoTrack track)
+void hrcIntegrateCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1,
+  inout hrcRayAccumulator acc, inout hrcIsoTrack track)
 {
-  hrcIntegrateSegment(hrcCellCubic(cell, ray, t0), t1 - t0, hrc_real(stopOpacity), acc, track);
+  hrcIntegrateSegment(hrcCellCubic(cell, ids, ray, t0), t1 - t0, hrc_real(stopOpacity), acc, track);
 }
 
 #ifdef HRC_SKIP_INVISIBLE
 // Crosses a cell whose field range is invisible without integrating it (the
 // C++ walk's PassInvisibleCell): always without iso-surfaces; with them,
 // unless the field jumps over one at its entry face, the track carried through.
-bool hrcPassInvisibleCell(int cell, hrcRay ray, hrc_real t0, hrc_real t1, inout hrcIsoTrack track)
+bool hrcPassInvisibleCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1,
+  inout hrcIsoTrack track)
 {
-  if (texelFetch(cellInvisible, cell).r == 0u)
+  if (!hrcCellInvisible(cell))
   {
     return false;
   }
 #ifdef HRC_ISOSURFACES
-  return hrcPassSegment(hrcCellCubic(cell, ray, t0), t1 - t0, track);
+  return hrcPassSegment(hrcCellCubic(cell, ids, ray, t0), t1 - t0, track);
 #else
   return true;
 #endif
@@ -311,10 +283,10 @@ void main()
   // The boundary triangle rasterised here, and where the line meets it
   // (the line may miss it by a fraction of a pixel: rasterisation decides
   // coverage on a sub-pixel grid).
-  ivec4 corner = texelFetch(triangleCorners, gl_PrimitiveID);
-  int cell = texelFetch(faceCells, corner.w >> 1).x;
-  int ids[8], refs[6], topology;
-  hrcCellTopology(cell, ids, refs, topology);
+  ivec4 corner = hrcBoundaryTriangle(gl_PrimitiveID);
+  int cell = corner.w;
+  int ids[8], topology;
+  hrcCellTopology(cell, ids, topology);
   hrc_real tLine;
   int way;
   hrcTriangleCrossing(hrcMeshPoint(corner.x), hrcMeshPoint(corner.y), hrcMeshPoint(corner.z),
@@ -371,7 +343,7 @@ void main()
   track.Near = false;
   for (int step = 0; step < maximumSteps; ++step)
   {
-    hrcCellTopology(cell, ids, refs, topology);
+    hrcCellTopology(cell, ids, topology);
     hrcCrossing exit = hrcExitCrossing(ids, topology, line, t, stalled);
     if (exit.Face < 0)
     {
@@ -381,19 +353,19 @@ void main()
     hrc_real t0 = anchorT + t, tExit = anchorT + exit.T;
     hrc_real tEnd = min(tExit, tScene);
 #ifdef HRC_SKIP_INVISIBLE
-    if (tEnd > t0 && !hrcPassInvisibleCell(cell, ray, t0, tEnd, track))
+    if (tEnd > t0 && !hrcPassInvisibleCell(cell, ids, ray, t0, tEnd, track))
 #else
     if (tEnd > t0)
 #endif
     {
-      hrcIntegrateCell(cell, ray, t0, tEnd, acc, track);
+      hrcIntegrateCell(cell, ids, ray, t0, tEnd, acc, track);
     }
     if (acc.Opacity >= stopOpacity || tExit >= tScene)
     {
       exitT = 3.0e38; // done: nothing behind counts
       break;
     }
-    int next = hrcAcross(refs[exit.Face]);
+    int next = hrcCellNeighbor(cell, exit.Face);
     t = exit.T;
     if (next < 0)
     {

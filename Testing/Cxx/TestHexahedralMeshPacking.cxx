@@ -12,6 +12,7 @@
 #include "vtkDataArray.h"
 #include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralMesh.h"
+#include "vtkHexahedralMeshBuffers.h"
 #include "vtkHexahedralThreads.h"
 #include "vtkMinimalStandardRandomSequence.h"
 #include "vtkPoints.h"
@@ -19,6 +20,7 @@
 #include "vtkTransformFilter.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -93,7 +95,7 @@ void TestVertexValuesAndConditioning(int argc, char* argv[])
   mesh->Update(fin, fin->GetPointData()->GetScalars());
   CheckVertexValues(fin, mesh, "blunt fin");
   std::cout << "blunt fin: worst condition number " << mesh->GetWorstConditionNumber()
-            << ", " << mesh->GetBytesPerCell() << " B per cell" << std::endl;
+            << ", " << vtkHexahedralMeshBuffers::GetBytesPerCell(mesh, false) << " B per cell on the GPU" << std::endl;
   // The C++ ray caster's copy in single precision: at most 450 B per cell on
   // the shared meshes of 10,000 cells or more.
   for (vtkUnstructuredGrid* grid : { hexa.GetPointer(), fin.GetPointer() })
@@ -176,8 +178,20 @@ void TestTopology(vtkUnstructuredGrid* grid, const char* what, vtkIdType expecte
 {
   vtkNew<vtkHexahedralMesh> mesh;
   mesh->Update(grid, grid->GetPointData()->GetScalars());
-  // Neighbours are symmetric and go through one shared face record.
+  // Neighbours are symmetric, across a face with the same 4 points.
+  constexpr int hexFaces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
+    { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
+  const auto facePoints = [&](vtkIdType cell, int f) {
+    vtkIdType npts;
+    const vtkIdType* pts;
+    grid->GetCellPoints(mesh->GetInputCellId(cell), npts, pts);
+    std::array<vtkIdType, 4> ids = { pts[hexFaces[f][0]], pts[hexFaces[f][1]], pts[hexFaces[f][2]],
+      pts[hexFaces[f][3]] };
+    std::sort(ids.begin(), ids.end());
+    return ids;
+  };
   int asymmetric = 0;
+  vtkIdType boundaryFaces = 0, sharedFaces = 0;
   for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
   {
     for (int f = 0; f < 6; ++f)
@@ -185,22 +199,24 @@ void TestTopology(vtkUnstructuredGrid* grid, const char* what, vtkIdType expecte
       const vtkIdType n = mesh->GetCellNeighbor(c, f);
       if (n < 0)
       {
+        ++boundaryFaces;
         continue;
       }
+      ++sharedFaces;
       bool found = false;
       for (int g = 0; g < 6; ++g)
       {
-        found = found ||
-          (mesh->GetCellNeighbor(n, g) == c && mesh->GetCellFace(n, g) == mesh->GetCellFace(c, f));
+        found = found || (mesh->GetCellNeighbor(n, g) == c && facePoints(n, g) == facePoints(c, f));
       }
       asymmetric += found ? 0 : 1;
     }
   }
   HRC_CHECK(asymmetric == 0, what << ": " << asymmetric << " one-sided neighbours");
+  HRC_CHECK(mesh->GetNumberOfFaces() == boundaryFaces + sharedFaces / 2,
+    what << ": " << mesh->GetNumberOfFaces() << " faces counted, "
+         << boundaryFaces + sharedFaces / 2 << " listed by the cells");
 
   // Each face's two planes both hold the diagonal through its lowest point id.
-  constexpr int hexFaces[6][4] = { { 0, 4, 7, 3 }, { 1, 2, 6, 5 }, { 0, 1, 5, 4 }, { 3, 7, 6, 2 },
-    { 0, 3, 2, 1 }, { 4, 5, 6, 7 } };
   double worstOffPlane = 0.0;
   for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
   {
@@ -218,7 +234,7 @@ void TestTopology(vtkUnstructuredGrid* grid, const char* what, vtkIdType expecte
       for (int t = 0; t < 2; ++t)
       {
         double plane[4];
-        mesh->GetFacePlane(mesh->GetCellFace(c, f), t, plane);
+        mesh->GetCellFacePlane(c, f, t, plane);
         for (vtkIdType id : diagonal)
         {
           double p[3];
@@ -340,7 +356,10 @@ void TestRepackOnlyOnChange()
   HRC_CHECK(mesh->Update(grid, scalars, -1), "another precision is repacked");
 }
 
-// Single precision holds the double packing rounded once, in about half the bytes.
+// Single precision holds the double packing rounded once, in about half the
+// bytes, except the frames: each is computed in single precision from the
+// rounded points (what the GPU computes again), and the coefficients are
+// fitted to in it, so they still interpolate the vertex values.
 void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
 {
   vtkNew<vtkHexahedralMesh> doubles, singles;
@@ -361,20 +380,53 @@ void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
       singles->GetNumberOfBoundaryTriangles() == doubles->GetNumberOfBoundaryTriangles() &&
       singles->GetNumberOfPoints() == doubles->GetNumberOfPoints(),
     what << ": the same sizes in both precisions");
-  int mismatches = 0;
+  int mismatches = 0, misfits = 0;
   for (vtkIdType c = 0; c < cells; ++c)
   {
+    float vertices[8][3], origin[3], toLocal[3][3];
     for (int i = 0; i < 8; ++i)
     {
-      mismatches += f.Cells[c].Coefficients[i] == static_cast<float>(d.Cells[c].Coefficients[i]) ? 0 : 1;
+      std::copy(f.Points + 3 * f.Cells[c].PointIds[i], f.Points + 3 * f.Cells[c].PointIds[i] + 3,
+        vertices[i]);
+    }
+    vtkHexahedralMesh::ComputeCellFrame(vertices, origin, toLocal);
+    for (int i = 0; i < 3; ++i)
+    {
+      mismatches += f.Cells[c].Origin[i] == origin[i] ? 0 : 1;
     }
     for (int i = 0; i < 9; ++i)
     {
-      mismatches += f.Cells[c].ToLocal[i / 3][i % 3] == static_cast<float>(d.Cells[c].ToLocal[i / 3][i % 3]) ? 0 : 1;
+      mismatches += f.Cells[c].ToLocal[i / 3][i % 3] == toLocal[i / 3][i % 3] ? 0 : 1;
+    }
+    // The fit in that frame, at the (rounded) vertices: exact but for the
+    // coefficients' rounding, 8 terms of at most the cell's field range
+    // times the condition number, each rounded by 2^-24.
+    if (std::isfinite(singles->GetCellConditionNumber(c)))
+    {
+      vtkIdType size;
+      const vtkIdType* ids;
+      grid->GetCellPoints(singles->GetInputCellId(c), size, ids);
+      double low = scalars->GetTuple1(ids[0]), high = low;
+      for (int i = 1; i < 8; ++i)
+      {
+        low = std::min(low, scalars->GetTuple1(ids[i]));
+        high = std::max(high, scalars->GetTuple1(ids[i]));
+      }
+      const double bound = 8 * 8 * std::ldexp(1.0, -24) * singles->GetCellConditionNumber(c) *
+        std::max({ std::abs(low), std::abs(high), 1e-300 });
+      for (int i = 0; i < 8; ++i)
+      {
+        double p[3];
+        for (int k = 0; k < 3; ++k)
+        {
+          p[k] = static_cast<double>(vertices[i][k]) + singles->GetShift()[k];
+        }
+        misfits += std::abs(singles->EvaluateField(c, p) - scalars->GetTuple1(ids[i])) <= bound ? 0 : 1;
+      }
     }
     for (int k = 0; k < 6; ++k)
     {
-      mismatches += f.Cells[c].FaceRefs[k] == d.Cells[c].FaceRefs[k] ? 0 : 1;
+      mismatches += f.Cells[c].Neighbors[k] == d.Cells[c].Neighbors[k] ? 0 : 1;
     }
     for (int k = 0; k < 8; ++k)
     {
@@ -382,15 +434,12 @@ void TestSinglePrecision(vtkUnstructuredGrid* grid, const char* what)
     }
     mismatches += f.Cells[c].Topology == d.Cells[c].Topology ? 0 : 1;
   }
-  for (vtkIdType k = 0; k < doubles->GetNumberOfFaces(); ++k)
-  {
-    mismatches += f.Faces[k].Cells[1] == d.Faces[k].Cells[1] ? 0 : 1;
-  }
   for (vtkIdType k = 0; k < 3 * doubles->GetNumberOfPoints(); ++k)
   {
     mismatches += f.Points[k] == static_cast<float>(d.Points[k]) ? 0 : 1;
   }
   HRC_CHECK(mismatches == 0, what << ": " << mismatches << " values not the double packing rounded");
+  HRC_CHECK(misfits == 0, what << ": " << misfits << " vertices off the single precision fit");
   const double doubleBytes = static_cast<double>(doubles->GetArrayBytes()) / cells;
   const double singleBytes = static_cast<double>(singles->GetArrayBytes()) / cells;
   std::cout << what << ": " << doubleBytes << " B per cell in double, " << singleBytes

@@ -238,11 +238,7 @@ public:
       int* to = this->CellData.data() + CellInts * c;
       std::copy(cell.PointIds, cell.PointIds + 8, to);
       to[8] = cell.Topology;
-      for (int f = 0; f < 6; ++f)
-      {
-        const int ref = cell.FaceRefs[f];
-        to[9 + f] = this->Arrays.Faces[ref >> 1].Cells[1 - (ref & 1)];
-      }
+      std::copy(cell.Neighbors, cell.Neighbors + 6, to + 9);
     }
   }
 
@@ -257,7 +253,7 @@ public:
       int way;
       const int crossing =
         walk::TriangleCrossing(b.Points[0], b.Points[1], b.Points[2], b.PointIds, line, tk, way);
-      const int c = this->Arrays.Faces[b.Face].Cells[0];
+      const int c = b.Cell;
       const int outward = (this->CellData[CellInts * c + 8] >> vtkHexahedralMesh::InvertedBit) & 1 ? -1 : 1;
       if (crossing == -outward && (cell < 0 || tk < t))
       {

@@ -3,7 +3,8 @@ by pixel on its float capture, on the shared meshes and on hard scenes.
 
 Error bound (single precision). Both sides run the same method (Gauss rule,
 same spans, no early termination); they differ by rounding only. The GPU
-stores positions, planes and coefficients in float32 and computes in
+stores positions and coefficients in float32, computes each cell's frame
+from its points as the single precision packing does, and computes in
 float32: each cell's contribution comes out of a chain of at most m = 64
 dependent roundings (cubic from 8 coefficients, extrema, crossings, the
 quadrature, the exponential), each of relative size u = 2^-24, so by the
@@ -33,8 +34,8 @@ from regression import regression_test
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray
-from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray, vtkIdList, vtkPoints
+from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkUnstructuredGrid
 from vtkmodules.vtkFiltersSources import vtkSphereSource
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper, vtkWindowToImageFilter
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
@@ -379,10 +380,32 @@ def test_new_state_after_changes_between_frames():
     check_against_reference(scene, scene.render(), "added back")
 
 
+def separate_cubes(count):
+    """`count` unit cubes that share no point: 8 points a cell."""
+    points = vtkPoints()
+    grid = vtkUnstructuredGrid()
+    values = vtkFloatArray()
+    values.SetName("f")
+    for c in range(count):
+        ids = vtkIdList()
+        for i, (x, y, z) in enumerate([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0),
+                                       (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1)]):
+            ids.InsertNextId(points.InsertNextPoint(x + 2 * c, y, z))
+            values.InsertNextValue(float(i))
+        grid.InsertNextCell(VTK_HEXAHEDRON, ids)
+    grid.SetPoints(points)
+    grid.GetPointData().SetScalars(values)
+    return grid
+
+
 def test_texture_buffer_sizes_follow_the_layout():
-    # The check Render() makes against GL_MAX_TEXTURE_BUFFER_SIZE: the largest
-    # buffer is the cells' frames and coefficients (5 vec4 a cell), doubled in
-    # double precision; the points (1 vec4 each, 21^3 of them) come next.
+    # The check Render() makes against GL_MAX_TEXTURE_BUFFER_SIZE
+    # (vtkHexahedralMeshBuffers): at most 2 texels a cell (neighbours, point
+    # indices, and the coefficients' halves in double precision), 1 a point
+    # (2 in double precision), 1 a boundary triangle. On a lattice the cells
+    # decide in single precision: GL_MAX_TEXTURE_BUFFER_SIZE / 2 cells, three
+    # times as many as the layout that stored frames and face planes (6 texels
+    # a cell); in double precision its points, about one a cell.
     source = hexraycast.vtkHexahedralLatticeSource()
     source.SetDimensions(20, 20, 20)
     source.Update()
@@ -392,8 +415,29 @@ def test_texture_buffer_sizes_follow_the_layout():
     assert cells == 20 * 20 * 20
     assert mesh.GetNumberOfPoints() == 21 * 21 * 21
     largest = hexraycast.vtkHexahedralRayCastMapper.GetLargestTextureBuffer
-    assert largest(mesh, False) == 5 * cells
-    assert largest(mesh, True) == 10 * cells
+    assert largest(mesh, False) == 2 * cells
+    assert largest(mesh, True) == 2 * mesh.GetNumberOfPoints()
+    # Cells that share no point: the points decide.
+    separate = hexraycast.vtkHexahedralMesh()
+    grid = separate_cubes(10)
+    separate.Update(grid, grid.GetPointData().GetScalars(), 0)
+    assert separate.GetNumberOfPoints() == 80 and separate.GetNumberOfBoundaryTriangles() == 120
+    assert largest(separate, False) == 120 and largest(separate, True) == 160
+
+
+@pytest.mark.parametrize("double", [False, True], ids=["single", "double"])
+def test_the_bytes_counted_are_the_bytes_uploaded(double):
+    # GetBytesPerCell counts what Upload puts in the buffers, exactly.
+    scene = mesh_scene("hexa", double=double)
+    scene.render()
+    mesh = scene.mapper.GetMesh()
+    buffers = hexraycast.vtkHexahedralMeshBuffers()
+    assert buffers.Upload(scene.window, mesh, double)
+    counted = hexraycast.vtkHexahedralMeshBuffers.GetBytesPerCell(mesh, double) * mesh.GetNumberOfCells()
+    assert buffers.GetUploadedBytes() == pytest.approx(counted, rel=1e-12)
+    assert buffers.GetNumberOfBoundaryTriangles() == mesh.GetNumberOfBoundaryTriangles()
+    assert scene.mapper.GetLastBytesPerCell() == pytest.approx(counted / mesh.GetNumberOfCells())
+    buffers.ReleaseGraphicsResources(scene.window)
 
 
 def test_a_mesh_over_the_texture_buffer_limit_is_refused_with_an_error():
@@ -409,7 +453,7 @@ def test_a_mesh_over_the_texture_buffer_limit_is_refused_with_an_error():
     assert full[..., 3].max() > 0.1 and not errors
     largest = hexraycast.vtkHexahedralRayCastMapper.GetLargestTextureBuffer
     single, double = largest(scene.mapper.GetMesh(), False), largest(scene.mapper.GetMesh(), True)
-    assert double == 2 * single
+    assert double > single, "double precision needs more texels (its points)"
     scene.mapper.SetMaximumTextureBufferSize(single)
     scene.mapper.SetUseDoublePrecision(True)
     scene.window.Render()

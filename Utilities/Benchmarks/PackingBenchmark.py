@@ -4,7 +4,9 @@
     /usr/bin/python3 Utilities/Benchmarks/PackingBenchmark.py [--sizes 20 50 100] [--repeat 3]
 
 Prints one row per mesh: cells, median packing time, time per million cells,
-GPU bytes per cell, faces per cell, worst local-frame condition number.
+GPU bytes per cell in single and double precision and the boundary's share of
+them (vtkHexahedralMeshBuffers), faces per cell, worst local-frame condition
+number.
 """
 
 import argparse
@@ -32,9 +34,11 @@ def measure(name, grid, repeat):
         times.append(time.perf_counter() - start)
     median = statistics.median(times)
     cells = mesh.GetNumberOfCells()
+    layout = hexraycast.vtkHexahedralMeshBuffers
     print(f"| {name} | {cells} | {median:.3f} | {median / cells * 1e6:.2f} | "
-          f"{mesh.GetBytesPerCell():.1f} | {mesh.GetNumberOfFaces() / cells:.2f} | "
-          f"{mesh.GetWorstConditionNumber():.3g} |")
+          f"{layout.GetBytesPerCell(mesh, False):.1f} | {layout.GetBytesPerCell(mesh, True):.1f} | "
+          f"{layout.GetBoundaryBytesPerCell(mesh):.1f} | {mesh.GetNumberOfFaces() / cells:.2f} | "
+          f"{mesh.GetWorstConditionNumber():.3g} |", flush=True)
 
 
 def main():
@@ -43,15 +47,16 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--no-data", action="store_true", help="skip the shared meshes")
     args = parser.parse_args()
-    print("| mesh | cells | packing s (median) | s per million cells | GPU B/cell "
-          "| faces/cell | worst condition |")
-    print("|---|---|---|---|---|---|---|")
+    print("| mesh | cells | packing s (median) | s per million cells | GPU B/cell fp32 "
+          "| fp64 | of which boundary | faces/cell | worst condition |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         measure(f"lattice {n}^3", lattice(n), args.repeat)
     if not args.no_data:
-        measure("hexa.vtk", scenes.load_hexa(), args.repeat)
-        measure("blunt fin", scenes.load_blunt_fin(), args.repeat)
-        measure("combustor", scenes.load_plot3d("comb"), args.repeat)
+        for label, name in (("hexa.vtk", "hexa"), ("blunt fin", "bluntfin"), ("combustor", "comb"),
+                            ("SampleStructGrid", "structgrid"), ("disk_out_ref.ex2", "disk"),
+                            ("can.vtu", "can"), ("notch_stress.vtk", "notch")):
+            measure(label, scenes.load(name), args.repeat)
 
 
 if __name__ == "__main__":

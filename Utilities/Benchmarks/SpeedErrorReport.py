@@ -191,11 +191,6 @@ def truth_path(job):
     return os.path.join(job["cache"], f"truth-{job['case']}-{job['size']}.npy")
 
 
-def bytes_per_cell(mesh, double):
-    """GPU bytes per cell of this mapper (vtkHexahedralMesh::GetBytesPerCell)."""
-    return mesh.GetBytesPerCell(double)
-
-
 # ---------------------------------------------------------------------------
 # Jobs (one subprocess each)
 
@@ -314,9 +309,8 @@ def job_gpu(job, grid, volume, camera, truth):
                          passes=mapper.GetLastNumberOfPasses(),
                          truncated=int(mapper.GetLastNumberOfTruncatedRays()),
                          faces_per_cell=mesh.GetNumberOfFaces() / mesh.GetNumberOfCells(),
-                         boundary_bytes_per_cell=(16.0 * mesh.GetNumberOfBoundaryTriangles()
-                                                  + 12.0 * mesh.GetNumberOfBoundaryPoints())
-                         / mesh.GetNumberOfCells(),
+                         boundary_bytes_per_cell=hexraycast.vtkHexahedralMeshBuffers
+                         .GetBoundaryBytesPerCell(mesh),
                          **errors(image, truth)))
         renderer.RemoveAllViewProps()
         del v, mapper

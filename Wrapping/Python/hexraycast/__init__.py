@@ -4,6 +4,7 @@ Importing this package loads VTK's rendering modules it builds on, then the
 wrapped C++ classes:
 
 - ``vtkHexahedralMesh``: hexahedra packed for ray casting.
+- ``vtkHexahedralMeshBuffers``: that mesh in OpenGL buffers, as the GPU path reads it (its bytes per cell).
 - ``vtkHexahedralVolumeMapper``: what the two mappers share (options, packed mesh, level of detail).
 - ``vtkHexahedralRayCastMapper``: the mapper to use: the GPU or the CPU path, picked by its render mode.
 - ``vtkHexahedralReferenceMapper``: the C++ ray caster (the CPU path) and the double-precision reference.
@@ -23,6 +24,7 @@ __all__ = [
     "vtkHexahedralEXRWriter",
     "vtkHexahedralLatticeSource",
     "vtkHexahedralMesh",
+    "vtkHexahedralMeshBuffers",
     "vtkHexahedralRayCastMapper",
     "vtkHexahedralReferenceMapper",
     "vtkHexahedralVolumeMapper",
