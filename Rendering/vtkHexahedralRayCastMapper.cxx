@@ -884,6 +884,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   {
     const int write = 1 - read;
     in.Framebuffer->AddColorAttachment(1, in.Exits[write]);
+    in.Framebuffer->AddDepthAttachment(in.EntryDepth);
 
     // Entry: the nearest boundary entry behind each ray's previous exit.
     state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
@@ -910,19 +911,26 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     ++this->LastNumberOfPasses;
 
     // Integration: walk from those entries; blend front to back into the
-    // accumulation, write the exits (not blended) for the next pass.
+    // accumulation, write the exits (not blended) for the next pass. The
+    // fragment shader writes its depth, so the depth test would come after
+    // it: instead each fragment compares its depth with the entries' (read
+    // from EntryDepth, detached) and only the one kept walks.
     state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     const float nothing[4] = { 3.0e38f, 3.0e38f, 3.0e38f, 3.0e38f };
     glClearBufferfv(GL_COLOR, 1, nothing);
     state->vtkglDepthMask(GL_FALSE);
-    state->vtkglDepthFunc(GL_EQUAL);
+    state->vtkglDisable(GL_DEPTH_TEST);
+    in.Framebuffer->RemoveDepthAttachment();
     state->vtkglEnable(GL_BLEND);
     state->vtkglBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
     glDisablei(GL_BLEND, 1);
     in.MeshBuffers->BindBoundary(in.IntegrationPass);
     setUniforms(in.IntegrationPass.Program);
     in.IntegrationPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
+    in.EntryDepth->Activate();
+    in.IntegrationPass.Program->SetUniformi("entryDepth", in.EntryDepth->GetTextureUnit());
     in.MeshBuffers->DrawBoundary(in.IntegrationPass);
+    in.EntryDepth->Deactivate();
     glEnablei(GL_BLEND, 1);
     deactivate();
 

@@ -25,6 +25,7 @@ uniform HRC_REAL_SAMPLER nodeOptics;  // their colour and extinction
 uniform int nodeCount;
 uniform sampler2D sceneDepth;
 uniform sampler2D previousExits;
+uniform sampler2D entryDepth; // the entry pass's depth: which fragment walks
 uniform int firstPass;
 uniform hrc_mat4 DCMCMatrix; // clip to shifted data coordinates
 uniform hrc_mat4 MCWCMatrix; // shifted data to world coordinates
@@ -302,9 +303,19 @@ void main()
   hrc_real tEntry = anchorT + tLine;
   // An exit drawn at (nearly) the depth of an entry, as through a very thin
   // cell, must not win the depth test over it: push exits back a little.
-  // Both passes write the same depth, so the second pass's EQUAL test holds.
-  gl_FragDepth = startsInside ? min(gl_FragCoord.z + HRC_EXIT_DEPTH_BIAS, 1.0) : gl_FragCoord.z;
+  // Both passes compute the same depth.
+  float depth = startsInside ? min(gl_FragCoord.z + HRC_EXIT_DEPTH_BIAS, 1.0) : gl_FragCoord.z;
   ivec2 pixel = ivec2(gl_FragCoord.xy);
+#ifdef HRC_ENTRY_PASS
+  gl_FragDepth = depth;
+#else
+  // Only the fragment the entry pass's depth test kept walks; the others
+  // (every other boundary crossing of the ray) leave before walking.
+  if (depth != texelFetch(entryDepth, pixel, 0).r)
+  {
+    discard;
+  }
+#endif
   hrc_real tScene = hrcSceneT(ray, ndc, texelFetch(sceneDepth, pixel, 0).r);
 #ifdef HRC_ENTRY_PASS
   float previous = texelFetch(previousExits, pixel, 0).r;
