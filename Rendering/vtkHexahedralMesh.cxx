@@ -18,6 +18,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <unordered_map>
 #include <vector>
 
@@ -114,8 +115,10 @@ void TrilinearRow(const dvec3& q, double row[8])
 
 // The range of the fitted field over the box that holds the cell's corners
 // (q, in its frame), widened by 1e-3 of the box: a trilinear polynomial takes
-// its extremes over a box at its corners. Rounded outwards to float.
-void BoundCellField(const double coefficients[8], const dvec3 q[8], float range[2])
+// its extremes over a box at its corners, here evaluated as
+// (c0 + c1 u) + (c2 + c4 u) v + ((c3 + c6 u) + (c5 + c7 u) v) w. Rounded
+// outwards to float.
+void BoundCellField(const double c[8], const dvec3 q[8], float range[2])
 {
   dvec3 low(std::numeric_limits<double>::max()), high(std::numeric_limits<double>::lowest());
   for (int i = 0; i < 8; ++i)
@@ -126,21 +129,29 @@ void BoundCellField(const double coefficients[8], const dvec3 q[8], float range[
   const dvec3 pad = 1e-3 * (high - low);
   low -= pad;
   high += pad;
-  double fLow = std::numeric_limits<double>::infinity(), fHigh = -fLow, size = 0.0;
-  for (int k = 0; k < 8; ++k)
+  double fLow = std::numeric_limits<double>::infinity(), fHigh = -fLow;
+  for (int a = 0; a < 2; ++a)
   {
-    const dvec3 corner((k & 1) ? high.x : low.x, (k & 2) ? high.y : low.y, (k & 4) ? high.z : low.z);
-    double row[8], f = 0.0;
-    TrilinearRow(corner, row);
-    for (int i = 0; i < 8; ++i)
+    const double u = a ? high.x : low.x;
+    const double k0 = c[0] + c[1] * u, k1 = c[2] + c[4] * u, k2 = c[3] + c[6] * u,
+                 k3 = c[5] + c[7] * u;
+    for (int b = 0; b < 2; ++b)
     {
-      f += coefficients[i] * row[i];
-      size += std::abs(coefficients[i] * row[i]);
+      const double v = b ? high.y : low.y;
+      const double e0 = k0 + k1 * v, e1 = k2 + k3 * v;
+      for (int d = 0; d < 2; ++d)
+      {
+        const double f = e0 + e1 * (d ? high.z : low.z);
+        fLow = std::min(fLow, f);
+        fHigh = std::max(fHigh, f);
+      }
     }
-    fLow = std::min(fLow, f);
-    fHigh = std::max(fHigh, f);
   }
-  // The evaluation's rounding, generously.
+  // The evaluation's rounding, generously: each monomial at its largest over the box.
+  const dvec3 m = glm::max(glm::abs(low), glm::abs(high));
+  const double size = std::abs(c[0]) + std::abs(c[1]) * m.x + std::abs(c[2]) * m.y +
+    std::abs(c[3]) * m.z + std::abs(c[4]) * m.x * m.y + std::abs(c[5]) * m.y * m.z +
+    std::abs(c[6]) * m.x * m.z + std::abs(c[7]) * m.x * m.y * m.z;
   const double rounding = 64.0 * std::numeric_limits<double>::epsilon() * size;
   range[0] = std::nextafter(static_cast<float>(fLow - rounding), -std::numeric_limits<float>::infinity());
   range[1] = std::nextafter(static_cast<float>(fHigh + rounding), std::numeric_limits<float>::infinity());
@@ -392,6 +403,24 @@ double ScalarOf(vtkDataArray* array, vtkIdType tuple, int component)
 
 namespace
 {
+// A cell rounded to another precision, once each value.
+template <typename From, typename To>
+void RoundCell(const vtkHexahedralMesh::CellOf<From>& from, vtkHexahedralMesh::CellOf<To>& to)
+{
+  const auto round = [](const From* in, To* out, int n) {
+    for (int i = 0; i < n; ++i)
+    {
+      out[i] = static_cast<To>(in[i]);
+    }
+  };
+  round(from.Origin, to.Origin, 3);
+  round(&from.ToLocal[0][0], &to.ToLocal[0][0], 9);
+  round(from.Coefficients, to.Coefficients, 8);
+  std::copy(from.Neighbors, from.Neighbors + 6, to.Neighbors);
+  std::copy(from.PointIds, from.PointIds + 8, to.PointIds);
+  to.Topology = from.Topology;
+}
+
 // The arrays a ray caster reads, in one precision.
 template <typename Real>
 struct MeshArrays
@@ -416,36 +445,20 @@ struct MeshArrays
     arrays.Points = this->Points.data();
   }
 
-  // These arrays rounded to another precision, once each value.
+  // These arrays' boundary and points rounded to another precision, once
+  // each value (the packing writes the cells in their precision).
   template <typename To>
   void RoundTo(MeshArrays<To>& out) const
   {
-    const auto round = [](const Real* from, To* to, int n) {
-      for (int i = 0; i < n; ++i)
-      {
-        to[i] = static_cast<To>(from[i]);
-      }
-    };
-    out.Cells.resize(this->Cells.size());
-    vtkHexahedralThreads::For(0, static_cast<vtkIdType>(this->Cells.size()), [&](vtkIdType b, vtkIdType e) {
-      for (vtkIdType c = b; c < e; ++c)
-      {
-        const auto& from = this->Cells[c];
-        auto& to = out.Cells[c];
-        round(from.Origin, to.Origin, 3);
-        round(&from.ToLocal[0][0], &to.ToLocal[0][0], 9);
-        round(from.Coefficients, to.Coefficients, 8);
-        std::copy(from.Neighbors, from.Neighbors + 6, to.Neighbors);
-        std::copy(from.PointIds, from.PointIds + 8, to.PointIds);
-        to.Topology = from.Topology;
-      }
-    });
     out.Boundary.resize(this->Boundary.size());
     for (size_t t = 0; t < this->Boundary.size(); ++t)
     {
       const auto& from = this->Boundary[t];
       auto& to = out.Boundary[t];
-      round(&from.Points[0][0], &to.Points[0][0], 9);
+      for (int k = 0; k < 9; ++k)
+      {
+        (&to.Points[0][0])[k] = static_cast<To>((&from.Points[0][0])[k]);
+      }
       std::copy(from.PointIds, from.PointIds + 3, to.PointIds);
       to.Cell = from.Cell;
     }
@@ -488,7 +501,8 @@ struct vtkHexahedralMesh::vtkInternals
   // Keeps the packed arrays in the precision asked for, and their sizes.
   void Keep(bool doublePrecision)
   {
-    this->NumberOfCells = static_cast<vtkIdType>(this->Double.Cells.size());
+    this->NumberOfCells =
+      static_cast<vtkIdType>(doublePrecision ? this->Double.Cells.size() : this->Single.Cells.size());
     this->NumberOfBoundaryTriangles = static_cast<vtkIdType>(this->Double.Boundary.size());
     this->NumberOfPoints = static_cast<vtkIdType>(this->Double.Points.size() / 3);
     if (!doublePrecision)
@@ -580,9 +594,38 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     return;
   }
 
-  // Shifted positions and scalars of all points, once.
-  double bounds[6];
-  grid->GetPoints()->GetBounds(bounds);
+  // Positions and scalars of all points, once, and their bounds (NaN
+  // coordinates left out, as vtkPoints::GetBounds does), in one pass; then
+  // the positions shifted to the bounds' centre.
+  std::vector<dvec3> points(nPoints);
+  std::vector<double> values(nPoints);
+  vtkPoints* gridPoints = grid->GetPoints();
+  double bounds[6] = { std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+    std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+    std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity() };
+  std::mutex boundsMutex;
+  vtkHexahedralThreads::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
+    double local[6];
+    std::copy(bounds, bounds + 6, local);
+    for (vtkIdType i = begin; i < end; ++i)
+    {
+      double p[3];
+      gridPoints->GetPoint(i, p);
+      points[i] = dvec3(p[0], p[1], p[2]);
+      values[i] = ScalarOf(scalars, i, component);
+      for (int k = 0; k < 3; ++k)
+      {
+        local[2 * k] = p[k] < local[2 * k] ? p[k] : local[2 * k]; // NaN compares false
+        local[2 * k + 1] = p[k] > local[2 * k + 1] ? p[k] : local[2 * k + 1];
+      }
+    }
+    std::lock_guard<std::mutex> lock(boundsMutex);
+    for (int k = 0; k < 3; ++k)
+    {
+      bounds[2 * k] = std::min(bounds[2 * k], local[2 * k]);
+      bounds[2 * k + 1] = std::max(bounds[2 * k + 1], local[2 * k + 1]);
+    }
+  });
   for (int i = 0; i < 3; ++i)
   {
     this->Shift[i] = std::isfinite(bounds[2 * i] + bounds[2 * i + 1])
@@ -593,29 +636,32 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
     (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) + (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
   this->Length = std::isfinite(diagonal) && diagonal > 0.0 ? diagonal : 1.0;
-  std::vector<dvec3> points(nPoints);
-  std::vector<double> values(nPoints);
-  vtkPoints* gridPoints = grid->GetPoints();
   vtkHexahedralThreads::For(0, nPoints, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType i = begin; i < end; ++i)
     {
-      double p[3];
-      gridPoints->GetPoint(i, p);
-      points[i] = dvec3(p[0], p[1], p[2]) - shift;
-      values[i] = ScalarOf(scalars, i, component);
+      points[i] -= shift;
     }
   });
   this->ReportProgress(0.1);
 
-  // Gather the cells we can pack, with their point ids in hexahedron order.
-  Offenders otherTypes, badIds, badPoints, badScalars, repeated, cornersOnly;
-  std::vector<std::array<vtkIdType, 8>> cellPoints;
-  cellPoints.reserve(grid->GetNumberOfCells());
-  vtkCellArray* connectivity = grid->GetCells();
-  vtkNew<vtkIdList> scratch;
-  const vtkIdType nInputCells = grid->GetNumberOfCells();
-  for (vtkIdType cellId = 0; cellId < nInputCells; ++cellId)
+  // Gather the cells we can pack, with their point ids in hexahedron order:
+  // each input cell's verdict in parallel, then the counts and the first
+  // offenders in input order, then the packable cells in parallel.
+  enum Verdict : unsigned char
   {
+    Packable = 0,
+    OtherType,
+    BadIds,
+    BadPoints,
+    BadScalars,
+    VerdictBits = 7,
+    CornersOnly = 8, // flags, on a packable cell
+    Repeated = 16
+  };
+  const vtkIdType nInputCells = grid->GetNumberOfCells();
+  vtkCellArray* connectivity = grid->GetCells();
+  // A cell's 8 point ids in hexahedron order, and how many it lists (0: none).
+  const auto hexahedronIds = [&](vtkIdType cellId, vtkIdList* scratch, std::array<vtkIdType, 8>& ids) {
     const int type = grid->GetCellType(cellId);
     vtkIdType npts = 0;
     const vtkIdType* pts = nullptr;
@@ -625,52 +671,79 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       type == VTK_TRIQUADRATIC_HEXAHEDRON || type == VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON;
     if (!(hexahedron || higherOrder) || npts < 8)
     {
-      otherTypes.Add(cellId);
-      continue;
+      return vtkIdType(0);
     }
-    if (higherOrder || npts > 8)
-    {
-      cornersOnly.Add(cellId); // VTK lists a higher-order hexahedron's 8 corners first
-    }
-    std::array<vtkIdType, 8> ids;
-    bool idsValid = true, pointsValid = true, scalarsValid = true;
     for (int i = 0; i < 8; ++i)
     {
-      const vtkIdType id = pts[type == VTK_VOXEL ? VoxelToHex[i] : i];
-      ids[i] = id;
-      if (id < 0 || id >= nPoints)
+      ids[i] = pts[type == VTK_VOXEL ? VoxelToHex[i] : i]; // VTK lists a higher-order hexahedron's 8 corners first
+    }
+    return higherOrder ? std::max<vtkIdType>(npts, 9) : npts;
+  };
+  std::vector<unsigned char> verdicts(nInputCells);
+  vtkHexahedralThreads::For(0, nInputCells, [&](vtkIdType begin, vtkIdType end) {
+    vtkNew<vtkIdList> scratch;
+    for (vtkIdType cellId = begin; cellId < end; ++cellId)
+    {
+      std::array<vtkIdType, 8> ids;
+      const vtkIdType listed = hexahedronIds(cellId, scratch, ids);
+      unsigned char verdict = listed == 0 ? OtherType : Packable;
+      for (int i = 0; i < 8 && verdict == Packable; ++i)
       {
-        idsValid = false;
-        break;
+        const vtkIdType id = ids[i];
+        if (id < 0 || id >= nPoints)
+        {
+          verdict = BadIds;
+        }
       }
-      const dvec3& p = points[id];
-      pointsValid = pointsValid && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-      scalarsValid = scalarsValid && std::isfinite(values[id]);
+      for (int i = 0; i < 8 && verdict == Packable; ++i)
+      {
+        const dvec3& p = points[ids[i]];
+        verdict = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) ? Packable : BadPoints;
+      }
+      for (int i = 0; i < 8 && verdict == Packable; ++i)
+      {
+        verdict = std::isfinite(values[ids[i]]) ? Packable : BadScalars;
+      }
+      if (verdict == Packable)
+      {
+        std::array<vtkIdType, 8> sorted = ids;
+        std::sort(sorted.begin(), sorted.end());
+        verdict |= std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() ? Repeated : 0;
+      }
+      verdict |= listed > 8 ? CornersOnly : 0;
+      verdicts[cellId] = verdict;
     }
-    if (!idsValid)
+  });
+  Offenders otherTypes, badIds, badPoints, badScalars, repeated, cornersOnly;
+  Offenders* offenders[] = { nullptr, &otherTypes, &badIds, &badPoints, &badScalars };
+  for (vtkIdType cellId = 0; cellId < nInputCells; ++cellId)
+  {
+    const unsigned char verdict = verdicts[cellId];
+    if ((verdict & VerdictBits) != Packable)
     {
-      badIds.Add(cellId);
-      continue;
+      offenders[verdict & VerdictBits]->Add(cellId);
     }
-    if (!pointsValid)
+    if (verdict & CornersOnly)
     {
-      badPoints.Add(cellId);
-      continue;
+      cornersOnly.Add(cellId);
     }
-    if (!scalarsValid)
+    if ((verdict & VerdictBits) == Packable)
     {
-      badScalars.Add(cellId);
-      continue;
+      if (verdict & Repeated)
+      {
+        repeated.Add(cellId);
+      }
+      in.InputCellIds.push_back(cellId);
     }
-    std::array<vtkIdType, 8> sorted = ids;
-    std::sort(sorted.begin(), sorted.end());
-    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
-    {
-      repeated.Add(cellId);
-    }
-    cellPoints.push_back(ids);
-    in.InputCellIds.push_back(cellId);
   }
+  std::vector<std::array<vtkIdType, 8>> cellPoints(in.InputCellIds.size());
+  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(cellPoints.size()), [&](vtkIdType begin, vtkIdType end) {
+    vtkNew<vtkIdList> scratch;
+    for (vtkIdType c = begin; c < end; ++c)
+    {
+      hexahedronIds(in.InputCellIds[c], scratch, cellPoints[c]);
+    }
+  });
   this->NumberOfSkippedCells = otherTypes.Count + badIds.Count + badPoints.Count + badScalars.Count;
   if (otherTypes.Count)
   {
@@ -744,14 +817,22 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     }
   }
 
-  // Per cell: frame and coefficients.
-  in.Double.Cells.resize(nCells);
+  // Per cell: frame and coefficients, computed in double and stored in the
+  // precision asked for.
+  if (this->UseDoublePrecision)
+  {
+    in.Double.Cells.resize(nCells);
+  }
+  else
+  {
+    in.Single.Cells.resize(nCells);
+  }
   in.Condition.resize(nCells);
   in.CellRanges.resize(2 * static_cast<size_t>(nCells));
   // 1: zero volume, 2: negative Jacobian, 3: vertices that do not determine a trilinear field
   std::vector<unsigned char> cellFlags(nCells, 0);
   const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
-  const bool singleFrame = !this->UseDoublePrecision;
+  const bool singlePrecision = !this->UseDoublePrecision;
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
     {
@@ -768,7 +849,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       const dvec3 axisW = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) / 8.0;
       const double det = glm::dot(axisU, glm::cross(axisV, axisW));
       const double scale = glm::length(axisU) * glm::length(axisV) * glm::length(axisW);
-      Cell& cell = in.Double.Cells[c];
+      Cell cell;
+      std::fill(cell.Neighbors, cell.Neighbors + 6, -1); // matched below
       const bool flat = !(std::abs(det) > 1e-12 * scale);
       // The frame of the stored points, in their precision (what the GPU
       // computes again), fitted to in double.
@@ -778,7 +860,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       {
         origin = -shift;
       }
-      else if (singleFrame)
+      else if (singlePrecision)
       {
         FrameOf<float>(p, origin, toLocal);
       }
@@ -852,6 +934,14 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         cell.Coefficients[i] = sum;
       }
       BoundCellField(cell.Coefficients, q, &in.CellRanges[2 * c]);
+      if (singlePrecision)
+      {
+        RoundCell(cell, in.Single.Cells[c]);
+      }
+      else
+      {
+        in.Double.Cells[c] = cell;
+      }
     }
   });
   Offenders flat, inverted, underdetermined;
@@ -982,7 +1072,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       for (int lf = 0; lf < 6; ++lf)
       {
         const int other = partner[6 * c + lf];
-        in.Double.Cells[c].Neighbors[lf] = other >= 0 ? other / 6 : -1;
+        (singlePrecision ? in.Single.Cells[c].Neighbors : in.Double.Cells[c].Neighbors)[lf] =
+          other >= 0 ? other / 6 : -1;
       }
     }
   });

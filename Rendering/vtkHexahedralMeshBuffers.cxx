@@ -161,9 +161,15 @@ double vtkHexahedralMeshBuffers::GetBytesPerCell(vtkHexahedralMesh* mesh, bool d
   }
   const double cellBytes =
     CoefficientBytes * (doublePrecision ? 2 : 1) + NeighborBytes + PointIdBytes + FlagBytes;
+  return cellBytes + GetPointBytesPerCell(mesh, doublePrecision) + GetBoundaryBytesPerCell(mesh);
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralMeshBuffers::GetPointBytesPerCell(vtkHexahedralMesh* mesh, bool doublePrecision)
+{
+  const double cells = mesh ? static_cast<double>(mesh->GetNumberOfCells()) : 0.0;
   const double pointBytes = doublePrecision ? DoublePointBytes : SinglePointBytes;
-  return cellBytes + pointBytes * mesh->GetNumberOfPoints() / cells +
-    GetBoundaryBytesPerCell(mesh);
+  return cells == 0.0 ? 0.0 : pointBytes * mesh->GetNumberOfPoints() / cells;
 }
 
 //------------------------------------------------------------------------------

@@ -59,8 +59,11 @@ public:
   /// Bytes per cell of this layout for `mesh`, in single or double precision.
   static double GetBytesPerCell(vtkHexahedralMesh* mesh, bool doublePrecision);
 
-  /// The boundary's share of GetBytesPerCell (the same in both precisions).
+  ///@{
+  /// The points' share of GetBytesPerCell, and the boundary's (the same in both precisions).
+  static double GetPointBytesPerCell(vtkHexahedralMesh* mesh, bool doublePrecision);
   static double GetBoundaryBytesPerCell(vtkHexahedralMesh* mesh);
+  ///@}
 
   /// Texels of the largest texture buffer this layout needs for `mesh`.
   static vtkIdType GetLargestTextureBuffer(vtkHexahedralMesh* mesh, bool doublePrecision);

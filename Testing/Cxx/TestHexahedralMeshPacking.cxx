@@ -521,6 +521,72 @@ void TestThreadsByDefault()
   HRC_CHECK(after == before, "the default backend changed from " << before << " to " << after);
 }
 
+// GetCellScalarRanges bounds the fitted field everywhere inside each cell:
+// at random points of the trilinear cell (its vertices' trilinear blend),
+// for both precisions. A range taken at the vertices only fails on the
+// jittered lattice (the field of a twisted cell has interior extremes).
+void TestCellRangesHoldTheField(vtkUnstructuredGrid* grid, const char* what)
+{
+  vtkNew<vtkMinimalStandardRandomSequence> random;
+  random->SetSeed(7);
+  for (bool doublePrecision : { true, false })
+  {
+    vtkNew<vtkHexahedralMesh> mesh;
+    mesh->SetUseDoublePrecision(doublePrecision);
+    mesh->Update(grid, grid->GetPointData()->GetScalars());
+    const float* ranges = mesh->GetCellScalarRanges();
+    int outside = 0, samples = 0;
+    double vertexSpan = 0.0, rangeSpan = 0.0;
+    for (vtkIdType c = 0; c < mesh->GetNumberOfCells(); ++c)
+    {
+      vtkIdType npts;
+      const vtkIdType* pts;
+      grid->GetCellPoints(mesh->GetInputCellId(c), npts, pts);
+      double x[8][3], low = 1e300, high = -1e300;
+      for (int i = 0; i < 8; ++i)
+      {
+        grid->GetPoint(pts[i], x[i]);
+        const double f = grid->GetPointData()->GetScalars()->GetTuple1(pts[i]);
+        low = std::min(low, f);
+        high = std::max(high, f);
+      }
+      vertexSpan += high - low;
+      rangeSpan += ranges[2 * c + 1] - ranges[2 * c];
+      for (int k = 0; k < 8; ++k, ++samples)
+      {
+        double r[3], p[3] = { 0.0, 0.0, 0.0 };
+        for (double& ri : r)
+        {
+          random->Next();
+          ri = random->GetValue();
+        }
+        // VTK_HEXAHEDRON's vertex order: (0,0,0) (1,0,0) (1,1,0) (0,1,0), then z = 1.
+        const int corner[8][3] = { { 0, 0, 0 }, { 1, 0, 0 }, { 1, 1, 0 }, { 0, 1, 0 }, { 0, 0, 1 },
+          { 1, 0, 1 }, { 1, 1, 1 }, { 0, 1, 1 } };
+        for (int i = 0; i < 8; ++i)
+        {
+          double w = 1.0;
+          for (int d = 0; d < 3; ++d)
+          {
+            w *= corner[i][d] ? r[d] : 1.0 - r[d];
+          }
+          for (int d = 0; d < 3; ++d)
+          {
+            p[d] += w * x[i][d];
+          }
+        }
+        const double f = mesh->EvaluateField(c, p);
+        outside += (f >= ranges[2 * c] && f <= ranges[2 * c + 1]) ? 0 : 1;
+      }
+    }
+    std::cout << what << (doublePrecision ? ", double" : ", single") << ": " << samples
+              << " points, mean range " << rangeSpan / mesh->GetNumberOfCells()
+              << " against the vertices' " << vertexSpan / mesh->GetNumberOfCells() << std::endl;
+    HRC_CHECK(outside == 0, what << ": " << outside << " of " << samples
+                                 << " points inside cells outside their cell's range");
+  }
+}
+
 int TestHexahedralMeshPacking(int argc, char* argv[])
 {
   TestThreadsByDefault();
@@ -534,6 +600,9 @@ int TestHexahedralMeshPacking(int argc, char* argv[])
   TestTopology(Lattice(n, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.0,
                  vtkHexahedralLatticeSource::ANNULUS),
     "annulus", boundaryFaces);
+  TestCellRangesHoldTheField(
+    Lattice(n, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.35), "jittered lattice");
+  TestCellRangesHoldTheField(ReadHexa(argc, argv), "hexa.vtk");
   TestRepackOnlyOnChange();
   TestVoxelsMatchHexahedra();
   TestSinglePrecision(Lattice(n, vtkHexahedralLatticeSource::WAVE, 0.0, 0.0, 0.35), "jittered lattice");

@@ -51,8 +51,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
 
 SEED_BYTES_PER_CELL = 248.0  # the original method's GPU layout
-TET_CELL_BYTES = 4 * 4 + 4 * 4  # linear field (4 f32) + 4 face references (i32)
-TET_FACE_BYTES = 4 * 4 + 2 * 4  # one plane (4 f32) + its two cells (i32)
+# This mapper's layout (vtkHexahedralMeshBuffers) applied to a tetrahedron: a
+# linear field (4 f32), 4 neighbours and 4 point indices (i32), a flag byte.
+TET_CELL_BYTES = 4 * 4 + 4 * 4 + 4 * 4 + 1
 
 # Smallest first: a slow job on a small case predicts (and skips) it on the larger ones.
 DATA_CASES = ["notch", "can", "disk", "hexa", "structgrid", "bluntfin", "comb", "hydrogen"]
@@ -309,6 +310,8 @@ def job_gpu(job, grid, volume, camera, truth):
                          passes=mapper.GetLastNumberOfPasses(),
                          truncated=int(mapper.GetLastNumberOfTruncatedRays()),
                          faces_per_cell=mesh.GetNumberOfFaces() / mesh.GetNumberOfCells(),
+                         point_bytes_per_cell=hexraycast.vtkHexahedralMeshBuffers
+                         .GetPointBytesPerCell(mesh, False),
                          boundary_bytes_per_cell=hexraycast.vtkHexahedralMeshBuffers
                          .GetBoundaryBytesPerCell(mesh),
                          **errors(image, truth)))
@@ -834,9 +837,9 @@ def bytes_table(records, cases, size):
         if fp32 is None:
             continue
         q = fp32["faces_per_cell"]
-        boundary = fp32["boundary_bytes_per_cell"]
-        five = 5 * TET_CELL_BYTES + TET_FACE_BYTES * (2 * q + 4) + boundary
-        six = 6 * TET_CELL_BYTES + TET_FACE_BYTES * (2 * q + 6) + boundary
+        shared = fp32["point_bytes_per_cell"] + fp32["boundary_bytes_per_cell"]
+        five = 5 * TET_CELL_BYTES + shared
+        six = 6 * TET_CELL_BYTES + shared
         tets = rows.get("pt", {}).get("tets")
         out.append(dict(case=c, cells=fp32.get("cells"), fp32=fp32["bytes_per_cell"],
                         fp64=fp64["bytes_per_cell"] if fp64 else None, seed=SEED_BYTES_PER_CELL,
@@ -969,13 +972,12 @@ def write_report(records, cases, sizes, args, renderer, load_start, load_end, wa
     if table:
         plot_bytes(table, os.path.join(out, "bytes-per-cell.png"))
         lines += ["## Bytes per cell", "",
-                  "This mapper's GPU layout (`vtkHexahedralMesh::GetBytesPerCell`; fp64 doubles the "
-                  "floats of the cells and the points) against the seed's 248 B and this mapper's layout applied "
-                  "to tetrahedra (a model, not a measured mapper: per tetrahedron a linear field and 4 "
-                  f"face references, {TET_CELL_BYTES} B; per triangle face a plane and its two cells, "
-                  f"{TET_FACE_BYTES} B; the same boundary bytes). With q quad faces per hexahedron, a "
-                  "5-tetrahedra split has 2q + 4 triangle faces per hexahedron, a 6-tetrahedra split "
-                  "2q + 6. `vtkDataSetTriangleFilter` gives the tetrahedra per cell in the last column. "
+                  "This mapper's GPU layout (`vtkHexahedralMeshBuffers::GetBytesPerCell`; fp64 doubles "
+                  "the coefficients and the points) against the seed's 248 B and this mapper's layout applied "
+                  "to tetrahedra (a model, not a measured mapper: per tetrahedron a linear field, 4 "
+                  f"neighbours, 4 point indices and a flag byte, {TET_CELL_BYTES} B; the same points and "
+                  "boundary bytes). q is the faces per hexahedron. "
+                  "`vtkDataSetTriangleFilter` gives the tetrahedra per cell in the last column. "
                   "The resampling peer's texture is N^3 x 4 B per case (in its rows); Bunyk and Z-sweep "
                   "run on the CPU; projected tetrahedra stream their triangles every frame.", "",
                   "![bytes per cell](bytes-per-cell.png)", "",
