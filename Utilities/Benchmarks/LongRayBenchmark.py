@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""The GPU path against the exact image on rays across many cells: a 4 x 4 x
+N lattice column seen end on, for each N, in both precisions.
+
+    /usr/bin/python3 Utilities/Benchmarks/LongRayBenchmark.py [--cells 100 500 600 800]
+
+Prints each precision's largest difference from the exact image (the
+reference mapper in double precision, 2 Gauss points like the GPU), its
+depth-peeling passes and truncated rays. On llvmpipe the GPU path goes wrong
+past about 500 cells (see the README's limits). Needs an X display (or Xvfb).
+"""
+
+import argparse
+
+import numpy as np
+
+import hexraycast
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkRenderingCore import vtkCamera
+
+SIZE = 16
+
+
+def column(cells):
+    """The column, a nearly transparent volume on it and a camera down its axis."""
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(4, 4, cells)
+    source.Update()
+    grid = source.GetOutput()
+    b = grid.GetBounds()
+    volume = scenes.data_volume(grid, 100.0)
+    camera = vtkCamera()
+    centre = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
+    camera.SetFocalPoint(*centre)
+    camera.SetPosition(centre[0], centre[1], b[5] + 2 * (b[1] - b[0]))
+    camera.SetViewAngle(10)
+    return grid, volume, camera
+
+
+def exact(grid, volume, camera):
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetEarlyTerminationOpacity(1.0)
+    mapper.SetUseDoublePrecision(True)
+    mapper.SetNumberOfGaussPoints(2)
+    image = vtkImageData()
+    mapper.RenderImage(volume, camera, SIZE, SIZE, image)
+    return image_to_rgba(image).astype(np.float64)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cells", type=int, nargs="*", default=[100, 500, 600, 800])
+    args = parser.parse_args()
+    window, renderer = scenes.offscreen_window(None, vtkCamera(), SIZE, SIZE)
+    for cells in args.cells:
+        grid, volume, camera = column(cells)
+        renderer.RemoveAllViewProps()
+        renderer.AddVolume(volume)
+        renderer.SetActiveCamera(camera)
+        renderer.ResetCameraClippingRange()
+        truth = exact(grid, volume, camera)
+        line = [f"{cells} cells"]
+        for double in (False, True):
+            mapper = hexraycast.vtkHexahedralRayCastMapper()
+            mapper.SetRequestedRenderModeToGPU()
+            mapper.SetInputData(grid)
+            mapper.SetNumberOfGaussPoints(2)
+            mapper.SetEarlyTerminationOpacity(1.0)
+            mapper.SetUseDoublePrecision(double)
+            mapper.CaptureFloatImageOn()
+            volume.SetMapper(mapper)
+            window.Render()
+            image = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+            line.append(f"{'fp64' if double else 'fp32'}: {np.abs(image - truth).max():.2e} from exact, "
+                        f"{mapper.GetLastNumberOfPasses()} passes, "
+                        f"{mapper.GetLastNumberOfTruncatedRays()} truncated")
+        print("; ".join(line), flush=True)
+
+
+if __name__ == "__main__":
+    main()
