@@ -57,9 +57,10 @@
  *
  * This object's own arrays (GetArrays, GetArrayBytes), which the C++ ray
  * caster reads and the GPU uploads from, are in double precision by default,
- * or, with UseDoublePrecision off, rounded once to single precision after
- * the packing has computed them in double: about two thirds of the bytes
- * (blunt fin: 222 B per cell instead of 333 B).
+ * or, with UseDoublePrecision off, in single precision: the packing computes
+ * in double (the frames from the points rounded to float) and rounds each
+ * stored value once, about two thirds of the bytes (blunt fin: 196 B per
+ * cell instead of 306 B).
  */
 
 #ifndef vtkHexahedralMesh_h
@@ -213,7 +214,9 @@ public:
   /**
    * The packed arrays, if the mesh holds them in that precision
    * (UseDoublePrecision); else all null and false. Computed in double
-   * precision, they are rounded once to float when single precision is used.
+   * precision (but for the frames, computed in the arrays' precision from
+   * the rounded points), they are rounded once to float when single
+   * precision is used.
    */
   bool GetArrays(ArraysOf<double>& arrays) const;
   bool GetArrays(ArraysOf<float>& arrays) const;

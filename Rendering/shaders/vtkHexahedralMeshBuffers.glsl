@@ -18,14 +18,6 @@ uniform isamplerBuffer boundaryTriangles; // 1 RGBA32I per boundary triangle: 3 
 uniform hrc_vec3 globalOrigin;
 #endif
 
-#ifndef HRC_PRECISE
-#if __VERSION__ >= 400 || defined(GL_ARB_gpu_shader5)
-#define HRC_PRECISE precise
-#else
-#define HRC_PRECISE
-#endif
-#endif
-
 #define HRC_INVISIBLE_FLAG 128u
 
 hrc_vec3 hrcMeshPoint(int i)
@@ -55,7 +47,8 @@ bool hrcCellInvisible(int cell)
 }
 
 // The cell's frame from its 8 points, local = rows * (x - origin): the twin
-// of vtkHexahedralMesh::ComputeCellFrame (the identity for a flat cell).
+// of vtkHexahedralMesh::ComputeCellFrame (the identity for a flat cell), in
+// the same operations; a compiler may fuse them, so the two agree to rounding.
 void hrcCellFrame(int ids[8], out hrc_vec3 origin, out hrc_vec3 rows[3])
 {
 #ifdef HRC_GLOBAL_FRAME
@@ -63,20 +56,20 @@ void hrcCellFrame(int ids[8], out hrc_vec3 origin, out hrc_vec3 rows[3])
   rows = hrc_vec3[3](hrc_vec3(1.0, 0.0, 0.0), hrc_vec3(0.0, 1.0, 0.0), hrc_vec3(0.0, 0.0, 1.0));
 #else
   hrc_vec3 p[8];
-  HRC_PRECISE hrc_vec3 sum = hrc_vec3(0.0);
+  hrc_vec3 sum = hrc_vec3(0.0);
   for (int i = 0; i < 8; ++i)
   {
     p[i] = hrcMeshPoint(ids[i]);
     sum += p[i];
   }
   origin = sum * 0.125;
-  HRC_PRECISE hrc_vec3 u = ((p[1] - p[0]) + (p[2] - p[3]) + (p[5] - p[4]) + (p[6] - p[7])) * 0.125;
-  HRC_PRECISE hrc_vec3 v = ((p[3] - p[0]) + (p[2] - p[1]) + (p[7] - p[4]) + (p[6] - p[5])) * 0.125;
-  HRC_PRECISE hrc_vec3 w = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) * 0.125;
-  HRC_PRECISE hrc_vec3 vw = cross(v, w);
-  HRC_PRECISE hrc_vec3 wu = cross(w, u);
-  HRC_PRECISE hrc_vec3 uv = cross(u, v);
-  HRC_PRECISE hrc_real det = dot(u, vw);
+  hrc_vec3 u = ((p[1] - p[0]) + (p[2] - p[3]) + (p[5] - p[4]) + (p[6] - p[7])) * 0.125;
+  hrc_vec3 v = ((p[3] - p[0]) + (p[2] - p[1]) + (p[7] - p[4]) + (p[6] - p[5])) * 0.125;
+  hrc_vec3 w = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) * 0.125;
+  hrc_vec3 vw = cross(v, w);
+  hrc_vec3 wu = cross(w, u);
+  hrc_vec3 uv = cross(u, v);
+  hrc_real det = dot(u, vw);
   if (abs(det) > HRC_FLAT_FRAME * (length(u) * length(v) * length(w)))
   {
     rows = hrc_vec3[3](vw / det, wu / det, uv / det);

@@ -11,12 +11,10 @@
 // multiply and add are fused: every cell computes a shared edge's side from
 // the same operands with the same roundings, as the C++ twin does.
 
-#ifndef HRC_PRECISE
 #if __VERSION__ >= 400 || defined(GL_ARB_gpu_shader5)
 #define HRC_PRECISE precise
 #else
 #define HRC_PRECISE
-#endif
 #endif
 
 struct hrcLine
