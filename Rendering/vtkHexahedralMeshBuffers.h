@@ -26,8 +26,10 @@
  * frame the coefficients were fitted). In single precision that is
  * 32 + 24 + 32 + 1 = 89 B per cell and 12 B per point: about 105 B per cell
  * on a large lattice, with its boundary (double precision: 121 and 32 B,
- * about 158 B). No buffer has more than 2 texels per cell, so meshes of up to
- * GL_MAX_TEXTURE_BUFFER_SIZE / 2 cells fit (67 million on Mesa).
+ * about 158 B). No buffer has more than 2 texels per cell or per point
+ * (1 per point in single precision), so meshes of up to
+ * GL_MAX_TEXTURE_BUFFER_SIZE / 2 cells fit (67 million on Mesa) if they have
+ * no more points than that (half as many in double precision).
  *
  * The invisible bit is rewritten by UploadInvisibleCells when the transfer
  * function changes; the rest only when the mesh is repacked.
