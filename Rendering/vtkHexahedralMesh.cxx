@@ -327,9 +327,10 @@ bool PseudoInvertMatrix8(const double m[8][8], double inverse[8][8])
   return fullRank;
 }
 
-// vtkHexahedralMesh::ComputeCellFrame in the precision Real.
+// vtkHexahedralMesh::ComputeCellFrame in the precision Real; `det`, if
+// given, gets the axes' determinant.
 template <typename Real>
-bool CellFrameOf(const Real vertices[8][3], Real origin[3], Real toLocal[3][3])
+bool CellFrameOf(const Real vertices[8][3], Real origin[3], Real toLocal[3][3], Real* det = nullptr)
 {
   using vec3 = glm::vec<3, Real>;
   vec3 p[8];
@@ -345,10 +346,15 @@ bool CellFrameOf(const Real vertices[8][3], Real origin[3], Real toLocal[3][3])
   const vec3 v = ((p[3] - p[0]) + (p[2] - p[1]) + (p[7] - p[4]) + (p[6] - p[5])) * eighth;
   const vec3 w = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) * eighth;
   const vec3 vw = glm::cross(v, w), wu = glm::cross(w, u), uv = glm::cross(u, v);
-  const Real det = glm::dot(u, vw);
-  const bool framed = std::abs(det) > Real(1e-12) * (glm::length(u) * glm::length(v) * glm::length(w));
-  const vec3 rows[3] = { framed ? vw / det : vec3(1, 0, 0), framed ? wu / det : vec3(0, 1, 0),
-    framed ? uv / det : vec3(0, 0, 1) };
+  const Real volume = glm::dot(u, vw);
+  const bool framed =
+    std::abs(volume) > Real(1e-12) * (glm::length(u) * glm::length(v) * glm::length(w));
+  const vec3 rows[3] = { framed ? vw / volume : vec3(1, 0, 0), framed ? wu / volume : vec3(0, 1, 0),
+    framed ? uv / volume : vec3(0, 0, 1) };
+  if (det)
+  {
+    *det = volume;
+  }
   for (int i = 0; i < 3; ++i)
   {
     origin[i] = o[i];
@@ -360,11 +366,13 @@ bool CellFrameOf(const Real vertices[8][3], Real origin[3], Real toLocal[3][3])
   return framed;
 }
 
-// The frame of the vertices p rounded to Real, as doubles (GLM's column-major toLocal).
+// The frame of the vertices p rounded to Real, as doubles (GLM's
+// column-major toLocal); false for a flat cell. `det` gets the axes'
+// determinant.
 template <typename Real>
-void FrameOf(const dvec3 p[8], dvec3& origin, dmat3& toLocal)
+bool FrameOf(const dvec3 p[8], dvec3& origin, dmat3& toLocal, double& det)
 {
-  Real vertices[8][3], o[3], rows[3][3];
+  Real vertices[8][3], o[3], rows[3][3], volume;
   for (int i = 0; i < 8; ++i)
   {
     for (int k = 0; k < 3; ++k)
@@ -372,7 +380,7 @@ void FrameOf(const dvec3 p[8], dvec3& origin, dmat3& toLocal)
       vertices[i][k] = static_cast<Real>(p[i][k]);
     }
   }
-  CellFrameOf(vertices, o, rows);
+  const bool framed = CellFrameOf(vertices, o, rows, &volume);
   for (int i = 0; i < 3; ++i)
   {
     origin[i] = o[i];
@@ -381,6 +389,8 @@ void FrameOf(const dvec3 p[8], dvec3& origin, dmat3& toLocal)
       toLocal[j][i] = rows[i][j];
     }
   }
+  det = volume;
+  return framed;
 }
 
 double ScalarOf(vtkDataArray* array, vtkIdType tuple, int component)
@@ -844,29 +854,22 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         p[i] = points[ids[i]];
         f[i] = values[ids[i]];
       }
-      const dvec3 axisU = ((p[1] - p[0]) + (p[2] - p[3]) + (p[5] - p[4]) + (p[6] - p[7])) / 8.0;
-      const dvec3 axisV = ((p[3] - p[0]) + (p[2] - p[1]) + (p[7] - p[4]) + (p[6] - p[5])) / 8.0;
-      const dvec3 axisW = ((p[4] - p[0]) + (p[5] - p[1]) + (p[6] - p[2]) + (p[7] - p[3])) / 8.0;
-      const double det = glm::dot(axisU, glm::cross(axisV, axisW));
-      const double scale = glm::length(axisU) * glm::length(axisV) * glm::length(axisW);
       Cell cell;
       std::fill(cell.Neighbors, cell.Neighbors + 6, -1); // matched below
-      const bool flat = !(std::abs(det) > 1e-12 * scale);
-      // The frame of the stored points, in their precision (what the GPU
-      // computes again), fitted to in double.
+      // Flat or inverted by the double frame; the frame of the stored points
+      // in their precision (what the GPU computes again), fitted to in double.
       dvec3 origin(0.0);
       dmat3 toLocal(1.0);
+      double det = 0.0, singleDet = 0.0;
+      const bool flat = !FrameOf<double>(p, origin, toLocal, det);
       if (globalFrame)
       {
         origin = -shift;
+        toLocal = dmat3(1.0);
       }
       else if (singlePrecision)
       {
-        FrameOf<float>(p, origin, toLocal);
-      }
-      else
-      {
-        FrameOf<double>(p, origin, toLocal);
+        FrameOf<float>(p, origin, toLocal, singleDet);
       }
       cellFlags[c] = flat ? 1 : (det < 0.0 ? 2 : 0);
       cell.Topology = cellFlags[c] == 2 ? 1 << InvertedBit : 0;
