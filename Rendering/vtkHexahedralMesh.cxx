@@ -19,7 +19,7 @@
 #include <cmath>
 #include <limits>
 #include <mutex>
-#include <unordered_map>
+#include <numeric>
 #include <vector>
 
 vtkStandardNewMacro(vtkHexahedralMesh);
@@ -38,7 +38,6 @@ using vtkHexahedralWalk::HexFaces;
 // VTK_VOXEL's vertex i is VTK_HEXAHEDRON's vertex VoxelToHex[i].
 constexpr int VoxelToHex[8] = { 0, 1, 3, 2, 4, 5, 7, 6 };
 
-using QuadKey = std::array<vtkIdType, 4>; // a face's input point ids
 using FaceKey = std::array<int, 4>;       // a face's packed point indices (same order)
 
 // Sorts a face's 4 point ids (a sorting network of 5 exchanges).
@@ -73,17 +72,13 @@ bool IsCollapsed(const Key& sorted)
 {
   return sorted[0] == sorted[1] || sorted[1] == sorted[2] || sorted[2] == sorted[3];
 }
-using TriangleKey = std::array<vtkIdType, 3>;
-
-struct TriangleKeyHash
+// Three sorted points of a boundary face (packed indices), and the face
+// instance (-1: not matched); ordered by the points.
+struct PartialKey
 {
-  size_t operator()(const TriangleKey& k) const
-  {
-    size_t h = std::hash<vtkIdType>()(k[0]);
-    h ^= std::hash<vtkIdType>()(k[1]) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-    h ^= std::hash<vtkIdType>()(k[2]) + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
-    return h;
-  }
+  std::array<int, 3> Points;
+  int Face;
+  bool operator<(const PartialKey& other) const { return this->Points < other.Points; }
 };
 
 // First offending input cell and how many, for one kind of bad input.
@@ -233,6 +228,55 @@ bool InvertMatrix8(const double m[8][8], double norm, double inverse[8][8])
     }
   }
   std::copy(&a[0][0], &a[0][0] + 64, &inverse[0][0]);
+  return true;
+}
+
+// The solution of m c = f by Gaussian elimination with partial pivoting and
+// InvertMatrix8's test for a singular pivot; false if singular. A third of
+// the inversion's work: the packing needs the coefficients, not the inverse.
+bool SolveMatrix8(const double m[8][8], double norm, const double f[8], double c[8])
+{
+  double a[8][9], reciprocal[8];
+  for (int i = 0; i < 8; ++i)
+  {
+    std::copy(m[i], m[i] + 8, a[i]);
+    a[i][8] = f[i];
+  }
+  const double tiny = 1e-13 * norm;
+  for (int col = 0; col < 8; ++col)
+  {
+    int pivot = col;
+    for (int i = col + 1; i < 8; ++i)
+    {
+      pivot = std::abs(a[i][col]) > std::abs(a[pivot][col]) ? i : pivot;
+    }
+    if (!(std::abs(a[pivot][col]) > tiny))
+    {
+      return false;
+    }
+    if (pivot != col)
+    {
+      std::swap(a[col], a[pivot]);
+    }
+    reciprocal[col] = 1.0 / a[col][col];
+    for (int i = col + 1; i < 8; ++i)
+    {
+      const double factor = a[i][col] * reciprocal[col];
+      for (int j = 0; j < 9; ++j) // the whole row: a fixed length the compiler vectorizes
+      {
+        a[i][j] -= factor * a[col][j];
+      }
+    }
+  }
+  for (int i = 7; i >= 0; --i)
+  {
+    double sum = a[i][8];
+    for (int j = i + 1; j < 8; ++j)
+    {
+      sum -= a[i][j] * c[j];
+    }
+    c[i] = sum * reciprocal[i];
+  }
   return true;
 }
 
@@ -431,6 +475,50 @@ void RoundCell(const vtkHexahedralMesh::CellOf<From>& from, vtkHexahedralMesh::C
   to.Topology = from.Topology;
 }
 
+// The 1-norm condition number of a packed cell's fitting system, from its
+// stored points and frame (in single precision, the rounded points: the
+// packing fits to the unrounded ones), infinite where the packing fitted by
+// least squares or kept the mean; `excluded` where that was because the
+// cell is flat or its vertices coincide.
+template <typename Real>
+double ConditionOf(
+  const vtkHexahedralMesh::CellOf<Real>& cell, const Real* points, bool globalFrame, bool& excluded)
+{
+  dvec3 p[8];
+  for (int i = 0; i < 8; ++i)
+  {
+    const Real* point = points + 3 * static_cast<size_t>(cell.PointIds[i]);
+    p[i] = dvec3(point[0], point[1], point[2]);
+  }
+  dvec3 origin;
+  dmat3 toLocal;
+  double det;
+  excluded = false;
+  if (!FrameOf<double>(p, origin, toLocal, det) && !globalFrame)
+  {
+    excluded = true;
+    return std::numeric_limits<double>::infinity();
+  }
+  double m[8][8], inverse[8][8];
+  for (int i = 0; i < 8; ++i)
+  {
+    dvec3 q;
+    for (int r = 0; r < 3; ++r)
+    {
+      q[r] = cell.ToLocal[r][0] * (p[i].x - cell.Origin[0]) +
+        cell.ToLocal[r][1] * (p[i].y - cell.Origin[1]) + cell.ToLocal[r][2] * (p[i].z - cell.Origin[2]);
+    }
+    TrilinearRow(q, m[i]);
+  }
+  const double norm = MatrixNorm1(m);
+  if ((!globalFrame && InvertMatrix8(m, norm, inverse)) || PseudoInvertMatrix8(m, inverse))
+  {
+    return norm * MatrixNorm1(inverse);
+  }
+  excluded = !globalFrame;
+  return std::numeric_limits<double>::infinity();
+}
+
 // The arrays a ray caster reads, in one precision.
 template <typename Real>
 struct MeshArrays
@@ -484,7 +572,9 @@ struct vtkHexahedralMesh::vtkInternals
   MeshArrays<double> Double;
   MeshArrays<float> Single;
   std::vector<vtkIdType> InputCellIds;
-  std::vector<double> Condition;
+  bool GlobalFrame = false;          // the frame the cells were fitted in
+  std::vector<double> Condition;     // per cell, computed on first request
+  double WorstCondition = 0.0;
   std::vector<float> CellRanges;     // 2 per cell
   vtkIdType NumberOfCells = 0, NumberOfFaces = 0, NumberOfBoundaryTriangles = 0,
             NumberOfPoints = 0;
@@ -503,6 +593,7 @@ struct vtkHexahedralMesh::vtkInternals
     this->Single.Clear();
     this->InputCellIds.clear();
     this->Condition.clear();
+    this->WorstCondition = 0.0;
     this->CellRanges.clear();
     this->NumberOfCells = this->NumberOfFaces = this->NumberOfBoundaryTriangles = 0;
     this->NumberOfPoints = 0;
@@ -527,6 +618,34 @@ struct vtkHexahedralMesh::vtkInternals
   auto Visit(F&& f) const
   {
     return this->Single.Cells.empty() ? f(this->Double) : f(this->Single);
+  }
+
+  // Condition and WorstCondition (over the cells not excluded), once per
+  // packing: diagnostics, which the packing itself does not need.
+  void ComputeConditionNumbers()
+  {
+    if (!this->Condition.empty() || this->NumberOfCells == 0)
+    {
+      return;
+    }
+    this->Condition.resize(this->NumberOfCells);
+    std::vector<unsigned char> excluded(this->NumberOfCells);
+    this->Visit([&](const auto& arrays) {
+      vtkHexahedralThreads::For(0, this->NumberOfCells, [&](vtkIdType begin, vtkIdType end) {
+        for (vtkIdType c = begin; c < end; ++c)
+        {
+          bool out;
+          this->Condition[c] = ConditionOf(arrays.Cells[c], arrays.Points.data(), this->GlobalFrame, out);
+          excluded[c] = out;
+        }
+      });
+      return 0;
+    });
+    this->WorstCondition = 0.0;
+    for (vtkIdType c = 0; c < this->NumberOfCells; ++c)
+    {
+      this->WorstCondition = excluded[c] ? this->WorstCondition : std::max(this->WorstCondition, this->Condition[c]);
+    }
   }
 };
 
@@ -573,7 +692,6 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
 {
   vtkInternals& in = *this->Internals;
   in.Clear();
-  this->WorstConditionNumber = 0.0;
   this->ScalarRange[0] = this->ScalarRange[1] = 0.0;
   this->NumberOfSkippedCells = this->NumberOfDegenerateCells = this->NumberOfInvertedCells = 0;
   this->NumberOfUnderdeterminedCells = this->NumberOfBoundaryPoints = 0;
@@ -837,11 +955,11 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   {
     in.Single.Cells.resize(nCells);
   }
-  in.Condition.resize(nCells);
   in.CellRanges.resize(2 * static_cast<size_t>(nCells));
   // 1: zero volume, 2: negative Jacobian, 3: vertices that do not determine a trilinear field
   std::vector<unsigned char> cellFlags(nCells, 0);
   const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
+  in.GlobalFrame = globalFrame;
   const bool singlePrecision = !this->UseDoublePrecision;
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
@@ -890,51 +1008,36 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         }
       }
 
-      double m[8][8], inverse[8][8];
+      double m[8][8];
       dvec3 q[8]; // the vertices in the frame
       for (int i = 0; i < 8; ++i)
       {
         q[i] = toLocal * (p[i] - origin);
         TrilinearRow(q[i], m[i]);
       }
-      const double norm = MatrixNorm1(m);
-      bool solved = false;
+      std::fill(cell.Coefficients, cell.Coefficients + 8, 0.0);
       if (flat && !globalFrame)
       {
         // No volume, no interior: the ray only passes through. Keep the mean.
-        in.Condition[c] = std::numeric_limits<double>::infinity();
+        cell.Coefficients[0] = std::accumulate(f, f + 8, 0.0) / 8.0;
       }
-      else if ((!globalFrame && InvertMatrix8(m, norm, inverse)) || PseudoInvertMatrix8(m, inverse))
+      else if (globalFrame || !SolveMatrix8(m, MatrixNorm1(m), f, cell.Coefficients))
       {
-        in.Condition[c] = norm * MatrixNorm1(inverse);
-        solved = true;
-      }
-      else
-      {
-        // Coincident vertices (or the global frame's singular system): the
-        // minimum-norm least-squares fit, as the original method did.
-        in.Condition[c] = std::numeric_limits<double>::infinity();
-        cellFlags[c] = globalFrame ? cellFlags[c] : 3;
-        solved = true;
-      }
-      for (int i = 0; i < 8; ++i)
-      {
-        double sum = 0.0;
-        if (solved)
+        // Coincident vertices (or the global frame's often singular
+        // system): the minimum-norm least-squares fit, as the original
+        // method did.
+        double inverse[8][8];
+        if (!PseudoInvertMatrix8(m, inverse) && !globalFrame)
+        {
+          cellFlags[c] = 3;
+        }
+        for (int i = 0; i < 8; ++i)
         {
           for (int j = 0; j < 8; ++j)
           {
-            sum += inverse[i][j] * f[j];
+            cell.Coefficients[i] += inverse[i][j] * f[j];
           }
         }
-        else if (i == 0)
-        {
-          for (int j = 0; j < 8; ++j)
-          {
-            sum += f[j] / 8.0;
-          }
-        }
-        cell.Coefficients[i] = sum;
       }
       BoundCellField(cell.Coefficients, q, &in.CellRanges[2 * c]);
       if (singlePrecision)
@@ -962,10 +1065,6 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     else if (cellFlags[c] == 3)
     {
       underdetermined.Add(in.InputCellIds[c]);
-    }
-    if (cellFlags[c] != 1 && cellFlags[c] != 3)
-    {
-      this->WorstConditionNumber = std::max(this->WorstConditionNumber, in.Condition[c]);
     }
     for (vtkIdType id : cellPoints[c])
     {
@@ -1092,63 +1191,95 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   bucketed.clear();
   this->ReportProgress(0.8);
 
-  // Boundary triangles, and boundary faces that share three points with another.
-  std::unordered_map<TriangleKey, vtkIdType, TriangleKeyHash> triples;
-  std::vector<unsigned char> onBoundary(nPoints, 0);
-  std::vector<unsigned char> partial(nInstances, 0); // per face instance
+  // Boundary triangles, and boundary faces that share three points with
+  // another: the unpartnered face instances in order, their triangles in
+  // parallel, then the triples of their points sorted to find the faces
+  // that share one.
+  std::vector<int> boundaryFaces;
   for (vtkIdType fi = 0; fi < nInstances; ++fi)
   {
-    if (partner[fi] >= 0)
+    if (partner[fi] < 0)
     {
-      continue;
+      boundaryFaces.push_back(static_cast<int>(fi));
     }
-    const int cell = static_cast<int>(fi / 6);
-    const std::array<vtkIdType, 8>& ids = cellPoints[cell];
-    const int* corners = HexFaces[fi % 6];
-    QuadKey quad = { ids[corners[0]], ids[corners[1]], ids[corners[2]], ids[corners[3]] };
-    SortQuadKey(quad);
-    if (!IsCollapsed(quad) && partner[fi] != -2)
+  }
+  const vtkIdType nBoundaryFaces = static_cast<vtkIdType>(boundaryFaces.size());
+  std::vector<BoundaryTriangle> triangles(2 * nBoundaryFaces);
+  std::vector<unsigned char> hasArea(2 * nBoundaryFaces, 0);
+  std::vector<PartialKey> triples(4 * nBoundaryFaces);
+  vtkHexahedralThreads::For(0, nBoundaryFaces, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType b = begin; b < end; ++b)
     {
+      const int fi = boundaryFaces[b];
+      const int cell = fi / 6;
+      const std::array<vtkIdType, 8>& ids = cellPoints[cell];
+      const int* corners = HexFaces[fi % 6];
+      FaceKey quad;
+      for (int k = 0; k < 4; ++k)
+      {
+        quad[k] = packedPoint[ids[corners[k]]];
+      }
+      SortQuadKey(quad);
+      const bool matchable = !IsCollapsed(quad) && partner[fi] != -2;
       for (int skip = 0; skip < 4; ++skip)
       {
-        TriangleKey triple;
+        PartialKey& triple = triples[4 * b + skip];
         for (int k = 0, n = 0; k < 4; ++k)
         {
-          if (k != skip)
-          {
-            triple[n++] = quad[k];
-          }
+          triple.Points[n] = k != skip ? quad[k] : triple.Points[n];
+          n += k != skip ? 1 : 0;
         }
-        auto inserted = triples.emplace(triple, fi);
-        if (!inserted.second && inserted.first->second != fi)
+        triple.Face = matchable ? fi : -1;
+      }
+      const int(*tri)[3] = FaceTriangles(ids, corners);
+      for (int t = 0; t < 2; ++t)
+      {
+        const dvec3& a = points[ids[corners[tri[t][0]]]];
+        const dvec3 normal = glm::cross(
+          points[ids[corners[tri[t][1]]]] - a, points[ids[corners[tri[t][2]]]] - a);
+        hasArea[2 * b + t] = normal.x != 0.0 || normal.y != 0.0 || normal.z != 0.0;
+        BoundaryTriangle& triangle = triangles[2 * b + t];
+        for (int k = 0; k < 3; ++k)
         {
-          partial[fi] = partial[inserted.first->second] = 1;
+          triangle.PointIds[k] = packedPoint[ids[corners[tri[t][k]]]];
+          const dvec3& p = points[ids[corners[tri[t][k]]]];
+          triangle.Points[k][0] = p.x;
+          triangle.Points[k][1] = p.y;
+          triangle.Points[k][2] = p.z;
         }
+        triangle.Cell = cell;
       }
     }
-    const int(*tri)[3] = FaceTriangles(ids, corners);
-    for (int t = 0; t < 2; ++t)
+  });
+  std::vector<unsigned char> onBoundary(nPacked, 0);
+  for (vtkIdType t = 0; t < 2 * nBoundaryFaces; ++t)
+  {
+    if (hasArea[t]) // a triangle with no area bounds nothing
     {
-      const dvec3& a = points[ids[corners[tri[t][0]]]];
-      const dvec3 normal = glm::cross(
-        points[ids[corners[tri[t][1]]]] - a, points[ids[corners[tri[t][2]]]] - a);
-      if (normal.x == 0.0 && normal.y == 0.0 && normal.z == 0.0)
+      in.Double.Boundary.push_back(triangles[t]);
+      for (int id : triangles[t].PointIds)
       {
-        continue; // no area
+        onBoundary[id] = 1;
       }
-      BoundaryTriangle triangle;
-      for (int k = 0; k < 3; ++k)
-      {
-        onBoundary[ids[corners[tri[t][k]]]] = 1;
-        triangle.PointIds[k] = packedPoint[ids[corners[tri[t][k]]]];
-        const dvec3& p = points[ids[corners[tri[t][k]]]];
-        triangle.Points[k][0] = p.x;
-        triangle.Points[k][1] = p.y;
-        triangle.Points[k][2] = p.z;
-      }
-      triangle.Cell = cell;
-      in.Double.Boundary.push_back(triangle);
     }
+  }
+  triangles.clear();
+  triples.erase(std::remove_if(triples.begin(), triples.end(), [](const PartialKey& k) { return k.Face < 0; }),
+    triples.end());
+  std::sort(triples.begin(), triples.end());
+  std::vector<unsigned char> partial(nInstances, 0); // per face instance
+  for (size_t run = 0; run < triples.size();)
+  {
+    size_t runEnd = run + 1;
+    while (runEnd < triples.size() && triples[runEnd].Points == triples[run].Points)
+    {
+      ++runEnd;
+    }
+    for (size_t i = run; runEnd - run > 1 && i < runEnd; ++i)
+    {
+      partial[triples[i].Face] = 1; // a face's own 4 triples differ: these are 2 or more faces
+    }
+    run = runEnd;
   }
   this->NumberOfPartiallyMatchedFaces = std::count(partial.begin(), partial.end(), 1);
   this->NumberOfBoundaryPoints = std::count(onBoundary.begin(), onBoundary.end(), 1);
@@ -1258,7 +1389,19 @@ vtkIdType vtkHexahedralMesh::GetCellNeighbor(vtkIdType cell, int face) const
 //------------------------------------------------------------------------------
 double vtkHexahedralMesh::GetCellConditionNumber(vtkIdType cell) const
 {
-  return (cell >= 0 && cell < this->GetNumberOfCells()) ? this->Internals->Condition[cell] : 0.0;
+  if (cell < 0 || cell >= this->GetNumberOfCells())
+  {
+    return 0.0;
+  }
+  this->Internals->ComputeConditionNumbers();
+  return this->Internals->Condition[cell];
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralMesh::GetWorstConditionNumber() const
+{
+  this->Internals->ComputeConditionNumbers();
+  return this->Internals->WorstCondition;
 }
 
 //------------------------------------------------------------------------------
@@ -1366,7 +1509,6 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfCells: " << this->GetNumberOfCells() << "\n";
   os << indent << "NumberOfFaces: " << this->GetNumberOfFaces() << "\n";
   os << indent << "NumberOfBoundaryTriangles: " << this->GetNumberOfBoundaryTriangles() << "\n";
-  os << indent << "WorstConditionNumber: " << this->WorstConditionNumber << "\n";
   os << indent << "ScalarRange: " << this->ScalarRange[0] << " " << this->ScalarRange[1] << "\n";
   os << indent << "Length: " << this->Length << "\n";
   os << indent << "Shift: " << this->Shift[0] << " " << this->Shift[1] << " " << this->Shift[2]

@@ -26,11 +26,12 @@
  *   exit test (vtkHexahedralWalk.h) reads the positions the cells share.
  * - **Faces.** Each quad face is split along the diagonal through its lowest
  *   point id, so both cells that share it split it the same way (the
- *   cells' CellOf::Topology bits). Faces are matched by a hash of their
- *   sorted point ids in expected O(n), and each cell lists the cell across
- *   each of its 6 faces (CellOf::Neighbors, -1 at the boundary). Faces
- *   shared by more than two cells, and faces that share only three of their
- *   points with another face, are boundary and counted in a warning.
+ *   cells' CellOf::Topology bits). Faces are matched by their sorted point
+ *   ids, bucketed by the lowest (a counting sort, O(n)), and each cell lists
+ *   the cell across each of its 6 faces (CellOf::Neighbors, -1 at the
+ *   boundary). Faces shared by more than two cells, and faces that share
+ *   only three of their points with another face (found by sorting the
+ *   boundary faces' point triples), are boundary and counted in a warning.
  * - **Boundary.** The triangles of boundary faces, with their cell, for rays
  *   to enter the mesh.
  *
@@ -131,9 +132,11 @@ public:
 
   /**
    * Largest 1-norm condition number of a cell's fitting system, over the
-   * cells whose 8 vertices determine a trilinear field.
+   * cells whose 8 vertices determine a trilinear field. A diagnostic: it is
+   * computed on the first request after a packing (the packing solves each
+   * system without inverting it), from the stored points and frames.
    */
-  vtkGetMacro(WorstConditionNumber, double);
+  double GetWorstConditionNumber() const;
 
   /// Scalar range of the packed vertices.
   vtkGetVector2Macro(ScalarRange, double);
@@ -275,7 +278,6 @@ protected:
   int CoefficientFrame = LOCAL_FRAME;
   bool UseDoublePrecision = true;
   int PackCount = 0;
-  double WorstConditionNumber = 0.0;
   double ScalarRange[2] = { 0.0, 0.0 };
   double Shift[3] = { 0.0, 0.0, 0.0 };
   double Length = 1.0;
