@@ -18,8 +18,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <numeric>
+#include <utility>
 #include <vector>
 
 vtkStandardNewMacro(vtkHexahedralMesh);
@@ -72,6 +74,38 @@ bool IsCollapsed(const Key& sorted)
 {
   return sorted[0] == sorted[1] || sorted[1] == sorted[2] || sorted[2] == sorted[3];
 }
+// An allocator whose resize leaves the values uninitialized, as
+// vtkAOSDataArrayTemplate's storage is: the arrays the packing fills in
+// parallel have their pages first touched by those loops, not zeroed in a
+// serial pass before them.
+template <class T>
+struct UninitializedAllocator : std::allocator<T>
+{
+  template <class U>
+  struct rebind
+  {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() = default;
+  template <class U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept
+  {
+  }
+  template <class U>
+  void construct(U* p) noexcept
+  {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args)
+  {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+// An array every element of which the packing writes before it reads it.
+template <class T>
+using Filled = std::vector<T, UninitializedAllocator<T>>;
+
 // Three sorted points of a boundary face (packed indices), and the face
 // instance (-1: not matched); ordered by the points.
 struct PartialKey
@@ -523,7 +557,7 @@ double ConditionOf(
 template <typename Real>
 struct MeshArrays
 {
-  std::vector<vtkHexahedralMesh::CellOf<Real>> Cells;
+  Filled<vtkHexahedralMesh::CellOf<Real>> Cells;
   std::vector<vtkHexahedralMesh::BoundaryTriangleOf<Real>> Boundary;
   std::vector<Real> Points; // 3 per point the cells use
 
@@ -575,7 +609,7 @@ struct vtkHexahedralMesh::vtkInternals
   bool GlobalFrame = false;          // the frame the cells were fitted in
   std::vector<double> Condition;     // per cell, computed on first request
   double WorstCondition = 0.0;
-  std::vector<float> CellRanges;     // 2 per cell
+  Filled<float> CellRanges;          // 2 per cell
   vtkIdType NumberOfCells = 0, NumberOfFaces = 0, NumberOfBoundaryTriangles = 0,
             NumberOfPoints = 0;
 
@@ -725,8 +759,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   // Positions and scalars of all points, once, and their bounds (NaN
   // coordinates left out, as vtkPoints::GetBounds does), in one pass; then
   // the positions shifted to the bounds' centre.
-  std::vector<dvec3> points(nPoints);
-  std::vector<double> values(nPoints);
+  Filled<dvec3> points(nPoints);
+  Filled<double> values(nPoints);
   vtkPoints* gridPoints = grid->GetPoints();
   double bounds[6] = { std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
     std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
@@ -807,7 +841,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     }
     return higherOrder ? std::max<vtkIdType>(npts, 9) : npts;
   };
-  std::vector<unsigned char> verdicts(nInputCells);
+  Filled<unsigned char> verdicts(nInputCells);
   vtkHexahedralThreads::For(0, nInputCells, [&](vtkIdType begin, vtkIdType end) {
     vtkNew<vtkIdList> scratch;
     for (vtkIdType cellId = begin; cellId < end; ++cellId)
@@ -864,7 +898,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       in.InputCellIds.push_back(cellId);
     }
   }
-  std::vector<std::array<vtkIdType, 8>> cellPoints(in.InputCellIds.size());
+  Filled<std::array<vtkIdType, 8>> cellPoints(in.InputCellIds.size());
   vtkHexahedralThreads::For(0, static_cast<vtkIdType>(cellPoints.size()), [&](vtkIdType begin, vtkIdType end) {
     vtkNew<vtkIdList> scratch;
     for (vtkIdType c = begin; c < end; ++c)
@@ -1103,7 +1137,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   // the memory (6n < 2^31: checked above).
   const vtkIdType nInstances = 6 * nCells;
   const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
-  std::vector<FaceKey> keys(nInstances);
+  Filled<FaceKey> keys(nInstances);
   std::vector<int> bucketStart(nPacked + 1, 0);
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
@@ -1127,7 +1161,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   {
     bucketStart[p + 1] += bucketStart[p];
   }
-  std::vector<int> bucketed(nInstances);
+  Filled<int> bucketed(nInstances);
   {
     std::vector<int> fill(bucketStart.begin(), bucketStart.end() - 1);
     for (vtkIdType i = 0; i < nInstances; ++i)
