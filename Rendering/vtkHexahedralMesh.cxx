@@ -16,6 +16,7 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -305,7 +306,7 @@ bool SolveMatrix8(const double m[8][8], double norm, const double f[8], double c
   for (int i = 7; i >= 0; --i)
   {
     double sum = a[i][8];
-    for (int j = i + 1; j < 8; ++j)
+    for (int j = 7; j > i; --j) // the unknown just found last: the rest of the sum need not wait
     {
       sum -= a[i][j] * c[j];
     }
@@ -807,8 +808,9 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->ReportProgress(0.1);
 
   // Gather the cells we can pack, with their point ids in hexahedron order:
-  // each input cell's verdict in parallel, then the counts and the first
-  // offenders in input order, then the packable cells in parallel.
+  // each input cell's verdict and ids in parallel, then the counts and the
+  // first offenders in input order, then the packable cells' ids (kept as
+  // they are when every cell packs).
   enum Verdict : unsigned char
   {
     Packable = 0,
@@ -842,11 +844,12 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     return higherOrder ? std::max<vtkIdType>(npts, 9) : npts;
   };
   Filled<unsigned char> verdicts(nInputCells);
+  Filled<std::array<vtkIdType, 8>> inputIds(nInputCells);
   vtkHexahedralThreads::For(0, nInputCells, [&](vtkIdType begin, vtkIdType end) {
     vtkNew<vtkIdList> scratch;
     for (vtkIdType cellId = begin; cellId < end; ++cellId)
     {
-      std::array<vtkIdType, 8> ids;
+      std::array<vtkIdType, 8>& ids = inputIds[cellId];
       const vtkIdType listed = hexahedronIds(cellId, scratch, ids);
       unsigned char verdict = listed == 0 ? OtherType : Packable;
       for (int i = 0; i < 8 && verdict == Packable; ++i)
@@ -878,6 +881,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   });
   Offenders otherTypes, badIds, badPoints, badScalars, repeated, cornersOnly;
   Offenders* offenders[] = { nullptr, &otherTypes, &badIds, &badPoints, &badScalars };
+  in.InputCellIds.reserve(std::count_if(verdicts.begin(), verdicts.end(),
+    [](unsigned char verdict) { return (verdict & VerdictBits) == Packable; }));
   for (vtkIdType cellId = 0; cellId < nInputCells; ++cellId)
   {
     const unsigned char verdict = verdicts[cellId];
@@ -898,14 +903,22 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       in.InputCellIds.push_back(cellId);
     }
   }
-  Filled<std::array<vtkIdType, 8>> cellPoints(in.InputCellIds.size());
-  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(cellPoints.size()), [&](vtkIdType begin, vtkIdType end) {
-    vtkNew<vtkIdList> scratch;
-    for (vtkIdType c = begin; c < end; ++c)
-    {
-      hexahedronIds(in.InputCellIds[c], scratch, cellPoints[c]);
-    }
-  });
+  Filled<std::array<vtkIdType, 8>> cellPoints;
+  if (in.InputCellIds.size() == inputIds.size())
+  {
+    cellPoints.swap(inputIds); // every cell packs
+  }
+  else
+  {
+    cellPoints.resize(in.InputCellIds.size());
+    vtkHexahedralThreads::For(0, static_cast<vtkIdType>(cellPoints.size()), [&](vtkIdType begin, vtkIdType end) {
+      for (vtkIdType c = begin; c < end; ++c)
+      {
+        cellPoints[c] = inputIds[in.InputCellIds[c]];
+      }
+    });
+  }
+  inputIds = Filled<std::array<vtkIdType, 8>>();
   this->NumberOfSkippedCells = otherTypes.Count + badIds.Count + badPoints.Count + badScalars.Count;
   if (otherTypes.Count)
   {
@@ -958,24 +971,33 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   }
   this->ReportProgress(0.2);
 
-  // The points the cells use, numbered in the order of their input ids, so
-  // that an edge's canonical direction (from its lower id) is the order of
-  // its packed indices too.
-  std::vector<int> packedPoint(nPoints, -1);
-  for (const std::array<vtkIdType, 8>& ids : cellPoints)
-  {
-    for (vtkIdType id : ids)
+  // The points the cells use (marked in parallel), numbered in the order of
+  // their input ids, so that an edge's canonical direction (from its lower
+  // id) is the order of its packed indices too; their scalars' range in the
+  // same pass.
+  std::vector<std::atomic<unsigned char>> used(nPoints); // zeroed
+  vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType c = begin; c < end; ++c)
     {
-      packedPoint[id] = 0;
+      for (vtkIdType id : cellPoints[c])
+      {
+        used[id].store(1, std::memory_order_relaxed);
+      }
     }
-  }
+  });
+  std::vector<int> packedPoint(nPoints, -1);
   in.Double.Points.clear();
+  in.Double.Points.reserve(3 * static_cast<size_t>(std::count_if(used.begin(), used.end(),
+    [](const std::atomic<unsigned char>& u) { return u.load(std::memory_order_relaxed) != 0; })));
+  double range[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest() };
   for (vtkIdType id = 0; id < nPoints; ++id)
   {
-    if (packedPoint[id] == 0)
+    if (used[id].load(std::memory_order_relaxed))
     {
       packedPoint[id] = static_cast<int>(in.Double.Points.size() / 3);
       in.Double.Points.insert(in.Double.Points.end(), { points[id].x, points[id].y, points[id].z });
+      range[0] = std::min(range[0], values[id]);
+      range[1] = std::max(range[1], values[id]);
     }
   }
 
@@ -1085,7 +1107,6 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     }
   });
   Offenders flat, inverted, underdetermined;
-  double range[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest() };
   for (vtkIdType c = 0; c < nCells; ++c)
   {
     if (cellFlags[c] == 1)
@@ -1099,11 +1120,6 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     else if (cellFlags[c] == 3)
     {
       underdetermined.Add(in.InputCellIds[c]);
-    }
-    for (vtkIdType id : cellPoints[c])
-    {
-      range[0] = std::min(range[0], values[id]);
-      range[1] = std::max(range[1], values[id]);
     }
   }
   this->ScalarRange[0] = range[0];
