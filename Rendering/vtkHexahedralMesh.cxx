@@ -510,6 +510,121 @@ void RoundCell(const vtkHexahedralMesh::CellOf<From>& from, vtkHexahedralMesh::C
   to.Topology = from.Topology;
 }
 
+// Faces between blocks appended without merging their points (as
+// vtkAppendFilter does by default) are two unmatched faces at one position,
+// and a ray would leave the mesh between them. The points of unmatched faces
+// that sit at bit-identical positions (`positions`, 3 per packed point) are
+// taken as one, the lowest-numbered, and those faces are matched again, as
+// the first matching does; the points of the faces so matched are merged.
+// `canonical` (packed point to the point it is taken as) is filled only if
+// some were; returns how many.
+vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, const FaceKey* keys,
+  vtkIdType nInstances, std::vector<int>& partner, std::vector<int>& canonical)
+{
+  std::vector<int> points; // of unmatched faces
+  std::vector<int> unmatched;
+  for (vtkIdType fi = 0; fi < nInstances; ++fi)
+  {
+    if (partner[fi] == -1 && !IsCollapsed(keys[fi]))
+    {
+      unmatched.push_back(static_cast<int>(fi));
+      points.insert(points.end(), keys[fi].begin(), keys[fi].end());
+    }
+  }
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  const auto position = [&](int p) {
+    return std::array<double, 3>{ positions[3 * p], positions[3 * p + 1], positions[3 * p + 2] };
+  };
+  // By position, then index: the first of each run is its lowest.
+  std::sort(points.begin(), points.end(), [&](int a, int b) {
+    const auto pa = position(a), pb = position(b);
+    return pa != pb ? pa < pb : a < b;
+  });
+  vtkIdType merged = 0;
+  for (size_t run = 0; run < points.size();)
+  {
+    size_t runEnd = run + 1;
+    while (runEnd < points.size() && position(points[runEnd]) == position(points[run]))
+    {
+      ++runEnd;
+    }
+    if (runEnd - run > 1 && canonical.empty())
+    {
+      canonical.resize(positions.size() / 3);
+      std::iota(canonical.begin(), canonical.end(), 0);
+    }
+    for (size_t i = run + 1; i < runEnd; ++i)
+    {
+      canonical[points[i]] = points[run];
+      ++merged;
+    }
+    run = runEnd;
+  }
+  if (merged == 0)
+  {
+    return 0;
+  }
+  std::vector<std::pair<FaceKey, int>> rekeyed;
+  for (int fi : unmatched)
+  {
+    FaceKey key = keys[fi];
+    for (int& p : key)
+    {
+      p = canonical[p];
+    }
+    SortQuadKey(key);
+    if (!IsCollapsed(key))
+    {
+      rekeyed.emplace_back(key, fi);
+    }
+  }
+  std::sort(rekeyed.begin(), rekeyed.end());
+  for (size_t run = 0; run < rekeyed.size();)
+  {
+    size_t runEnd = run + 1;
+    while (runEnd < rekeyed.size() && rekeyed[runEnd].first == rekeyed[run].first)
+    {
+      ++runEnd;
+    }
+    const int a = rekeyed[run].second, b = rekeyed[run + 1 < runEnd ? run + 1 : run].second;
+    if (runEnd - run == 2 && a / 6 != b / 6)
+    {
+      partner[a] = b;
+      partner[b] = a;
+    }
+    else if (runEnd - run > 2)
+    {
+      for (size_t i = run; i < runEnd; ++i)
+      {
+        partner[rekeyed[i].second] = -2;
+      }
+    }
+    run = runEnd;
+  }
+  // Only the points of faces matched now are taken as another: the others
+  // (coincident points of a collapsed pole, say) stay as they are.
+  std::vector<unsigned char> matched(canonical.size(), 0);
+  for (int fi : unmatched)
+  {
+    for (int p : keys[fi])
+    {
+      matched[p] |= partner[fi] >= 0 ? 1 : 0;
+    }
+  }
+  merged = 0;
+  for (size_t p = 0; p < canonical.size(); ++p)
+  {
+    canonical[p] = matched[p] ? canonical[p] : static_cast<int>(p);
+    merged += canonical[p] != static_cast<int>(p) ? 1 : 0;
+  }
+  if (merged == 0)
+  {
+    canonical.clear();
+  }
+  return merged;
+}
+
 // The 1-norm condition number of a packed cell's fitting system, from its
 // stored points and frame (in single precision, the rounded points: the
 // packing fits to the unrounded ones), infinite where the packing fitted by
@@ -731,6 +846,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
   this->NumberOfSkippedCells = this->NumberOfDegenerateCells = this->NumberOfInvertedCells = 0;
   this->NumberOfUnderdeterminedCells = this->NumberOfBoundaryPoints = 0;
   this->NumberOfNonManifoldFaces = this->NumberOfPartiallyMatchedFaces = 0;
+  this->NumberOfMergedPoints = 0;
   this->ReportProgress(0.0);
 
   if (!grid || grid->GetNumberOfCells() == 0 || !grid->GetPoints())
@@ -1217,6 +1333,62 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       }
     }
   });
+  std::vector<int> canonical;
+  this->NumberOfMergedPoints =
+    MatchFacesAtCoincidentPoints(in.Double.Points, keys.data(), nInstances, partner, canonical);
+  if (this->NumberOfMergedPoints)
+  {
+    // The cells that use a merged point use the one it is taken as, so that
+    // both cells of a face between blocks split and cross it alike.
+    std::vector<vtkIdType> inputOf(nPacked);
+    for (vtkIdType id = 0; id < nPoints; ++id)
+    {
+      if (packedPoint[id] >= 0)
+      {
+        inputOf[packedPoint[id]] = id;
+      }
+    }
+    const auto retopologize = [&](auto& cells) {
+      vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+        for (vtkIdType c = begin; c < end; ++c)
+        {
+          std::array<vtkIdType, 8>& ids = cellPoints[c];
+          bool changed = false;
+          for (vtkIdType& id : ids)
+          {
+            const int taken = canonical[packedPoint[id]];
+            changed |= taken != packedPoint[id];
+            id = inputOf[taken];
+          }
+          if (changed)
+          {
+            auto& cell = cells[c];
+            cell.Topology &= 1 << InvertedBit;
+            for (int lf = 0; lf < 6; ++lf)
+            {
+              cell.Topology |= FaceTriangles(ids, HexFaces[lf]) == DiagonalSplit[1] ? 1 << lf : 0;
+            }
+            for (int i = 0; i < 8; ++i)
+            {
+              cell.PointIds[i] = packedPoint[ids[i]];
+            }
+          }
+        }
+      });
+    };
+    if (singlePrecision)
+    {
+      retopologize(in.Single.Cells);
+    }
+    else
+    {
+      retopologize(in.Double.Cells);
+    }
+    vtkWarningMacro(<< this->NumberOfMergedPoints << " points of boundary faces sit at the "
+                    << "position of another (blocks appended without merging their points); "
+                    << "the faces between them are matched as if they were merged.");
+  }
+
   // Each face instance's neighbour; a face shared by two cells counts once.
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
@@ -1570,4 +1742,5 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfBoundaryPoints: " << this->NumberOfBoundaryPoints << "\n";
   os << indent << "NumberOfNonManifoldFaces: " << this->NumberOfNonManifoldFaces << "\n";
   os << indent << "NumberOfPartiallyMatchedFaces: " << this->NumberOfPartiallyMatchedFaces << "\n";
+  os << indent << "NumberOfMergedPoints: " << this->NumberOfMergedPoints << "\n";
 }

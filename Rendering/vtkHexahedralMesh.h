@@ -29,9 +29,12 @@
  *   cells' CellOf::Topology bits). Faces are matched by their sorted point
  *   ids, bucketed by the lowest (a counting sort, O(n)), and each cell lists
  *   the cell across each of its 6 faces (CellOf::Neighbors, -1 at the
- *   boundary). Faces shared by more than two cells, and faces that share
- *   only three of their points with another face (found by sorting the
- *   boundary faces' point triples), are boundary and counted in a warning.
+ *   boundary). Unmatched faces whose points sit at the positions of
+ *   another's (blocks appended without merging their points) are matched
+ *   as if those points were merged, with a warning. Faces shared by more
+ *   than two cells, and faces that share only three of their points with
+ *   another face (found by sorting the boundary faces' point triples), are
+ *   boundary and counted in a warning.
  * - **Boundary.** The triangles of boundary faces, with their cell, for rays
  *   to enter the mesh.
  *
@@ -156,6 +159,8 @@ public:
   vtkGetMacro(NumberOfBoundaryPoints, vtkIdType);
   vtkGetMacro(NumberOfNonManifoldFaces, vtkIdType);
   vtkGetMacro(NumberOfPartiallyMatchedFaces, vtkIdType);
+  /// Points of boundary faces at the position of another, taken as it.
+  vtkGetMacro(NumberOfMergedPoints, vtkIdType);
   ///@}
 
   /// Points that the packed cells use (ArraysOf::Points).
@@ -288,6 +293,7 @@ protected:
   vtkIdType NumberOfBoundaryPoints = 0;
   vtkIdType NumberOfNonManifoldFaces = 0;
   vtkIdType NumberOfPartiallyMatchedFaces = 0;
+  vtkIdType NumberOfMergedPoints = 0;
 
 private:
   vtkHexahedralMesh(const vtkHexahedralMesh&) = delete;

@@ -323,8 +323,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       texture->SetMagnificationFilter(vtkTextureObject::Nearest);
     }
     this->Accumulation->Allocate2D(width, height, 4, VTK_FLOAT);
-    this->Exits[0]->Allocate2D(width, height, 1, VTK_FLOAT);
-    this->Exits[1]->Allocate2D(width, height, 1, VTK_FLOAT);
+    this->Exits[0]->Allocate2D(width, height, 4, VTK_FLOAT); // hrcExitRecord
+    this->Exits[1]->Allocate2D(width, height, 4, VTK_FLOAT);
     this->EntryDepth->SetContext(this->Window);
     this->EntryDepth->ReleaseGraphicsResources(this->Window);
     this->EntryDepth->AllocateDepth(width, height, vtkTextureObject::Float32);
@@ -930,7 +930,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     glEnablei(GL_BLEND, 1);
     deactivate();
 
-    // Rays that hit the step bound marked their exit -1: count them.
+    // Rays that hit the step bound marked their exit record truncated: count them.
     state->vtkglDisable(GL_DEPTH_TEST);
     state->vtkglDisable(GL_BLEND);
     state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);

@@ -36,6 +36,22 @@ std::string TablesGLSL()
     out << "  positive |= uint(sign[" << e << "] > 0) << " << e << "; negative |= uint(sign[" << e
         << "] < 0) << " << e << ";" << (e + 1 < NumberOfEdges ? " \\" : "") << "\n";
   }
+  // The packed point indices of triangle k of face f, for the GPU walk's
+  // look for a re-entry through a folded boundary face.
+  out << "ivec3 hrcFaceTriangle(int ids[8], int topology, int f, int k)\n{\n";
+  for (int f = 0; f < 6; ++f)
+  {
+    for (int s = 0; s < 2; ++s)
+    {
+      for (int k = 0; k < 2; ++k)
+      {
+        const int* v = Triangles.Vertex[f][s][k];
+        out << "  if (f == " << f << " && ((topology >> " << f << ") & 1) == " << s << " && k == " << k
+            << ") return ivec3(ids[" << v[0] << "], ids[" << v[1] << "], ids[" << v[2] << "]);\n";
+      }
+    }
+  }
+  out << "  return ivec3(-1);\n}\n";
   out << "#define HRC_CELL_TRIANGLES \\\n";
   for (int f = 0; f < 6; ++f)
   {

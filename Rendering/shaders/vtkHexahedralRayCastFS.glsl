@@ -190,16 +190,28 @@ hrc_real hrcSceneT(hrcRay ray, hrc_vec2 ndc, float depth)
   return length(hrc_mat3(MCWCMatrix) * (p - ray.Origin));
 }
 
-// t as the float of the exits texture, never before t: a later pass takes
-// only entries after it, and must not take the one this walk began from.
-float hrcFloatAtOrAfter(hrc_real t)
+// Where a walk left the mesh, for the next pass's entry pass: the line's t
+// there (from its anchor, the same for every pass of the pixel) as the sum
+// of two floats, and the cell it left as two exact floats. The next entry is
+// then the one the C++ walk takes (vtkHexahedralReferenceMapper): after the
+// exit, or at it into another cell (-1: none). A ray that reached the step
+// bound has HRC_TRUNCATED_EXIT instead (blue -2, no cell's), one that is
+// done 3e38 everywhere (no entry comes after it).
+#define HRC_TRUNCATED_EXIT vec4(0.0, 0.0, -2.0, 0.0)
+vec4 hrcExitRecord(hrc_real lineT, int cell)
 {
-  float f = float(t);
-  if (hrc_real(f) < t)
-  {
-    f = f >= 0.0 ? uintBitsToFloat(floatBitsToUint(f) + 1u) : uintBitsToFloat(floatBitsToUint(f) - 1u);
-  }
-  return f;
+  float high = float(lineT);
+  return vec4(high, float(lineT - hrc_real(high)), float(cell >> 12), float(cell & 4095));
+}
+
+// (An entry at the exit's t counts only through a triangle the line
+// crosses, as the C++ walk's entries are: rasterisation also covers pixels
+// whose line misses the triangle by a fraction of a pixel.)
+bool hrcEntersAfter(hrc_real lineT, int cell, bool crossed, vec4 exit)
+{
+  hrc_real exitT = hrc_real(exit.r) + hrc_real(exit.g);
+  int exitCell = int(exit.b) * 4096 + int(exit.a);
+  return lineT > exitT || (crossed && lineT == exitT && cell != exitCell);
 }
 
 // The cell that holds the line's point tStart, walking backwards from
@@ -290,8 +302,8 @@ void main()
   hrcCellTopology(cell, ids, topology);
   hrc_real tLine;
   int way;
-  hrcTriangleCrossing(hrcMeshPoint(corner.x), hrcMeshPoint(corner.y), hrcMeshPoint(corner.z),
-    corner.xyz, line, tLine, way);
+  bool crossed = hrcTriangleCrossing(hrcMeshPoint(corner.x), hrcMeshPoint(corner.y),
+                   hrcMeshPoint(corner.z), corner.xyz, line, tLine, way) != 0;
   int outward = ((topology >> HRC_INVERTED_BIT) & 1) != 0 ? -1 : 1;
   // A triangle the ray leaves through counts only in the first pass, where
   // it is the first crossing of a ray that starts inside the mesh.
@@ -318,8 +330,8 @@ void main()
 #endif
   hrc_real tScene = hrcSceneT(ray, ndc, texelFetch(sceneDepth, pixel, 0).r);
 #ifdef HRC_ENTRY_PASS
-  float previous = texelFetch(previousExits, pixel, 0).r;
-  if (tEntry >= tScene || (firstPass == 0 && (previous < 0.0 || tEntry <= previous)))
+  vec4 previous = texelFetch(previousExits, pixel, 0);
+  if (tEntry >= tScene || (firstPass == 0 && (previous.b == -2.0 || !hrcEntersAfter(tLine, cell, crossed, previous))))
   {
     discard;
   }
@@ -334,7 +346,7 @@ void main()
     if (cell < 0)
     {
       gl_FragData[0] = vec4(0.0);
-      gl_FragData[1] = vec4(float(tEntry));
+      gl_FragData[1] = hrcExitRecord(tLine, -1);
 #ifdef HRC_CAPTURE_SURFACES
       gl_FragData[2] = vec4(0.0);
       gl_FragData[3] = vec4(0.0);
@@ -345,48 +357,94 @@ void main()
   hrcRayAccumulator acc;
   acc.Color = hrc_vec3(0.0);
   acc.Opacity = 0.0;
-  float exitT = -1.0; // stays -1 if the ray reaches the step bound
+  vec4 exitRecord = HRC_TRUNCATED_EXIT; // kept if the ray reaches the step bound
   int stalled = 0;     // zero-length steps in a row
   hrcIsoTrack track;   // the field is not continuous from one entry to the next
   track.Value = 0.0;
   track.Band = -1.0;
   track.Surface = -1;
   track.Near = false;
-  for (int step = 0; step < maximumSteps; ++step)
+  int step = 0;
+  for (bool walking = true; walking;)
   {
-    hrcCellTopology(cell, ids, topology);
-    hrcCrossing exit = hrcExitCrossing(ids, topology, line, t, stalled);
-    if (exit.Face < 0)
+    walking = false;
+    bool left = false; // the mesh, through a boundary face's triangle:
+    int leftFace = 0, leftTriangle = 0;
+    for (; step < maximumSteps; ++step)
     {
-      exitT = hrcFloatAtOrAfter(anchorT + t); // no way out within rounding: leave the mesh here
-      break;
-    }
-    hrc_real t0 = anchorT + t, tExit = anchorT + exit.T;
-    hrc_real tEnd = min(tExit, tScene);
+      hrcCellTopology(cell, ids, topology);
+      hrcCrossing exit = hrcExitCrossing(ids, topology, line, t, stalled);
+      if (exit.Face < 0)
+      {
+        exitRecord = hrcExitRecord(t, cell); // no way out within rounding: leave the mesh here
+        break;
+      }
+      hrc_real t0 = anchorT + t, tExit = anchorT + exit.T;
+      hrc_real tEnd = min(tExit, tScene);
 #ifdef HRC_SKIP_INVISIBLE
-    if (tEnd > t0 && !hrcPassInvisibleCell(cell, ids, ray, t0, tEnd, track))
+      if (tEnd > t0 && !hrcPassInvisibleCell(cell, ids, ray, t0, tEnd, track))
 #else
-    if (tEnd > t0)
+      if (tEnd > t0)
 #endif
-    {
-      hrcIntegrateCell(cell, ids, ray, t0, tEnd, acc, track);
+      {
+        hrcIntegrateCell(cell, ids, ray, t0, tEnd, acc, track);
+      }
+      if (acc.Opacity >= stopOpacity || tExit >= tScene)
+      {
+        exitRecord = vec4(3.0e38); // done: nothing behind counts
+        break;
+      }
+      int next = hrcCellNeighbor(cell, exit.Face);
+      t = exit.T;
+      if (next < 0)
+      {
+        left = true;
+        leftFace = exit.Face;
+        leftTriangle = exit.Triangle;
+        break;
+      }
+      cell = next;
     }
-    if (acc.Opacity >= stopOpacity || tExit >= tScene)
+    if (left)
     {
-      exitT = 3.0e38; // done: nothing behind counts
-      break;
+      // Through a boundary face folded along its diagonal, seen edge-on,
+      // the line can enter the cell again at once through the face's other
+      // triangle: rasterisation misses that entry where its sliver is
+      // thinner than the sub-pixel grid, so the walk looks for it here (the
+      // C++ walk's boundary search finds the same triangle). Outside the
+      // walk's loop, which stays as small.
+      ivec3 other = hrcFaceTriangle(ids, topology, leftFace, 1 - leftTriangle);
+      hrcPointOffset a = hrcOffsetPoint(hrcMeshPoint(other.x), line);
+      hrcPointOffset b = hrcOffsetPoint(hrcMeshPoint(other.y), line);
+      hrcPointOffset c = hrcOffsetPoint(hrcMeshPoint(other.z), line);
+      int sa, sb, sc;
+      hrc_real ab = hrcEdgeSide(other.x, other.y, a, b, sa);
+      hrc_real bc = hrcEdgeSide(other.y, other.z, b, c, sb);
+      hrc_real ca = hrcEdgeSide(other.z, other.x, c, a, sc);
+      // Entering, strictly inside: on its edges (a ray through the diagonal
+      // of a flat face) the ties give both triangles the crossing, one
+      // leaving and one entering, at one point.
+      hrc_real entering = ((topology >> HRC_INVERTED_BIT) & 1) != 0 ? 1.0 : -1.0;
+      hrc_real tBack = hrcCrossingT(a, b, c, ab, bc, ca, line);
+      if (entering * ab > 0.0 && entering * bc > 0.0 && entering * ca > 0.0 && tBack > t)
+      {
+        t = tBack;
+        stalled = 0;
+        track.Value = 0.0; // a new entry, as in the next pass
+        track.Band = -1.0;
+        track.Surface = -1;
+        track.Near = false;
+        ++step;
+        walking = true;
+      }
+      else
+      {
+        exitRecord = hrcExitRecord(t, cell); // a later pass looks for a re-entry
+      }
     }
-    int next = hrcCellNeighbor(cell, exit.Face);
-    t = exit.T;
-    if (next < 0)
-    {
-      exitT = hrcFloatAtOrAfter(tExit); // left the mesh: a later pass looks for a re-entry
-      break;
-    }
-    cell = next;
   }
   gl_FragData[0] = vec4(vec3(acc.Color), float(acc.Opacity));
-  gl_FragData[1] = vec4(exitT);
+  gl_FragData[1] = exitRecord;
 #ifdef HRC_CAPTURE_SURFACES
   // Blended front to back like the colour: a pass keeps an earlier pass's
   // crossing and adds its own only where there was none.

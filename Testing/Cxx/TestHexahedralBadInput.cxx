@@ -249,18 +249,41 @@ int TestHexahedralBadInput(int argc, char* argv[])
     Outcome o = Try(grid);
     HRC_CHECK(Mentions(o.Text, "shared by more than two cells") && o.NaNPixels == 0, o.Text);
 
-    auto split = Lattice(2);
-    double p[3];
-    split->GetCellPoints(1, npts, pts); // cell 1 shares its face 0 (0, 4, 7, 3) with cell 0
-    ids.assign(pts, pts + npts);
-    split->GetPoint(ids[0], p);
-    const vtkIdType copy = split->GetPoints()->InsertNextPoint(p);
-    split->GetPointData()->GetScalars()->InsertNextTuple1(
-      split->GetPointData()->GetScalars()->GetTuple1(ids[0]));
-    ids[0] = copy;
-    split->GetCells()->ReplaceCellAtId(1, 8, ids.data());
+    // Cell 1 shares its face 0 (0, 4, 7, 3) with cell 0; its vertex 0 is
+    // replaced by a copy `shift` away.
+    const auto splitAt = [&](double shift) {
+      auto split = Lattice(2);
+      split->GetCellPoints(1, npts, pts);
+      ids.assign(pts, pts + npts);
+      double p[3];
+      split->GetPoint(ids[0], p);
+      p[0] += shift;
+      const vtkIdType copy = split->GetPoints()->InsertNextPoint(p);
+      split->GetPointData()->GetScalars()->InsertNextTuple1(
+        split->GetPointData()->GetScalars()->GetTuple1(ids[0]));
+      ids[0] = copy;
+      split->GetCells()->ReplaceCellAtId(1, 8, ids.data());
+      return split;
+    };
+    auto split = splitAt(1e-3);
     o = Try(split);
     HRC_CHECK(Mentions(o.Text, "share three of their four points") && o.NaNPixels == 0, o.Text);
+    // The copy at the point's own position, as where blocks are appended
+    // without merging their points: the face is matched as if it were merged.
+    auto seam = splitAt(0.0);
+    o = Try(seam);
+    HRC_CHECK(Mentions(o.Text, "sit at the position of another") &&
+        !Mentions(o.Text, "share three of their four points") && o.NaNPixels == 0,
+      o.Text);
+    vtkNew<vtkHexahedralMesh> mesh;
+    mesh->Update(seam, seam->GetPointData()->GetScalars());
+    HRC_CHECK(mesh->GetNumberOfMergedPoints() == 1 && mesh->GetCellNeighbor(1, 0) == 0 &&
+        mesh->GetCellNeighbor(0, 1) == 1,
+      "merged " << mesh->GetNumberOfMergedPoints() << ", neighbours " << mesh->GetCellNeighbor(1, 0)
+                << " and " << mesh->GetCellNeighbor(0, 1));
+    mesh->Update(split, split->GetPointData()->GetScalars());
+    HRC_CHECK(mesh->GetNumberOfMergedPoints() == 0 && mesh->GetCellNeighbor(1, 0) == -1,
+      "a point moved by 1e-3 is not merged");
   }
   return Result("TestHexahedralBadInput");
 }

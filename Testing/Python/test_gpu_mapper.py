@@ -118,6 +118,91 @@ def test_double_precision_matches_reference(name):
     check_against_reference(scene, scene.render(), name + " (fp64)")
 
 
+def test_rays_enter_again_through_folded_boundary_faces():
+    """A ray that leaves the mesh through one triangle of a boundary quad
+    folded along its diagonal can enter again at once through the other.
+    Rasterisation misses that entry where the fold's sliver is thinner than
+    its sub-pixel grid (one ray of SampleStructGrid at 256^2 under the
+    report's camera, on llvmpipe), so the walk looks for it itself; a ray
+    that missed it lost everything behind, an error of the order of its
+    alpha (0.92 there). Roundings and silhouette slivers stay far below 1e-2
+    (3.6e-4 measured); pixels on the silhouette are left out."""
+    grid = scenes.load("structgrid")
+    volume = scenes.data_volume(grid)
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    window, renderer = scenes.shared_offscreen_window(256, 256)
+    renderer.RemoveAllViewProps()
+    renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
+    images = {}
+    for mode in ("GPU", "CPU"):
+        mapper = hexraycast.vtkHexahedralRayCastMapper()
+        getattr(mapper, "SetRequestedRenderModeTo" + mode)()
+        mapper.SetInputData(grid)
+        mapper.CaptureFloatImageOn()
+        volume.SetMapper(mapper)
+        window.Render()
+        assert mapper.GetLastUsedRenderMode() == getattr(mapper, mode + "RenderMode")
+        images[mode] = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+    covered = images["CPU"][..., 3] > 0
+    interior = covered.copy()
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            interior &= np.roll(np.roll(covered, dy, axis=0), dx, axis=1)
+    error = np.abs(images["GPU"] - images["CPU"]).max(axis=2)[interior]
+    assert interior.sum() > 1000, "the mesh should be in view"
+    assert error.max() < 1e-2, f"{(error >= 1e-2).sum()} rays lost behind an exit, worst {error.max():.3g}"
+    volume.SetMapper(None)
+
+
+def test_blocks_appended_without_merging_render_as_one():
+    """Two lattice blocks side by side, appended without merging the points
+    of the face between them (vtkAppendFilter's default): each ray crosses
+    that face as any other. Both paths draw what they draw for the merged
+    mesh: the CPU the same cells and spans, within rounding; without the
+    match rays stopped there (about a tenth of the pixels off by up to 0.96)."""
+    from vtkmodules.vtkFiltersCore import vtkAppendFilter
+    from vtkmodules.vtkCommonTransforms import vtkTransform
+    from vtkmodules.vtkFiltersGeneral import vtkTransformFilter
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+
+    def block(x):
+        source = hexraycast.vtkHexahedralLatticeSource()
+        source.SetDimensions(8, 8, 8)
+        transform = vtkTransform()
+        transform.Translate(x, 0.0, 0.0)
+        moved = vtkTransformFilter()
+        moved.SetInputConnection(source.GetOutputPort())
+        moved.SetTransform(transform)
+        moved.Update()
+        return moved.GetOutput()
+
+    first = block(0.0)
+    width = first.GetBounds()[1] - first.GetBounds()[0]
+    grids = []
+    for merge in (False, True):
+        append = vtkAppendFilter()
+        append.AddInputData(first)
+        append.AddInputData(block(width))
+        append.SetMergePoints(merge)
+        append.Update()
+        grid = append.GetOutput()
+        p = vtk_to_numpy(grid.GetPoints().GetData())
+        field = numpy_to_vtk(np.sin(0.7 * p[:, 0]) + 0.3 * np.cos(0.5 * p[:, 1]) * p[:, 2], deep=1)
+        field.SetName("f")
+        grid.GetPointData().SetScalars(field)
+        grids.append(grid)
+    assert grids[0].GetNumberOfPoints() > grids[1].GetNumberOfPoints()
+    camera = scenes.make_camera(grids[1].GetBounds(), 40.0, 25.0, 1.2)
+    volume = scenes.data_volume(grids[1])
+    merged = Scene(grids[1], volume, camera).reference()[0]
+    scene = Scene(grids[0], volume, camera)
+    apart = scene.reference()[0]
+    assert np.abs(apart - merged).max() < 1e-6
+    check_against_reference(scene, scene.render(), "two blocks", other_paths=0.0)
+    assert scene.mapper.GetMesh().GetNumberOfMergedPoints() == 9 * 9  # the face's points
+
+
 def test_default_scene_needs_peeling():
     grid, volume, camera = scenes.default_scene()
     scene = Scene(grid, volume, camera)
