@@ -44,6 +44,15 @@ vtk_encode_string(
   SOURCE_OUTPUT shader_source)
 list(APPEND private_sources "${shader_source}")
 list(APPEND private_headers "${shader_header}")
+# A cell's frame from its points, shared with the walk test; its C++ twin is
+# vtkHexahedralMesh::ComputeCellFrame.
+vtk_encode_string(
+  INPUT         shaders/vtkHexahedralCellFrame.glsl
+  NAME          vtkHexahedralCellFrameGLSL
+  HEADER_OUTPUT shader_header
+  SOURCE_OUTPUT shader_source)
+list(APPEND private_sources "${shader_source}")
+list(APPEND private_headers "${shader_header}")
 # The mesh's buffers and their accessors; their C++ owner is vtkHexahedralMeshBuffers.
 vtk_encode_string(
   INPUT         shaders/vtkHexahedralMeshBuffers.glsl

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkHexahedralMeshBuffers.h"
 
+#include "vtkHexahedralCellFrameGLSL.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralMeshBuffersGLSL.h"
 #include "vtkHexahedralTextureBuffer.h"
@@ -305,7 +306,7 @@ vtkIdType vtkHexahedralMeshBuffers::GetNumberOfBoundaryTriangles() const
 //------------------------------------------------------------------------------
 std::string vtkHexahedralMeshBuffers::GetShaderDeclarations()
 {
-  return vtkHexahedralMeshBuffersGLSL;
+  return std::string(vtkHexahedralCellFrameGLSL) + vtkHexahedralMeshBuffersGLSL;
 }
 
 //------------------------------------------------------------------------------

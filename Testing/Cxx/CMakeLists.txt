@@ -65,9 +65,11 @@ add_executable(HexRayCastWalkTests
   "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralMesh.cxx"
   "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralWalk.cxx"
   "${generated}/vtkHexahedralWalkGLSL.cxx"
+  "${generated}/vtkHexahedralCellFrameGLSL.cxx"
   "${generated}/vtkHexahedralPrecisionDouble.cxx"
   "${generated}/vtkHexahedralPrecisionSingle.cxx")
-set_source_files_properties("${generated}/vtkHexahedralWalkGLSL.cxx" PROPERTIES GENERATED TRUE)
+set_source_files_properties("${generated}/vtkHexahedralWalkGLSL.cxx"
+  "${generated}/vtkHexahedralCellFrameGLSL.cxx" PROPERTIES GENERATED TRUE)
 add_dependencies(HexRayCastWalkTests RenderingHexRayCast)
 target_include_directories(HexRayCastWalkTests
   PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${generated}" "${HEXRAYCAST_GLM_INCLUDE_DIR}")

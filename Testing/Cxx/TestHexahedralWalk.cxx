@@ -28,10 +28,15 @@
 //   entry to its exit with no cell left by a near miss, its exits' t never
 //   decreasing, and the length walked equal to the box's chord.
 //
+// - Frames. Every cell's frame from its stored points, in GLSL
+//   (vtkHexahedralCellFrame.glsl) and by vtkHexahedralMesh::ComputeCellFrame,
+//   within the bound CheckFrames derives.
+//
 //   HexRayCastWalkTests [number of rays per mesh, default 4000] [-D data folder]
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralWalk.h"
 
+#include "vtkHexahedralCellFrameGLSL.h"
 #include "vtkHexahedralPrecisionDouble.h"
 #include "vtkHexahedralPrecisionSingle.h"
 #include "vtkHexahedralWalkGLSL.h"
@@ -144,6 +149,38 @@ void main()
     hrcCrossing entry = hrcCellCrossing(ids, cells[15 * c + 8], line, false, exits[maximumSteps * id + j], false);
     entries[maximumSteps * id + j] = 8 * entry.Face + entry.Triangle;
     entryT[maximumSteps * id + j] = entry.T;
+  }
+}
+)";
+
+// The frames of all cells from their stored points (hrcFrameOfPoints), 12
+// values each: origin, then the rows.
+const char* FrameMain = R"(
+layout(std430, binding = 0) readonly buffer Points { hrc_real points[]; };
+layout(std430, binding = 1) readonly buffer Cells { int cells[]; };
+layout(std430, binding = 2) writeonly buffer Frames { hrc_real frames[]; };
+uniform int cellCount;
+void main()
+{
+  int c = int(gl_GlobalInvocationID.x);
+  if (c >= cellCount)
+  {
+    return;
+  }
+  hrc_vec3 p[8];
+  for (int v = 0; v < 8; ++v)
+  {
+    int i = cells[15 * c + v];
+    p[v] = hrc_vec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+  }
+  hrc_vec3 origin, rows[3];
+  hrcFrameOfPoints(p, origin, rows);
+  for (int k = 0; k < 3; ++k)
+  {
+    frames[12 * c + k] = origin[k];
+    frames[12 * c + 3 + k] = rows[0][k];
+    frames[12 * c + 6 + k] = rows[1][k];
+    frames[12 * c + 9 + k] = rows[2][k];
   }
 }
 )";
@@ -313,11 +350,85 @@ struct Outcome
 {
   int Rays = 0, Mismatches = 0, Ties = 0, Lost = 0, Trapped = 0, ChordErrors = 0;
   double WorstChord = 0.0;
+  int FrameMisfits = 0; // frame values over their bound (CheckFrames)
 };
+
+// The GLSL frames (hrcFrameOfPoints) of every cell against
+// vtkHexahedralMesh::ComputeCellFrame, from the same stored points. Both
+// evaluate the same expressions; they differ by the compiler's freedom to
+// fuse or reorder, each value a chain of at most m = 64 roundings of
+// relative size u. The origin, a mean of the points, is then within m u P
+// (P the largest coordinate of the cell's points: positions are relative to
+// the mesh's centre, so a small cell far from it has larger errors). The
+// axes A = (u, v, w), sums of differences, are within m u P too, and the
+// rows, A's inverse R computed by cross products over the determinant, move
+// by |R|^2 times that, plus the rounding of that inverse itself, m u |R| |A|
+// |R|: within m u |R|^2 (P + |A|), Frobenius norms from the C++ side. Flat
+// cells get the identity on both sides.
+template <typename Real>
+int CheckFrames(vtkHexahedralMesh* mesh, const WalkTwins<Real>& twins, GLuint program, double& worst)
+{
+  const vtkIdType n = mesh->GetNumberOfCells();
+  std::vector<Real> points(twins.Arrays.Points, twins.Arrays.Points + 3 * mesh->GetNumberOfPoints());
+  const GLuint buffers[] = { Buffer(0, points), Buffer(1, twins.CellData),
+    Buffer(2, std::vector<Real>(12 * n, Real(0))) };
+  glUseProgram(program);
+  glUniform1i(glGetUniformLocation(program, "cellCount"), static_cast<int>(n));
+  glDispatchCompute(static_cast<GLuint>((n + 63) / 64), 1, 1);
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  const std::vector<Real> frames = ReadBuffer<Real>(buffers[2], 12 * n);
+  glDeleteBuffers(3, buffers);
+  const double u = std::numeric_limits<Real>::epsilon() / 2;
+  int over = 0;
+  worst = 0.0;
+  for (vtkIdType c = 0; c < n; ++c)
+  {
+    Real vertices[8][3], origin[3], rows[3][3];
+    double p[8][3], largest = 0.0;
+    for (int i = 0; i < 8; ++i)
+    {
+      for (int k = 0; k < 3; ++k)
+      {
+        vertices[i][k] = points[3 * twins.CellData[CellInts * c + i] + k];
+        p[i][k] = vertices[i][k];
+        largest = std::max(largest, std::abs(p[i][k]));
+      }
+    }
+    vtkHexahedralMesh::ComputeCellFrame(vertices, origin, rows);
+    double axes = 0.0, inverse = 0.0;
+    for (int k = 0; k < 3; ++k)
+    {
+      const double a[3] = { (p[1][k] - p[0][k]) + (p[2][k] - p[3][k]) + (p[5][k] - p[4][k]) + (p[6][k] - p[7][k]),
+        (p[3][k] - p[0][k]) + (p[2][k] - p[1][k]) + (p[7][k] - p[4][k]) + (p[6][k] - p[5][k]),
+        (p[4][k] - p[0][k]) + (p[5][k] - p[1][k]) + (p[6][k] - p[2][k]) + (p[7][k] - p[3][k]) };
+      for (int j = 0; j < 3; ++j)
+      {
+        axes += a[j] * a[j] / 64.0;
+        inverse += static_cast<double>(rows[j][k]) * rows[j][k];
+      }
+    }
+    const double m = 64.0;
+    const double originBound = m * u * std::max(largest, std::numeric_limits<double>::min());
+    const double rowBound = m * u * inverse * (largest + std::sqrt(axes));
+    for (int k = 0; k < 3; ++k)
+    {
+      const double e = std::abs(static_cast<double>(frames[12 * c + k]) - origin[k]) / originBound;
+      worst = std::max(worst, e);
+      over += e > 1.0 ? 1 : 0;
+      for (int r = 0; r < 3; ++r)
+      {
+        const double er = std::abs(static_cast<double>(frames[12 * c + 3 + 3 * r + k]) - rows[r][k]) / rowBound;
+        worst = std::max(worst, er);
+        over += er > 1.0 ? 1 : 0;
+      }
+    }
+  }
+  return over;
+}
 
 template <typename Real>
 Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::vector<Ray>& rays,
-  GLuint program, const double* chordBox)
+  GLuint program, GLuint frameProgram, const double* chordBox)
 {
   const bool fp64 = std::is_same<Real, double>::value;
   vtkNew<vtkHexahedralMesh> mesh;
@@ -437,8 +548,11 @@ Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::v
       }
     }
   }
+  double worstFrame = 0.0;
+  out.FrameMisfits = CheckFrames(mesh, twins, frameProgram, worstFrame);
   std::cout << "| " << name << " | " << (fp64 ? "double" : "single") << " | " << out.Rays << " | "
-            << out.Mismatches << " | " << out.Ties << " | " << out.Trapped << " | " << out.Lost << " |";
+            << out.Mismatches << " | " << out.Ties << " | " << out.Trapped << " | " << out.Lost << " | "
+            << worstFrame << " |";
   if (chordBox)
   {
     std::cout << " worst chord error " << out.WorstChord << ", " << out.ChordErrors << " failed";
@@ -538,7 +652,12 @@ int RunPrecision(int argc, char* argv[], int rayCount)
   Replace(main, "//VTK::Walk", walk::TablesGLSL() + vtkHexahedralWalkGLSL);
   source += main;
   const GLuint program = Compile(source);
-  if (!program)
+  std::string frameSource = ComputeHeader;
+  frameSource += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+  frameSource += vtkHexahedralCellFrameGLSL;
+  frameSource += FrameMain;
+  const GLuint frameProgram = Compile(frameSource);
+  if (!program || !frameProgram)
   {
     return 1;
   }
@@ -554,6 +673,7 @@ int RunPrecision(int argc, char* argv[], int rayCount)
     failed += !folds && o.Trapped > 0 ? 1 : 0;
     failed += exact && o.ChordErrors > 0 ? 1 : 0;
     failed += o.Rays < 10 ? 1 : 0;
+    failed += o.FrameMisfits > 0 ? 1 : 0;
   };
 
   vtkNew<vtkXMLUnstructuredGridReader> canReader;
@@ -561,11 +681,11 @@ int RunPrecision(int argc, char* argv[], int rayCount)
   canReader->Update();
   vtkSmartPointer<vtkUnstructuredGrid> can = canReader->GetOutput();
   AddCoordinateField(can);
-  check(RunMesh<Real>("can", can, RandomRays(can, rayCount, random), program, nullptr), false, true);
+  check(RunMesh<Real>("can", can, RandomRays(can, rayCount, random), program, frameProgram, nullptr), false, true);
 
   vtkSmartPointer<vtkUnstructuredGrid> comb = hexraycast_test::ReadPlot3D(argc, argv, "comb");
   AddCoordinateField(comb);
-  check(RunMesh<Real>("combustor", comb, RandomRays(comb, rayCount, random), program, nullptr), false);
+  check(RunMesh<Real>("combustor", comb, RandomRays(comb, rayCount, random), program, frameProgram, nullptr), false);
 
   std::uniform_real_distribution<double> jitter(-0.4, 0.4);
   const int n = 6;
@@ -578,7 +698,7 @@ int RunPrecision(int argc, char* argv[], int rayCount)
       }
     }
   });
-  check(RunMesh<Real>("twisted lattice", twisted, RandomRays(twisted, rayCount, random), program, nullptr), false);
+  check(RunMesh<Real>("twisted lattice", twisted, RandomRays(twisted, rayCount, random), program, frameProgram, nullptr), false);
 
   auto folded = Lattice(n, [&](int i, int j, int k, double p[3]) {
     if (i == 3 && j == 3 && k == 3)
@@ -587,15 +707,16 @@ int RunPrecision(int argc, char* argv[], int rayCount)
       p[1] += 0.4;
     }
   });
-  check(RunMesh<Real>("folded lattice", folded, RandomRays(folded, rayCount, random), program, nullptr), false, true);
+  check(RunMesh<Real>("folded lattice", folded, RandomRays(folded, rayCount, random), program, frameProgram, nullptr), false, true);
 
   auto inverted = Lattice(n, [](int, int, int, double*) {}, true);
-  check(RunMesh<Real>("inverted lattice", inverted, RandomRays(inverted, rayCount, random), program, nullptr), false);
+  check(RunMesh<Real>("inverted lattice", inverted, RandomRays(inverted, rayCount, random), program, frameProgram, nullptr), false);
 
   auto plain = Lattice(n, [](int, int, int, double*) {});
   const double box[6] = { 0.0, double(n), 0.0, double(n), 0.0, double(n) };
-  check(RunMesh<Real>("plain lattice, exact ties", plain, ExactRays(n, random), program, box), true);
+  check(RunMesh<Real>("plain lattice, exact ties", plain, ExactRays(n, random), program, frameProgram, box), true);
   glDeleteProgram(program);
+  glDeleteProgram(frameProgram);
   return failed;
 }
 } // namespace
@@ -609,7 +730,8 @@ int main(int argc, char* argv[])
   {
     return EXIT_FAILURE;
   }
-  std::cout << "| mesh | precision | rays | GLSL differs | C++ ties | trapped by a fold | no way out |"
+  std::cout << "| mesh | precision | rays | GLSL differs | C++ ties | trapped by a fold | no way out "
+               "| frames: worst error / bound |"
             << std::endl;
   int failed = RunPrecision<float>(argc, argv, rayCount);
   failed += RunPrecision<double>(argc, argv, rayCount);
