@@ -259,7 +259,8 @@ public:
    * rows of the inverse of the axes (half the mean edge vectors along the
    * three parametric directions), local = toLocal * (x - origin). A cell
    * whose axes are (nearly) coplanar, |det| <= 1e-12 |u| |v| |w|, gets the
-   * identity instead, and false. The shader's hrcCellFrame is its twin.
+   * identity instead, and false. The shader's hrcFrameOfPoints
+   * (vtkHexahedralCellFrame.glsl) is its twin (TestHexahedralWalk checks it).
    */
   static bool ComputeCellFrame(const float vertices[8][3], float origin[3], float toLocal[3][3]);
   static bool ComputeCellFrame(const double vertices[8][3], double origin[3], double toLocal[3][3]);

@@ -22,7 +22,8 @@
  * and, to rasterise the boundary, a float position per boundary point and 3
  * indices per boundary triangle in one index buffer that both passes draw.
  * The cell's frame is computed in the shader from its points
- * (hrcCellFrame, the twin of vtkHexahedralMesh::ComputeCellFrame, in whose
+ * (hrcCellFrame, which calls hrcFrameOfPoints of vtkHexahedralCellFrame.glsl,
+ * the twin of vtkHexahedralMesh::ComputeCellFrame, in whose
  * frame the coefficients were fitted). In single precision that is
  * 32 + 24 + 32 + 1 = 89 B per cell and 12 B per point: about 105 B per cell
  * on a large lattice, with its boundary (double precision: 121 and 32 B,
