@@ -207,6 +207,19 @@ double MatrixNorm1(const double m[8][8])
   return norm;
 }
 
+// The row at or below `col` with the largest entry in column col (partial
+// pivoting), -1 if that entry is not above `tiny` (singular).
+template <int Width>
+int PivotRow(const double (&a)[8][Width], int col, double tiny)
+{
+  int pivot = col;
+  for (int i = col + 1; i < 8; ++i)
+  {
+    pivot = std::abs(a[i][col]) > std::abs(a[pivot][col]) ? i : pivot;
+  }
+  return std::abs(a[pivot][col]) > tiny ? pivot : -1;
+}
+
 // Inverse by Gauss-Jordan elimination with partial pivoting, in place (the
 // inverse's columns take the eliminated ones'); false if singular: a pivot
 // not above 1e-13 of `norm`, the matrix's 1-norm.
@@ -214,16 +227,11 @@ bool InvertMatrix8(const double m[8][8], double norm, double inverse[8][8])
 {
   double a[8][8];
   std::copy(&m[0][0], &m[0][0] + 64, &a[0][0]);
-  const double tiny = 1e-13 * norm;
   int swapped[8];
   for (int col = 0; col < 8; ++col)
   {
-    int pivot = col;
-    for (int i = col + 1; i < 8; ++i)
-    {
-      pivot = std::abs(a[i][col]) > std::abs(a[pivot][col]) ? i : pivot;
-    }
-    if (!(std::abs(a[pivot][col]) > tiny))
+    const int pivot = PivotRow(a, col, 1e-13 * norm);
+    if (pivot < 0)
     {
       return false;
     }
@@ -277,15 +285,10 @@ bool SolveMatrix8(const double m[8][8], double norm, const double f[8], double c
     std::copy(m[i], m[i] + 8, a[i]);
     a[i][8] = f[i];
   }
-  const double tiny = 1e-13 * norm;
   for (int col = 0; col < 8; ++col)
   {
-    int pivot = col;
-    for (int i = col + 1; i < 8; ++i)
-    {
-      pivot = std::abs(a[i][col]) > std::abs(a[pivot][col]) ? i : pivot;
-    }
-    if (!(std::abs(a[pivot][col]) > tiny))
+    const int pivot = PivotRow(a, col, 1e-13 * norm);
+    if (pivot < 0)
     {
       return false;
     }
