@@ -23,7 +23,8 @@
 //   traps (two overlapping cells that each leave through their shared face
 //   at one t), which only the can and the folded lattice may have.
 // - Watertight. Rays exactly through vertices and along edges of an
-//   axis-aligned lattice (every side product of those edges is 0), and
+//   axis-aligned lattice (every side product of those edges is 0), of the
+//   same lattice as two blocks whose shared face's points are not merged, and
 //   random rays through its vertices: the walk must cross the box from its
 //   entry to its exit with no cell left by a near miss, its exits' t never
 //   decreasing, and the length walked equal to the box's chord.
@@ -199,8 +200,10 @@ void AddCoordinateField(vtkUnstructuredGrid* grid)
 }
 
 // An n^3 lattice of unit cubes; `move(i, j, k, p)` may move point (i, j, k).
+// With `seam` in 1..n-1, the cells from i = seam on use copies of the points
+// of the plane i = seam, as two blocks appended without merging their points.
 template <class Move>
-vtkSmartPointer<vtkUnstructuredGrid> Lattice(int n, Move&& move, bool inverted = false)
+vtkSmartPointer<vtkUnstructuredGrid> Lattice(int n, Move&& move, bool inverted = false, int seam = -1)
 {
   vtkNew<vtkPoints> points;
   points->SetDataTypeToDouble();
@@ -216,15 +219,28 @@ vtkSmartPointer<vtkUnstructuredGrid> Lattice(int n, Move&& move, bool inverted =
       }
     }
   }
+  const vtkIdType copies = points->GetNumberOfPoints();
+  for (int k = 0; seam > 0 && k <= n; ++k)
+  {
+    for (int j = 0; j <= n; ++j)
+    {
+      points->InsertNextPoint(points->GetPoint(seam + (n + 1) * (j + (n + 1) * k)));
+    }
+  }
   auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
   grid->SetPoints(points);
-  const auto id = [n](int i, int j, int k) { return vtkIdType(i + (n + 1) * (j + (n + 1) * k)); };
+  int cellI = 0; // the cell's i, for the seam
+  const auto id = [&](int i, int j, int k) {
+    return i == seam && cellI >= seam ? copies + j + (n + 1) * k
+                                      : vtkIdType(i + (n + 1) * (j + (n + 1) * k));
+  };
   for (int k = 0; k < n; ++k)
   {
     for (int j = 0; j < n; ++j)
     {
       for (int i = 0; i < n; ++i)
       {
+        cellI = i;
         vtkIdType ids[8] = { id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k),
           id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1) };
         if (inverted)
@@ -715,6 +731,10 @@ int RunPrecision(int argc, char* argv[], int rayCount)
   auto plain = Lattice(n, [](int, int, int, double*) {});
   const double box[6] = { 0.0, double(n), 0.0, double(n), 0.0, double(n) };
   check(RunMesh<Real>("plain lattice, exact ties", plain, ExactRays(n, random), program, frameProgram, box), true);
+  // The same as two blocks whose shared face's points are not merged: the
+  // packing matches that face, and the walk crosses it as any other.
+  auto blocks = Lattice(n, [](int, int, int, double*) {}, false, n / 2);
+  check(RunMesh<Real>("two unmerged blocks, exact ties", blocks, ExactRays(n, random), program, frameProgram, box), true);
   glDeleteProgram(program);
   glDeleteProgram(frameProgram);
   return failed;
