@@ -192,16 +192,19 @@ hrc_real hrcSceneT(hrcRay ray, hrc_vec2 ndc, float depth)
 
 // Where a walk left the mesh, for the next pass's entry pass: the line's t
 // there (from its anchor, the same for every pass of the pixel) as the sum
-// of two floats, and the cell it left as two exact floats. The next entry is
-// then the one the C++ walk takes (vtkHexahedralReferenceMapper): after the
-// exit, or at it into another cell (-1: none). A ray that reached the step
-// bound has HRC_TRUNCATED_EXIT instead (blue -2, no cell's), one that is
-// done 3e38 everywhere (no entry comes after it).
-#define HRC_TRUNCATED_EXIT vec4(0.0, 0.0, -2.0, 0.0)
+// of three floats, exact in both precisions, and the cell it left (a float:
+// exact below 2^24 cells, which only the rule at equal t below reads). The
+// next entry is then the one the C++ walk takes (vtkHexahedralReferenceMapper):
+// after the exit, or at it into another cell (-1: none). A ray that reached
+// the step bound has HRC_TRUNCATED_EXIT instead (cell -2), one that is done
+// 3e38 everywhere (no entry comes after it).
+#define HRC_TRUNCATED_EXIT vec4(0.0, 0.0, 0.0, -2.0)
 vec4 hrcExitRecord(hrc_real lineT, int cell)
 {
   float high = float(lineT);
-  return vec4(high, float(lineT - hrc_real(high)), float(cell >> 12), float(cell & 4095));
+  hrc_real rest = lineT - hrc_real(high);
+  float middle = float(rest);
+  return vec4(high, middle, float(rest - hrc_real(middle)), float(cell));
 }
 
 // (An entry at the exit's t counts only through a triangle the line
@@ -209,9 +212,8 @@ vec4 hrcExitRecord(hrc_real lineT, int cell)
 // whose line misses the triangle by a fraction of a pixel.)
 bool hrcEntersAfter(hrc_real lineT, int cell, bool crossed, vec4 exit)
 {
-  hrc_real exitT = hrc_real(exit.r) + hrc_real(exit.g);
-  int exitCell = int(exit.b) * 4096 + int(exit.a);
-  return lineT > exitT || (crossed && lineT == exitT && cell != exitCell);
+  hrc_real exitT = (hrc_real(exit.r) + hrc_real(exit.g)) + hrc_real(exit.b);
+  return lineT > exitT || (crossed && lineT == exitT && float(cell) != exit.a);
 }
 
 // The cell that holds the line's point tStart, walking backwards from
@@ -331,7 +333,7 @@ void main()
   hrc_real tScene = hrcSceneT(ray, ndc, texelFetch(sceneDepth, pixel, 0).r);
 #ifdef HRC_ENTRY_PASS
   vec4 previous = texelFetch(previousExits, pixel, 0);
-  if (tEntry >= tScene || (firstPass == 0 && (previous.b == -2.0 || !hrcEntersAfter(tLine, cell, crossed, previous))))
+  if (tEntry >= tScene || (firstPass == 0 && (previous.a == -2.0 || !hrcEntersAfter(tLine, cell, crossed, previous))))
   {
     discard;
   }
