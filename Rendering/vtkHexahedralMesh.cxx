@@ -513,12 +513,44 @@ void RoundCell(const vtkHexahedralMesh::CellOf<From>& from, vtkHexahedralMesh::C
   to.Topology = from.Topology;
 }
 
+// Pairs the face instances that share a face. `instances` (count of them)
+// are sorted by their sorted point keys, keyAt(k) the key of instances[k]:
+// two instances of different cells with one key, not collapsed, are each
+// other's partner; more than two make the face non-manifold (-2).
+template <class KeyAt>
+void PairFaceInstances(const int* instances, int count, KeyAt&& keyAt, std::vector<int>& partner)
+{
+  for (int run = 0; run < count;)
+  {
+    int runEnd = run + 1;
+    while (runEnd < count && keyAt(runEnd) == keyAt(run))
+    {
+      ++runEnd;
+    }
+    const int a = instances[run];
+    if (runEnd - run == 2 && !IsCollapsed(keyAt(run)) && a / 6 != instances[run + 1] / 6)
+    {
+      partner[a] = instances[run + 1];
+      partner[instances[run + 1]] = a;
+    }
+    else if (runEnd - run > 2)
+    {
+      for (int i = run; i < runEnd; ++i)
+      {
+        partner[instances[i]] = -2;
+      }
+    }
+    run = runEnd;
+  }
+}
+
 // Faces between blocks appended without merging their points (as
 // vtkAppendFilter does by default) are two unmatched faces at one position,
 // and a ray would leave the mesh between them. The points of unmatched faces
 // that sit at bit-identical positions (`positions`, 3 per packed point) are
-// taken as one, the lowest-numbered, and those faces are matched again, as
-// the first matching does; the points of the faces so matched are merged.
+// taken as one, the lowest-numbered, and those faces are matched again
+// (PairFaceInstances, as the first matching); the points of the faces so
+// matched are merged.
 // `canonical` (packed point to the point it is taken as) is filled only if
 // some were; returns how many.
 vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, const FaceKey* keys,
@@ -577,34 +609,16 @@ vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, con
       p = canonical[p];
     }
     SortQuadKey(key);
-    if (!IsCollapsed(key))
-    {
-      rekeyed.emplace_back(key, fi);
-    }
+    rekeyed.emplace_back(key, fi);
   }
   std::sort(rekeyed.begin(), rekeyed.end());
-  for (size_t run = 0; run < rekeyed.size();)
+  std::vector<int> instances;
+  for (const auto& entry : rekeyed)
   {
-    size_t runEnd = run + 1;
-    while (runEnd < rekeyed.size() && rekeyed[runEnd].first == rekeyed[run].first)
-    {
-      ++runEnd;
-    }
-    const int a = rekeyed[run].second, b = rekeyed[run + 1 < runEnd ? run + 1 : run].second;
-    if (runEnd - run == 2 && a / 6 != b / 6)
-    {
-      partner[a] = b;
-      partner[b] = a;
-    }
-    else if (runEnd - run > 2)
-    {
-      for (size_t i = run; i < runEnd; ++i)
-      {
-        partner[rekeyed[i].second] = -2;
-      }
-    }
-    run = runEnd;
+    instances.push_back(entry.second);
   }
+  PairFaceInstances(instances.data(), static_cast<int>(instances.size()),
+    [&](int k) -> const FaceKey& { return rekeyed[k].first; }, partner);
   // Only the points of faces matched now are taken as another: the others
   // (coincident points of a collapsed pole, say) stay as they are.
   std::vector<unsigned char> matched(canonical.size(), 0);
@@ -1312,28 +1326,8 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       int* first = bucketed.data() + bucketStart[p];
       int* last = bucketed.data() + bucketStart[p + 1];
       std::sort(first, last, [&](int a, int b) { return keys[a] < keys[b]; });
-      for (int* run = first; run != last;)
-      {
-        int* runEnd = run + 1;
-        while (runEnd != last && keys[*runEnd] == keys[*run])
-        {
-          ++runEnd;
-        }
-        const FaceKey& key = keys[*run];
-        if (runEnd - run == 2 && !IsCollapsed(key) && run[0] / 6 != run[1] / 6)
-        {
-          partner[run[0]] = run[1];
-          partner[run[1]] = run[0];
-        }
-        else if (runEnd - run > 2)
-        {
-          for (int* i = run; i != runEnd; ++i)
-          {
-            partner[*i] = -2;
-          }
-        }
-        run = runEnd;
-      }
+      PairFaceInstances(first, static_cast<int>(last - first),
+        [&](int k) -> const FaceKey& { return keys[first[k]]; }, partner);
     }
   });
   std::vector<int> canonical;
