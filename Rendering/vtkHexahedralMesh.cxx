@@ -750,6 +750,7 @@ struct vtkHexahedralMesh::vtkInternals
   vtkUnstructuredGrid* Grid = nullptr;
   vtkDataArray* Scalars = nullptr;
   int Component = 0;
+  bool CellData = false;
   vtkMTimeType GridTime = 0;
   vtkMTimeType ScalarsTime = 0;
   vtkMTimeType SettingsTime = 0;
@@ -826,26 +827,35 @@ vtkHexahedralMesh::vtkHexahedralMesh()
 vtkHexahedralMesh::~vtkHexahedralMesh() = default;
 
 //------------------------------------------------------------------------------
-bool vtkHexahedralMesh::Update(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component)
+bool vtkHexahedralMesh::Update(
+  vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component, bool cellData)
 {
   vtkInternals& in = *this->Internals;
   const bool unchanged = this->PackCount > 0 && grid == in.Grid && scalars == in.Scalars &&
-    component == in.Component && (!grid || grid->GetMTime() == in.GridTime) &&
+    component == in.Component && cellData == in.CellData &&
+    (!grid || grid->GetMTime() == in.GridTime) &&
     (!scalars || scalars->GetMTime() == in.ScalarsTime) && this->GetMTime() == in.SettingsTime;
   if (unchanged)
   {
     return false;
   }
-  this->Pack(grid, scalars, component);
+  this->Pack(grid, scalars, component, cellData);
   in.Keep(this->UseDoublePrecision);
   in.Grid = grid;
   in.Scalars = scalars;
   in.Component = component;
+  in.CellData = cellData;
   in.GridTime = grid ? grid->GetMTime() : 0;
   in.ScalarsTime = scalars ? scalars->GetMTime() : 0;
   in.SettingsTime = this->GetMTime();
   ++this->PackCount;
   return true;
+}
+
+//------------------------------------------------------------------------------
+bool vtkHexahedralMesh::GetCellData() const
+{
+  return this->Internals->CellData;
 }
 
 //------------------------------------------------------------------------------
@@ -855,7 +865,8 @@ void vtkHexahedralMesh::ReportProgress(double progress)
 }
 
 //------------------------------------------------------------------------------
-void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component)
+void vtkHexahedralMesh::Pack(
+  vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component, bool cellData)
 {
   vtkInternals& in = *this->Internals;
   in.Clear();
@@ -873,28 +884,31 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     return;
   }
   const vtkIdType nPoints = grid->GetNumberOfPoints();
+  const vtkIdType nInputCells = grid->GetNumberOfCells();
   if (!scalars)
   {
-    vtkErrorMacro(<< "No point scalars selected. Select a point array (SelectScalarArray, "
-                     "SetScalarMode); for cell data apply vtkCellDataToPointData first.");
+    vtkErrorMacro(<< "No scalars selected. Select a point or cell array (SelectScalarArray, "
+                     "SetScalarMode).");
     this->ReportProgress(1.0);
     return;
   }
-  if (scalars->GetNumberOfTuples() != nPoints)
+  const vtkIdType nValues = cellData ? nInputCells : nPoints;
+  if (scalars->GetNumberOfTuples() != nValues)
   {
     vtkErrorMacro(<< "The scalar array '" << (scalars->GetName() ? scalars->GetName() : "")
-                  << "' has " << scalars->GetNumberOfTuples() << " tuples for " << nPoints
-                  << " points: it must be point data (for cell data apply "
-                     "vtkCellDataToPointData first).");
+                  << "' has " << scalars->GetNumberOfTuples() << " tuples for " << nValues
+                  << (cellData ? " cells: as cell data it needs one per cell."
+                               : " points: as point data it needs one per point."));
     this->ReportProgress(1.0);
     return;
   }
 
-  // Positions and scalars of all points, once, and their bounds (NaN
-  // coordinates left out, as vtkPoints::GetBounds does), in one pass; then
-  // the positions shifted to the bounds' centre.
+  // Positions and scalars of all points (or of all cells, for cell data),
+  // once, and the points' bounds (NaN coordinates left out, as
+  // vtkPoints::GetBounds does), in one pass; then the positions shifted to
+  // the bounds' centre.
   Filled<dvec3> points(nPoints);
-  Filled<double> values(nPoints);
+  Filled<double> values(nValues);
   vtkPoints* gridPoints = grid->GetPoints();
   double bounds[6] = { std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
     std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
@@ -908,7 +922,10 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       double p[3];
       gridPoints->GetPoint(i, p);
       points[i] = dvec3(p[0], p[1], p[2]);
-      values[i] = ScalarOf(scalars, i, component);
+      if (!cellData)
+      {
+        values[i] = ScalarOf(scalars, i, component);
+      }
       for (int k = 0; k < 3; ++k)
       {
         local[2 * k] = p[k] < local[2 * k] ? p[k] : local[2 * k]; // NaN compares false
@@ -922,6 +939,15 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       bounds[2 * k + 1] = std::max(bounds[2 * k + 1], local[2 * k + 1]);
     }
   });
+  if (cellData)
+  {
+    vtkHexahedralThreads::For(0, nInputCells, [&](vtkIdType begin, vtkIdType end) {
+      for (vtkIdType i = begin; i < end; ++i)
+      {
+        values[i] = ScalarOf(scalars, i, component);
+      }
+    });
+  }
   for (int i = 0; i < 3; ++i)
   {
     this->Shift[i] = std::isfinite(bounds[2 * i] + bounds[2 * i + 1])
@@ -955,7 +981,6 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     CornersOnly = 8, // flags, on a packable cell
     Repeated = 16
   };
-  const vtkIdType nInputCells = grid->GetNumberOfCells();
   vtkCellArray* connectivity = grid->GetCells();
   // A cell's 8 point ids in hexahedron order, and how many it lists (0: none).
   const auto hexahedronIds = [&](vtkIdType cellId, vtkIdList* scratch, std::array<vtkIdType, 8>& ids) {
@@ -998,9 +1023,9 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         const dvec3& p = points[ids[i]];
         verdict = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) ? Packable : BadPoints;
       }
-      for (int i = 0; i < 8 && verdict == Packable; ++i)
+      for (int i = 0; i < (cellData ? 1 : 8) && verdict == Packable; ++i)
       {
-        verdict = std::isfinite(values[ids[i]]) ? Packable : BadScalars;
+        verdict = std::isfinite(values[cellData ? cellId : ids[i]]) ? Packable : BadScalars;
       }
       if (verdict == Packable)
       {
@@ -1129,9 +1154,17 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
     {
       packedPoint[id] = static_cast<int>(in.Double.Points.size() / 3);
       in.Double.Points.insert(in.Double.Points.end(), { points[id].x, points[id].y, points[id].z });
-      range[0] = std::min(range[0], values[id]);
-      range[1] = std::max(range[1], values[id]);
+      if (!cellData)
+      {
+        range[0] = std::min(range[0], values[id]);
+        range[1] = std::max(range[1], values[id]);
+      }
     }
+  }
+  for (vtkIdType c = 0; cellData && c < nCells; ++c)
+  {
+    range[0] = std::min(range[0], values[in.InputCellIds[c]]);
+    range[1] = std::max(range[1], values[in.InputCellIds[c]]);
   }
 
   // Per cell: frame and coefficients, computed in double and stored in the
@@ -1159,7 +1192,7 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
       for (int i = 0; i < 8; ++i)
       {
         p[i] = points[ids[i]];
-        f[i] = values[ids[i]];
+        f[i] = values[cellData ? in.InputCellIds[c] : ids[i]];
       }
       Cell cell;
       std::fill(cell.Neighbors, cell.Neighbors + 6, -1); // matched below
@@ -1205,7 +1238,11 @@ void vtkHexahedralMesh::Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, i
         TrilinearRow(q[i], m[i]);
       }
       std::fill(cell.Coefficients, cell.Coefficients + 8, 0.0);
-      if (flat && !globalFrame)
+      if (cellData)
+      {
+        cell.Coefficients[0] = f[0]; // the cell's own value, in every frame
+      }
+      else if (flat && !globalFrame)
       {
         // No volume, no interior: the ray only passes through. Keep the mean.
         cell.Coefficients[0] = std::accumulate(f, f + 8, 0.0) / 8.0;

@@ -50,7 +50,7 @@
  * points) are rendered as trilinear cells through their 8 corners, with a
  * warning. Bad input never modifies the grid and never crashes: cells that
  * are not hexahedra or voxels, cells with out-of-range point ids, NaN coordinates or
- * NaN scalars are skipped; cells with repeated points, zero volume or a
+ * NaN scalars (at a vertex, or the cell's own with cell data) are skipped; cells with repeated points, zero volume or a
  * negative Jacobian are packed as they are; each kind is reported once per
  * packing with its count and the first offending input cell id.
  *
@@ -112,13 +112,21 @@ public:
   ///@}
 
   /**
-   * Pack `grid` with the point array `scalars`. `component` selects a
-   * component of a multi-component array; -1 takes its magnitude. Packs only
-   * if something changed since the last call; returns true if it packed.
-   * On input it cannot use at all (no grid, no hexahedra, no or wrong
-   * scalars) it reports an error, empties the mesh and returns true.
+   * Pack `grid` with the point array `scalars`, or with the cell array
+   * `scalars` if `cellData` is true. `component` selects a component of a
+   * multi-component array; -1 takes its magnitude. A point array gives each
+   * cell the trilinear field through its vertices' values; a cell array
+   * gives it its own value, constant (coefficients (v, 0, ..., 0)), as VTK
+   * draws cell data. Packs only if something changed since the last call;
+   * returns true if it packed. On input it cannot use at all (no grid, no
+   * hexahedra, no or wrong scalars) it reports an error, empties the mesh
+   * and returns true.
    */
-  bool Update(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component = 0);
+  bool Update(
+    vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component = 0, bool cellData = false);
+
+  /// Whether the last packing's scalars were cell data (Update's `cellData`).
+  bool GetCellData() const;
 
   /// Number of times the mesh has been packed (tests use it).
   vtkGetMacro(PackCount, int);
@@ -300,7 +308,7 @@ private:
   vtkHexahedralMesh(const vtkHexahedralMesh&) = delete;
   void operator=(const vtkHexahedralMesh&) = delete;
 
-  void Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component);
+  void Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component, bool cellData);
   void ReportProgress(double progress);
 
   struct vtkInternals;

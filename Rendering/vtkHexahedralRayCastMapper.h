@@ -49,8 +49,10 @@
  * walking back from that exit.
  *
  * The scalars are chosen as by every VTK mapper (SetScalarMode,
- * SelectScalarArray) and must be point data; a multi-component array is
- * reduced by VectorMode. The optical model is vtkHexahedralReferenceMapper's.
+ * SelectScalarArray): point data, a trilinear field in each cell, or cell
+ * data (SetScalarModeToUseCellData, UseCellFieldData), a constant in each
+ * cell, whose emission and absorption are then exact closed forms. A
+ * multi-component array is reduced by VectorMode. The optical model is vtkHexahedralReferenceMapper's.
  *
  * **Iso-surfaces.** SetBlendModeToIsoSurface() (VTK's ISOSURFACE_BLEND)
  * shows only the iso-surfaces of the volume property's iso-surface values

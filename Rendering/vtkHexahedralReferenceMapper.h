@@ -43,8 +43,9 @@
  * volume's matrix with its parameter unchanged.
  *
  * The scalars are chosen as by every VTK mapper (SetScalarMode,
- * SelectScalarArray); they must be point data. A multi-component array is
- * reduced by VectorMode (magnitude by default, or one component).
+ * SelectScalarArray): point data (a trilinear field in each cell) or cell
+ * data (a constant in each cell). A multi-component array is reduced by
+ * VectorMode (magnitude by default, or one component).
  *
  * **Iso-surfaces.** With the blend mode ISOSURFACE_BLEND (VTK's value) the
  * rays show only the iso-surfaces of the volume property's iso-surface values

@@ -51,23 +51,22 @@ vtkHexahedralMesh* vtkHexahedralVolumeMapper::UpdateMesh()
                   << "; this mapper renders vtkUnstructuredGrid.");
   }
   vtkDataArray* scalars = nullptr;
+  int cellFlag = 0;
   if (grid)
   {
-    int cellFlag = 0;
     scalars = vtkAbstractMapper::GetScalars(grid, this->ScalarMode, this->ArrayAccessMode,
       this->ArrayId, this->ArrayName, cellFlag);
-    if (scalars && cellFlag != 0)
+    if (scalars && cellFlag == 2)
     {
       vtkErrorMacro(<< "The selected array '" << (scalars->GetName() ? scalars->GetName() : "")
-                    << "' is cell data; this mapper needs point data. Apply "
-                       "vtkCellDataToPointData to the grid first.");
+                    << "' is field data; this mapper renders point or cell data.");
       scalars = nullptr;
     }
   }
   const bool single = scalars && scalars->GetNumberOfComponents() == 1;
   const int component = this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent;
   this->Mesh->SetUseDoublePrecision(this->UseDoublePrecision);
-  this->Mesh->Update(grid, scalars, single ? 0 : component);
+  this->Mesh->Update(grid, scalars, single ? 0 : component, cellFlag == 1);
   return this->Mesh;
 }
 

@@ -214,9 +214,9 @@ public:
 
   /**
    * Bring the input up to date, select its scalars the way VTK's mappers do
-   * (scalar mode, array name or id; point data only, with an error naming
-   * vtkCellDataToPointData otherwise), repack the mesh if anything changed,
-   * and return it. Rendering calls this itself.
+   * (scalar mode, array name or id: point data, or cell data, whose field is
+   * constant in each cell), repack the mesh if anything changed, and return
+   * it. Rendering calls this itself.
    */
   virtual vtkHexahedralMesh* UpdateMesh();
 

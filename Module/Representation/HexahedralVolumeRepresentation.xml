@@ -6,13 +6,13 @@
                          base_proxygroup="representations"
                          base_proxyname="UnstructuredGridVolumeRepresentation">
       <Documentation
-        short_help="Exact volume rendering of hexahedral meshes on the GPU.">
+        short_help="Exact volume rendering of hexahedral meshes.">
         The unstructured-grid volume representation drawn by
         vtkHexahedralRayCastMapper: every hexahedron keeps its trilinear
         field, and the emission-absorption integral along each ray is computed
-        from that field's cubic, cell after cell, on the GPU. The colour
-        array must be point data (apply Cell Data to Point Data to a cell
-        array); non-hexahedral cells are not drawn.
+        from that field's cubic, cell after cell, on the CPU or the GPU. A cell array
+        colours each cell with its own value, constant inside it;
+        non-hexahedral cells are not drawn.
       </Documentation>
 
       <!-- Redefined: the superclass lists its own mappers, which need

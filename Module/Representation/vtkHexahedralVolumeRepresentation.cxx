@@ -242,27 +242,6 @@ void vtkHexahedralVolumeRepresentation::UpdateMapperParameters()
   {
     this->HexahedralMapper->SetVectorMode(vtkHexahedralRayCastMapper::MAGNITUDE);
   }
-
-  // A cell array: draw nothing and say so once, in ParaView's words, rather
-  // than let the mapper repeat its error every frame.
-  vtkInformation* info = this->GetInputArrayInformation(0);
-  if (info && info->Has(vtkDataObject::FIELD_ASSOCIATION()) &&
-    info->Get(vtkDataObject::FIELD_ASSOCIATION()) == vtkDataObject::FIELD_ASSOCIATION_CELLS)
-  {
-    const char* name =
-      info->Has(vtkDataObject::FIELD_NAME()) ? info->Get(vtkDataObject::FIELD_NAME()) : "";
-    if (this->ReportedCellArray != name)
-    {
-      this->ReportedCellArray = name;
-      vtkErrorMacro(<< "Hexahedral Volume renders point data, and '" << name
-                    << "' is cell data. Apply the Cell Data to Point Data filter "
-                       "(Filters > Alphabetical > Cell Data to Point Data) and colour "
-                       "its output by the point array of that name.");
-    }
-    this->Actor->SetMapper(nullptr);
-    return;
-  }
-  this->ReportedCellArray.clear();
 }
 
 //------------------------------------------------------------------------------

@@ -26,10 +26,9 @@
  * multi-component array is reduced as the colour map says (magnitude or one
  * component).
  *
- * The mapper integrates point data only. When a cell array is chosen for
- * colouring, the representation draws nothing and says once, as an error,
- * that the array should be converted with the Cell Data to Point Data
- * filter.
+ * Colouring by a point array gives each cell the trilinear field through its
+ * vertices; by a cell array, the cell's own value, constant inside it (the
+ * superclass passes the array's association to the mapper's scalar mode).
  *
  * In parallel (pvbatch or pvserver under MPI) the superclass asks the view
  * to redistribute the cells so that every cell is on exactly one rank
@@ -47,8 +46,6 @@
 #include "vtkNew.h"                            // For vtkNew
 #include "vtkParaViewHexRayCastModule.h"       // For export macro
 #include "vtkUnstructuredGridVolumeRepresentation.h"
-
-#include <string> // For std::string
 
 class vtkHexahedralRayCastMapper;
 
@@ -142,9 +139,6 @@ protected:
   vtkNew<vtkHexahedralVolumePreprocessor> HexahedralPreprocessor;
 
   vtkHexahedralRayCastMapper* HexahedralMapper;
-
-  /// The cell array last reported, so that the message is given once.
-  std::string ReportedCellArray;
 
 private:
   vtkHexahedralVolumeRepresentation(const vtkHexahedralVolumeRepresentation&) = delete;

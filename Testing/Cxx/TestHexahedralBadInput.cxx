@@ -8,6 +8,7 @@
 #include "vtkCellData.h"
 #include "vtkColorTransferFunction.h"
 #include "vtkDoubleArray.h"
+#include "vtkFieldData.h"
 #include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralReferenceMapper.h"
@@ -154,29 +155,49 @@ int TestHexahedralBadInput(int argc, char* argv[])
       "notch: " << o.Cells << " packed, " << o.Skipped << " skipped: " << o.Text);
     HRC_CHECK(o.NaNPixels == 0, "notch: NaN pixels");
   }
-  // No scalars, and cell-only scalars.
+  // No scalars; a cell array of the wrong size; cell scalars (a field
+  // constant in each cell) and field data.
   {
     auto grid = Lattice();
     grid->GetPointData()->RemoveArray("scalars");
     Outcome o = Try(grid);
-    HRC_CHECK(o.Errors > 0 && Mentions(o.Text, "vtkCellDataToPointData"), o.Text);
+    HRC_CHECK(o.Errors > 0 && Mentions(o.Text, "No scalars selected") && o.NaNPixels == 0, o.Text);
+  }
+  {
+    auto grid = Lattice();
+    vtkNew<vtkHexahedralMesh> mesh;
+    vtkNew<MessageObserver> observer;
+    observer->Watch(mesh);
+    mesh->Update(grid, grid->GetPointData()->GetArray("scalars"), 0, true);
+    HRC_CHECK(observer->Errors > 0 && Mentions(observer->ErrorText, "as cell data it needs one per cell") &&
+        mesh->GetNumberOfCells() == 0,
+      "a point array taken as cell data: " << observer->ErrorText);
 
     vtkNew<vtkXMLUnstructuredGridReader> can;
     can->SetFileName(DataFile(argc, argv, "can.vtu").c_str());
     can->Update();
     vtkNew<vtkUnstructuredGrid> canGrid;
     canGrid->ShallowCopy(can->GetOutput());
-    canGrid->GetCellData()->SetActiveScalars("EQPS");
     vtkNew<vtkHexahedralReferenceMapper> mapper;
-    vtkNew<MessageObserver> observer;
-    observer->Watch(mapper);
+    vtkNew<MessageObserver> cellObserver;
+    cellObserver->Watch(mapper);
     mapper->SetInputData(canGrid);
     mapper->SetScalarModeToUseCellFieldData();
     mapper->SelectScalarArray("EQPS");
+    vtkHexahedralMesh* packed = mapper->UpdateMesh();
+    HRC_CHECK(cellObserver->Errors == 0 && packed->GetCellData() && packed->GetNumberOfCells() == 4800,
+      "cell data: " << cellObserver->ErrorText);
+    HRC_CHECK(RenderAndCountNaN(mapper, canGrid) == 0, "cell data: NaN pixels");
+
+    vtkNew<vtkDoubleArray> field;
+    field->SetName("time");
+    field->InsertNextValue(1.0);
+    canGrid->GetFieldData()->AddArray(field);
+    mapper->SetScalarMode(VTK_SCALAR_MODE_USE_FIELD_DATA);
+    mapper->SelectScalarArray("time");
     mapper->UpdateMesh();
-    HRC_CHECK(observer->Errors > 0 && Mentions(observer->ErrorText, "vtkCellDataToPointData") &&
-        Mentions(observer->ErrorText, "EQPS"),
-      "cell data: " << observer->ErrorText);
+    HRC_CHECK(cellObserver->Errors > 0 && Mentions(cellObserver->ErrorText, "is field data"),
+      "field data: " << cellObserver->ErrorText);
   }
   // NaN scalars: the 8 cells around an interior point are skipped.
   {

@@ -189,11 +189,14 @@ def main():
         mapper.CaptureFloatImageOn()
     SaveScreenshot(args.output, view, ImageResolution=[WIDTH, HEIGHT], TransparentBackground=0)
 
-    if args.float and isinstance(mapper, hexraycast.vtkHexahedralRayCastMapper) and rank == 0:
+    if args.float and isinstance(mapper, hexraycast.vtkHexahedralRayCastMapper):
+        # Each rank's own image, before compositing (one file per rank).
         import numpy as np
         from hexraycast.numpy_support import image_to_rgba
 
-        np.save(args.float, image_to_rgba(mapper.GetFloatImage()))
+        stem, ext = os.path.splitext(args.float)
+        np.save(stem + (".rank%d" % rank if ranks > 1 else "") + ext,
+                image_to_rgba(mapper.GetFloatImage()))
 
     if args.json:
         # What this rank's mapper did; each rank writes its own file.
@@ -218,6 +221,7 @@ def main():
                             if hexahedral and mapper.GetInput() else 0),
             "passes": mapper.GetLastNumberOfPasses() if hexahedral else 0,
             "render_mode": mapper.GetLastUsedRenderMode() if hexahedral else None,
+            "cell_data": bool(hexahedral and mapper.GetMesh().GetCellData()),
             "blend_mode": mapper.GetBlendMode() if hexahedral else None,
             "shade": bool(actor.GetProperty().GetShade()),
             "iso_values": iso_values(actor.GetProperty()),

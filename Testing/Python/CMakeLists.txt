@@ -26,6 +26,12 @@ add_test(NAME HexRayCast.Python.IsoSurfaces
 set_tests_properties(HexRayCast.Python.IsoSurfaces PROPERTIES
   ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
 
+add_test(NAME HexRayCast.Python.CellData
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_cell_data.py")
+set_tests_properties(HexRayCast.Python.CellData PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
+
 add_test(NAME HexRayCast.Python.HardCases
   COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
           "${CMAKE_CURRENT_SOURCE_DIR}/test_hard_cases.py")

@@ -328,11 +328,16 @@ def test_cells_are_classified_on_transfer_function_changes_only():
 
 
 def test_bad_input_gets_the_same_error_on_both_paths():
+    """A field-data array (one value for the whole data set, VTK's
+    USE_FIELD_DATA) cannot colour a volume."""
+    from vtkmodules.vtkRenderingCore import VTK_SCALAR_MODE_USE_FIELD_DATA
+
     scene = mesh_scene("hexa")
-    porosity = numpy_to_vtk(np.linspace(0.0, 1.0, scene.grid.GetNumberOfCells()), deep=True)
-    porosity.SetName("porosity")
-    scene.grid.GetCellData().SetScalars(porosity)
-    scene.mapper.SetScalarModeToUseCellData()
+    time = numpy_to_vtk(np.array([1.0]), deep=True)
+    time.SetName("time")
+    scene.grid.GetFieldData().AddArray(time)
+    scene.mapper.SetScalarMode(VTK_SCALAR_MODE_USE_FIELD_DATA)
+    scene.mapper.SelectScalarArray("time")
     messages = {}
     for mode in (MAPPER.GPURenderMode, MAPPER.CPURenderMode):
         errors = []

@@ -1,0 +1,272 @@
+"""Cell data: a scalar per cell, constant inside it (SetScalarModeToUseCellData,
+UseCellFieldData, or the default mode with only cell scalars), selected the
+way VTK's mappers select it, on both paths.
+
+With a constant field the emission and absorption of each cell are closed
+forms: over a length L with colour c and extinction s, the cell adds
+T (1 - exp(-s L)) c and multiplies the transmittance T by exp(-s L). The
+tests check the single ray against that sum on a lattice, whole images of a
+shared mesh against the same field given as point data on a mesh whose cells
+share no points, and the GPU path against the CPU path.
+"""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+import hexraycast
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+from vtkmodules.vtkCommonCore import vtkFloatArray, vtkIdList, vtkPoints
+from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkPiecewiseFunction, vtkUnstructuredGrid
+from vtkmodules.vtkFiltersCore import vtkPointDataToCellData
+from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolume, vtkVolumeProperty
+
+COLOR_NODES = [(0.0, (0.1, 0.2, 0.9)), (0.5, (0.9, 0.9, 0.2)), (1.0, (0.8, 0.1, 0.1))]
+OPACITY_NODES = [(0.0, 0.05), (0.4, 0.6), (1.0, 0.3)]
+UNIT_DISTANCE = 2.0
+
+
+def lattice_with_cell_values(seed=3):
+    """6 x 3 x 3 unit cells, and a cell array "porosity" of values k / 64
+    (exact in float32)."""
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(6, 3, 3)
+    source.SetLength(6.0, 3.0, 3.0)
+    source.Update()
+    grid = source.GetOutput()
+    rng = np.random.default_rng(seed)
+    values = vtkFloatArray()
+    values.SetName("porosity")
+    for v in rng.integers(0, 65, grid.GetNumberOfCells()) / 64.0:
+        values.InsertNextValue(v)
+    grid.GetCellData().AddArray(values)
+    return grid
+
+
+def volume_of(nodes_color=COLOR_NODES, nodes_opacity=OPACITY_NODES, unit_distance=UNIT_DISTANCE):
+    color = vtkColorTransferFunction()
+    for x, rgb in nodes_color:
+        color.AddRGBPoint(x, *rgb)
+    opacity = vtkPiecewiseFunction()
+    for x, a in nodes_opacity:
+        opacity.AddPoint(x, a)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(unit_distance)
+    volume = vtkVolume()
+    volume.SetProperty(prop)
+    return volume
+
+
+def closed_form(values, lengths):
+    """The emission-absorption integral through cells of constant value."""
+    xs = [x for x, _ in COLOR_NODES]
+    color = np.zeros(3)
+    transmittance = 1.0
+    for v, length in zip(values, lengths):
+        rgb = np.array([np.interp(v, xs, [c[i] for _, c in COLOR_NODES]) for i in range(3)])
+        sigma = np.interp(v, [x for x, _ in OPACITY_NODES], [a for _, a in OPACITY_NODES]) / UNIT_DISTANCE
+        absorbed = -math.expm1(-sigma * length)
+        color += transmittance * absorbed * rgb
+        transmittance *= 1.0 - absorbed
+    return list(color) + [1.0 - transmittance]
+
+
+@pytest.mark.parametrize("mode", ["Gauss", "Adaptive"])
+@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
+def test_single_ray_is_the_closed_form(mode, double):
+    grid = lattice_with_cell_values()
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetScalarModeToUseCellFieldData()
+    mapper.SelectScalarArray("porosity")
+    mapper.SetUseDoublePrecision(double)
+    getattr(mapper, "SetIntegrationModeTo" + mode)()
+    mapper.SetEarlyTerminationOpacity(1.0)
+    x0, x1, y0, _, z0, _ = grid.GetBounds()
+    origin, direction = (x0 - 1.0, y0 + 1.37, z0 + 1.61), (1.0, 0.0, 0.0)
+    rgba = [0.0] * 4
+    mapper.IntegrateRay(volume_of(), origin, direction, 0.0, 100.0, rgba)
+    cells = vtkIdList()
+    mapper.GetLastRayCells(cells)
+    mesh = mapper.GetMesh()
+    assert mesh.GetCellData()
+    visited = [mesh.GetInputCellId(cells.GetId(i)) for i in range(cells.GetNumberOfIds())]
+    assert len(visited) == 6
+    for k, cell in enumerate(visited):
+        lo, hi = grid.GetCell(cell).GetBounds()[0:2]
+        assert lo < x0 + k + 0.5 < hi, (k, cell)
+    porosity = grid.GetCellData().GetArray("porosity")
+    expected = closed_form([porosity.GetValue(c) for c in visited], [1.0] * 6)
+    # One span per cell, no extrema and no node inside it: the quadrature
+    # sees a zero derivative and adds nothing, so the result is the closed
+    # form to the rounding of a few exponentials per cell (fp64). In fp32 the
+    # walk's line and crossings are float32, with t at most 4 from the line's
+    # anchor: each length is within a few float ulps (5e-7) of 1, which moves
+    # the result by at most 6 x 0.3 x 4 ulps.
+    tolerance = 1e-12 if double else 6 * 0.3 * 4 * 4.8e-7
+    assert rgba == pytest.approx(expected, abs=tolerance)
+    assert mapper.GetLastRayNumberOfSpans() == 6
+
+
+def test_cell_arrays_are_selected_as_vtk_mappers_select_them():
+    grid = lattice_with_cell_values()
+    porosity = grid.GetCellData().GetArray("porosity")
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    # By name, as cell field data.
+    mapper.SetScalarModeToUseCellFieldData()
+    mapper.SelectScalarArray("porosity")
+    mesh = mapper.UpdateMesh()
+    assert mesh.GetCellData() and mesh.GetNumberOfCells() == grid.GetNumberOfCells()
+    assert mesh.GetScalarRange() == pytest.approx(porosity.GetRange(), abs=0)
+    coefficients = [0.0] * 8
+    for cell in (0, 17, mesh.GetNumberOfCells() - 1):
+        mesh.GetCellCoefficients(cell, coefficients)
+        assert coefficients == [porosity.GetValue(mesh.GetInputCellId(cell))] + [0.0] * 7
+    # The point field again: repacks, trilinear.
+    mapper.SetScalarModeToUsePointData()
+    mesh = mapper.UpdateMesh()
+    assert not mesh.GetCellData() and mesh.GetPackCount() == 2
+    # The active cell scalars, and the default mode where a grid has no point scalars.
+    grid.GetCellData().SetActiveScalars("porosity")
+    mapper.SetScalarModeToUseCellData()
+    assert mapper.UpdateMesh().GetCellData()
+    grid.GetPointData().RemoveArray(grid.GetPointData().GetScalars().GetName())
+    mapper.SetScalarModeToDefault()
+    assert mapper.UpdateMesh().GetCellData()
+
+
+def skipped_cell_grid():
+    """notch_stress.vtk with a cell array computed from its stress (the mean
+    of each cell's corner values): its 4 wedges are skipped, so packed cells
+    and input cells are numbered differently."""
+    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+
+    reader = vtkUnstructuredGridReader()
+    reader.SetFileName(os.path.join(scenes.default_data_dir(), "notch_stress.vtk"))
+    reader.ReadAllScalarsOn()
+    reader.Update()
+    grid = reader.GetOutput()
+    stress = vtk_to_numpy(grid.GetPointData().GetArray("Nodal Stress-normed"))
+    means = []
+    for c in range(grid.GetNumberOfCells()):
+        cell = grid.GetCell(c)
+        corners = min(cell.GetNumberOfPoints(), 8)
+        means.append(np.mean([stress[cell.GetPointId(i)] for i in range(corners)]))
+    array = numpy_to_vtk(np.array(means), deep=True)
+    array.SetName("mean stress")
+    grid.GetCellData().AddArray(array)
+    return grid, "mean stress"
+
+
+def exploded(grid, values, mesh):
+    """The packed cells as hexahedra of their own 8 corners, sharing no
+    points, with each cell's value at its corners: the same constant field
+    as point data."""
+    points = vtkPoints()
+    points.SetDataTypeToDouble()
+    out = vtkUnstructuredGrid()
+    scalars = []
+    for c in range(mesh.GetNumberOfCells()):
+        cell = grid.GetCell(mesh.GetInputCellId(c))
+        ids = []
+        for i in range(8):
+            ids.append(points.InsertNextPoint(grid.GetPoint(cell.GetPointId(i))))
+        out.InsertNextCell(VTK_HEXAHEDRON, 8, ids)
+        scalars += [values.GetTuple1(mesh.GetInputCellId(c))] * 8
+    out.SetPoints(points)
+    array = numpy_to_vtk(np.array(scalars), deep=True)
+    array.SetName("value")
+    out.GetPointData().SetScalars(array)
+    return out
+
+
+def test_shared_mesh_equals_the_same_field_as_point_data():
+    grid, name = skipped_cell_grid()
+    values = grid.GetCellData().GetArray(name)
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetScalarModeToUseCellFieldData()
+    mapper.SelectScalarArray(name)
+    mapper.SetUseDoublePrecision(True)
+    mapper.SetEarlyTerminationOpacity(1.0)
+    mesh = mapper.UpdateMesh()
+    assert mesh.GetNumberOfSkippedCells() == 4 and mesh.GetCellData()
+    points_mapper = hexraycast.vtkHexahedralReferenceMapper()
+    points_mapper.SetInputData(exploded(grid, values, mesh))
+    points_mapper.SetUseDoublePrecision(True)
+    points_mapper.SetEarlyTerminationOpacity(1.0)
+    assert points_mapper.UpdateMesh().GetNumberOfMergedPoints() > 0, "faces matched at coincident points"
+    low, high = values.GetRange()
+    volume = vtkVolume()
+    bounds = grid.GetBounds()
+    volume.SetProperty(scenes.make_property((low, high), 0.05 * (bounds[1] - bounds[0])))
+    camera = scenes.make_camera(bounds, 40.0, 25.0, 1.2)
+    images = []
+    for m in (mapper, points_mapper):
+        image = vtkImageData()
+        m.RenderImage(volume, camera, 96, 72, image)
+        images.append(image_to_rgba(image).astype(np.float64))
+    cells_image, points_image = images
+    assert (cells_image[..., 3] > 0).mean() > 0.1, "the mesh is in view"
+    # The point field's fit of 8 equal values gives the constant to the
+    # rounding of an 8 x 8 solve (condition number times 8 u, below 1e-12 of
+    # the value here); through the transfer function and a few hundred cells
+    # that is far below 1e-9.
+    assert np.abs(cells_image - points_image).max() < 1e-9
+    # Two cells with different values really are drawn differently: the
+    # field is not averaged away.
+    assert np.abs(cells_image[..., :3] - cells_image[..., :3].mean(axis=(0, 1))).max() > 0.05
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
+@pytest.mark.parametrize("name", ["can", "notch"])
+def test_gpu_path_matches_cpu_path(name):
+    """Both paths forced, float images: within the float32 bound of
+    test_gpu_mapper.py (64 roundings of 2^-24 per cell on the ray)."""
+    if name == "can":
+        grid, array = scenes.load("can"), "EQPS"
+    else:
+        grid, array = skipped_cell_grid()
+    low, high = grid.GetCellData().GetArray(array).GetRange()
+    bounds = grid.GetBounds()
+    volume = vtkVolume()
+    volume.SetProperty(scenes.make_property((low, high), 0.05 * (bounds[1] - bounds[0])))
+    camera = scenes.make_camera(bounds, 40.0, 25.0, 1.2)
+    width, height = 96, 72
+    gpu = hexraycast.vtkHexahedralRayCastMapper()
+    gpu.SetRequestedRenderModeToGPU()
+    cpu = hexraycast.vtkHexahedralReferenceMapper()
+    for m in (gpu, cpu):
+        m.SetInputData(grid)
+        m.SetScalarModeToUseCellFieldData()
+        m.SelectScalarArray(array)
+        m.SetEarlyTerminationOpacity(1.0)
+    gpu.CaptureFloatImageOn()
+    volume.SetMapper(gpu)
+    window, renderer = scenes.shared_offscreen_window(width, height)
+    renderer.RemoveAllViewProps()
+    renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
+    window.Render()
+    assert gpu.GetLastUsedRenderMode() == gpu.GPURenderMode
+    gpu_image = image_to_rgba(gpu.GetFloatImage()).astype(np.float64)
+    image = vtkImageData()
+    cpu.RenderImage(volume, camera, width, height, image)
+    cpu_image = image_to_rgba(image).astype(np.float64)
+    cells = vtk_to_numpy(image.GetPointData().GetArray("Cells")).reshape(height, width)
+    covered = (cpu_image[..., 3] > 0) | (gpu_image[..., 3] > 0)
+    assert covered.mean() > 0.03, "the mesh is in view"
+    assert gpu.GetMesh().GetCellData()
+    error = np.abs(gpu_image - cpu_image).max(axis=2)
+    over = error > 64 * 2.0 ** -24 * (1.0 + cells)
+    # Rays grazing a silhouette may see a sliver more or less of a boundary
+    # cell in float32 (as in test_gpu_mapper.py): at most 0.5 % of the pixels.
+    assert over.sum() <= 0.005 * covered.sum(), (over.sum(), error.max())
+    print(f"{name}: max |GPU - CPU| {error.max():.2e}, {over.sum()} pixels over")
