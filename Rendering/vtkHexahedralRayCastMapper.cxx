@@ -256,6 +256,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       variant += "#define HRC_ISOSURFACES\n";
       variant += parts.Volume ? "" : "#define HRC_SURFACES_ONLY\n";
       variant += capture ? "#define HRC_CAPTURE_SURFACES\n" : "";
+      variant += this->Mesh->GetCellData() ? "#define HRC_CELL_DATA\n" : "";
     }
     const std::string key = std::to_string(n) + (fp64 ? "d" : "f") + variant;
     if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)

@@ -296,6 +296,7 @@ public:
   const SurfaceShading* Shading = nullptr; // iso-surfaces, or none
   const unsigned char* Invisible = nullptr; // per cell: crossed without integrating, or none
   bool Volume = true;                      // integrate the emission
+  bool CellData = false; // the field is constant in each cell (vtkHexahedralMesh::GetCellData)
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
   template <class Integrate>
@@ -370,6 +371,21 @@ private:
     return this->Arrays.Cells[cell].Neighbors[face];
   }
 
+  // The normal (not of unit length) of triangle `triangle` of the cell's face
+  // `face`, in data coordinates, its vertices in the walk's order.
+  dvec3 FaceNormal(int cell, int face, int triangle) const
+  {
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+    const int* v = vtkHexahedralWalk::Triangles.Vertex[face][(c.Topology >> face) & 1][triangle];
+    dvec3 p[3];
+    for (int j = 0; j < 3; ++j)
+    {
+      const Real* q = this->Arrays.Points + 3 * c.PointIds[v[j]];
+      p[j] = dvec3(q[0], q[1], q[2]);
+    }
+    return glm::cross(p[1] - p[0], p[2] - p[0]);
+  }
+
   // The cell that holds the line's point tStart, found by walking backwards
   // from `cell`, which the line leaves at tLeave; -1 if the walk leaves the
   // mesh first.
@@ -401,6 +417,7 @@ private:
     int stalled = 0; // zero-length steps in a row
     Real t = tEnter;
     IsoSurfaceTrack track; // the field is not continuous from one entry to the next
+    dvec3 entryNormal(0.0); // of the triangle `cell` was entered through (cell data's surfaces)
     while (true)
     {
       lastCell = cell;
@@ -427,7 +444,7 @@ private:
       }
       else if (t1 > t0)
       {
-        this->IntegrateCell(cell, ray, t0, t1, integrate, acc, stats, breaks, track);
+        this->IntegrateCell(cell, ray, t0, t1, integrate, acc, stats, breaks, track, entryNormal);
         if (acc.Alpha() >= this->StopOpacity)
         {
           return t1;
@@ -442,6 +459,10 @@ private:
       {
         stats.Truncated = true;
         return tMax;
+      }
+      if (this->Shading && this->CellData)
+      {
+        entryNormal = this->FaceNormal(cell, exit.Face, exit.Triangle);
       }
       cell = this->Across(cell, exit.Face);
       if (cell < 0)
@@ -483,16 +504,21 @@ private:
     return PassSegment(f, t1 - t0, this->Shading->Iso.Value, track);
   }
 
+  // Integrates `cell` from t0 to t1. Its iso-surface crossings are lit with
+  // the field's gradient there; with cell data (a constant field) they lie
+  // on the face entered through, whose normal `entryNormal` is turned the
+  // way the field jumps there.
   template <class Integrate>
   void IntegrateCell(int cell, const Ray& ray, double t0, double t1, Integrate& integrate,
     RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks,
-    IsoSurfaceTrack& track) const
+    IsoSurfaceTrack& track, const dvec3& entryNormal) const
   {
     dvec3 q0, dq;
     glm::dmat3 toLocal;
     double coefficients[8];
     const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal, coefficients);
     const double length = t1 - t0;
+    const double jump = f.x - track.Value; // at the entry face, where the track is known
     static const std::vector<double> noSurfaces;
     SplitSegment(f, length, this->Volume ? this->Table : nullptr,
       this->Shading ? this->Shading->Iso.Value : noSurfaces, track, breaks);
@@ -509,7 +535,11 @@ private:
       s = std::max(s, b.S);
       if (b.Surface >= 0)
       {
-        const dvec3 gradient = glm::transpose(toLocal) * TrilinearGradient(coefficients, q0 + s * dq);
+        dvec3 gradient = glm::transpose(toLocal) * TrilinearGradient(coefficients, q0 + s * dq);
+        if (this->CellData)
+        {
+          gradient = glm::dot(entryNormal, ray.Direction) * jump < 0.0 ? -entryNormal : entryNormal;
+        }
         this->AddSurface(b.Surface, ray, t0 + s, gradient, EvaluateCubicDerivative(f, s), acc, stats);
       }
       if (acc.Alpha() >= this->StopOpacity)
@@ -591,6 +621,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Table = &this->Table;
     w.Pieces = this->Pieces.data();
     w.Volume = this->Volume;
+    w.CellData = this->Mesh->GetCellData();
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
     w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data();
     w.MaximumSteps = self->GetMaximumStepsPerRay();

@@ -10,7 +10,8 @@
 // HRC_CAPTURE_SURFACES (first surface crossing to outputs 2 and 3),
 // HRC_SKIP_INVISIBLE (cells whose field range is invisible and holds no iso
 // value are crossed without integrating), HRC_GLOBAL_FRAME (the coefficients'
-// frame). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
+// frame), HRC_CELL_DATA (with HRC_ISOSURFACES: a field constant in each
+// cell, whose surfaces lie on the faces between cells). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
@@ -95,6 +96,12 @@ hrc_vec3 hrcRayOrigin, hrcRayDirection;
 // The ray's first surface crossing.
 hrc_real hrcFirstSurfaceT = -1.0;
 vec3 hrcFirstSurfaceNormal = vec3(0.0);
+#ifdef HRC_CELL_DATA
+// The normal of the triangle the current cell was entered through, turned
+// the way the field jumps there (the C++ walk's entryNormal): a constant
+// field's surfaces lie on that face.
+hrc_vec3 hrcEntryNormal = hrc_vec3(0.0);
+#endif
 
 // Blinn-Phong, as vtkHexahedralRayIntegration::ShadeSurface.
 vec3 hrcShadeSurface(vec3 color, vec3 normal, vec3 toEye, vec3 position)
@@ -134,8 +141,12 @@ vec3 hrcShadeSurface(vec3 color, vec3 normal, vec3 toEye, vec3 position)
 // Composites surface `iso` where the segment of the current cell crosses it.
 void hrcSurfaceHit(int iso, hrc_real s, inout hrcRayAccumulator acc)
 {
+#ifdef HRC_CELL_DATA
+  hrc_vec3 gData = hrcEntryNormal;
+#else
   hrc_vec3 gq = hrcTrilinearGradient(hrcCellK0, hrcCellK1, hrcCellQ0 + s * hrcCellDq);
   hrc_vec3 gData = hrcCellRows[0] * gq.x + hrcCellRows[1] * gq.y + hrcCellRows[2] * gq.z;
+#endif
   vec3 g = normalMatrix * vec3(gData);
   vec3 direction = normalize(vec3(hrc_mat3(MCWCMatrix) * hrcRayDirection));
   vec3 normal = length(g) > 0.0 ? normalize(g) : -direction;
@@ -264,10 +275,26 @@ hrc_vec4 hrcCellCubic(int cell, int ids[8], hrcRay ray, hrc_real t0)
   return f;
 }
 
+#ifdef HRC_CELL_DATA
+// The normal (not of unit length) of triangle k of the cell's face f, its
+// vertices in the walk's order (the C++ walk's FaceNormal).
+hrc_vec3 hrcFaceNormal(int ids[8], int topology, int f, int k)
+{
+  ivec3 t = hrcFaceTriangle(ids, topology, f, k);
+  hrc_vec3 p0 = hrcMeshPoint(t.x);
+  return cross(hrcMeshPoint(t.y) - p0, hrcMeshPoint(t.z) - p0);
+}
+#endif
+
 void hrcIntegrateCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1,
   inout hrcRayAccumulator acc, inout hrcIsoTrack track)
 {
-  hrcIntegrateSegment(hrcCellCubic(cell, ids, ray, t0), t1 - t0, hrc_real(stopOpacity), acc, track);
+  hrc_vec4 f = hrcCellCubic(cell, ids, ray, t0);
+#ifdef HRC_CELL_DATA
+  hrc_real jump = f.x - track.Value; // at the entry face, where the track is known
+  hrcEntryNormal = dot(hrcEntryNormal, ray.Direction) * jump < 0.0 ? -hrcEntryNormal : hrcEntryNormal;
+#endif
+  hrcIntegrateSegment(f, t1 - t0, hrc_real(stopOpacity), acc, track);
 }
 
 #ifdef HRC_SKIP_INVISIBLE
@@ -397,6 +424,9 @@ void main()
         break;
       }
       int next = hrcCellNeighbor(cell, exit.Face);
+#ifdef HRC_CELL_DATA
+      hrcEntryNormal = hrcFaceNormal(ids, topology, exit.Face, exit.Triangle);
+#endif
       t = exit.T;
       if (next < 0)
       {

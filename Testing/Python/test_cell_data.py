@@ -270,3 +270,100 @@ def test_gpu_path_matches_cpu_path(name):
     # cell in float32 (as in test_gpu_mapper.py): at most 0.5 % of the pixels.
     assert over.sum() <= 0.005 * covered.sum(), (over.sum(), error.max())
     print(f"{name}: max |GPU - CPU| {error.max():.2e}, {over.sum()} pixels over")
+
+
+def step_lattice():
+    """The lattice with 0.25 in its cells below x = x0 + 3 and 0.75 above."""
+    grid = lattice_with_cell_values()
+    x0 = grid.GetBounds()[0]
+    porosity = grid.GetCellData().GetArray("porosity")
+    for c in range(grid.GetNumberOfCells()):
+        lo, hi = grid.GetCell(c).GetBounds()[0:2]
+        porosity.SetValue(c, 0.75 if 0.5 * (lo + hi) > x0 + 3.0 else 0.25)
+    return grid
+
+
+@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
+def test_isosurfaces_lie_on_the_faces_between_cells(double):
+    """Iso-surfaces of cell data are the faces between cells whose values lie
+    on either side of the iso value, lit with the face's normal turned the
+    way the field jumps."""
+    grid = step_lattice()
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetScalarModeToUseCellFieldData()
+    mapper.SelectScalarArray("porosity")
+    mapper.SetUseDoublePrecision(double)
+    mapper.SetBlendModeToIsoSurface()
+    volume = volume_of()
+    volume.GetProperty().GetIsoSurfaceValues().SetValue(0, 0.5)
+    x0, _, y0, _, z0, _ = grid.GetBounds()
+    rgba = [0.0] * 4
+    for sign in (1.0, -1.0):
+        # From inside the lattice (the track of the first cell is then
+        # known before the face) to the face x = x0 + 3, 1.6 away along x: at
+        # t = 1.6 / 0.8.
+        origin = (x0 + 3.0 - sign * 1.6, y0 + 1.37, z0 + 1.61)
+        direction = (sign * 0.8, 0.36, -0.48)  # unit length
+        mapper.IntegrateRay(volume, origin, direction, 0.0, 100.0, rgba)
+        assert mapper.GetLastRaySurfaceDistance() == pytest.approx(2.0, abs=1e-12 if double else 1e-5)
+        # The field rises along +x.
+        assert mapper.GetLastRaySurfaceNormal() == pytest.approx((1.0, 0.0, 0.0), abs=1e-12)
+        assert rgba[3] > 0.0
+    # No surface where the values do not straddle the iso value.
+    volume.GetProperty().GetIsoSurfaceValues().SetValue(0, 0.9)
+    mapper.IntegrateRay(volume, origin, direction, 0.0, 100.0, rgba)
+    assert mapper.GetLastRaySurfaceDistance() == -1.0 and rgba[3] == 0.0
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
+def test_gpu_isosurfaces_match_cpu_path():
+    """The can's EQPS at two iso values, alone and shaded, both paths forced:
+    the float images within the bound of the iso-surface tests (64 u for the
+    cells on the ray and for the shading's chain per surface), and the same
+    first surface's depth and normal."""
+    grid, array = scenes.load("can"), "EQPS"
+    low, high = grid.GetCellData().GetArray(array).GetRange()
+    bounds = grid.GetBounds()
+    volume = vtkVolume()
+    prop = scenes.make_property((low, high), 0.05 * (bounds[1] - bounds[0]))
+    prop.GetIsoSurfaceValues().SetValue(0, low + 0.3 * (high - low))
+    prop.GetIsoSurfaceValues().SetValue(1, low + 0.6 * (high - low))
+    prop.SetShade(1)
+    volume.SetProperty(prop)
+    camera = scenes.make_camera(bounds, 40.0, 25.0, 1.2)
+    width, height = 96, 72
+    gpu = hexraycast.vtkHexahedralRayCastMapper()
+    gpu.SetRequestedRenderModeToGPU()
+    cpu = hexraycast.vtkHexahedralRayCastMapper()
+    cpu.SetRequestedRenderModeToCPU()
+    images = []
+    window, renderer = scenes.shared_offscreen_window(width, height)
+    for m in (gpu, cpu):
+        m.SetInputData(grid)
+        m.SetScalarModeToUseCellFieldData()
+        m.SelectScalarArray(array)
+        m.SetEarlyTerminationOpacity(1.0)
+        m.SetBlendModeToIsoSurface()
+        m.CaptureFloatImageOn()
+        volume.SetMapper(m)
+        renderer.RemoveAllViewProps()
+        renderer.AddVolume(volume)
+        renderer.SetActiveCamera(camera)
+        window.Render()
+        image = m.GetFloatImage()
+        images.append([vtk_to_numpy(image.GetPointData().GetArray(name)).astype(np.float64)
+                       for name in ("RGBA", "SurfaceDepth", "SurfaceNormal")])
+    assert gpu.GetLastUsedRenderMode() == gpu.GPURenderMode
+    (g_rgba, g_depth, g_normal), (c_rgba, c_depth, c_normal) = images
+    hit = (c_depth < 1.0) & (g_depth < 1.0)
+    assert hit.mean() > 0.02, "surfaces in view"
+    error = np.abs(g_rgba - c_rgba).max(axis=1)
+    bound = 64 * 2.0 ** -24 * (1.0 + 2 * 2 * (1.0 + 1.0))  # few cells, 2 surfaces, lit
+    over = error > bound
+    assert over.sum() <= 0.005 * hit.sum(), (over.sum(), error.max())
+    same = hit & (np.abs(g_depth - c_depth) < 1e-4)
+    assert same.sum() >= 0.99 * hit.sum()
+    # Normals of the same faces: unit vectors, equal to float rounding.
+    assert np.abs(g_normal[same] - c_normal[same]).max() < 1e-4
+    print(f"can iso-surfaces: max |GPU - CPU| {error.max():.2e}, {over.sum()} pixels over")
