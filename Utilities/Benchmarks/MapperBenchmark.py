@@ -135,17 +135,31 @@ def main():
     parser.add_argument("--no-zsweep", action="store_true", help="leave out the Z-sweep peer (slow)")
     parser.add_argument("--lod", action="store_true")
     parser.add_argument("--output", default=None, help="also write the table here (Markdown)")
+    parser.add_argument("--cell-data", default=None, metavar="ARRAY",
+                        help="colour every mapper by this cell array (a field constant in each cell)")
     args = parser.parse_args()
 
     grid = scenes.load(args.mesh)
     volume = scenes.data_volume(grid)
     prop = volume.GetProperty()
+    if args.cell_data:
+        bounds = grid.GetBounds()
+        prop = scenes.make_property(grid.GetCellData().GetArray(args.cell_data).GetRange(),
+                                    0.05 * (bounds[1] - bounds[0]))
+        volume.SetProperty(prop)
+
+    def select(mapper):
+        """The benchmark's scalars: the cell array asked for, or the point scalars."""
+        if args.cell_data:
+            mapper.SetScalarModeToUseCellFieldData()
+            mapper.SelectScalarArray(args.cell_data)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     width, height = (int(v) for v in (args.size.split("x") if "x" in args.size else (args.size,) * 2))
     size = (width, height)
 
     exact = hexraycast.vtkHexahedralReferenceMapper()
     exact.SetInputData(grid)
+    select(exact)
     exact.SetIntegrationModeToAdaptive()
     image = vtkImageData()
     start = time.perf_counter()
@@ -168,6 +182,7 @@ def main():
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         mapper.SetRequestedRenderMode(modes[mode])
         mapper.SetInputData(grid)
+        select(mapper)
         mapper.SetNumberOfGaussPoints(n)
         mapper.SetUseDoublePrecision(double)
         mapper.SetEarlyTerminationOpacity(stop)
@@ -214,6 +229,7 @@ def main():
         peers = [p for p in peers if "ZSweep" not in p[0]]
     for name, mapper in peers:
         mapper.SetInputConnection(tets.GetOutputPort())
+        select(mapper)
         v = vtkVolume()
         v.SetProperty(prop)
         v.SetMapper(mapper)
@@ -231,8 +247,8 @@ def main():
         resample_time = time.perf_counter() - start
         mapper = vtkOpenGLGPUVolumeRayCastMapper()
         mapper.SetInputConnection(resample.GetOutputPort())
-        mapper.SetScalarModeToUsePointFieldData()
-        mapper.SelectScalarArray(grid.GetPointData().GetScalars().GetName())
+        mapper.SetScalarModeToUsePointFieldData()  # resampling makes cell data point data
+        mapper.SelectScalarArray(args.cell_data or grid.GetPointData().GetScalars().GetName())
         v = vtkVolume()
         v.SetProperty(image_property(prop))
         v.SetMapper(mapper)
@@ -246,7 +262,8 @@ def main():
                             text=True).stdout.strip()
     renderer_name = window.ReportCapabilities().split("OpenGL renderer string:")[-1].split("\n")[0]
     lines = [
-        f"{args.mesh}, {grid.GetNumberOfCells()} hexahedra, {width}x{height}; exact reference "
+        f"{args.mesh}, {grid.GetNumberOfCells()} hexahedra, {width}x{height}"
+        f"{', cell array ' + args.cell_data if args.cell_data else ''}; exact reference "
         f"(CPU, adaptive 1e-10) {exact_time:.2f} s; {platform.node()}, "
         f"OpenGL renderer{renderer_name.rstrip()}, commit {commit}. Errors on the 8-bit window "
         "over black against the exact float image (8-bit rounding alone gives an RMSE of "
