@@ -97,6 +97,7 @@ struct BlendParts
 {
   bool Volume = true;
   bool Surfaces = false;
+  int Projection = 0; // +1, -1: maximum or minimum intensity projection instead
 };
 
 // Lower-case GL_RENDERER names of software rasterizers.
@@ -147,6 +148,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   // normal and its t, each with a coverage flag in alpha.
   vtkNew<vtkTextureObject> SurfaceNormals;
   vtkNew<vtkTextureObject> SurfaceDepths;
+  // Maximum or minimum intensity projection: the extreme so far (value, t in
+  // two floats, hit), written by each pass from the one before.
+  vtkNew<vtkTextureObject> Projections[2];
   int Size[2] = { 0, 0 };
   int SceneDepthFormat = -1;
   GLuint Query = 0;
@@ -251,6 +255,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     {
       variant += "#define HRC_GLOBAL_FRAME\n";
     }
+    if (parts.Projection != 0)
+    {
+      variant += "#define HRC_PROJECTION " + std::to_string(parts.Projection) + "\n";
+    }
     if (parts.Surfaces)
     {
       variant += "#define HRC_ISOSURFACES\n";
@@ -338,7 +346,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->Framebuffer->AddColorAttachment(1, this->Exits[0]);
     this->Framebuffer->AddDepthAttachment(this->EntryDepth);
     this->Framebuffer->RestorePreviousBindingsAndBuffers();
-    for (vtkTextureObject* texture : { this->SurfaceNormals.Get(), this->SurfaceDepths.Get() })
+    for (vtkTextureObject* texture : { this->SurfaceNormals.Get(), this->SurfaceDepths.Get(),
+           this->Projections[0].Get(), this->Projections[1].Get() })
     {
       texture->ReleaseGraphicsResources(this->Window);
     }
@@ -360,6 +369,49 @@ struct vtkHexahedralRayCastMapper::vtkInternals
         texture->Allocate2D(this->Size[0], this->Size[1], 4, VTK_FLOAT);
       }
     }
+  }
+
+  // The projection's targets, allocated on first use at the targets' size,
+  // and both cleared (no extreme yet).
+  void ReadyProjectionTargets()
+  {
+    const float none[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
+    for (vtkTextureObject* texture : { this->Projections[0].Get(), this->Projections[1].Get() })
+    {
+      if (!texture->GetHandle())
+      {
+        texture->SetContext(this->Window);
+        texture->SetMinificationFilter(vtkTextureObject::Nearest);
+        texture->SetMagnificationFilter(vtkTextureObject::Nearest);
+        texture->Allocate2D(this->Size[0], this->Size[1], 4, VTK_FLOAT);
+      }
+      glClearTexImage(texture->GetHandle(), 0, GL_RGBA, GL_FLOAT, none);
+    }
+  }
+
+  // "ProjectedScalar" and "ProjectedDepth" (-1 where a ray met no cell) into
+  // FloatImage from the projection's last target.
+  void DownloadProjectionCapture(int width, int height, vtkTextureObject* projection)
+  {
+    const vtkIdType n = static_cast<vtkIdType>(width) * height;
+    vtkNew<vtkFloatArray> scalar;
+    vtkNew<vtkDoubleArray> depth;
+    scalar->SetName("ProjectedScalar");
+    scalar->SetNumberOfTuples(n);
+    depth->SetName("ProjectedDepth");
+    depth->SetNumberOfTuples(n);
+    vtkPixelBufferObject* pixels = projection->Download();
+    const float* v = static_cast<const float*>(pixels->MapPackedBuffer());
+    for (vtkIdType i = 0; i < n; ++i)
+    {
+      const bool hit = v[4 * i + 3] > 0.5f;
+      scalar->SetValue(i, hit ? v[4 * i] : 0.0f);
+      depth->SetValue(i, hit ? static_cast<double>(v[4 * i + 1]) + v[4 * i + 2] : -1.0);
+    }
+    pixels->UnmapPackedBuffer();
+    pixels->Delete();
+    this->FloatImage->GetPointData()->AddArray(scalar);
+    this->FloatImage->GetPointData()->AddArray(depth);
   }
 
   // "SurfaceDepth" (-1 where a ray crossed none) and "SurfaceNormal" into
@@ -473,7 +525,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->Truncated = nullptr;
     for (vtkTextureObject* texture : { this->Accumulation.Get(), this->Exits[0].Get(),
            this->Exits[1].Get(), this->EntryDepth.Get(), this->SceneDepth.Get(),
-           this->SurfaceNormals.Get(), this->SurfaceDepths.Get() })
+           this->SurfaceNormals.Get(), this->SurfaceDepths.Get(), this->Projections[0].Get(),
+           this->Projections[1].Get() })
     {
       texture->ReleaseGraphicsResources(window);
     }
@@ -684,16 +737,19 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   BlendParts parts;
   this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
+  parts.Projection = this->GetProjection();
   const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;
   in.InvisibleCount = 0;
-  if (this->SkipInvisibleCells)
+  if (this->SkipInvisibleCells && parts.Projection == 0) // a projection reaches every cell
   {
     in.UploadInvisibleCells(this, parts);
     in.InvisibleCount = in.ClassifiedCount;
   }
   this->LastNumberOfInvisibleCells = in.InvisibleCount;
-  if (in.MeshBuffers->GetNumberOfBoundaryTriangles() == 0 || (!parts.Volume && !parts.Surfaces) ||
-    (parts.Volume && in.NodeCount == 0) || !in.ReadyPrograms(this, parts, captureSurfaces))
+  const bool drawn = parts.Volume || parts.Surfaces || parts.Projection != 0;
+  const bool tabled = parts.Volume || parts.Projection != 0; // needs the transfer function's nodes
+  if (in.MeshBuffers->GetNumberOfBoundaryTriangles() == 0 || !drawn ||
+    (tabled && in.NodeCount == 0) || !in.ReadyPrograms(this, parts, captureSurfaces))
   {
     return;
   }
@@ -756,6 +812,12 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     const float none[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
     glClearBufferfv(GL_COLOR, 2, none);
     glClearBufferfv(GL_COLOR, 3, none);
+  }
+  else if (parts.Projection != 0)
+  {
+    in.ReadyProjectionTargets();
+    in.Framebuffer->AddColorAttachment(2, in.Projections[1]);
+    in.Framebuffer->ActivateDrawBuffers(3);
   }
   else
   {
@@ -841,6 +903,11 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     program->SetUniformf("stopOpacity", stop);
     program->SetUniformi("maximumSteps", this->MaximumStepsPerRay);
     program->SetUniformi("nodeCount", in.NodeCount);
+    if (parts.Projection != 0)
+    {
+      program->SetUniformf("unitDistance",
+        static_cast<float>(std::max(property->GetScalarOpacityUnitDistance(0), 1e-300)));
+    }
     in.MeshBuffers->Bind(program);
     if (in.Mesh->GetCoefficientFrame() == vtkHexahedralMesh::GLOBAL_FRAME)
     {
@@ -926,9 +993,30 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     in.IntegrationPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
     in.EntryDepth->Activate();
     in.IntegrationPass.Program->SetUniformi("entryDepth", in.EntryDepth->GetTextureUnit());
+    if (parts.Projection != 0)
+    {
+      // Each walking ray writes its extreme so far from the passes' before
+      // (read from the other target, which the pixels that do not walk keep
+      // through the copy), and the colour of it, replacing the last.
+      vtkTextureObject* before = in.Projections[read];
+      vtkTextureObject* after = in.Projections[write];
+      glCopyImageSubData(before->GetHandle(), GL_TEXTURE_2D, 0, 0, 0, 0, after->GetHandle(),
+        GL_TEXTURE_2D, 0, 0, 0, 0, rayWidth, rayHeight, 1);
+      in.Framebuffer->AddColorAttachment(2, after);
+      before->Activate();
+      in.IntegrationPass.Program->SetUniformi("previousProjection", before->GetTextureUnit());
+      state->vtkglDisable(GL_BLEND);
+    }
     in.MeshBuffers->DrawBoundary(in.IntegrationPass);
     in.EntryDepth->Deactivate();
-    glEnablei(GL_BLEND, 1);
+    if (parts.Projection != 0)
+    {
+      in.Projections[read]->Deactivate();
+    }
+    else
+    {
+      glEnablei(GL_BLEND, 1);
+    }
     deactivate();
 
     // Rays that hit the step bound marked their exit record truncated: count them.
@@ -970,6 +1058,10 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     if (captureSurfaces)
     {
       in.DownloadSurfaceCapture(rayWidth, rayHeight);
+    }
+    if (parts.Projection != 0)
+    {
+      in.DownloadProjectionCapture(rayWidth, rayHeight, in.Projections[read]);
     }
   }
 

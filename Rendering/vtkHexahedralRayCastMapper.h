@@ -67,6 +67,16 @@
  * when the property's Shade is on, unlit otherwise. Shader variants are
  * built for the parts in use only.
  *
+ * **Intensity projections.** SetBlendModeToMaximumIntensity() and
+ * SetBlendModeToMinimumIntensity() show the largest or smallest value of the
+ * field along each ray, exact (in each cell the cubic's extreme over the
+ * segment, at an end or an extremum inside), coloured by the colour transfer
+ * function at that value with the scalar opacity function's value as opacity,
+ * premultiplied, as vtkGPUVolumeRayCastMapper maps them. The GPU path's
+ * passes carry the extreme so far from one to the next. The float capture
+ * adds "ProjectedScalar" and "ProjectedDepth" (t along the ray, -1 where it
+ * met no cell).
+ *
  * SetCaptureFloatImage(true) keeps the volume's own RGBA of the last frame,
  * in 32-bit floats and before blending over the scene, for accuracy work
  * (GetFloatImage).

@@ -86,6 +86,7 @@ TransferFunctionTable MakeTransferFunctionTable(vtkVolumeProperty* property)
   std::sort(scalars.begin(), scalars.end());
   scalars.erase(std::unique(scalars.begin(), scalars.end()), scalars.end());
   const double unitDistance = property->GetScalarOpacityUnitDistance(0);
+  tf.UnitDistance = std::max(unitDistance, 1e-300);
   for (double x : scalars)
   {
     dvec3 rgb(1.0);
@@ -104,8 +105,7 @@ TransferFunctionTable MakeTransferFunctionTable(vtkVolumeProperty* property)
     }
     tf.Scalar.push_back(x);
     tf.Color.push_back(rgb);
-    tf.Extinction.push_back(
-      opacity ? std::max(opacity->GetValue(x), 0.0) / std::max(unitDistance, 1e-300) : 0.0);
+    tf.Extinction.push_back(opacity ? std::max(opacity->GetValue(x), 0.0) / tf.UnitDistance : 0.0);
   }
   return tf;
 }

@@ -237,6 +237,7 @@ struct TransferFunctionTable
   std::vector<double> Scalar;
   std::vector<dvec3> Color;
   std::vector<double> Extinction;
+  double UnitDistance = 1.0; ///< the scalar opacity unit distance: opacity = extinction x this
 
   int Size() const { return static_cast<int>(this->Scalar.size()); }
 };
@@ -262,6 +263,54 @@ struct SpanOptics
 
 /// The linear piece of the table that holds `scalar`: PieceOptics(tf, PieceIndex(tf, scalar)).
 VTKRENDERINGHEXRAYCAST_EXPORT SpanOptics OpticsAt(const TransferFunctionTable& tf, double scalar);
+
+/**
+ * The extreme of the field over a segment, for maximum (`maximum`) or
+ * minimum intensity projection: the cubic's largest or smallest value over
+ * [0, length], which lies at an end or at one of its extrema inside
+ * (CubicExtrema), and where (s). The first of equal values is kept.
+ */
+struct SegmentExtreme
+{
+  double Value = 0.0;
+  double S = 0.0;
+};
+
+inline SegmentExtreme CubicExtreme(const Cubic& f, double length, bool maximum)
+{
+  SegmentExtreme e;
+  e.Value = EvaluateCubic(f, 0.0);
+  double roots[2];
+  const int n = CubicExtrema(f, length, roots);
+  const auto consider = [&](double s) {
+    const double v = EvaluateCubic(f, s);
+    if (maximum ? v > e.Value : v < e.Value)
+    {
+      e.Value = v;
+      e.S = s;
+    }
+  };
+  for (int i = 0; i < n; ++i)
+  {
+    consider(roots[i]);
+  }
+  consider(length);
+  return e;
+}
+
+/**
+ * The premultiplied colour and opacity of a projected value, as VTK's GPU
+ * ray caster maps maximum and minimum intensity: the colour transfer
+ * function's colour at the value, times the scalar opacity function's value
+ * there (not corrected for any distance); `o` is the table's piece that holds
+ * the value (OpticsAt).
+ */
+inline void ProjectedColor(const SpanOptics& o, double unitDistance, double value, dvec3& color,
+  double& alpha)
+{
+  alpha = (o.ExtinctionBase + o.ExtinctionSlope * (value - o.ScalarBase)) * unitDistance;
+  color = (o.ColorBase + o.ColorSlope * (value - o.ScalarBase)) * alpha;
+}
 
 /**
  * Which linear piece of the table holds `scalar`: k + 1 for the piece from

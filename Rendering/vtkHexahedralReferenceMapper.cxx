@@ -269,6 +269,8 @@ struct RayStatistics
   dvec3 SurfaceNormal = dvec3(0.0);  // its unit field gradient, world coordinates
   double SurfaceSlope = 0.0;         // |df/dt| there
   double SurfaceGradient = 0.0;      // |grad f| there (world)
+  double ProjectedValue = 0.0;       // maximum or minimum intensity projection: the extreme
+  double ProjectedT = -1.0;          // and where it is (-1: the ray met no cell)
 };
 
 // What the iso-surfaces need beyond the packed mesh: their table, the
@@ -297,6 +299,7 @@ public:
   const unsigned char* Invisible = nullptr; // per cell: crossed without integrating, or none
   bool Volume = true;                      // integrate the emission
   bool CellData = false; // the field is constant in each cell (vtkHexahedralMesh::GetCellData)
+  int Projection = 0;    // +1, -1: maximum or minimum intensity projection instead of the integral
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
   template <class Integrate>
@@ -352,6 +355,15 @@ public:
       {
         break;
       }
+    }
+    if (this->Projection != 0 && stats.ProjectedT >= 0.0)
+    {
+      dvec3 color;
+      double alpha;
+      ProjectedColor(this->Pieces[PieceIndex(*this->Table, stats.ProjectedValue)],
+        this->Table->UnitDistance, stats.ProjectedValue, color, alpha);
+      acc.Color = color;
+      acc.Opacity = alpha;
     }
     return acc;
   }
@@ -437,7 +449,14 @@ private:
       const Real tExit = exit.T;
       const double t0 = line.RayT(t), t1 = std::min(line.RayT(tExit), tMax);
       ++stats.Cells;
-      if (t1 > t0 && this->Invisible && this->Invisible[cell] &&
+      if (this->Projection != 0)
+      {
+        if (t1 > t0)
+        {
+          this->ProjectCell(cell, ray, t0, t1, stats);
+        }
+      }
+      else if (t1 > t0 && this->Invisible && this->Invisible[cell] &&
         this->PassInvisibleCell(cell, ray, t0, t1, track))
       {
         ++stats.Skipped; // nothing to add, and no surface inside
@@ -486,6 +505,25 @@ private:
     q0 = toLocal * (ray.Origin + t0 * ray.Direction - origin);
     dq = toLocal * ray.Direction;
     return RayCubic(coefficients, q0, dq);
+  }
+
+  // Maximum or minimum intensity projection: the extreme of the field over
+  // the cell's segment, kept if it is the ray's extreme so far (the first of
+  // equal values).
+  void ProjectCell(int cell, const Ray& ray, double t0, double t1, RayStatistics& stats) const
+  {
+    dvec3 q0, dq;
+    glm::dmat3 toLocal;
+    double coefficients[8];
+    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal, coefficients);
+    const SegmentExtreme e = CubicExtreme(f, t1 - t0, this->Projection > 0);
+    const bool further = this->Projection > 0 ? e.Value > stats.ProjectedValue
+                                              : e.Value < stats.ProjectedValue;
+    if (stats.ProjectedT < 0.0 || further)
+    {
+      stats.ProjectedValue = e.Value;
+      stats.ProjectedT = t0 + e.S;
+    }
   }
 
   // Crosses an invisible cell without integrating: always without
@@ -591,6 +629,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   glm::dmat4 WorldToData = glm::dmat4(1.0);
   bool Volume = true;    // the blend mode shows the emission
   bool Surfaces = false; // and the iso-surfaces
+  int Projection = 0;    // or the maximum (+1) or minimum (-1) intensity projection
   SurfaceShading Shading;
   std::vector<SurfaceLight> Lights; // for the next PrepareScene
   std::vector<int> LastRayPath;      // the cells of the last TraceRay
@@ -622,8 +661,9 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Pieces = this->Pieces.data();
     w.Volume = this->Volume;
     w.CellData = this->Mesh->GetCellData();
+    w.Projection = this->Projection;
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
-    w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data();
+    w.Invisible = this->Invisible.empty() || this->Projection ? nullptr : this->Invisible.data();
     w.MaximumSteps = self->GetMaximumStepsPerRay();
     w.StopOpacity = self->GetIntegrationMode() == GAUSS ? self->GetEarlyTerminationOpacity() : 2.0;
     if (w.StopOpacity >= 1.0)
@@ -801,6 +841,7 @@ bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
   }
   in.WorldToData = glm::inverse(m);
   this->GetBlendParts(in.Volume, in.Surfaces);
+  in.Projection = this->GetProjection();
   in.Shading.Iso = MakeIsoSurfaceTable(property);
   in.Shading.Lighting = MakeSurfaceLighting(property, in.Lights);
   in.Shading.DataToWorld = m;
@@ -811,7 +852,9 @@ bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
   {
     return false;
   }
-  this->NumberOfCellClassifications += in.ClassifyCells(property, this->SkipInvisibleCells) ? 1 : 0;
+  // (A projection reaches every cell: none is skipped.)
+  this->NumberOfCellClassifications +=
+    in.ClassifyCells(property, this->SkipInvisibleCells && in.Projection == 0) ? 1 : 0;
   return true;
 }
 
@@ -838,6 +881,8 @@ void vtkHexahedralReferenceMapper::TraceRay(vtkVolume* volume, const double orig
   rgba[0] = rgba[1] = rgba[2] = rgba[3] = 0.0;
   this->LastRayNumberOfCells = this->LastRayNumberOfSpans = this->LastRayNumberOfEntries = 0;
   this->LastRaySurfaceDistance = -1.0;
+  this->LastRayProjectedValue = 0.0;
+  this->LastRayProjectedDistance = -1.0;
   this->Internals->LastRayPath.clear();
   if (!this->PrepareScene(volume))
   {
@@ -858,6 +903,8 @@ void vtkHexahedralReferenceMapper::TraceRay(vtkVolume* volume, const double orig
   this->LastRayNumberOfSpans = stats.Spans;
   this->LastRayNumberOfEntries = stats.Entries;
   this->LastRaySurfaceDistance = stats.SurfaceT;
+  this->LastRayProjectedValue = stats.ProjectedValue;
+  this->LastRayProjectedDistance = stats.ProjectedT;
   for (int i = 0; i < 3; ++i)
   {
     this->LastRaySurfaceNormal[i] = stats.SurfaceNormal[i];
@@ -987,6 +1034,9 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   vtkDoubleArray* surfaceNormal = surfaces ? AddRayArray(output, "SurfaceNormal", 3, n) : nullptr;
   vtkDoubleArray* surfaceSlope = surfaces ? AddRayArray(output, "SurfaceSlope", 1, n) : nullptr;
   vtkDoubleArray* surfaceGradient = surfaces ? AddRayArray(output, "SurfaceGradient", 1, n) : nullptr;
+  const bool projects = this->Internals->Projection != 0;
+  vtkDoubleArray* projectedScalar = projects ? AddRayArray(output, "ProjectedScalar", 1, n) : nullptr;
+  vtkDoubleArray* projectedDepth = projects ? AddRayArray(output, "ProjectedDepth", 1, n) : nullptr;
   // Pixel centres between the near and far planes, through the inverse of
   // the camera's world-to-NDC matrix.
   vtkMatrix4x4* projection = camera->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0);
@@ -1046,6 +1096,11 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
           surfaceSlope->SetValue(id, stats.SurfaceSlope);
           surfaceGradient->SetValue(id, stats.SurfaceGradient);
           surfaceNormal->SetTypedTuple(id, &stats.SurfaceNormal.x);
+        }
+        if (projects)
+        {
+          projectedScalar->SetValue(id, stats.ProjectedValue);
+          projectedDepth->SetValue(id, stats.ProjectedT);
         }
         rowTruncated += stats.Truncated ? 1 : 0;
         rowSteps += stats.Cells;
@@ -1130,7 +1185,8 @@ std::vector<float> vtkHexahedralReferenceMapper::ReadSceneDepth(
 
 //------------------------------------------------------------------------------
 // FloatImage from the last rays, as the OpenGL path keeps it: float RGBA and,
-// with iso-surfaces, SurfaceDepth (double) and SurfaceNormal (float).
+// with iso-surfaces, SurfaceDepth (double) and SurfaceNormal (float); with a
+// projection, ProjectedScalar (float) and ProjectedDepth (double).
 void vtkHexahedralReferenceMapper::CaptureFloatRays()
 {
   if (!this->CaptureFloatImage)
@@ -1152,6 +1208,15 @@ void vtkHexahedralReferenceMapper::CaptureFloatRays()
     vtkNew<vtkFloatArray> normal;
     normal->DeepCopy(image->GetPointData()->GetArray("SurfaceNormal"));
     this->FloatImage->GetPointData()->AddArray(normal);
+  }
+  if (vtkDataArray* scalar = image->GetPointData()->GetArray("ProjectedScalar"))
+  {
+    vtkNew<vtkFloatArray> projected;
+    projected->DeepCopy(scalar);
+    this->FloatImage->GetPointData()->AddArray(projected);
+    vtkNew<vtkDoubleArray> depth;
+    depth->DeepCopy(image->GetPointData()->GetArray("ProjectedDepth"));
+    this->FloatImage->GetPointData()->AddArray(depth);
   }
 }
 

@@ -47,6 +47,13 @@
  * data (a constant in each cell). A multi-component array is reduced by
  * VectorMode (magnitude by default, or one component).
  *
+ * **Intensity projections.** MAXIMUM_INTENSITY_BLEND and
+ * MINIMUM_INTENSITY_BLEND: the largest or smallest value of the field along
+ * the ray (vtkHexahedralRayIntegration::CubicExtreme in each cell), mapped
+ * as vtkGPUVolumeRayCastMapper maps it (ProjectedColor); RenderImage adds
+ * "ProjectedScalar" and "ProjectedDepth", IntegrateRay sets
+ * GetLastRayProjectedValue and GetLastRayProjectedDistance.
+ *
  * **Iso-surfaces.** With the blend mode ISOSURFACE_BLEND (VTK's value) the
  * rays show only the iso-surfaces of the volume property's iso-surface values
  * (vtkVolumeProperty::GetIsoSurfaceValues); with COMPOSITE_ISOSURFACE_BLEND
@@ -205,6 +212,15 @@ public:
   vtkGetVector3Macro(LastRaySurfaceNormal, double);
   ///@}
 
+  ///@{
+  /**
+   * With maximum or minimum intensity projection, the last IntegrateRay's
+   * projected value and its t (-1 if the ray met no cell).
+   */
+  vtkGetMacro(LastRayProjectedValue, double);
+  vtkGetMacro(LastRayProjectedDistance, double);
+  ///@}
+
   /// Rays of the last RenderImage or Render that hit MaximumStepsPerRay.
   vtkGetMacro(NumberOfTruncatedRays, vtkIdType);
 
@@ -228,6 +244,8 @@ protected:
   int LastRayNumberOfEntries = 0;
   double LastRaySurfaceDistance = -1.0;
   double LastRaySurfaceNormal[3] = { 0.0, 0.0, 0.0 };
+  double LastRayProjectedValue = 0.0;
+  double LastRayProjectedDistance = -1.0;
   vtkIdType NumberOfTruncatedRays = 0;
   vtkIdType NumberOfCellSteps = 0;
   vtkIdType NumberOfSkippedCells = 0;

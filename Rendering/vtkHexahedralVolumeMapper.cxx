@@ -120,10 +120,21 @@ void vtkHexahedralVolumeMapper::GetBlendParts(bool& volume, bool& surfaces)
   {
     surfaces = true;
   }
+  else if (mode == MAXIMUM_INTENSITY_BLEND || mode == MINIMUM_INTENSITY_BLEND)
+  {
+    volume = false; // the projection instead (GetProjection)
+  }
   else if (mode != COMPOSITE_BLEND)
   {
     vtkErrorMacro(<< "Blend mode " << mode << " is not supported; rendering it as COMPOSITE_BLEND.");
   }
+}
+
+//------------------------------------------------------------------------------
+int vtkHexahedralVolumeMapper::GetProjection()
+{
+  const int mode = this->GetBlendMode();
+  return mode == MAXIMUM_INTENSITY_BLEND ? 1 : (mode == MINIMUM_INTENSITY_BLEND ? -1 : 0);
 }
 
 //------------------------------------------------------------------------------

@@ -62,16 +62,23 @@ public:
 
   /**
    * What the rays show, set with SetBlendMode: the volume (COMPOSITE_BLEND,
-   * the default), its iso-surfaces alone (ISOSURFACE_BLEND, vtkVolumeMapper's
-   * value), or the surfaces inside the volume (COMPOSITE_ISOSURFACE_BLEND).
-   * Other modes render as COMPOSITE_BLEND, with an error.
+   * the default), the largest or smallest value of the field along each ray
+   * (MAXIMUM_INTENSITY_BLEND, MINIMUM_INTENSITY_BLEND: exact, from each
+   * cell's cubic, mapped through the colour and scalar opacity functions as
+   * vtkGPUVolumeRayCastMapper maps them), its iso-surfaces alone
+   * (ISOSURFACE_BLEND), or the surfaces inside the volume
+   * (COMPOSITE_ISOSURFACE_BLEND); vtkVolumeMapper's values. Other modes
+   * render as COMPOSITE_BLEND, with an error.
    */
   enum BlendModes
   {
     COMPOSITE_BLEND = 0,
+    MAXIMUM_INTENSITY_BLEND = 1,
+    MINIMUM_INTENSITY_BLEND = 2,
     ISOSURFACE_BLEND = 5,
     COMPOSITE_ISOSURFACE_BLEND = 32
   };
+  void SetBlendModeToMinimumIntensity() { this->SetBlendMode(MINIMUM_INTENSITY_BLEND); }
   void SetBlendModeToIsoSurface() { this->SetBlendMode(ISOSURFACE_BLEND); }
   void SetBlendModeToCompositeIsoSurface() { this->SetBlendMode(COMPOSITE_ISOSURFACE_BLEND); }
 
@@ -233,6 +240,9 @@ protected:
 
   /// Whether the blend mode renders the volume's emission and its iso-surfaces.
   void GetBlendParts(bool& volume, bool& surfaces);
+
+  /// +1 for maximum, -1 for minimum intensity projection, 0 for the others.
+  int GetProjection();
 
   /**
    * The start of a frame: the image sample distance it uses (level of

@@ -139,14 +139,19 @@
                          number_of_elements="1">
         <EnumerationDomain name="enum">
           <Entry value="0" text="Composite" />
+          <Entry value="1" text="Maximum Intensity" />
+          <Entry value="2" text="Minimum Intensity" />
           <Entry value="5" text="Isosurfaces" />
           <Entry value="32" text="Composite and Isosurfaces" />
         </EnumerationDomain>
         <Documentation>
-          What the rays show: the volume (Composite), the iso-surfaces of the
-          Isosurfaces values alone, or the surfaces inside the volume at their
-          exact depth. A surface takes the colour map's colour at its value
-          and, as its opacity, the opacity function's value there.
+          What the rays show: the volume (Composite), the largest or smallest
+          value of the field along each ray (exact; coloured by the colour map
+          and, as opacity, the opacity function at that value), the
+          iso-surfaces of the Isosurfaces values alone, or the surfaces inside
+          the volume at their exact depth. A surface takes the colour map's
+          colour at its value and, as its opacity, the opacity function's
+          value there.
         </Documentation>
       </IntVectorProperty>
 

@@ -11,7 +11,9 @@
 // HRC_SKIP_INVISIBLE (cells whose field range is invisible and holds no iso
 // value are crossed without integrating), HRC_GLOBAL_FRAME (the coefficients'
 // frame), HRC_CELL_DATA (with HRC_ISOSURFACES: a field constant in each
-// cell, whose surfaces lie on the faces between cells). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
+// cell, whose surfaces lie on the faces between cells), HRC_PROJECTION (1:
+// maximum, -1: minimum intensity projection instead of the integral; each
+// pass carries the extreme so far in output 2). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
@@ -33,6 +35,10 @@ uniform hrc_mat4 MCWCMatrix; // shifted data to world coordinates
 uniform vec2 viewportSize;
 uniform float stopOpacity;
 uniform int maximumSteps;
+#ifdef HRC_PROJECTION
+uniform sampler2D previousProjection; // the extreme of the passes before: value, t (two floats), hit
+uniform float unitDistance;           // the scalar opacity unit distance
+#endif
 
 int hrcNodeCount()
 {
@@ -286,6 +292,36 @@ hrc_vec3 hrcFaceNormal(int ids[8], int topology, int f, int k)
 }
 #endif
 
+#ifdef HRC_PROJECTION
+// The ray's extreme so far and where it is (-1: none), from the passes
+// before this one on.
+hrc_real hrcProjectedValue = 0.0;
+hrc_real hrcProjectedT = -1.0;
+
+// The extreme of the field over the cell's segment, kept if it is the ray's
+// so far (the first of equal values): the C++ walk's ProjectCell.
+void hrcProjectCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1)
+{
+  hrc_vec2 e = hrcCubicExtreme(hrcCellCubic(cell, ids, ray, t0), t1 - t0, HRC_PROJECTION > 0);
+  bool further = HRC_PROJECTION > 0 ? e.x > hrcProjectedValue : e.x < hrcProjectedValue;
+  if (hrcProjectedT < 0.0 || further)
+  {
+    hrcProjectedValue = e.x;
+    hrcProjectedT = t0 + e.y;
+  }
+}
+
+// The projection's outputs: its colour (output 0, not blended: it replaces
+// the passes' before) and the extreme so far with its t in two floats (output 2).
+void hrcWriteProjection()
+{
+  float hit = hrcProjectedT >= 0.0 ? 1.0 : 0.0;
+  gl_FragData[0] = hit > 0.0 ? vec4(hrcProjectedColor(hrcProjectedValue, hrc_real(unitDistance))) : vec4(0.0);
+  float tHigh = float(hrcProjectedT);
+  gl_FragData[2] = vec4(float(hrcProjectedValue), tHigh, float(hrcProjectedT - hrc_real(tHigh)), hit);
+}
+#endif
+
 void hrcIntegrateCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1,
   inout hrcRayAccumulator acc, inout hrcIsoTrack track)
 {
@@ -368,6 +404,14 @@ void main()
 #else
   // The walk's t is the line's (from its anchor); the ray's is anchorT more.
   hrc_real t = max(tLine, -anchorT);
+#ifdef HRC_PROJECTION
+  vec4 previous = texelFetch(previousProjection, pixel, 0);
+  if (previous.a > 0.0)
+  {
+    hrcProjectedValue = hrc_real(previous.r);
+    hrcProjectedT = hrc_real(previous.g) + hrc_real(previous.b);
+  }
+#endif
   if (startsInside)
   {
     t = -anchorT;
@@ -376,6 +420,9 @@ void main()
     {
       gl_FragData[0] = vec4(0.0);
       gl_FragData[1] = hrcExitRecord(tLine, -1);
+#ifdef HRC_PROJECTION
+      hrcWriteProjection();
+#endif
 #ifdef HRC_CAPTURE_SURFACES
       gl_FragData[2] = vec4(0.0);
       gl_FragData[3] = vec4(0.0);
@@ -410,6 +457,12 @@ void main()
       }
       hrc_real t0 = anchorT + t, tExit = anchorT + exit.T;
       hrc_real tEnd = min(tExit, tScene);
+#ifdef HRC_PROJECTION
+      if (tEnd > t0)
+      {
+        hrcProjectCell(cell, ids, ray, t0, tEnd);
+      }
+#else
 #ifdef HRC_SKIP_INVISIBLE
       if (tEnd > t0 && !hrcPassInvisibleCell(cell, ids, ray, t0, tEnd, track))
 #else
@@ -418,6 +471,7 @@ void main()
       {
         hrcIntegrateCell(cell, ids, ray, t0, tEnd, acc, track);
       }
+#endif
       if (acc.Opacity >= stopOpacity || tExit >= tScene)
       {
         exitRecord = vec4(3.0e38); // done: nothing behind counts
@@ -477,6 +531,9 @@ void main()
   }
   gl_FragData[0] = vec4(vec3(acc.Color), float(acc.Opacity));
   gl_FragData[1] = exitRecord;
+#ifdef HRC_PROJECTION
+  hrcWriteProjection();
+#endif
 #ifdef HRC_CAPTURE_SURFACES
   // Blended front to back like the colour: a pass keeps an earlier pass's
   // crossing and adds its own only where there was none.

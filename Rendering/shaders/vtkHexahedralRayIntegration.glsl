@@ -239,6 +239,37 @@ hrcSpanOptics hrcOpticsAt(hrc_real scalar)
 }
 
 // Optical depth from the start of a span to h, f written about the span start.
+// The extreme of the field over a segment (maximum intensity projection
+// with `maximum`, else minimum): the cubic's largest or smallest value over
+// [0, length], at an end or an extremum inside, as (value, s); the first of
+// equal values is kept (vtkHexahedralRayIntegration::CubicExtreme).
+hrc_vec2 hrcCubicExtreme(hrc_vec4 f, hrc_real length, bool maximum)
+{
+  hrc_vec2 e = hrc_vec2(hrcEvaluateCubic(f, 0.0), 0.0);
+  hrc_real roots[2];
+  int n = hrcCubicExtrema(f, length, roots);
+  for (int i = 0; i <= n; ++i)
+  {
+    hrc_real s = i < n ? roots[i] : length;
+    hrc_real v = hrcEvaluateCubic(f, s);
+    if (maximum ? v > e.x : v < e.x)
+    {
+      e = hrc_vec2(v, s);
+    }
+  }
+  return e;
+}
+
+// A projected value's premultiplied colour and opacity, as VTK's GPU ray
+// caster maps maximum and minimum intensity: the colour at the value times
+// the scalar opacity there (ProjectedColor; opacity = extinction x unit distance).
+hrc_vec4 hrcProjectedColor(hrc_real value, hrc_real unitDistance)
+{
+  hrcSpanOptics o = hrcOpticsAt(value);
+  hrc_real alpha = (o.ExtinctionBase + o.ExtinctionSlope * (value - o.ScalarBase)) * unitDistance;
+  return hrc_vec4((o.ColorBase + o.ColorSlope * (value - o.ScalarBase)) * alpha, alpha);
+}
+
 hrc_real hrcOpticalDepth(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real h)
 {
   hrc_real sigma0 = o.ExtinctionBase + o.ExtinctionSlope * (fLocal.x - o.ScalarBase);

@@ -6,7 +6,14 @@
 // server, no VTK window), runs hrcIntegrateSegment on random and adversarial
 // segments (cubics, lengths, transfer-function tables), and compares the
 // colour and transmittance of each with the C++ reference's (SplitSegment,
-// OpticsAt, IntegrateSpanGauss), in single and in double precision.
+// OpticsAt, IntegrateSpanGauss), in single and in double precision. On the
+// same segments it runs hrcCubicExtreme (maximum and minimum intensity
+// projection) against CubicExtreme: the extreme's value within
+// m u (|a0| + |a1| L + |a2| L^2 + |a3| L^3), the rounding of evaluating the
+// cubic (a value picked from another candidate is within that of the same
+// extreme; where it lies, s, is not compared: at a flat extremum it is
+// ill-conditioned), and the field at the shader's s equal to its value
+// within the same bound.
 //
 // Bound. The C++ side gets the inputs as the shader sees them (rounded to
 // the shader's precision), so the two differ by the shader's arithmetic
@@ -75,7 +82,7 @@ const char* KindNames[KindCount] = { "random cubic", "quadratic (c7 = 0)",
   "leading coefficient 1e-9", "constant", "length under 1e-6", "early termination",
   "starts on a node", "extremum at an end", "extremum touching a node (double root)",
   "random cubic" };
-constexpr int ResultSize = 4; // r, g, b, opacity
+constexpr int ResultSize = 8; // r, g, b, opacity; maximum and its s, minimum and its s
 
 const char* ComputeHeader = R"(#version 430
 //VTK::Extensions
@@ -118,10 +125,16 @@ void main()
   track.Surface = -1;
   track.Near = false;
   hrcIntegrateSegment(f, cases[c + 4], cases[c + 5], acc, track);
-  results[4 * id] = acc.Color.r;
-  results[4 * id + 1] = acc.Color.g;
-  results[4 * id + 2] = acc.Color.b;
-  results[4 * id + 3] = acc.Opacity;
+  results[8 * id] = acc.Color.r;
+  results[8 * id + 1] = acc.Color.g;
+  results[8 * id + 2] = acc.Color.b;
+  results[8 * id + 3] = acc.Opacity;
+  hrc_vec2 highest = hrcCubicExtreme(f, cases[c + 4], true);
+  hrc_vec2 lowest = hrcCubicExtreme(f, cases[c + 4], false);
+  results[8 * id + 4] = highest.x;
+  results[8 * id + 5] = highest.y;
+  results[8 * id + 6] = lowest.x;
+  results[8 * id + 7] = lowest.y;
 }
 )";
 
@@ -515,6 +528,45 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
 
     }
   }
+  // The projections' extremes (the same for every Gauss rule: checked once).
+  int extremeFailures = 0;
+  double extremeRatio = 0.0;
+  for (int k = 0; gaussPoints == 1 && k < caseCount; ++k)
+  {
+    const double* c = cases.data() + CaseSize * k;
+    const hri::Cubic f(c[0], c[1], c[2], c[3]);
+    const double length = c[4];
+    const double bound = 64.0 * u *
+      (std::abs(c[0]) + std::abs(c[1]) * length + std::abs(c[2]) * length * length +
+        std::abs(c[3]) * length * length * length);
+    const Real* got = results.data() + ResultSize * k;
+    for (int m = 0; m < 2; ++m)
+    {
+      const hri::SegmentExtreme twin = hri::CubicExtreme(f, length, m == 0);
+      const double value = got[4 + 2 * m], at = got[5 + 2 * m];
+      const double ratio = std::max(std::abs(value - twin.Value),
+                             std::abs(hri::EvaluateCubic(f, at) - value)) /
+        std::max(bound, 1e-300);
+      extremeRatio = std::max(extremeRatio, ratio);
+      if (ratio > 1.0 || !(at >= 0.0 && at <= length) || !std::isfinite(value))
+      {
+        if (extremeFailures++ < 5)
+        {
+          std::cerr << (fp64 ? "fp64" : "fp32") << " case " << k << ": "
+                    << (m == 0 ? "maximum" : "minimum") << " GLSL " << value << " at " << at
+                    << ", C++ " << twin.Value << " at " << twin.S << ", error / bound " << ratio
+                    << std::endl;
+        }
+      }
+    }
+  }
+  if (gaussPoints == 1)
+  {
+    std::cout << (fp64 ? "double" : "single") << " precision, " << caseCount
+              << " segments, extremes (projections): largest error / bound " << extremeRatio
+              << ", " << extremeFailures << " over" << std::endl;
+  }
+  failures += extremeFailures;
   std::cout << (fp64 ? "double" : "single") << " precision, " << gaussPoints
             << " Gauss points, " << caseCount << " segments: largest error " << worstError
             << ", largest error / bound " << worstRatio << ", " << decided

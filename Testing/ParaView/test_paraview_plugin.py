@@ -230,6 +230,26 @@ def test_isosurfaces_match_the_vtk_mapper():
     assert difference.max() <= 1
 
 
+@pytest.mark.parametrize("blend", [1, 2], ids=["maximum", "minimum"])
+def test_intensity_projections_match_the_vtk_mapper(blend):
+    """The Blend Mode property's Maximum and Minimum Intensity reach the
+    mapper: the same image as the plain VTK mapper (float32 bound)."""
+    stem = os.path.join(OUTPUT, "paraview_projection%d" % blend)
+    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--blend", str(blend),
+               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
+    assert "ERR" not in log, log
+    with open(stem + ".json") as f:
+        record = json.load(f)
+    assert record["blend_mode"] == blend
+    rgb, rgba, cells = render_vtk(record)
+    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    print("projection %d, float RGBA, ParaView vs VTK: max |difference| %.3g" % (blend, float_error.max()))
+    # (The smallest temperatures map to opacities near 0: a faint image.)
+    assert rgba[..., 3].max() > (0.1 if blend == 1 else 0.005), "the projection is in view"
+    assert (float_error <= 64 * 2.0 ** -24 * (1.0 + cells)).all()
+    assert np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max() <= 1
+
+
 @pytest.mark.parametrize("mode", [1, 2], ids=["cpu", "gpu"])
 def test_render_mode_property(serial, mode):
     """The representation's Render Mode picks the path, and each path gives
