@@ -21,9 +21,8 @@ from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkFloatArray, vtkIdList, vtkPoints
-from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkPiecewiseFunction, vtkUnstructuredGrid
-from vtkmodules.vtkFiltersCore import vtkPointDataToCellData
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolume, vtkVolumeProperty
+from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkUnstructuredGrid
+from vtkmodules.vtkRenderingCore import vtkVolume
 
 COLOR_NODES = [(0.0, (0.1, 0.2, 0.9)), (0.5, (0.9, 0.9, 0.2)), (1.0, (0.8, 0.1, 0.1))]
 OPACITY_NODES = [(0.0, 0.05), (0.4, 0.6), (1.0, 0.3)]
@@ -47,20 +46,8 @@ def lattice_with_cell_values(seed=3):
     return grid
 
 
-def volume_of(nodes_color=COLOR_NODES, nodes_opacity=OPACITY_NODES, unit_distance=UNIT_DISTANCE):
-    color = vtkColorTransferFunction()
-    for x, rgb in nodes_color:
-        color.AddRGBPoint(x, *rgb)
-    opacity = vtkPiecewiseFunction()
-    for x, a in nodes_opacity:
-        opacity.AddPoint(x, a)
-    prop = vtkVolumeProperty()
-    prop.SetColor(color)
-    prop.SetScalarOpacity(opacity)
-    prop.SetScalarOpacityUnitDistance(unit_distance)
-    volume = vtkVolume()
-    volume.SetProperty(prop)
-    return volume
+def volume_of():
+    return scenes.volume_from_nodes(COLOR_NODES, OPACITY_NODES, UNIT_DISTANCE)
 
 
 def closed_form(values, lengths):
@@ -77,15 +64,21 @@ def closed_form(values, lengths):
     return list(color) + [1.0 - transmittance]
 
 
-@pytest.mark.parametrize("mode", ["Gauss", "Adaptive"])
-@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
-def test_single_ray_is_the_closed_form(mode, double):
-    grid = lattice_with_cell_values()
+def porosity_mapper(grid, double):
+    """The CPU mapper coloured by the lattice's cell array."""
     mapper = hexraycast.vtkHexahedralReferenceMapper()
     mapper.SetInputData(grid)
     mapper.SetScalarModeToUseCellFieldData()
     mapper.SelectScalarArray("porosity")
     mapper.SetUseDoublePrecision(double)
+    return mapper
+
+
+@pytest.mark.parametrize("mode", ["Gauss", "Adaptive"])
+@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
+def test_single_ray_is_the_closed_form(mode, double):
+    grid = lattice_with_cell_values()
+    mapper = porosity_mapper(grid, double)
     getattr(mapper, "SetIntegrationModeTo" + mode)()
     mapper.SetEarlyTerminationOpacity(1.0)
     x0, x1, y0, _, z0, _ = grid.GetBounds()
@@ -289,11 +282,7 @@ def test_isosurfaces_lie_on_the_faces_between_cells(double):
     on either side of the iso value, lit with the face's normal turned the
     way the field jumps."""
     grid = step_lattice()
-    mapper = hexraycast.vtkHexahedralReferenceMapper()
-    mapper.SetInputData(grid)
-    mapper.SetScalarModeToUseCellFieldData()
-    mapper.SelectScalarArray("porosity")
-    mapper.SetUseDoublePrecision(double)
+    mapper = porosity_mapper(grid, double)
     mapper.SetBlendModeToIsoSurface()
     volume = volume_of()
     volume.GetProperty().GetIsoSurfaceValues().SetValue(0, 0.5)

@@ -23,9 +23,8 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
-from vtkmodules.vtkRenderingCore import vtkCamera, vtkColorTransferFunction, vtkVolume
-from vtkmodules.vtkRenderingCore import vtkVolumeProperty
+from vtkmodules.vtkCommonDataModel import vtkImageData
+from vtkmodules.vtkRenderingCore import vtkCamera
 
 SIZE = 48
 
@@ -44,19 +43,8 @@ def lattice(n=6, rotation=0.0, offset=0.0, field=hexraycast.vtkHexahedralLattice
 
 def volume_with(nodes, unit_distance=0.2):
     """nodes: (scalar, (r, g, b), opacity)."""
-    color = vtkColorTransferFunction()
-    opacity = vtkPiecewiseFunction()
-    opacity.AllowDuplicateScalarsOn()
-    for scalar, rgb, alpha in nodes:
-        color.AddRGBPoint(scalar, *rgb)
-        opacity.AddPoint(scalar, alpha)
-    prop = vtkVolumeProperty()
-    prop.SetColor(color)
-    prop.SetScalarOpacity(opacity)
-    prop.SetScalarOpacityUnitDistance(unit_distance)
-    volume = vtkVolume()
-    volume.SetProperty(prop)
-    return volume
+    return scenes.volume_from_nodes([(x, rgb) for x, rgb, _ in nodes], [(x, a) for x, _, a in nodes],
+                                    unit_distance)
 
 
 def ramp(low=0.0, high=1.0, opacity=0.6):

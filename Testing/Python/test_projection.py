@@ -21,12 +21,12 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
-from hexraycast.numpy_support import image_to_rgba, window_to_rgb
+from hexraycast.numpy_support import window_to_rgb
 from regression import regression_test
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkPoints
-from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkPiecewiseFunction, vtkUnstructuredGrid
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolume, vtkVolumeProperty
+from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkUnstructuredGrid
+from vtkmodules.vtkRenderingCore import vtkVolume
 
 MAPPER = hexraycast.vtkHexahedralReferenceMapper
 needs_display = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
@@ -53,19 +53,9 @@ def box_corners(x0, x1):
 
 
 def ramp_volume(low=0.0, high=1.0):
-    color = vtkColorTransferFunction()
-    color.AddRGBPoint(low, 0.1, 0.2, 0.9)
-    color.AddRGBPoint(high, 0.9, 0.6, 0.1)
-    opacity = vtkPiecewiseFunction()
-    opacity.AddPoint(low, 0.2)
-    opacity.AddPoint(high, 0.8)
-    prop = vtkVolumeProperty()
-    prop.SetColor(color)
-    prop.SetScalarOpacity(opacity)
-    prop.SetScalarOpacityUnitDistance(0.5)  # not applied to a projection
-    volume = vtkVolume()
-    volume.SetProperty(prop)
-    return volume
+    # (The unit distance is not applied to a projection.)
+    return scenes.volume_from_nodes([(low, (0.1, 0.2, 0.9)), (high, (0.9, 0.6, 0.1))],
+                                    [(low, 0.2), (high, 0.8)], 0.5)
 
 
 def mapped(volume, value):
@@ -254,16 +244,7 @@ def test_vtk_gpu_ray_caster_samples_below_the_exact_maximum():
     image.GetPointData().SetActiveScalars("probability_density")
     grid = scenes.load("hydrogen")
     low, high = image.GetPointData().GetScalars().GetRange()
-    color = vtkColorTransferFunction()
-    color.AddRGBPoint(low, 0.0, 0.0, 0.0)
-    color.AddRGBPoint(high, 1.0, 1.0, 1.0)
-    opacity = vtkPiecewiseFunction()
-    opacity.AddPoint(low, 1.0)
-    opacity.AddPoint(high, 1.0)
-    prop = vtkVolumeProperty()
-    prop.SetColor(color)
-    prop.SetScalarOpacity(opacity)
-    prop.SetInterpolationTypeToLinear()
+    prop = scenes.gray_ramp_property((low, high))
     spacing = image.GetSpacing()[0]
     width, height = 96, 96
     camera = scenes.make_camera(grid.GetBounds(), 30.0, 20.0, 1.3)

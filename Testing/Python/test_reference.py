@@ -10,8 +10,7 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonCore import vtkCommand, vtkIdList
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolume, vtkVolumeProperty
+from vtkmodules.vtkCommonDataModel import vtkImageData
 
 
 def constant_box():
@@ -24,19 +23,8 @@ def constant_box():
 
 
 def flat_volume(rgb, opacity, unit_distance):
-    color = vtkColorTransferFunction()
-    color.AddRGBPoint(0.0, *rgb)
-    color.AddRGBPoint(2.0, *rgb)
-    alpha = vtkPiecewiseFunction()
-    alpha.AddPoint(0.0, opacity)
-    alpha.AddPoint(2.0, opacity)
-    prop = vtkVolumeProperty()
-    prop.SetColor(color)
-    prop.SetScalarOpacity(alpha)
-    prop.SetScalarOpacityUnitDistance(unit_distance)
-    volume = vtkVolume()
-    volume.SetProperty(prop)
-    return volume
+    return scenes.volume_from_nodes([(0.0, rgb), (2.0, rgb)], [(0.0, opacity), (2.0, opacity)],
+                                    unit_distance)
 
 
 def test_classes_are_wrapped():

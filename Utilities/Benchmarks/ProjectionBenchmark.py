@@ -33,25 +33,11 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import window_to_rgb
 from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
+from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkFiltersCore import vtkResampleToImage
 from vtkmodules.vtkIOXML import vtkXMLImageDataReader
-from vtkmodules.vtkRenderingCore import vtkColorTransferFunction, vtkVolume, vtkVolumeProperty
+from vtkmodules.vtkRenderingCore import vtkVolume
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
-
-
-def gray_property(low, high):
-    color = vtkColorTransferFunction()
-    color.AddRGBPoint(low, 0.0, 0.0, 0.0)
-    color.AddRGBPoint(high, 1.0, 1.0, 1.0)
-    opacity = vtkPiecewiseFunction()
-    opacity.AddPoint(low, 1.0)
-    opacity.AddPoint(high, 1.0)
-    prop = vtkVolumeProperty()
-    prop.SetColor(color)
-    prop.SetScalarOpacity(opacity)
-    prop.SetInterpolationTypeToLinear()
-    return prop
 
 
 def frames(window, renderer, mapper, prop, camera, count=5):
@@ -77,7 +63,7 @@ def loss(values, exact, covered):
 def run_case(name, grid, image_inputs, size):
     """image_inputs: (label, vtkImageData or algorithm output, sample distance or None)."""
     low, high = grid.GetPointData().GetScalars().GetRange()
-    prop = gray_property(low, high)
+    prop = scenes.gray_ramp_property((low, high))
     camera = scenes.make_camera(grid.GetBounds(), 30.0, 20.0, 1.3)
     exact_mapper = hexraycast.vtkHexahedralReferenceMapper()
     exact_mapper.SetInputData(grid)

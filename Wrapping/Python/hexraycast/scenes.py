@@ -204,6 +204,36 @@ def load(name, data_dir=None):
     return loaders[name](data_dir)
 
 
+def volume_from_nodes(color_nodes, opacity_nodes, unit_distance=1.0):
+    """A vtkVolume whose property has the colour nodes [(scalar, (r, g, b))]
+    and the scalar opacity nodes [(scalar, opacity)] given (equal scalars
+    allowed: a step)."""
+    color = vtkColorTransferFunction()
+    for scalar, rgb in color_nodes:
+        color.AddRGBPoint(scalar, *rgb)
+    opacity = vtkPiecewiseFunction()
+    opacity.AllowDuplicateScalarsOn()
+    for scalar, alpha in opacity_nodes:
+        opacity.AddPoint(scalar, alpha)
+    prop = vtkVolumeProperty()
+    prop.SetColor(color)
+    prop.SetScalarOpacity(opacity)
+    prop.SetScalarOpacityUnitDistance(unit_distance)
+    volume = vtkVolume()
+    volume.SetProperty(prop)
+    return volume
+
+
+def gray_ramp_property(scalar_range):
+    """Black to white over `scalar_range` with opacity 1: an intensity
+    projection's 8-bit window then holds the projected value."""
+    low, high = scalar_range
+    prop = volume_from_nodes([(low, (0.0, 0.0, 0.0)), (high, (1.0, 1.0, 1.0))],
+                             [(low, 1.0), (high, 1.0)]).GetProperty()
+    prop.SetInterpolationTypeToLinear()
+    return prop
+
+
 def data_volume(grid, unit_fraction=0.05):
     """A vtkVolume with make_property over the active scalars (magnitude of
     vectors) and a unit distance of `unit_fraction` of the x extent."""
