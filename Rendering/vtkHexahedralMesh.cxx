@@ -5,6 +5,7 @@
 #include "vtkCellType.h"
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
+#include "vtkHexahedralRayIntegration.h"
 #include "vtkHexahedralThreads.h"
 #include "vtkHexahedralWalk.h"
 #include "vtkIdList.h"
@@ -741,6 +742,7 @@ struct vtkHexahedralMesh::vtkInternals
   std::vector<vtkIdType> InputCellIds;
   bool GlobalFrame = false;          // the frame the cells were fitted in
   std::vector<double> Condition;     // per cell, computed on first request
+  std::vector<float> PointGradients; // 3 per point, computed on first request
   double WorstCondition = 0.0;
   Filled<float> CellRanges;          // 2 per cell
   vtkIdType NumberOfCells = 0, NumberOfFaces = 0, NumberOfBoundaryTriangles = 0,
@@ -761,6 +763,7 @@ struct vtkHexahedralMesh::vtkInternals
     this->Single.Clear();
     this->InputCellIds.clear();
     this->Condition.clear();
+    this->PointGradients.clear();
     this->WorstCondition = 0.0;
     this->CellRanges.clear();
     this->NumberOfCells = this->NumberOfFaces = this->NumberOfBoundaryTriangles = 0;
@@ -786,6 +789,54 @@ struct vtkHexahedralMesh::vtkInternals
   auto Visit(F&& f) const
   {
     return this->Single.Cells.empty() ? f(this->Double) : f(this->Single);
+  }
+
+  // PointGradients: each cell's field gradient at its vertices, in data
+  // coordinates (the frame's rows transposed), summed per point, divided by
+  // the number of cells there.
+  void ComputePointGradients()
+  {
+    if (!this->PointGradients.empty() || this->NumberOfCells == 0)
+    {
+      return;
+    }
+    std::vector<double> sum(3 * static_cast<size_t>(this->NumberOfPoints), 0.0);
+    std::vector<int> count(this->NumberOfPoints, 0);
+    this->Visit([&](const auto& arrays) {
+      for (vtkIdType c = 0; c < this->NumberOfCells; ++c)
+      {
+        const auto& cell = arrays.Cells[c];
+        double k[8];
+        std::copy(cell.Coefficients, cell.Coefficients + 8, k);
+        for (int v = 0; v < 8; ++v)
+        {
+          const int id = cell.PointIds[v];
+          const auto* p = arrays.Points.data() + 3 * static_cast<size_t>(id);
+          dvec3 q(0.0);
+          for (int i = 0; i < 3; ++i)
+          {
+            for (int j = 0; j < 3; ++j)
+            {
+              q[i] += cell.ToLocal[i][j] * (static_cast<double>(p[j]) - cell.Origin[j]);
+            }
+          }
+          const dvec3 local = vtkHexahedralRayIntegration::TrilinearGradient(k, q);
+          for (int j = 0; j < 3; ++j)
+          {
+            sum[3 * id + j] += cell.ToLocal[0][j] * local.x + cell.ToLocal[1][j] * local.y +
+              cell.ToLocal[2][j] * local.z;
+          }
+          ++count[id];
+        }
+      }
+      return 0;
+    });
+    this->PointGradients.resize(sum.size());
+    for (size_t i = 0; i < sum.size(); ++i)
+    {
+      const int n = count[i / 3];
+      this->PointGradients[i] = static_cast<float>(n > 0 ? sum[i] / n : 0.0);
+    }
   }
 
   // Condition and WorstCondition (over the cells not excluded), once per
@@ -1608,7 +1659,7 @@ size_t vtkHexahedralMesh::GetArrayBytes() const
 {
   const vtkInternals& in = *this->Internals;
   return in.Double.Bytes() + in.Single.Bytes() + in.InputCellIds.size() * sizeof(vtkIdType) +
-    in.Condition.size() * sizeof(double) +
+    in.Condition.size() * sizeof(double) + in.PointGradients.size() * sizeof(float) +
     in.CellRanges.size() * sizeof(float);
 }
 
@@ -1651,6 +1702,23 @@ double vtkHexahedralMesh::GetCellConditionNumber(vtkIdType cell) const
   }
   this->Internals->ComputeConditionNumbers();
   return this->Internals->Condition[cell];
+}
+
+//------------------------------------------------------------------------------
+const float* vtkHexahedralMesh::GetPointGradients() const
+{
+  this->Internals->ComputePointGradients();
+  return this->Internals->PointGradients.empty() ? nullptr : this->Internals->PointGradients.data();
+}
+
+//------------------------------------------------------------------------------
+void vtkHexahedralMesh::GetPointGradient(vtkIdType point, double gradient[3]) const
+{
+  const float* g = point >= 0 && point < this->GetNumberOfPoints() ? this->GetPointGradients() : nullptr;
+  for (int j = 0; j < 3; ++j)
+  {
+    gradient[j] = g ? g[3 * point + j] : 0.0;
+  }
 }
 
 //------------------------------------------------------------------------------

@@ -152,6 +152,19 @@ public:
   /// Scalar range of the packed vertices.
   vtkGetVector2Macro(ScalarRange, double);
 
+  /**
+   * The field's gradient at each packed point, in data coordinates: the
+   * mean, over the cells that use the point, of their fitted field's
+   * gradient there (as vtkGradientFilter averages cell derivatives at a
+   * point). Continuous across cells, for smooth iso-surface normals. 3 floats
+   * per point (ArraysOf::Points' numbering), computed on the first request
+   * after a packing and kept with it.
+   */
+  void GetPointGradient(vtkIdType point, double gradient[3]) const;
+#ifndef __VTK_WRAP__
+  const float* GetPointGradients() const;
+#endif
+
   /// The shift subtracted from every position (centre of the grid's bounds).
   vtkGetVector3Macro(Shift, double);
 

@@ -38,6 +38,7 @@ struct vtkHexahedralMeshBuffers::vtkInternals
   vtkOpenGLRenderWindow* Window = nullptr;
   vtkHexahedralTextureBuffer CoefficientsLow, CoefficientsHigh, Neighbors, Points, Flags,
     MeshPoints, Triangles;
+  vtkHexahedralTextureBuffer PointGradients; // smooth normals only: not among Samplers
   vtkNew<vtkOpenGLBufferObject> BoundaryPoints;
   vtkNew<vtkOpenGLIndexBufferObject> BoundaryIndices;
   vtkIdType TriangleCount = 0;
@@ -136,6 +137,7 @@ struct vtkHexahedralMeshBuffers::vtkInternals
     {
       sampler.second->Release(window);
     }
+    this->PointGradients.Release(window);
     this->BoundaryPoints->ReleaseGraphicsResources();
     this->BoundaryIndices->ReleaseGraphicsResources();
     this->TriangleCount = 0;
@@ -209,6 +211,7 @@ bool vtkHexahedralMeshBuffers::Upload(
   in.Release(window);
   in.Window = window;
   this->UploadedBytes = 0;
+  this->UploadedGradientBytes = 0;
   const bool ok = mesh->VisitArrays([&](const auto& arrays) {
     return in.UploadCells(arrays, mesh->GetNumberOfCells(), doublePrecision) &&
       in.UploadPoints(arrays, mesh->GetNumberOfPoints(), doublePrecision) &&
@@ -252,12 +255,40 @@ bool vtkHexahedralMeshBuffers::UploadInvisibleCells(
 }
 
 //------------------------------------------------------------------------------
+bool vtkHexahedralMeshBuffers::UploadPointGradients(vtkHexahedralMesh* mesh)
+{
+  vtkInternals& in = *this->Internals;
+  const float* gradients = mesh->GetPointGradients();
+  if (!in.Window || !gradients)
+  {
+    return false;
+  }
+  const bool ok = in.PointGradients.Upload(in.Window,
+    std::vector<float>(gradients, gradients + 3 * mesh->GetNumberOfPoints()), 3, VTK_FLOAT);
+  this->UploadedGradientBytes = ok ? in.PointGradients.Bytes : 0;
+  return ok;
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralMeshBuffers::GetGradientBytesPerCell(vtkHexahedralMesh* mesh)
+{
+  const double cells = mesh ? static_cast<double>(mesh->GetNumberOfCells()) : 0.0;
+  return cells == 0.0 ? 0.0 : 3.0 * sizeof(float) * mesh->GetNumberOfPoints() / cells;
+}
+
+//------------------------------------------------------------------------------
 void vtkHexahedralMeshBuffers::Bind(vtkShaderProgram* program)
 {
   for (auto& sampler : this->Internals->Samplers)
   {
     sampler.second->Texture->Activate();
     program->SetUniformi(sampler.first, sampler.second->Texture->GetTextureUnit());
+  }
+  vtkHexahedralTextureBuffer& gradients = this->Internals->PointGradients;
+  if (gradients.Texture->GetHandle() && program->IsUniformUsed("pointGradients"))
+  {
+    gradients.Texture->Activate();
+    program->SetUniformi("pointGradients", gradients.Texture->GetTextureUnit());
   }
 }
 
@@ -267,6 +298,10 @@ void vtkHexahedralMeshBuffers::Unbind()
   for (auto& sampler : this->Internals->Samplers)
   {
     sampler.second->Texture->Deactivate();
+  }
+  if (this->Internals->PointGradients.Texture->GetHandle())
+  {
+    this->Internals->PointGradients.Texture->Deactivate();
   }
 }
 

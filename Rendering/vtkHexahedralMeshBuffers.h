@@ -33,7 +33,10 @@
  * no more points than that (half as many in double precision).
  *
  * The invisible bit is rewritten by UploadInvisibleCells when the transfer
- * function changes; the rest only when the mesh is repacked.
+ * function changes; the rest only when the mesh is repacked. Smooth
+ * iso-surface normals add pointGradients (RGB32F per point: the mesh's point
+ * gradients, GetGradientBytesPerCell), uploaded by UploadPointGradients only
+ * while they are used.
  */
 
 #ifndef vtkHexahedralMeshBuffers_h
@@ -68,6 +71,9 @@ public:
   static double GetBoundaryBytesPerCell(vtkHexahedralMesh* mesh);
   ///@}
 
+  /// The point gradients' bytes per cell (smooth normals), when uploaded.
+  static double GetGradientBytesPerCell(vtkHexahedralMesh* mesh);
+
   /// Texels of the largest texture buffer this layout needs for `mesh`.
   static vtkIdType GetLargestTextureBuffer(vtkHexahedralMesh* mesh, bool doublePrecision);
 
@@ -82,6 +88,8 @@ public:
   /// Sets the invisible bit of each cell (1 in `invisible`, one per cell) of the mesh uploaded.
   bool UploadInvisibleCells(vtkHexahedralMesh* mesh, const std::vector<unsigned char>& invisible);
 
+  /// Uploads the mesh's point gradients (smooth normals) for the mesh uploaded.
+  bool UploadPointGradients(vtkHexahedralMesh* mesh);
   /// Activates the buffers' textures and sets `program`'s samplers to them.
   void Bind(vtkShaderProgram* program);
   /// Deactivates them.
@@ -105,8 +113,9 @@ public:
   /// Boundary triangles uploaded (0: nothing to draw).
   vtkIdType GetNumberOfBoundaryTriangles() const;
 
-  /// Bytes uploaded by the last Upload, all buffers together.
+  /// Bytes uploaded by the last Upload, all buffers together, and by the last UploadPointGradients.
   vtkGetMacro(UploadedBytes, size_t);
+  vtkGetMacro(UploadedGradientBytes, size_t);
 
   void ReleaseGraphicsResources(vtkWindow* window);
 
@@ -115,6 +124,7 @@ protected:
   ~vtkHexahedralMeshBuffers() override;
 
   size_t UploadedBytes = 0;
+  size_t UploadedGradientBytes = 0;
 
 private:
   vtkHexahedralMeshBuffers(const vtkHexahedralMeshBuffers&) = delete;

@@ -98,6 +98,7 @@ struct BlendParts
   bool Volume = true;
   bool Surfaces = false;
   int Projection = 0; // +1, -1: maximum or minimum intensity projection instead
+  bool SmoothNormals = false; // lit surfaces take the interpolated point gradients
 };
 
 // Lower-case GL_RENDERER names of software rasterizers.
@@ -265,6 +266,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       variant += parts.Volume ? "" : "#define HRC_SURFACES_ONLY\n";
       variant += capture ? "#define HRC_CAPTURE_SURFACES\n" : "";
       variant += this->Mesh->GetCellData() ? "#define HRC_CELL_DATA\n" : "";
+      variant += parts.SmoothNormals ? "#define HRC_SMOOTH_NORMALS\n" : "";
     }
     const std::string key = std::to_string(n) + (fp64 ? "d" : "f") + variant;
     if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)
@@ -738,6 +740,14 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
   parts.Projection = this->GetProjection();
+  parts.SmoothNormals = parts.Surfaces && property->GetShade(0) &&
+    this->SurfaceNormalMode == SMOOTH_NORMALS && !in.Mesh->GetCellData();
+  if (parts.SmoothNormals && in.MeshBuffers->GetUploadedGradientBytes() == 0 &&
+    !in.MeshBuffers->UploadPointGradients(in.Mesh))
+  {
+    vtkErrorMacro(<< "The point gradients of smooth normals could not be uploaded.");
+    return;
+  }
   const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;
   in.InvisibleCount = 0;
   if (this->SkipInvisibleCells && parts.Projection == 0) // a projection reaches every cell
@@ -1071,7 +1081,8 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   {
     glFinish(); // the frame's time, not its submission's, drives the next distance
   }
-  this->LastBytesPerCell = vtkHexahedralMeshBuffers::GetBytesPerCell(this->Mesh, fp64);
+  this->LastBytesPerCell = vtkHexahedralMeshBuffers::GetBytesPerCell(this->Mesh, fp64) +
+    (parts.SmoothNormals ? vtkHexahedralMeshBuffers::GetGradientBytesPerCell(this->Mesh) : 0.0);
   this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, 0, 0);
 
   if (this->LastNumberOfTruncatedRays > 0)

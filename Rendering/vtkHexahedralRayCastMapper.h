@@ -64,8 +64,9 @@
  * cubic; colour from the colour transfer function and opacity from the
  * scalar opacity function at the value; Blinn-Phong with the property's
  * ambient, diffuse, specular and power and up to 8 of the renderer's lights
- * when the property's Shade is on, unlit otherwise. Shader variants are
- * built for the parts in use only.
+ * when the property's Shade is on, unlit otherwise, with smooth normals by
+ * default (SetSurfaceNormalMode). Shader variants are built for the parts in
+ * use only.
  *
  * **Intensity projections.** SetBlendModeToMaximumIntensity() and
  * SetBlendModeToMinimumIntensity() show the largest or smallest value of the

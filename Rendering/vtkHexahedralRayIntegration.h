@@ -99,6 +99,23 @@ inline double EvaluateTrilinear(const double coef[8], const dvec3& q)
     coef[5] * q.y * q.z + coef[6] * q.x * q.z + coef[7] * q.x * q.y * q.z;
 }
 
+/**
+ * Trilinear weights of a cell's 8 vertices (VTK_HEXAHEDRON order) at the
+ * frame point q, clamped to the frame's box [-1, 1]^3, where a
+ * parallelepiped's vertices sit: the interpolation of smooth normals.
+ */
+inline void SmoothWeights(const dvec3& q, double w[8])
+{
+  const dvec3 u = glm::clamp(q, dvec3(-1.0), dvec3(1.0));
+  for (int v = 0; v < 8; ++v)
+  {
+    const double su = (v == 1 || v == 2 || v == 5 || v == 6) ? 1.0 : -1.0;
+    const double sv = (v == 2 || v == 3 || v == 6 || v == 7) ? 1.0 : -1.0;
+    const double sw = v >= 4 ? 1.0 : -1.0;
+    w[v] = 0.125 * (1.0 + su * u.x) * (1.0 + sv * u.y) * (1.0 + sw * u.z);
+  }
+}
+
 /// Gradient of the trilinear field in the local frame (the seed's eq. 3-10).
 inline dvec3 TrilinearGradient(const double coef[8], const dvec3& q)
 {

@@ -300,6 +300,7 @@ public:
   bool Volume = true;                      // integrate the emission
   bool CellData = false; // the field is constant in each cell (vtkHexahedralMesh::GetCellData)
   int Projection = 0;    // +1, -1: maximum or minimum intensity projection instead of the integral
+  const float* PointGradients = nullptr; // smooth surface normals: 3 per point, or none
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
   template <class Integrate>
@@ -381,6 +382,22 @@ private:
   int Across(int cell, int face) const
   {
     return this->Arrays.Cells[cell].Neighbors[face];
+  }
+
+  // The point gradients interpolated at the frame point q of `cell` (smooth
+  // normals), data coordinates.
+  dvec3 SmoothGradient(int cell, const dvec3& q) const
+  {
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+    double w[8];
+    SmoothWeights(q, w);
+    dvec3 g(0.0);
+    for (int v = 0; v < 8; ++v)
+    {
+      const float* p = this->PointGradients + 3 * static_cast<size_t>(c.PointIds[v]);
+      g += w[v] * dvec3(p[0], p[1], p[2]);
+    }
+    return g;
   }
 
   // The normal (not of unit length) of triangle `triangle` of the cell's face
@@ -578,6 +595,10 @@ private:
         {
           gradient = glm::dot(entryNormal, ray.Direction) * jump < 0.0 ? -entryNormal : entryNormal;
         }
+        else if (this->PointGradients)
+        {
+          gradient = this->SmoothGradient(cell, q0 + s * dq);
+        }
         this->AddSurface(b.Surface, ray, t0 + s, gradient, EvaluateCubicDerivative(f, s), acc, stats);
       }
       if (acc.Alpha() >= this->StopOpacity)
@@ -630,6 +651,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
   bool Volume = true;    // the blend mode shows the emission
   bool Surfaces = false; // and the iso-surfaces
   int Projection = 0;    // or the maximum (+1) or minimum (-1) intensity projection
+  bool SmoothNormals = false; // lit surfaces take the interpolated point gradients
   SurfaceShading Shading;
   std::vector<SurfaceLight> Lights; // for the next PrepareScene
   std::vector<int> LastRayPath;      // the cells of the last TraceRay
@@ -662,6 +684,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Volume = this->Volume;
     w.CellData = this->Mesh->GetCellData();
     w.Projection = this->Projection;
+    w.PointGradients = this->SmoothNormals ? this->Mesh->GetPointGradients() : nullptr;
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
     w.Invisible = this->Invisible.empty() || this->Projection ? nullptr : this->Invisible.data();
     w.MaximumSteps = self->GetMaximumStepsPerRay();
@@ -844,6 +867,8 @@ bool vtkHexahedralReferenceMapper::PrepareScene(vtkVolume* volume)
   in.Projection = this->GetProjection();
   in.Shading.Iso = MakeIsoSurfaceTable(property);
   in.Shading.Lighting = MakeSurfaceLighting(property, in.Lights);
+  in.SmoothNormals = in.Surfaces && in.Shading.Lighting.Shade &&
+    this->SurfaceNormalMode == SMOOTH_NORMALS && !in.Mesh->GetCellData();
   in.Shading.DataToWorld = m;
   in.Shading.NormalToWorld = glm::inverse(glm::transpose(glm::dmat3(m)));
   const double* shift = in.Mesh->GetShift();

@@ -94,6 +94,7 @@ void vtkHexahedralVolumeMapper::ShallowCopy(vtkAbstractMapper* mapper)
   this->SetMaximumStepsPerRay(other->MaximumStepsPerRay);
   this->SetVectorMode(other->VectorMode);
   this->SetVectorComponent(other->VectorComponent);
+  this->SetSurfaceNormalMode(other->SurfaceNormalMode);
   this->SetUseDoublePrecision(other->UseDoublePrecision);
   this->SetCaptureFloatImage(other->CaptureFloatImage);
   this->SetSkipInvisibleCells(other->SkipInvisibleCells);
@@ -188,6 +189,8 @@ void vtkHexahedralVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "VectorMode: " << (this->VectorMode == MAGNITUDE ? "MAGNITUDE" : "COMPONENT")
      << "\n";
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
+  os << indent << "SurfaceNormalMode: "
+     << (this->SurfaceNormalMode == SMOOTH_NORMALS ? "SMOOTH_NORMALS" : "EXACT_NORMALS") << "\n";
   os << indent << "UseDoublePrecision: " << this->UseDoublePrecision << "\n";
   os << indent << "CaptureFloatImage: " << this->CaptureFloatImage << "\n";
   os << indent << "SkipInvisibleCells: " << this->SkipInvisibleCells << "\n";

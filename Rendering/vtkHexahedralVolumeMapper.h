@@ -82,6 +82,30 @@ public:
   void SetBlendModeToIsoSurface() { this->SetBlendMode(ISOSURFACE_BLEND); }
   void SetBlendModeToCompositeIsoSurface() { this->SetBlendMode(COMPOSITE_ISOSURFACE_BLEND); }
 
+  /**
+   * The normals that light iso-surfaces (with the volume property's Shade
+   * on). SMOOTH_NORMALS (the default): the point gradients
+   * (vtkHexahedralMesh::GetPointGradient, the mean of the cells' gradients
+   * at each point) interpolated trilinearly in the cell's frame at the exact
+   * hit: continuous across cells, as the interpolated normals of marching
+   * cubes look (Documentation/IsoSurfaces/hydrogen.md shows both).
+   * EXACT_NORMALS: the fitted field's own gradient at the hit, which turns
+   * from one cell to the next where their fields meet at an angle, so that
+   * lit surfaces show the cells. Positions are exact either way. The gradients cost
+   * 12 B per point, computed (and on the GPU path uploaded) only while
+   * smooth normals light surfaces, and kept until the next packing. Cell
+   * data's surfaces always take their face's normal.
+   */
+  enum SurfaceNormalModes
+  {
+    EXACT_NORMALS = 0,
+    SMOOTH_NORMALS = 1
+  };
+  vtkSetClampMacro(SurfaceNormalMode, int, EXACT_NORMALS, SMOOTH_NORMALS);
+  vtkGetMacro(SurfaceNormalMode, int);
+  void SetSurfaceNormalModeToExact() { this->SetSurfaceNormalMode(EXACT_NORMALS); }
+  void SetSurfaceNormalModeToSmooth() { this->SetSurfaceNormalMode(SMOOTH_NORMALS); }
+
   ///@{
   /**
    * Gauss-Legendre points per span (1 to 16, default 3). The OpenGL path
@@ -257,6 +281,7 @@ protected:
   int MaximumStepsPerRay = 10000;
   int VectorMode = MAGNITUDE;
   int VectorComponent = 0;
+  int SurfaceNormalMode = SMOOTH_NORMALS;
   bool UseDoublePrecision = false;
   bool CaptureFloatImage = false;
   bool SkipInvisibleCells = true;

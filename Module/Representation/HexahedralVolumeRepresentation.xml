@@ -169,6 +169,24 @@
         </Documentation>
       </DoubleVectorProperty>
 
+      <IntVectorProperty name="HexahedralSurfaceNormals"
+                         label="Surface Normals"
+                         command="SetSurfaceNormalMode"
+                         default_values="1"
+                         number_of_elements="1">
+        <EnumerationDomain name="enum">
+          <Entry value="1" text="Smooth" />
+          <Entry value="0" text="Exact" />
+        </EnumerationDomain>
+        <Documentation>
+          The normals that light the iso-surfaces: Smooth, the field's
+          gradient averaged at the mesh's points and interpolated at each
+          hit (continuous across cells, like a contour's interpolated
+          normals); Exact, the cell's own gradient at the hit, which shows
+          the cells. The surfaces' positions are exact either way.
+        </Documentation>
+      </IntVectorProperty>
+
       <IntVectorProperty name="HexahedralShade"
                          label="Shade"
                          command="SetShade"
@@ -254,6 +272,7 @@
             <Property name="HexahedralBlendMode" />
             <Property name="HexahedralIsosurfaceValues" />
             <Property name="HexahedralShade" />
+            <Property name="HexahedralSurfaceNormals" />
             <Property name="HexahedralAmbient" />
             <Property name="HexahedralDiffuse" />
             <Property name="HexahedralSpecular" />

@@ -188,6 +188,16 @@ int vtkHexahedralVolumeRepresentation::GetBlendMode()
   return this->HexahedralMapper->GetBlendMode();
 }
 
+void vtkHexahedralVolumeRepresentation::SetSurfaceNormalMode(int mode)
+{
+  this->HexahedralMapper->SetSurfaceNormalMode(mode);
+}
+
+int vtkHexahedralVolumeRepresentation::GetSurfaceNormalMode()
+{
+  return this->HexahedralMapper->GetSurfaceNormalMode();
+}
+
 //------------------------------------------------------------------------------
 void vtkHexahedralVolumeRepresentation::SetIsoSurfaceValue(int i, double value)
 {

@@ -81,11 +81,18 @@ public:
   ///@{
   /**
    * What the rays show: the volume (vtkHexahedralRayCastMapper::COMPOSITE_BLEND,
-   * 0), its iso-surfaces alone (ISOSURFACE_BLEND, 5) or the surfaces inside
-   * the volume (COMPOSITE_ISOSURFACE_BLEND, 32).
+   * 0), the maximum or minimum intensity projection (1, 2), its iso-surfaces
+   * alone (ISOSURFACE_BLEND, 5) or the surfaces inside the volume
+   * (COMPOSITE_ISOSURFACE_BLEND, 32).
    */
   void SetBlendMode(int mode);
   int GetBlendMode();
+  ///@}
+
+  ///@{
+  /// The normals that light the iso-surfaces: smooth (1, the default) or exact (0).
+  void SetSurfaceNormalMode(int mode);
+  int GetSurfaceNormalMode();
   ///@}
 
   ///@{

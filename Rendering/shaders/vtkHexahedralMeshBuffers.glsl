@@ -17,6 +17,9 @@ uniform isamplerBuffer boundaryTriangles; // 1 RGBA32I per boundary triangle: 3 
 #ifdef HRC_GLOBAL_FRAME
 uniform hrc_vec3 globalOrigin;
 #endif
+#ifdef HRC_SMOOTH_NORMALS
+uniform samplerBuffer pointGradients; // per point: the field's mean gradient there (RGB32F)
+#endif
 
 #define HRC_INVISIBLE_FLAG 128u
 
@@ -24,6 +27,13 @@ hrc_vec3 hrcMeshPoint(int i)
 {
   return hrcFetch(meshPoints, i).xyz;
 }
+
+#ifdef HRC_SMOOTH_NORMALS
+vec3 hrcPointGradient(int i)
+{
+  return texelFetch(pointGradients, i).xyz;
+}
+#endif
 
 // A cell's 8 point indices and its topology bits (vtkHexahedralMesh::CellOf).
 void hrcCellTopology(int cell, out int ids[8], out int topology)

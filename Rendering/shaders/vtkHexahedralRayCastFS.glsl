@@ -11,7 +11,8 @@
 // HRC_SKIP_INVISIBLE (cells whose field range is invisible and holds no iso
 // value are crossed without integrating), HRC_GLOBAL_FRAME (the coefficients'
 // frame), HRC_CELL_DATA (with HRC_ISOSURFACES: a field constant in each
-// cell, whose surfaces lie on the faces between cells), HRC_PROJECTION (1:
+// cell, whose surfaces lie on the faces between cells), HRC_SMOOTH_NORMALS
+// (with HRC_ISOSURFACES: surfaces lit with the interpolated point gradients), HRC_PROJECTION (1:
 // maximum, -1: minimum intensity projection instead of the integral; each
 // pass carries the extreme so far in output 2). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
 //VTK::Output::Dec
@@ -97,6 +98,7 @@ hrc_real hrcIsoValue(int i)
 hrc_vec4 hrcCellK0, hrcCellK1;        // its coefficients
 hrc_vec3 hrcCellRows[3];              // its frame: q = rows * (x - origin)
 hrc_vec3 hrcCellQ0, hrcCellDq;        // the segment's start and direction in it
+int hrcCellIds[8];                    // its points
 hrc_real hrcCellT0;                   // the segment's start on the ray
 hrc_vec3 hrcRayOrigin, hrcRayDirection;
 // The ray's first surface crossing.
@@ -149,6 +151,15 @@ void hrcSurfaceHit(int iso, hrc_real s, inout hrcRayAccumulator acc)
 {
 #ifdef HRC_CELL_DATA
   hrc_vec3 gData = hrcEntryNormal;
+#elif defined(HRC_SMOOTH_NORMALS)
+  // The point gradients interpolated at the hit (the C++ walk's SmoothGradient).
+  hrc_real w[8];
+  hrcSmoothWeights(hrcCellQ0 + s * hrcCellDq, w);
+  hrc_vec3 gData = hrc_vec3(0.0);
+  for (int v = 0; v < 8; ++v)
+  {
+    gData += w[v] * hrc_vec3(hrcPointGradient(hrcCellIds[v]));
+  }
 #else
   hrc_vec3 gq = hrcTrilinearGradient(hrcCellK0, hrcCellK1, hrcCellQ0 + s * hrcCellDq);
   hrc_vec3 gData = hrcCellRows[0] * gq.x + hrcCellRows[1] * gq.y + hrcCellRows[2] * gq.z;
@@ -271,6 +282,7 @@ hrc_vec4 hrcCellCubic(int cell, int ids[8], hrcRay ray, hrc_real t0)
 #ifdef HRC_ISOSURFACES
   hrcCellK0 = k0;
   hrcCellK1 = k1;
+  hrcCellIds = ids;
   hrcCellRows = rows;
   hrcCellQ0 = q0;
   hrcCellDq = dq;

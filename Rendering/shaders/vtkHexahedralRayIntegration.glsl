@@ -239,6 +239,20 @@ hrcSpanOptics hrcOpticsAt(hrc_real scalar)
 }
 
 // Optical depth from the start of a span to h, f written about the span start.
+// Trilinear weights of a cell's 8 vertices at the frame point q, clamped to
+// [-1, 1]^3 (vtkHexahedralRayIntegration::SmoothWeights): smooth normals.
+void hrcSmoothWeights(hrc_vec3 q, out hrc_real w[8])
+{
+  hrc_vec3 u = clamp(q, hrc_vec3(-1.0), hrc_vec3(1.0));
+  for (int v = 0; v < 8; ++v)
+  {
+    hrc_real su = (v == 1 || v == 2 || v == 5 || v == 6) ? 1.0 : -1.0;
+    hrc_real sv = (v == 2 || v == 3 || v == 6 || v == 7) ? 1.0 : -1.0;
+    hrc_real sw = v >= 4 ? 1.0 : -1.0;
+    w[v] = 0.125 * (1.0 + su * u.x) * (1.0 + sv * u.y) * (1.0 + sw * u.z);
+  }
+}
+
 // The extreme of the field over a segment (maximum intensity projection
 // with `maximum`, else minimum): the cubic's largest or smallest value over
 // [0, length], at an end or an extremum inside, as (value, s); the first of

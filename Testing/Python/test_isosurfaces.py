@@ -533,3 +533,129 @@ def test_hydrogen_surfaces_against_marching_cubes():
     assert all(a > 0 for a in results["ambiguous"]), "the values go through ambiguous faces"
     for name, per_value in methods.items():
         print(name, ", ".join(f"max {s['max']:.2e} RMS {s['rms']:.2e}" for s in per_value))
+
+
+def quadratic_lattice(n=8, half=2.0):
+    """n^3 cubes over [-half, half]^3 with f = x^2 + y^2 + z^2 at the points:
+    each cell's trilinear field has its own gradient, which jumps across
+    faces."""
+    h = 2.0 * half / n
+    index = lambda i, j, k: i + (n + 1) * (j + (n + 1) * k)
+    points = vtkPoints()
+    points.SetDataTypeToDouble()
+    values = []
+    for k in range(n + 1):
+        for j in range(n + 1):
+            for i in range(n + 1):
+                p = (-half + i * h, -half + j * h, -half + k * h)
+                points.InsertNextPoint(p)
+                values.append(p[0] ** 2 + p[1] ** 2 + p[2] ** 2)
+    grid = vtkUnstructuredGrid()
+    grid.SetPoints(points)
+    for k in range(n):
+        for j in range(n):
+            for i in range(n):
+                grid.InsertNextCell(VTK_HEXAHEDRON, 8, [
+                    index(i, j, k), index(i + 1, j, k), index(i + 1, j + 1, k), index(i, j + 1, k),
+                    index(i, j, k + 1), index(i + 1, j, k + 1), index(i + 1, j + 1, k + 1),
+                    index(i, j + 1, k + 1)])
+    array = numpy_to_vtk(np.array(values), deep=True)
+    array.SetName("r2")
+    grid.GetPointData().SetScalars(array)
+    return grid
+
+
+def shaded_surface_volume(value, scalar_range=(0.0, 12.0)):
+    volume = scenes.volume_from_nodes([(scalar_range[0], (0.8, 0.8, 0.8)), (scalar_range[1], (0.8, 0.8, 0.8))],
+                                      [(scalar_range[0], 1.0), (scalar_range[1], 1.0)])
+    volume.GetProperty().GetIsoSurfaceValues().SetValue(0, value)
+    volume.GetProperty().ShadeOn()
+    return volume
+
+
+def surface_normal(mapper, volume, origin, direction):
+    rgba = [0.0] * 4
+    mapper.IntegrateRay(volume, origin, direction, 0.0, 100.0, rgba)
+    assert mapper.GetLastRaySurfaceDistance() > 0.0
+    return np.array(mapper.GetLastRaySurfaceNormal())
+
+
+def test_smooth_normals_are_continuous_across_faces():
+    """f = r^2 sampled on a lattice of cubes (0.5 wide), the surface r^2 = 2,
+    two rays down z on either side of the face x = 0.5: the exact gradients
+    of the two cells differ (the chords of x^2 over [0, 0.5] and [0.5, 1]
+    have slopes 0.5 and 1.5), the smooth normals (the point gradients
+    interpolated, stored in float) agree to 1e-4. On a linear field both are
+    the field's gradient."""
+    grid = quadratic_lattice()
+    volume = shaded_surface_volume(2.0)
+    normals = {}
+    for mode in ("Exact", "Smooth"):
+        mapper = hexraycast.vtkHexahedralReferenceMapper()
+        mapper.SetInputData(grid)
+        mapper.SetBlendModeToIsoSurface()
+        getattr(mapper, "SetSurfaceNormalModeTo" + mode)()
+        normals[mode] = [surface_normal(mapper, volume, (0.5 + d, 0.3, 5.0), (0.0, 0.0, -1.0))
+                         for d in (-1e-7, 1e-7)]
+    exact, smooth = normals["Exact"], normals["Smooth"]
+    assert np.abs(exact[0] - exact[1]).max() > 0.05, "the exact gradient jumps at the face"
+    assert np.abs(smooth[0] - smooth[1]).max() < 1e-4, "the smooth normal does not"
+    # Near the true normal of the sphere there (the point / its length).
+    point = np.array([0.5, 0.3, math.sqrt(2.0 - 0.25 - 0.09)])
+    assert np.dot(smooth[0], point / np.linalg.norm(point)) > 0.99
+    # A linear field: every cell's gradient and every point gradient is (1, 2, 3).
+    linear = quadratic_lattice()
+    pts = vtk_to_numpy(linear.GetPoints().GetData())
+    values = numpy_to_vtk(pts @ np.array([1.0, 2.0, 3.0]), deep=True)
+    values.SetName("linear")
+    linear.GetPointData().SetScalars(values)
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(linear)
+    mapper.SetBlendModeToIsoSurface()
+    mapper.SetSurfaceNormalModeToSmooth()
+    n = surface_normal(mapper, shaded_surface_volume(0.7, (-12.0, 12.0)), (0.3, 0.1, 5.0), (0.0, 0.0, -1.0))
+    assert n == pytest.approx(np.array([1.0, 2.0, 3.0]) / math.sqrt(14.0), abs=1e-6)
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
+def test_smooth_normals_on_both_paths_and_their_bytes():
+    """hydrogen, shaded surfaces with smooth normals: the GPU path's float
+    image and normals against the CPU path's (float rounding of the stored
+    point gradients and of the shading); the point gradients' 12 B per point
+    are uploaded, and counted, only while smooth normals light surfaces."""
+    grid = scenes.load("hydrogen")
+    low, high = grid.GetPointData().GetScalars().GetRange()
+    volume = shaded_surface_volume(low + 0.1 * (high - low), (low, high))
+    camera = scenes.make_camera(grid.GetBounds(), 30.0, 20.0, 1.3)
+    window, renderer = scenes.shared_offscreen_window(96, 96)
+    captured, bytes_per_cell = {}, {}
+    for path in ("GPU", "CPU"):
+        for mode in ("Smooth", "Exact"):
+            mapper = hexraycast.vtkHexahedralRayCastMapper()
+            mapper.SetInputData(grid)
+            getattr(mapper, "SetRequestedRenderModeTo" + path)()
+            getattr(mapper, "SetSurfaceNormalModeTo" + mode)()
+            mapper.SetBlendModeToIsoSurface()
+            mapper.CaptureFloatImageOn()
+            volume.SetMapper(mapper)
+            renderer.RemoveAllViewProps()
+            renderer.AddVolume(volume)
+            renderer.SetActiveCamera(camera)
+            window.Render()
+            data = mapper.GetFloatImage().GetPointData()
+            captured[(path, mode)] = [vtk_to_numpy(data.GetArray(name)).astype(np.float64)
+                                      for name in ("RGBA", "SurfaceNormal", "SurfaceDepth")]
+            bytes_per_cell[(path, mode)] = mapper.GetLastBytesPerCell()
+    (g_rgba, g_normal, g_depth), (c_rgba, c_normal, c_depth) = captured[("GPU", "Smooth")], captured[("CPU", "Smooth")]
+    hit = (g_depth >= 0) & (c_depth >= 0) & (np.abs(g_depth - c_depth) < 1e-4)
+    assert hit.mean() > 0.1
+    assert np.abs(g_normal[hit] - c_normal[hit]).max() < 1e-4
+    assert np.abs(g_rgba - c_rgba).max() < 64 * 2.0 ** -24 * 4
+    assert np.abs(captured[("CPU", "Smooth")][1][hit] - captured[("CPU", "Exact")][1][hit]).max() > 1e-3
+    mesh = hexraycast.vtkHexahedralRayCastMapper()
+    mesh.SetInputData(grid)
+    packed = mesh.UpdateMesh()
+    gradient_bytes = 12.0 * packed.GetNumberOfPoints() / packed.GetNumberOfCells()
+    assert bytes_per_cell[("GPU", "Smooth")] - bytes_per_cell[("GPU", "Exact")] == pytest.approx(gradient_bytes)
+    print(f"smooth normals: GPU - CPU normals {np.abs(g_normal[hit] - c_normal[hit]).max():.2e}, "
+          f"{gradient_bytes:.1f} B per cell on the GPU path")

@@ -183,8 +183,10 @@ def colors(values, range_):
     return ctf
 
 
-def ray_cast_image(grid, values, ctf, camera, size, double=False):
-    """This mapper's surfaces alone, opaque; the float capture and first hits."""
+def ray_cast_image(grid, values, ctf, camera, size, double=False, smooth=False):
+    """This mapper's surfaces alone, opaque, lit with the exact gradient or
+    (`smooth`) with the interpolated point gradients; the float capture and
+    first hits."""
     prop = vtkVolumeProperty()
     prop.SetColor(ctf)
     opaque = vtkPiecewiseFunction()
@@ -200,6 +202,7 @@ def ray_cast_image(grid, values, ctf, camera, size, double=False):
     mapper.SetInputData(grid)
     mapper.SetBlendModeToIsoSurface()
     mapper.SetUseDoublePrecision(double)
+    mapper.SetSurfaceNormalMode(mapper.SMOOTH_NORMALS if smooth else mapper.EXACT_NORMALS)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
     window, renderer = scenes.shared_offscreen_window(size, size)
@@ -309,6 +312,7 @@ def run(rate=4, size=512, data_dir=None, seed=1):
         results["methods"]["this mapper, " + ("fp64" if double else "fp32")] = [statistics(d, voxel)]
         if not double:
             images["this mapper"] = rgba
+    images["this mapper, smooth normals"] = ray_cast_image(voxels, values, ctf, camera, size, smooth=True)[0]
     images["marching cubes"] = polygon_image(surfaces["marching cubes"], ctf, camera, size)
     images["tetrahedra"] = polygon_image(surfaces["tetrahedra"], ctf, camera, size)
     return results, images
@@ -316,7 +320,8 @@ def run(rate=4, size=512, data_dir=None, seed=1):
 
 def write_report(results, images, output):
     os.makedirs(output, exist_ok=True)
-    side = np.concatenate([images["this mapper"], images["marching cubes"], images["tetrahedra"]], axis=1)
+    side = np.concatenate([images["this mapper"], images["this mapper, smooth normals"],
+                           images["marching cubes"], images["tetrahedra"]], axis=1)
     write_png(side, os.path.join(output, "hydrogen-side-by-side.png"))
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=os.path.dirname(os.path.abspath(__file__))).stdout.strip()
@@ -336,13 +341,15 @@ def write_report(results, images, output):
         "grid's faces are most ambiguous: their corners alternate above and below the value, so the "
         "surface's topology there is decided by the face's saddle.",
         "",
-        "![this mapper, marching cubes, tetrahedra](hydrogen-side-by-side.png)",
+        "![this mapper, with smooth normals, marching cubes, tetrahedra](hydrogen-side-by-side.png)",
         "",
-        "Left: this mapper (surfaces alone, opaque, from the exact roots of the trilinear field). "
-        "Middle: `vtkContourFilter` on the grid (marching cubes). Right: `vtkContourFilter` on the "
-        "tetrahedralised grid. Same camera, colours and lighting. The ray caster shades with the "
-        "exact gradient of the trilinear field, which jumps across the voxels' faces, so the cells "
-        "show; the polygonal surfaces are shaded with normals interpolated between their vertices, "
+        "From the left: this mapper (surfaces alone, opaque, from the exact roots of the trilinear "
+        "field) lit with the field's exact gradient; the same surfaces lit with smooth normals "
+        "(`SetSurfaceNormalModeToSmooth`: the point gradients interpolated at each hit); "
+        "`vtkContourFilter` on the grid (marching cubes); `vtkContourFilter` on the "
+        "tetrahedralised grid. Same camera, colours and lighting. The exact gradient of the "
+        "trilinear field jumps across the voxels' faces, so the cells show; the smooth normals and "
+        "the polygonal surfaces' normals, interpolated between their vertices, "
         "which hides that. The tetrahedra's surfaces are dented where the subdivision's diagonals "
         "cut the curved surface.",
         "",
