@@ -539,30 +539,7 @@ def quadratic_lattice(n=8, half=2.0):
     """n^3 cubes over [-half, half]^3 with f = x^2 + y^2 + z^2 at the points:
     each cell's trilinear field has its own gradient, which jumps across
     faces."""
-    h = 2.0 * half / n
-    index = lambda i, j, k: i + (n + 1) * (j + (n + 1) * k)
-    points = vtkPoints()
-    points.SetDataTypeToDouble()
-    values = []
-    for k in range(n + 1):
-        for j in range(n + 1):
-            for i in range(n + 1):
-                p = (-half + i * h, -half + j * h, -half + k * h)
-                points.InsertNextPoint(p)
-                values.append(p[0] ** 2 + p[1] ** 2 + p[2] ** 2)
-    grid = vtkUnstructuredGrid()
-    grid.SetPoints(points)
-    for k in range(n):
-        for j in range(n):
-            for i in range(n):
-                grid.InsertNextCell(VTK_HEXAHEDRON, 8, [
-                    index(i, j, k), index(i + 1, j, k), index(i + 1, j + 1, k), index(i, j + 1, k),
-                    index(i, j, k + 1), index(i + 1, j, k + 1), index(i + 1, j + 1, k + 1),
-                    index(i, j + 1, k + 1)])
-    array = numpy_to_vtk(np.array(values), deep=True)
-    array.SetName("r2")
-    grid.GetPointData().SetScalars(array)
-    return grid
+    return lattice((n, n, n), lambda x, y, z: x * x + y * y + z * z, (-half,) * 3, 2.0 * half / n)
 
 
 def shaded_surface_volume(value, scalar_range=(0.0, 12.0)):
@@ -604,11 +581,7 @@ def test_smooth_normals_are_continuous_across_faces():
     point = np.array([0.5, 0.3, math.sqrt(2.0 - 0.25 - 0.09)])
     assert np.dot(smooth[0], point / np.linalg.norm(point)) > 0.99
     # A linear field: every cell's gradient and every point gradient is (1, 2, 3).
-    linear = quadratic_lattice()
-    pts = vtk_to_numpy(linear.GetPoints().GetData())
-    values = numpy_to_vtk(pts @ np.array([1.0, 2.0, 3.0]), deep=True)
-    values.SetName("linear")
-    linear.GetPointData().SetScalars(values)
+    linear = lattice((8, 8, 8), lambda x, y, z: x + 2.0 * y + 3.0 * z, (-2.0,) * 3, 0.5)
     mapper = hexraycast.vtkHexahedralReferenceMapper()
     mapper.SetInputData(linear)
     mapper.SetBlendModeToIsoSurface()
