@@ -793,6 +793,39 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     shiftToWorld, shiftToClip);
   vtkNew<vtkMatrix4x4> clipToShift;
   vtkMatrix4x4::Invert(shiftToClip, clipToShift);
+  // The pixel rays' near points and spans to the far plane, affine in the
+  // pixel's NDC (x, y) (a camera's projection divides by a w that depends on
+  // the depth alone): their value at (0, 0) and steps per unit of x and y,
+  // in double. The shader would cancel catastrophically unprojecting the far
+  // plane in float when near / far is small.
+  double nearPoint[3][3], farSpan[3][3];
+  {
+    const auto unproject = [&](double x, double y, double z, double p[3]) {
+      double h[4] = { x, y, z, 1.0 };
+      clipToShift->MultiplyPoint(h, h);
+      for (int i = 0; i < 3; ++i)
+      {
+        p[i] = h[i] / h[3];
+      }
+    };
+    double n[3][3], f[3][3];
+    const double at[3][2] = { { 0.0, 0.0 }, { 1.0, 0.0 }, { 0.0, 1.0 } };
+    for (int k = 0; k < 3; ++k)
+    {
+      unproject(at[k][0], at[k][1], -1.0, n[k]);
+      unproject(at[k][0], at[k][1], 1.0, f[k]);
+    }
+    for (int i = 0; i < 3; ++i)
+    {
+      nearPoint[0][i] = n[0][i];
+      farSpan[0][i] = f[0][i] - n[0][i];
+      for (int k = 1; k < 3; ++k)
+      {
+        nearPoint[k][i] = n[k][i] - n[0][i];
+        farSpan[k][i] = (f[k][i] - n[k][i]) - farSpan[0][i];
+      }
+    }
+  }
 
   vtkOpenGLState* state = window->GetState();
   vtkOpenGLState::ScopedglViewport savedViewport(state);
@@ -908,6 +941,12 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   auto setUniforms = [&](vtkShaderProgram* program) {
     SetMatrixUniform(program, "MCDCMatrix", shiftToClip);
     SetRealMatrixUniform(program, "DCMCMatrix", clipToShift, fp64);
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::string index = "[" + std::to_string(k) + "]";
+      SetRealVectorUniform(program, ("nearPoint" + index).c_str(), nearPoint[k], fp64);
+      SetRealVectorUniform(program, ("farSpan" + index).c_str(), farSpan[k], fp64);
+    }
     SetRealMatrixUniform(program, "MCWCMatrix", shiftToWorld, fp64);
     program->SetUniform2f("viewportSize", viewportSize);
     program->SetUniformf("stopOpacity", stop);

@@ -19,8 +19,9 @@
 
 //VTK::HexRayCast::Dec
 
-// How far exits are pushed back in window depth in the first pass.
-#define HRC_EXIT_DEPTH_BIAS 1.0e-5
+// How far exits are pushed back in the entry depth (a share of the ray's
+// length) in the first pass: beyond the float rounding of an entry's depth.
+#define HRC_EXIT_DEPTH_BIAS 2.0e-7
 
 // Real-valued buffers hold vec4s (single precision) or dvec4s packed as two
 // uvec4 texels (double precision): hrcFetch reads the i-th vec4 either way.
@@ -32,6 +33,12 @@ uniform sampler2D previousExits;
 uniform sampler2D entryDepth; // the entry pass's depth: which fragment walks
 uniform int firstPass;
 uniform hrc_mat4 DCMCMatrix; // clip to shifted data coordinates
+// The pixel rays, affine in the pixel's (x, y) in NDC: their near-plane
+// points nearPoint[0] + x nearPoint[1] + y nearPoint[2], and their spans to
+// the far plane likewise (computed in double on the CPU: unprojecting the
+// far plane in float cancels catastrophically when near / far is small).
+uniform hrc_vec3 nearPoint[3];
+uniform hrc_vec3 farSpan[3];
 uniform hrc_mat4 MCWCMatrix; // shifted data to world coordinates
 uniform vec2 viewportSize;
 uniform float stopOpacity;
@@ -197,8 +204,8 @@ hrc_vec3 hrcUnproject(hrc_vec2 ndc, hrc_real z)
 
 hrcRay hrcPixelRay(hrc_vec2 ndc)
 {
-  hrc_vec3 origin = hrcUnproject(ndc, -1.0);
-  hrc_vec3 span = hrcUnproject(ndc, 1.0) - origin;
+  hrc_vec3 origin = nearPoint[0] + ndc.x * nearPoint[1] + ndc.y * nearPoint[2];
+  hrc_vec3 span = farSpan[0] + ndc.x * farSpan[1] + ndc.y * farSpan[2];
   hrc_real spanLength = length(hrc_mat3(MCWCMatrix) * span);
   hrcRay ray;
   ray.Origin = origin;
@@ -390,10 +397,14 @@ void main()
     discard;
   }
   hrc_real tEntry = anchorT + tLine;
-  // An exit drawn at (nearly) the depth of an entry, as through a very thin
-  // cell, must not win the depth test over it: push exits back a little.
-  // Both passes compute the same depth.
-  float depth = startsInside ? min(gl_FragCoord.z + HRC_EXIT_DEPTH_BIAS, 1.0) : gl_FragCoord.z;
+  // The depth the entry pass keeps the nearest of: where the line crosses
+  // the triangle, as a share of the ray's length (the rasterised window
+  // depth loses its precision, and orders crossings wrongly, when near / far
+  // is small). An exit at (nearly) the depth of an entry, as through a very
+  // thin cell, must not win the depth test over it: exits are pushed back a
+  // little. Both passes compute the same depth.
+  float depth = clamp(float(tEntry / ray.Length), 0.0, 1.0);
+  depth = startsInside ? min(depth + HRC_EXIT_DEPTH_BIAS, 1.0) : depth;
   ivec2 pixel = ivec2(gl_FragCoord.xy);
 #ifdef HRC_ENTRY_PASS
   gl_FragDepth = depth;

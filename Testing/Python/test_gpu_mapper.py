@@ -366,6 +366,22 @@ def test_camera_inside_the_mesh():
     assert gpu[..., 3].min() > 0.0, "every ray starts inside the mesh and sees some of it"
 
 
+@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
+@pytest.mark.parametrize("ratio", [1e-2, 1e-4, 1e-6, 1e-7])
+def test_camera_inside_with_any_near_plane(ratio, double):
+    """The camera inside the mesh with near / far down to 1e-7: the same
+    float32 bound as any other view. (Rays from unprojecting the far plane in
+    float, and entries ordered by window depth, drew wrong images below about
+    1e-5: the rays' near points and spans now come from the CPU in double,
+    and the entry pass orders crossings by their t along the ray.)"""
+    scene = camera_inside_scene()
+    scene.mapper.SetUseDoublePrecision(double)
+    scene.camera.SetClippingRange(ratio * 100.0, 100.0)
+    gpu = scene.render()
+    check_against_reference(scene, gpu, f"camera inside, near / far {ratio:g}")
+    assert gpu[..., 3].min() > 0.0
+
+
 def test_regression_images(tmp_path):
     # The crushed can (peeling), and hexa.vtk cut by an opaque sphere.
     can = mesh_scene("can", zoom=1.5)
