@@ -603,6 +603,17 @@ vtkIdType vtkHexahedralRayCastMapper::GetLargestTextureBuffer(vtkHexahedralMesh*
 }
 
 //------------------------------------------------------------------------------
+// Whether the current context can carry an intensity projection from pass
+// to pass (HRC_PROJECTION's copy and clear of its targets).
+namespace
+{
+bool HasProjectionSupport()
+{
+  return (GLEW_VERSION_4_3 || GLEW_ARB_copy_image) && (GLEW_VERSION_4_4 || GLEW_ARB_clear_texture);
+}
+} // namespace
+
+//------------------------------------------------------------------------------
 // Which path draws this frame: the one requested, or for DefaultRenderMode
 // the CPU where OpenGL is software or lacks what the GPU path needs.
 int vtkHexahedralRayCastMapper::ComputeRenderMode(vtkRenderer* renderer)
@@ -618,6 +629,10 @@ int vtkHexahedralRayCastMapper::ComputeRenderMode(vtkRenderer* renderer)
   }
   window->MakeCurrent();
   if (this->UseDoublePrecision && !GLEW_ARB_gpu_shader_fp64)
+  {
+    return CPURenderMode;
+  }
+  if (this->GetProjection() != 0 && !HasProjectionSupport())
   {
     return CPURenderMode;
   }
@@ -740,6 +755,12 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
   parts.Projection = this->GetProjection();
+  if (parts.Projection != 0 && !HasProjectionSupport())
+  {
+    vtkErrorMacro(<< "Maximum and minimum intensity projection on the GPU path need OpenGL 4.3 "
+                     "and 4.4 (or GL_ARB_copy_image and GL_ARB_clear_texture); use the CPU path.");
+    return;
+  }
   parts.SmoothNormals = parts.Surfaces && property->GetShade(0) &&
     this->SurfaceNormalMode == SMOOTH_NORMALS && !in.Mesh->GetCellData();
   if (parts.SmoothNormals && in.MeshBuffers->GetUploadedGradientBytes() == 0 &&
