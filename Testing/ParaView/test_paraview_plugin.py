@@ -109,6 +109,7 @@ def render_vtk(record, render_mode=0):
     for i, value in enumerate(record.get("iso_values", [])):
         prop.GetIsoSurfaceValues().SetValue(i, value)
     prop.SetShade(1 if record.get("shade") else 0)
+    mapper.SetSurfaceNormalMode(record.get("surface_normals", mapper.SMOOTH_NORMALS))
     volume.SetMapper(mapper)
     camera = scenes.vtkCamera()
     camera.SetPosition(record["camera"]["position"])
@@ -201,17 +202,20 @@ def test_serial_baseline(serial):
     assert regression_test(shot, "ParaViewHexahedralVolume")
 
 
-def test_isosurfaces_match_the_vtk_mapper():
+@pytest.mark.parametrize("normals", [1, 0], ids=["smooth", "exact"])
+def test_isosurfaces_match_the_vtk_mapper(normals):
     """Iso-surfaces alone, shaded by ParaView's light kit: the representation's
-    blend mode, values and shading reach the mapper and its volume property,
-    and the image is the plain VTK mapper's under the same lights."""
-    stem = os.path.join(OUTPUT, "paraview_iso")
+    blend mode, values, shading and Surface Normals reach the mapper and its
+    volume property, and the image is the plain VTK mapper's under the same
+    lights."""
+    stem = os.path.join(OUTPUT, "paraview_iso%d" % normals)
     log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN,
                "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy",
-               "--blend", "5", "--iso", "400", "700", "--shade"])
+               "--blend", "5", "--iso", "400", "700", "--shade", "--normals", str(normals)])
     assert "ERR" not in log, log
     with open(stem + ".json") as f:
         record = json.load(f)
+    assert record["surface_normals"] == normals
     assert record["blend_mode"] == hexraycast.vtkHexahedralRayCastMapper.ISOSURFACE_BLEND
     assert record["iso_values"] == [400.0, 700.0]
     assert record["shade"] is True and len(record["lights"]) > 1

@@ -356,3 +356,23 @@ def test_gpu_isosurfaces_match_cpu_path():
     # Normals of the same faces: unit vectors, equal to float rounding.
     assert np.abs(g_normal[same] - c_normal[same]).max() < 1e-4
     print(f"can iso-surfaces: max |GPU - CPU| {error.max():.2e}, {over.sum()} pixels over")
+
+
+@pytest.mark.parametrize("double", [False, True], ids=["fp32", "fp64"])
+def test_intensity_projections_of_cell_data(double):
+    """A projection of cell data is the largest (smallest) cell value the ray
+    meets: 0.75 and 0.25 on the step lattice, at the face where the value
+    changes (maximum: the ray enters the 0.75 cells there) and at the entry."""
+    grid = step_lattice()
+    mapper = porosity_mapper(grid, double)
+    x0, _, y0, _, z0, _ = grid.GetBounds()
+    origin, direction = (x0 - 1.0, y0 + 1.37, z0 + 1.61), (1.0, 0.0, 0.0)
+    rgba = [0.0] * 4
+    mapper.SetBlendModeToMaximumIntensity()
+    mapper.IntegrateRay(volume_of(), origin, direction, 0.0, 100.0, rgba)
+    assert mapper.GetLastRayProjectedValue() == 0.75
+    assert mapper.GetLastRayProjectedDistance() == pytest.approx(4.0, abs=1e-6)
+    mapper.SetBlendModeToMinimumIntensity()
+    mapper.IntegrateRay(volume_of(), origin, direction, 0.0, 100.0, rgba)
+    assert mapper.GetLastRayProjectedValue() == 0.25
+    assert mapper.GetLastRayProjectedDistance() == pytest.approx(1.0, abs=1e-6)
