@@ -590,15 +590,11 @@ private:
       s = std::max(s, b.S);
       if (b.Surface >= 0)
       {
-        dvec3 gradient = glm::transpose(toLocal) * TrilinearGradient(coefficients, q0 + s * dq);
-        if (this->CellData)
-        {
-          gradient = glm::dot(entryNormal, ray.Direction) * jump < 0.0 ? -entryNormal : entryNormal;
-        }
-        else if (this->PointGradients)
-        {
-          gradient = this->SmoothGradient(cell, q0 + s * dq);
-        }
+        const dvec3 q = q0 + s * dq;
+        const dvec3 gradient = this->CellData
+          ? (glm::dot(entryNormal, ray.Direction) * jump < 0.0 ? -entryNormal : entryNormal)
+          : (this->PointGradients ? this->SmoothGradient(cell, q)
+                                  : glm::transpose(toLocal) * TrilinearGradient(coefficients, q));
         this->AddSurface(b.Surface, ray, t0 + s, gradient, EvaluateCubicDerivative(f, s), acc, stats);
       }
       if (acc.Alpha() >= this->StopOpacity)
@@ -686,7 +682,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Projection = this->Projection;
     w.PointGradients = this->SmoothNormals ? this->Mesh->GetPointGradients() : nullptr;
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
-    w.Invisible = this->Invisible.empty() || this->Projection ? nullptr : this->Invisible.data();
+    w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data(); // none with a projection
     w.MaximumSteps = self->GetMaximumStepsPerRay();
     w.StopOpacity = self->GetIntegrationMode() == GAUSS ? self->GetEarlyTerminationOpacity() : 2.0;
     if (w.StopOpacity >= 1.0)

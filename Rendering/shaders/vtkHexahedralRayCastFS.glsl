@@ -12,9 +12,10 @@
 // value are crossed without integrating), HRC_GLOBAL_FRAME (the coefficients'
 // frame), HRC_CELL_DATA (with HRC_ISOSURFACES: a field constant in each
 // cell, whose surfaces lie on the faces between cells), HRC_SMOOTH_NORMALS
-// (with HRC_ISOSURFACES: surfaces lit with the interpolated point gradients), HRC_PROJECTION (1:
-// maximum, -1: minimum intensity projection instead of the integral; each
-// pass carries the extreme so far in output 2). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
+// (with HRC_ISOSURFACES: surfaces lit with the interpolated point
+// gradients), HRC_PROJECTION (1: maximum, -1: minimum intensity projection
+// instead of the integral; each pass carries the extreme so far in output
+// 2). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec

@@ -348,7 +348,10 @@ def test_gpu_isosurfaces_match_cpu_path():
     hit = (c_depth < 1.0) & (g_depth < 1.0)
     assert hit.mean() > 0.02, "surfaces in view"
     error = np.abs(g_rgba - c_rgba).max(axis=1)
-    bound = 64 * 2.0 ** -24 * (1.0 + 2 * 2 * (1.0 + 1.0))  # few cells, 2 surfaces, lit
+    # Surfaces alone (no volume term per cell): one chain for the ray, and
+    # for each of the 2 surfaces the shading's, with colours up to
+    # ambient + diffuse + specular (at most 2 here).
+    bound = 64 * 2.0 ** -24 * (1.0 + 2 * 2 * (1.0 + 1.0))
     over = error > bound
     assert over.sum() <= 0.005 * hit.sum(), (over.sum(), error.max())
     same = hit & (np.abs(g_depth - c_depth) < 1e-4)
