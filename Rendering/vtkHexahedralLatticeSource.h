@@ -19,7 +19,8 @@
  * on (u, v, w) only, so moving or turning the lattice does not change it:
  * WAVE (smooth, default), LINEAR (u + 2v + 3w), TRILINEAR
  * ((1 + u)(2 - v)(1 + 2w)), both exactly trilinear in every cell of an
- * affinely mapped box, or CONSTANT (1).
+ * affinely mapped box, or CONSTANT (1). MixedCells makes wedges, pyramids
+ * and tetrahedra too.
  */
 
 #ifndef vtkHexahedralLatticeSource_h
@@ -27,6 +28,9 @@
 
 #include "vtkRenderingHexRayCastModule.h" // For export macro
 #include "vtkUnstructuredGridAlgorithm.h"
+
+class vtkDoubleArray;
+class vtkPoints;
 
 class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralLatticeSource : public vtkUnstructuredGridAlgorithm
 {
@@ -100,6 +104,23 @@ public:
   vtkBooleanMacro(UseVoxels, vtkTypeBool);
   ///@}
 
+  ///@{
+  /**
+   * Make a conforming mixed mesh instead of hexahedra only (default off): in
+   * every third column of cells along z (by its x and y index) each cell is
+   * two wedges, split along its bottom face's diagonal from its vertex 0;
+   * elsewhere every fourth cell is six pyramids with their apex at its
+   * centre (a point added, with the field at its lattice coordinates), and a
+   * pyramid whose base is on the lattice's boundary is two tetrahedra; the
+   * other cells are hexahedra. Every face is shared whole: quads between
+   * hexahedra, wedges and pyramids' bases, triangles between wedges,
+   * pyramids and tetrahedra.
+   */
+  vtkSetMacro(MixedCells, vtkTypeBool);
+  vtkGetMacro(MixedCells, vtkTypeBool);
+  vtkBooleanMacro(MixedCells, vtkTypeBool);
+  ///@}
+
   /// The field at lattice coordinates (u, v, w) in [0, 1]^3.
   double EvaluateField(double u, double v, double w) const;
 
@@ -108,6 +129,10 @@ protected:
   ~vtkHexahedralLatticeSource() override = default;
 
   int RequestData(vtkInformation*, vtkInformationVector**, vtkInformationVector*) override;
+  /// The position of lattice coordinates (u, v, w), before jitter.
+  void PlaceLattice(double u, double v, double w, double position[3]) const;
+  /// The cells of MixedCells, with the pyramids' apexes added to the points.
+  void MakeMixedCells(vtkUnstructuredGrid* output, vtkPoints* points, vtkDoubleArray* scalars);
 
   int Dimensions[3] = { 8, 8, 8 };
   int Shape = BOX;
@@ -118,6 +143,7 @@ protected:
   double Jitter = 0.0;
   int Seed = 1;
   vtkTypeBool UseVoxels = false;
+  vtkTypeBool MixedCells = false;
 
 private:
   vtkHexahedralLatticeSource(const vtkHexahedralLatticeSource&) = delete;

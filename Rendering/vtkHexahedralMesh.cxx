@@ -42,6 +42,58 @@ using vtkHexahedralWalk::HexFaces;
 // VTK_VOXEL's vertex i is VTK_HEXAHEDRON's vertex VoxelToHex[i].
 constexpr int VoxelToHex[8] = { 0, 1, 3, 2, 4, 5, 7, 6 };
 
+// The other linear cells as hexahedra whose collapsed edges repeat a corner
+// (hexahedron vertex i is the cell's corner ...ToHex[i]): a wedge has its
+// triangles at the bottom and the top, a pyramid its apex and a tetrahedron
+// its fourth point on top. A cell in VTK's vertex order is a hexahedron with
+// a positive Jacobian: VTK's wedge turns its triangle (0, 1, 2) away from
+// (3, 4, 5), its pyramid's base and its tetrahedron's (0, 1, 2) face their
+// apex.
+constexpr int WedgeToHex[8] = { 0, 2, 1, 1, 3, 5, 4, 4 };
+constexpr int PyramidToHex[8] = { 0, 1, 2, 3, 4, 4, 4, 4 };
+constexpr int TetraToHex[8] = { 0, 1, 2, 2, 3, 3, 3, 3 };
+
+// The terms of the fit (bit k: coefficient k, in TrilinearRow's order) that
+// a cell's corners determine, by the pattern of its repeated points: all 8
+// for a hexahedron; 1 u v w vw uw for a wedge, 1 u v w uv for a pyramid and
+// 1 u v w for a tetrahedron, laid out as WedgeToHex, PyramidToHex and
+// TetraToHex lay them out; 0 for any other pattern of repeated points.
+template <class Ids>
+unsigned FitTerms(const Ids& ids)
+{
+  const auto distinct = [&ids](std::initializer_list<int> corners) {
+    for (auto a = corners.begin(); a != corners.end(); ++a)
+    {
+      for (auto b = a + 1; b != corners.end(); ++b)
+      {
+        if (ids[*a] == ids[*b])
+        {
+          return false;
+        }
+      }
+    }
+    return true;
+  };
+  const bool pole = ids[4] == ids[5] && ids[5] == ids[6] && ids[6] == ids[7];
+  if (distinct({ 0, 1, 2, 3, 4, 5, 6, 7 }))
+  {
+    return 0xFF;
+  }
+  if (ids[2] == ids[3] && ids[6] == ids[7] && distinct({ 0, 1, 2, 4, 5, 6 }))
+  {
+    return 0x6F;
+  }
+  if (pole && distinct({ 0, 1, 2, 3, 4 }))
+  {
+    return 0x1F;
+  }
+  if (pole && ids[2] == ids[3] && distinct({ 0, 1, 2, 4 }))
+  {
+    return 0x0F;
+  }
+  return 0;
+}
+
 using FaceKey = std::array<int, 4>;       // a face's packed point indices (same order)
 
 // Sorts a face's 4 point ids (a sorting network of 5 exchanges).
@@ -71,10 +123,36 @@ const int (*FaceTriangles(const std::array<vtkIdType, 8>& ids, const int corners
   return DiagonalSplit[lowest % 2];
 }
 
+// A face's key: its 4 point ids sorted, and a face with one point repeated
+// (a triangle) keyed by its 3 points with the last repeated, so that the
+// triangle faces of cells of any type that share their points match.
 template <class Key>
-bool IsCollapsed(const Key& sorted)
+void MakeFaceKey(Key& key)
 {
-  return sorted[0] == sorted[1] || sorted[1] == sorted[2] || sorted[2] == sorted[3];
+  SortQuadKey(key);
+  if (key[0] == key[1] && key[1] != key[2] && key[2] != key[3])
+  {
+    key = { key[1], key[2], key[3], key[3] };
+  }
+  else if (key[1] == key[2] && key[0] != key[1] && key[2] != key[3])
+  {
+    key = { key[0], key[1], key[3], key[3] };
+  }
+}
+
+// Whether a face key (MakeFaceKey) has fewer than 3 points: no area, no
+// neighbour.
+template <class Key>
+bool IsCollapsed(const Key& key)
+{
+  return key[0] == key[1] || key[1] == key[2];
+}
+
+// Whether a face key (MakeFaceKey) is a triangle's.
+template <class Key>
+bool IsTriangle(const Key& key)
+{
+  return !IsCollapsed(key) && key[2] == key[3];
 }
 // An allocator whose resize leaves the values uninitialized, as
 // vtkAOSDataArrayTemplate's storage is: the arrays the packing fills in
@@ -142,6 +220,34 @@ void TrilinearRow(const dvec3& q, double row[8])
   row[5] = q.y * q.z;
   row[6] = q.x * q.z;
   row[7] = q.x * q.y * q.z;
+}
+
+// The system that fits the terms `terms` (FitTerms, not 0) through the
+// corners q (in the cell's frame): one row (TrilinearRow) per distinct
+// corner, then one unit row per term left out. corner[i] is the corner
+// whose value is row i's right-hand side, -1 for a unit row (0).
+void FitSystem(const dvec3 q[8], unsigned terms, double m[8][8], int corner[8])
+{
+  // The distinct corners of each pattern: all, or the wedge's (WedgeToHex),
+  // the pyramid's or the tetrahedron's.
+  static constexpr int Distinct[4][8] = { { 0, 1, 2, 3, 4, 5, 6, 7 }, { 0, 1, 2, 4, 5, 6, -1, -1 },
+    { 0, 1, 2, 3, 4, -1, -1, -1 }, { 0, 1, 2, 4, -1, -1, -1, -1 } };
+  const int* distinct = Distinct[terms == 0xFF ? 0 : terms == 0x6F ? 1 : terms == 0x1F ? 2 : 3];
+  int row = 0;
+  for (; row < 8 && distinct[row] >= 0; ++row)
+  {
+    corner[row] = distinct[row];
+    TrilinearRow(q[distinct[row]], m[row]);
+  }
+  for (int k = 0; k < 8; ++k)
+  {
+    if (!((terms >> k) & 1))
+    {
+      corner[row] = -1;
+      std::fill(m[row], m[row] + 8, 0.0);
+      m[row++][k] = 1.0;
+    }
+  }
 }
 
 // The range of the fitted field over the box that holds the cell's corners
@@ -534,7 +640,7 @@ void PairFaceInstances(const int* instances, int count, KeyAt&& keyAt, std::vect
       partner[a] = instances[run + 1];
       partner[instances[run + 1]] = a;
     }
-    else if (runEnd - run > 2)
+    else if (runEnd - run > 2 && !IsCollapsed(keyAt(run)))
     {
       for (int i = run; i < runEnd; ++i)
       {
@@ -609,7 +715,7 @@ vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, con
     {
       p = canonical[p];
     }
-    SortQuadKey(key);
+    MakeFaceKey(key);
     rekeyed.emplace_back(key, fi);
   }
   std::sort(rekeyed.begin(), rekeyed.end());
@@ -668,15 +774,21 @@ double ConditionOf(
     return std::numeric_limits<double>::infinity();
   }
   double m[8][8], inverse[8][8];
+  dvec3 q[8];
   for (int i = 0; i < 8; ++i)
   {
-    dvec3 q;
     for (int r = 0; r < 3; ++r)
     {
-      q[r] = cell.ToLocal[r][0] * (p[i].x - cell.Origin[0]) +
+      q[i][r] = cell.ToLocal[r][0] * (p[i].x - cell.Origin[0]) +
         cell.ToLocal[r][1] * (p[i].y - cell.Origin[1]) + cell.ToLocal[r][2] * (p[i].z - cell.Origin[2]);
     }
-    TrilinearRow(q, m[i]);
+    TrilinearRow(q[i], m[i]);
+  }
+  const unsigned terms = FitTerms(cell.PointIds);
+  if (!globalFrame && terms != 0)
+  {
+    int corner[8];
+    FitSystem(q, terms, m, corner); // the system the packing solved
   }
   const double norm = MatrixNorm1(m);
   if ((!globalFrame && InvertMatrix8(m, norm, inverse)) || PseudoInvertMatrix8(m, inverse))
@@ -1033,24 +1145,56 @@ void vtkHexahedralMesh::Pack(
     Repeated = 16
   };
   vtkCellArray* connectivity = grid->GetCells();
-  // A cell's 8 point ids in hexahedron order, and how many it lists (0: none).
-  const auto hexahedronIds = [&](vtkIdType cellId, vtkIdList* scratch, std::array<vtkIdType, 8>& ids) {
-    const int type = grid->GetCellType(cellId);
+  // A cell's 8 point ids in hexahedron order (VoxelToHex, WedgeToHex, ...),
+  // how many it lists (0: a type not rendered) and how many are its corners.
+  const auto hexahedronIds = [&](vtkIdType cellId, vtkIdList* scratch, std::array<vtkIdType, 8>& ids,
+                               vtkIdType& corners) {
     vtkIdType npts = 0;
     const vtkIdType* pts = nullptr;
     connectivity->GetCellAtId(cellId, npts, pts, scratch);
-    const bool hexahedron = type == VTK_HEXAHEDRON || type == VTK_VOXEL;
-    const bool higherOrder = type == VTK_QUADRATIC_HEXAHEDRON ||
-      type == VTK_TRIQUADRATIC_HEXAHEDRON || type == VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON;
-    if (!(hexahedron || higherOrder) || npts < 8)
+    const int* toHex = nullptr;
+    switch (grid->GetCellType(cellId))
+    {
+      case VTK_VOXEL:
+        toHex = VoxelToHex;
+        corners = 8;
+        break;
+      case VTK_HEXAHEDRON: // VTK lists a higher-order cell's corners first
+      case VTK_QUADRATIC_HEXAHEDRON:
+      case VTK_TRIQUADRATIC_HEXAHEDRON:
+      case VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON:
+        corners = 8;
+        break;
+      case VTK_WEDGE:
+      case VTK_QUADRATIC_WEDGE:
+      case VTK_QUADRATIC_LINEAR_WEDGE:
+      case VTK_BIQUADRATIC_QUADRATIC_WEDGE:
+        toHex = WedgeToHex;
+        corners = 6;
+        break;
+      case VTK_PYRAMID:
+      case VTK_QUADRATIC_PYRAMID:
+      case VTK_TRIQUADRATIC_PYRAMID:
+        toHex = PyramidToHex;
+        corners = 5;
+        break;
+      case VTK_TETRA:
+      case VTK_QUADRATIC_TETRA:
+        toHex = TetraToHex;
+        corners = 4;
+        break;
+      default:
+        return vtkIdType(0);
+    }
+    if (npts < corners)
     {
       return vtkIdType(0);
     }
     for (int i = 0; i < 8; ++i)
     {
-      ids[i] = pts[type == VTK_VOXEL ? VoxelToHex[i] : i]; // VTK lists a higher-order hexahedron's 8 corners first
+      ids[i] = pts[toHex ? toHex[i] : i];
     }
-    return higherOrder ? std::max<vtkIdType>(npts, 9) : npts;
+    return npts;
   };
   Filled<unsigned char> verdicts(nInputCells);
   Filled<std::array<vtkIdType, 8>> inputIds(nInputCells);
@@ -1059,7 +1203,8 @@ void vtkHexahedralMesh::Pack(
     for (vtkIdType cellId = begin; cellId < end; ++cellId)
     {
       std::array<vtkIdType, 8>& ids = inputIds[cellId];
-      const vtkIdType listed = hexahedronIds(cellId, scratch, ids);
+      vtkIdType corners = 0;
+      const vtkIdType listed = hexahedronIds(cellId, scratch, ids, corners);
       unsigned char verdict = listed == 0 ? OtherType : Packable;
       for (int i = 0; i < 8 && verdict == Packable; ++i)
       {
@@ -1078,13 +1223,8 @@ void vtkHexahedralMesh::Pack(
       {
         verdict = std::isfinite(values[cellData ? cellId : ids[i]]) ? Packable : BadScalars;
       }
-      if (verdict == Packable)
-      {
-        std::array<vtkIdType, 8> sorted = ids;
-        std::sort(sorted.begin(), sorted.end());
-        verdict |= std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() ? Repeated : 0;
-      }
-      verdict |= listed > 8 ? CornersOnly : 0;
+      verdict |= verdict == Packable && FitTerms(ids) == 0 ? Repeated : 0;
+      verdict |= listed > corners ? CornersOnly : 0;
       verdicts[cellId] = verdict;
     }
   });
@@ -1131,13 +1271,13 @@ void vtkHexahedralMesh::Pack(
   this->NumberOfSkippedCells = otherTypes.Count + badIds.Count + badPoints.Count + badScalars.Count;
   if (otherTypes.Count)
   {
-    vtkWarningMacro(<< otherTypes.Count << " cells are not hexahedra or voxels and are skipped "
-                    << "(first: input cell " << otherTypes.First << ").");
+    vtkWarningMacro(<< otherTypes.Count << " cells are not hexahedra, voxels, wedges, pyramids or "
+                    << "tetrahedra and are skipped (first: input cell " << otherTypes.First << ").");
   }
   if (cornersOnly.Count)
   {
-    vtkWarningMacro(<< cornersOnly.Count << " hexahedra have more than 8 points (higher order); "
-                    << "they are rendered as trilinear cells through their 8 corners (first: "
+    vtkWarningMacro(<< cornersOnly.Count << " cells list more points than their corners (higher "
+                    << "order); they are rendered as linear cells through their corners (first: "
                     << "input cell " << cornersOnly.First << ").");
   }
   if (badIds.Count)
@@ -1157,13 +1297,15 @@ void vtkHexahedralMesh::Pack(
   }
   if (repeated.Count)
   {
-    vtkWarningMacro(<< repeated.Count << " cells have repeated point ids; their collapsed faces "
-                    << "are treated as boundary (first: input cell " << repeated.First << ").");
+    vtkWarningMacro(<< repeated.Count << " cells have repeated point ids that do not make a "
+                    << "wedge, a pyramid or a tetrahedron; they are fitted by least squares and "
+                    << "their faces with fewer than 3 points bound nothing (first: input cell "
+                    << repeated.First << ").");
   }
   const vtkIdType nCells = static_cast<vtkIdType>(cellPoints.size());
   if (nCells == 0)
   {
-    vtkErrorMacro(<< "The grid has no hexahedral cells that can be rendered ("
+    vtkErrorMacro(<< "The grid has no cells that can be rendered ("
                   << grid->GetNumberOfCells() << " cells, " << this->NumberOfSkippedCells
                   << " skipped).");
     in.Clear();
@@ -1288,6 +1430,19 @@ void vtkHexahedralMesh::Pack(
         q[i] = toLocal * (p[i] - origin);
         TrilinearRow(q[i], m[i]);
       }
+      // A wedge, a pyramid or a tetrahedron fits only the terms its corners
+      // determine (FitTerms); its other coefficients stay 0.
+      const unsigned terms = globalFrame ? 0xFF : FitTerms(ids);
+      double fit[8][8], rhs[8];
+      int corner[8];
+      if (terms != 0)
+      {
+        FitSystem(q, terms, fit, corner);
+        for (int i = 0; i < 8; ++i)
+        {
+          rhs[i] = corner[i] >= 0 ? f[corner[i]] : 0.0;
+        }
+      }
       std::fill(cell.Coefficients, cell.Coefficients + 8, 0.0);
       if (cellData)
       {
@@ -1298,7 +1453,14 @@ void vtkHexahedralMesh::Pack(
         // No volume, no interior: the ray only passes through. Keep the mean.
         cell.Coefficients[0] = std::accumulate(f, f + 8, 0.0) / 8.0;
       }
-      else if (globalFrame || !SolveMatrix8(m, MatrixNorm1(m), f, cell.Coefficients))
+      else if (terms != 0 && !globalFrame && SolveMatrix8(fit, MatrixNorm1(fit), rhs, cell.Coefficients))
+      {
+        for (int k = 0; k < 8; ++k)
+        {
+          cell.Coefficients[k] = (terms >> k) & 1 ? cell.Coefficients[k] : 0.0;
+        }
+      }
+      else
       {
         // Coincident vertices (or the global frame's often singular
         // system): the minimum-norm least-squares fit, as the original
@@ -1386,7 +1548,7 @@ void vtkHexahedralMesh::Pack(
         {
           key[k] = packedPoint[cellPoints[c][HexFaces[lf][k]]];
         }
-        SortQuadKey(key);
+        MakeFaceKey(key);
       }
     }
   });
@@ -1488,7 +1650,11 @@ void vtkHexahedralMesh::Pack(
   });
   const vtkIdType nPaired = std::count_if(partner.begin(), partner.end(), [](int o) { return o >= 0; });
   this->NumberOfNonManifoldFaces = std::count(partner.begin(), partner.end(), -2);
-  in.NumberOfFaces = nInstances - nPaired / 2;
+  // Faces with fewer than 3 points (a wedge's, a pyramid's or a tetrahedron's
+  // collapsed ones) are no faces.
+  const vtkIdType nCollapsed =
+    std::count_if(keys.begin(), keys.end(), [](const FaceKey& key) { return IsCollapsed(key); });
+  in.NumberOfFaces = nInstances - nCollapsed - nPaired / 2;
   if (this->NumberOfNonManifoldFaces)
   {
     vtkWarningMacro(<< this->NumberOfNonManifoldFaces << " faces are shared by more than two "
@@ -1526,7 +1692,7 @@ void vtkHexahedralMesh::Pack(
       {
         quad[k] = packedPoint[ids[corners[k]]];
       }
-      SortQuadKey(quad);
+      MakeFaceKey(quad);
       const bool matchable = !IsCollapsed(quad) && partner[fi] != -2;
       for (int skip = 0; skip < 4; ++skip)
       {
@@ -1536,7 +1702,8 @@ void vtkHexahedralMesh::Pack(
           triple.Points[n] = k != skip ? quad[k] : triple.Points[n];
           n += k != skip ? 1 : 0;
         }
-        triple.Face = matchable ? fi : -1;
+        // A triangle has one triple: its points (the key without its repeat).
+        triple.Face = matchable && (!IsTriangle(quad) || skip == 3) ? fi : -1;
       }
       const int(*tri)[3] = FaceTriangles(ids, corners);
       for (int t = 0; t < 2; ++t)

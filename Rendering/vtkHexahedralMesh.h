@@ -3,8 +3,9 @@
  * @class   vtkHexahedralMesh
  * @brief   Hexahedral cells of an unstructured grid, packed for ray casting.
  *
- * vtkHexahedralMesh turns the VTK_HEXAHEDRON and VTK_VOXEL cells of a
- * vtkUnstructuredGrid and one point scalar array into what a ray caster needs
+ * vtkHexahedralMesh turns the hexahedra and voxels of a vtkUnstructuredGrid
+ * (and its wedges, pyramids and tetrahedra, as hexahedra whose collapsed
+ * edges repeat a corner) and one scalar array into what a ray caster needs
  * to walk from cell to cell and to write the field along a ray as a cubic:
  *
  * - **Shift.** All positions are stored relative to the centre of the grid's
@@ -18,7 +19,10 @@
  *   cell, equal to VTK's trilinear interpolation for every parallelepiped, and
  *   well conditioned (1-norm condition number 8 for a parallelepiped,
  *   whatever its position, size or orientation). A ray stays a ray in the
- *   frame and keeps its parameter t. SetCoefficientFrame(GLOBAL_FRAME) gives
+ *   frame and keeps its parameter t. A wedge fits only 1 u v w uw vw, a
+ *   pyramid 1 u v w uv, a tetrahedron 1 u v w, through its corners (VTK's
+ *   interpolation for tetrahedra and affine wedges; see
+ *   Documentation/MixedCells.md). SetCoefficientFrame(GLOBAL_FRAME) gives
  *   the original method's fit in global x, y, z instead, for comparison; it is
  *   singular for common cells (a cube turned 45 degrees about z).
  * - **Points.** The points the cells use, numbered in the order of their
@@ -27,7 +31,8 @@
  * - **Faces.** Each quad face is split along the diagonal through its lowest
  *   point id, so both cells that share it split it the same way (the
  *   cells' CellOf::Topology bits). Faces are matched by their sorted point
- *   ids, bucketed by the lowest (a counting sort, O(n)), and each cell lists
+ *   ids (a triangle's by its 3, whichever corner its layout repeats; a face
+ *   of fewer points is none), bucketed by the lowest (a counting sort, O(n)), and each cell lists
  *   the cell across each of its 6 faces (CellOf::Neighbors, -1 at the
  *   boundary). Unmatched faces whose points sit at the positions of
  *   another's (blocks appended without merging their points) are matched
@@ -46,13 +51,15 @@
  * as in Debian's VTK, and VTK_SMP_BACKEND_IN_USE names none), and reports
  * progress with vtkCommand::ProgressEvent.
  *
- * Higher-order hexahedra (and VTK_HEXAHEDRON cells listing more than 8
- * points) are rendered as trilinear cells through their 8 corners, with a
- * warning. Bad input never modifies the grid and never crashes: cells that
- * are not hexahedra or voxels, cells with out-of-range point ids, NaN coordinates or
- * NaN scalars (at a vertex, or the cell's own with cell data) are skipped; cells with repeated points, zero volume or a
- * negative Jacobian are packed as they are; each kind is reported once per
- * packing with its count and the first offending input cell id.
+ * Higher-order cells (and cells listing more points than their corners)
+ * are rendered as linear cells through their corners, with a warning. Bad
+ * input never modifies the grid and never crashes: cells of other types
+ * (polyhedra, 2D cells), cells with out-of-range point ids, NaN coordinates
+ * or NaN scalars (at a vertex, or the cell's own with cell data) are
+ * skipped; hexahedra with repeated points in no wedge, pyramid or
+ * tetrahedron pattern (fitted by least squares), cells with zero volume or
+ * a negative Jacobian are packed as they are; each kind is reported once
+ * per packing with its count and the first offending input cell id.
  *
  * The frame is a function of the cell's stored points (ComputeCellFrame),
  * computed in the precision of the arrays and fitted to in double, so the
@@ -210,7 +217,8 @@ public:
     Real ToLocal[3][3]; ///< rows: local = ToLocal * (x - Origin)
     Real Coefficients[8];
     int Neighbors[6]; ///< the cell across each local face (GetFaceVertices), -1 at the boundary
-    /// Its vertices (VTK_HEXAHEDRON order) in ArraysOf::Points, numbered in
+    /// Its vertices (VTK_HEXAHEDRON order; a wedge's, pyramid's or
+    /// tetrahedron's with repeats) in ArraysOf::Points, numbered in
     /// the order of their input point ids.
     int PointIds[8];
     /// Bit f (0 to 5): local face f is split along its diagonal through

@@ -509,8 +509,11 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
 
 /// Zero-length steps in a row (a line along a face, or through an edge or a
 /// vertex, can visit several cells at one t) before the walk insists on
-/// moving forward: then only exits after the entry count.
-constexpr int StallLimit = 4;
+/// moving forward: then only exits after the entry count. Where tetrahedra,
+/// pyramids and wedges meet at a vertex, a line within rounding of it (a
+/// float line through a lattice vertex) crosses more than 4 cells at one t;
+/// 16 lets it through them all (TestHexahedralWalk's mixed cells).
+constexpr int StallLimit = 16;
 
 /**
  * The exit of a cell entered at tEnter after `stalled` zero-length steps:

@@ -11,8 +11,9 @@
         vtkHexahedralRayCastMapper: every hexahedron keeps its trilinear
         field, and the emission-absorption integral along each ray is computed
         from that field's cubic, cell after cell, on the CPU or the GPU. A cell array
-        colours each cell with its own value, constant inside it;
-        non-hexahedral cells are not drawn.
+        colours each cell with its own value, constant inside it. Wedges,
+        pyramids and tetrahedra among the hexahedra are drawn in the same
+        walk; other cell types (polyhedra, 2D cells) are not drawn.
       </Documentation>
 
       <!-- Redefined: the superclass lists its own mappers, which need

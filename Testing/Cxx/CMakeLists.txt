@@ -62,6 +62,7 @@ add_test(NAME HexRayCast.Cxx.TestHexahedralKernels COMMAND HexRayCastKernelTests
 # packing and the C++ walk are compiled in.
 add_executable(HexRayCastWalkTests
   TestHexahedralWalk.cxx
+  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralLatticeSource.cxx"
   "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralMesh.cxx"
   "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralWalk.cxx"
   "${generated}/vtkHexahedralWalkGLSL.cxx"

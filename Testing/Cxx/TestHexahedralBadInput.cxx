@@ -123,35 +123,36 @@ int TestHexahedralBadInput(int argc, char* argv[])
     o = Try(empty);
     HRC_CHECK(o.Errors > 0 && o.NaNPixels == 0 && Mentions(o.Text, "no cells"), o.Text);
   }
-  // No hexahedra at all.
+  // No 3D cells at all: a triangle.
   {
-    vtkNew<vtkUnstructuredGrid> tets;
+    vtkNew<vtkUnstructuredGrid> triangles;
     vtkNew<vtkPoints> points;
     points->InsertNextPoint(0, 0, 0);
     points->InsertNextPoint(1, 0, 0);
     points->InsertNextPoint(0, 1, 0);
-    points->InsertNextPoint(0, 0, 1);
-    tets->SetPoints(points);
-    const vtkIdType ids[4] = { 0, 1, 2, 3 };
-    tets->InsertNextCell(VTK_TETRA, 4, ids);
+    triangles->SetPoints(points);
+    const vtkIdType ids[3] = { 0, 1, 2 };
+    triangles->InsertNextCell(VTK_TRIANGLE, 3, ids);
     vtkNew<vtkDoubleArray> s;
-    s->SetNumberOfTuples(4);
+    s->SetNumberOfTuples(3);
     s->Fill(0.5);
-    tets->GetPointData()->SetScalars(s);
-    const Outcome o = Try(tets);
-    HRC_CHECK(o.Errors > 0 && Mentions(o.Text, "no hexahedral cells") && o.NaNPixels == 0, o.Text);
+    triangles->GetPointData()->SetScalars(s);
+    const Outcome o = Try(triangles);
+    HRC_CHECK(o.Errors > 0 && Mentions(o.Text, "no cells that can be rendered") &&
+        Mentions(o.Text, "are not hexahedra, voxels, wedges, pyramids or tetrahedra") && o.NaNPixels == 0,
+      o.Text);
   }
-  // Mixed cells: notch_stress.vtk has 4 wedges among its 2188 hexahedra, which
-  // list 20 points each (their corners first).
+  // Mixed cells: notch_stress.vtk has 4 wedges among its 2188 hexahedra;
+  // all list more points than their corners (their corners first).
   {
     vtkNew<vtkUnstructuredGridReader> reader;
     reader->SetFileName(DataFile(argc, argv, "notch_stress.vtk").c_str());
     reader->Update();
     vtkUnstructuredGrid* notch = reader->GetOutput();
     const Outcome o = Try(notch, "Nodal Stress-normed");
-    HRC_CHECK(o.Errors == 0 && o.Skipped == 4 && o.Cells == 2188 &&
-        Mentions(o.Text, "4 cells are not hexahedra") && Mentions(o.Text, "first: input cell") &&
-        Mentions(o.Text, "2188 hexahedra have more than 8 points"),
+    HRC_CHECK(o.Errors == 0 && o.Skipped == 0 && o.Cells == 2192 &&
+        Mentions(o.Text, "2192 cells list more points than their corners") &&
+        Mentions(o.Text, "first: input cell 0") && !Mentions(o.Text, "negative Jacobian"),
       "notch: " << o.Cells << " packed, " << o.Skipped << " skipped: " << o.Text);
     HRC_CHECK(o.NaNPixels == 0, "notch: NaN pixels");
   }

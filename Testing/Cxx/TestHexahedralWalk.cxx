@@ -7,8 +7,10 @@
 // double precision: the crushed can and the combustor (the shared meshes
 // whose faces are least planar), a lattice whose interior points are
 // jittered by 0.4 of a cell (twisted cells), a lattice with one vertex
-// pushed through its neighbours (folded cells) and one with every cell's
-// vertex order inverted.
+// pushed through its neighbours (folded cells), one with every cell's
+// vertex order inverted, and hexahedra, wedges, pyramids and tetrahedra
+// sharing whole faces (vtkHexahedralLatticeSource's MixedCells), plain and
+// twisted.
 //
 // - Twins. Both sides get the same line (anchor and direction in the
 //   mesh's precision) and the same first cell and entry t, found in C++ by
@@ -24,8 +26,8 @@
 //   at one t), which only the can and the folded lattice may have.
 // - Watertight. Rays exactly through vertices and along edges of an
 //   axis-aligned lattice (every side product of those edges is 0), of the
-//   same lattice as two blocks whose shared face's points are not merged, and
-//   random rays through its vertices: the walk must cross the box from its
+//   same lattice as two blocks whose shared face's points are not merged and
+//   as mixed cells, and random rays through its vertices: the walk must cross the box from its
 //   entry to its exit with no cell left by a near miss, its exits' t never
 //   decreasing, and the length walked equal to the box's chord.
 //
@@ -34,6 +36,7 @@
 //   within the bound CheckFrames derives.
 //
 //   HexRayCastWalkTests [number of rays per mesh, default 4000] [-D data folder]
+#include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralWalk.h"
 
@@ -735,6 +738,21 @@ int RunPrecision(int argc, char* argv[], int rayCount)
   // packing matches that face, and the walk crosses it as any other.
   auto blocks = Lattice(n, [](int, int, int, double*) {}, false, n / 2);
   check(RunMesh<Real>("two unmerged blocks, exact ties", blocks, ExactRays(n, random), program, frameProgram, box), true);
+  // Hexahedra, wedges, pyramids and tetrahedra sharing whole faces: exact
+  // ties through their vertices and edges, and the same cells twisted.
+  const auto mixed = [&](double jitter) {
+    vtkNew<vtkHexahedralLatticeSource> source;
+    source->SetDimensions(n, n, n);
+    source->SetLength(n, n, n);
+    source->SetMixedCells(true);
+    source->SetJitter(jitter);
+    source->Update();
+    return vtkSmartPointer<vtkUnstructuredGrid>(source->GetOutput());
+  };
+  auto mixedPlain = mixed(0.0);
+  check(RunMesh<Real>("mixed cells, exact ties", mixedPlain, ExactRays(n, random), program, frameProgram, box), true);
+  auto mixedTwisted = mixed(0.4);
+  check(RunMesh<Real>("twisted mixed cells", mixedTwisted, RandomRays(mixedTwisted, rayCount, random), program, frameProgram, nullptr), false);
   glDeleteProgram(program);
   glDeleteProgram(frameProgram);
   return failed;

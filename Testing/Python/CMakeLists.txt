@@ -38,6 +38,12 @@ add_test(NAME HexRayCast.Python.Projection
 set_tests_properties(HexRayCast.Python.Projection PROPERTIES
   ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
 
+add_test(NAME HexRayCast.Python.MixedCells
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_mixed_cells.py")
+set_tests_properties(HexRayCast.Python.MixedCells PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
+
 add_test(NAME HexRayCast.Python.HardCases
   COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
           "${CMAKE_CURRENT_SOURCE_DIR}/test_hard_cases.py")

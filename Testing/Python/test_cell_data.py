@@ -21,7 +21,8 @@ from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkFloatArray, vtkIdList, vtkPoints
-from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkUnstructuredGrid
+from vtkmodules.vtkCommonDataModel import (VTK_HEXAHEDRON, VTK_TRIANGLE, VTK_WEDGE, vtkImageData,
+                                           vtkUnstructuredGrid)
 from vtkmodules.vtkRenderingCore import vtkVolume
 
 COLOR_NODES = [(0.0, (0.1, 0.2, 0.9)), (0.5, (0.9, 0.9, 0.2)), (1.0, (0.8, 0.1, 0.1))]
@@ -135,22 +136,33 @@ def test_cell_arrays_are_selected_as_vtk_mappers_select_them():
     assert mapper.UpdateMesh().GetCellData()
 
 
+CORNERS = {VTK_HEXAHEDRON: 8, VTK_WEDGE: 6}
+
+
 def skipped_cell_grid():
-    """notch_stress.vtk with a cell array computed from its stress (the mean
-    of each cell's corner values): its 4 wedges are skipped, so packed cells
-    and input cells are numbered differently."""
+    """notch_stress.vtk (hexahedra and 4 wedges, listed with their
+    mid-edge nodes) after 4 triangles, which are skipped, so that packed
+    cells and input cells are numbered differently; with a cell array
+    computed from its stress (the mean of each cell's corner values)."""
     from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
 
     reader = vtkUnstructuredGridReader()
     reader.SetFileName(os.path.join(scenes.default_data_dir(), "notch_stress.vtk"))
     reader.ReadAllScalarsOn()
     reader.Update()
-    grid = reader.GetOutput()
+    notch = reader.GetOutput()
+    grid = vtkUnstructuredGrid()
+    grid.SetPoints(notch.GetPoints())
+    grid.GetPointData().ShallowCopy(notch.GetPointData())
+    for k in range(4):
+        grid.InsertNextCell(VTK_TRIANGLE, 3, [3 * k, 3 * k + 1, 3 * k + 2])
+    for c in range(notch.GetNumberOfCells()):
+        grid.InsertNextCell(notch.GetCellType(c), notch.GetCell(c).GetPointIds())
     stress = vtk_to_numpy(grid.GetPointData().GetArray("Nodal Stress-normed"))
     means = []
     for c in range(grid.GetNumberOfCells()):
         cell = grid.GetCell(c)
-        corners = min(cell.GetNumberOfPoints(), 8)
+        corners = CORNERS.get(cell.GetCellType(), cell.GetNumberOfPoints())
         means.append(np.mean([stress[cell.GetPointId(i)] for i in range(corners)]))
     array = numpy_to_vtk(np.array(means), deep=True)
     array.SetName("mean stress")
@@ -159,7 +171,7 @@ def skipped_cell_grid():
 
 
 def exploded(grid, values, mesh):
-    """The packed cells as hexahedra of their own 8 corners, sharing no
+    """The packed cells as cells of their own type and corners, sharing no
     points, with each cell's value at its corners: the same constant field
     as point data."""
     points = vtkPoints()
@@ -168,11 +180,12 @@ def exploded(grid, values, mesh):
     scalars = []
     for c in range(mesh.GetNumberOfCells()):
         cell = grid.GetCell(mesh.GetInputCellId(c))
+        corners = CORNERS[cell.GetCellType()]
         ids = []
-        for i in range(8):
+        for i in range(corners):
             ids.append(points.InsertNextPoint(grid.GetPoint(cell.GetPointId(i))))
-        out.InsertNextCell(VTK_HEXAHEDRON, 8, ids)
-        scalars += [values.GetTuple1(mesh.GetInputCellId(c))] * 8
+        out.InsertNextCell(cell.GetCellType(), corners, ids)
+        scalars += [values.GetTuple1(mesh.GetInputCellId(c))] * corners
     out.SetPoints(points)
     array = numpy_to_vtk(np.array(scalars), deep=True)
     array.SetName("value")

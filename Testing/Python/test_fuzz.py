@@ -19,13 +19,13 @@ from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
 from vtkmodules.vtkCommonCore import vtkCommand, vtkPoints
-from vtkmodules.vtkCommonDataModel import (VTK_HEXAHEDRON, VTK_TETRA, vtkCellArray, vtkImageData,
+from vtkmodules.vtkCommonDataModel import (VTK_HEXAHEDRON, VTK_TRIANGLE, vtkCellArray, vtkImageData,
                                            vtkUnstructuredGrid)
 
 COUNT = int(os.environ.get("HEXRAYCAST_FUZZ_COUNT", "40"))
 KINDS = ["lattice", "twisted", "single", "pieces", "offset", "random", "empty", "bad ids",
-         "nan points", "nan scalars", "tetrahedra", "repeated", "flat"]
-BAD = {"empty", "bad ids", "nan points", "nan scalars", "tetrahedra", "repeated", "flat"}
+         "nan points", "nan scalars", "triangles", "repeated", "flat", "mixed", "mixed twisted"]
+BAD = {"empty", "bad ids", "nan points", "nan scalars", "triangles", "repeated", "flat"}
 
 
 def lattice_arrays(rng, n, offset=0.0, jitter=0.0):
@@ -69,6 +69,16 @@ def random_mesh(rng, kind):
         return vtkUnstructuredGrid()
     if kind == "single":
         n = (1, 1, 1)
+    if kind.startswith("mixed"):
+        # Hexahedra, wedges, pyramids and tetrahedra (valid input).
+        source = hexraycast.vtkHexahedralLatticeSource()
+        source.SetDimensions(*(int(k) for k in n))
+        source.SetMixedCells(True)
+        source.SetJitter(0.45 if kind == "mixed twisted" else 0.0)
+        source.SetSeed(int(rng.integers(1, 10000)))
+        source.SetRotationZ(float(rng.uniform(0.0, 90.0)))
+        source.Update()
+        return source.GetOutput()
     points, cells = lattice_arrays(rng, n, jitter=0.6 if kind == "twisted" else 0.0,
                                    offset=1e6 if kind == "offset" else 0.0)
     if kind == "pieces":
@@ -85,8 +95,8 @@ def random_mesh(rng, kind):
         points[rng.integers(len(points))] = np.nan
     elif kind == "nan scalars":
         scalars[rng.integers(len(points))] = np.nan
-    elif kind == "tetrahedra":
-        cells, cell_type = cells[:, :4], VTK_TETRA
+    elif kind == "triangles":
+        cells, cell_type = cells[:, :3], VTK_TRIANGLE  # not 3D cells: skipped
     elif kind == "repeated":
         cells[0, 7] = cells[0, 6]
     elif kind == "flat":

@@ -62,7 +62,7 @@ RESAMPLE_256_CASES = ["bluntfin", "comb", "hydrogen"]  # 256^3 resampling takes 
 CASE_TITLES = {
     "hexa": "hexa.vtk", "bluntfin": "blunt fin (PLOT3D)", "comb": "combustor (PLOT3D)",
     "disk": "disk_out_ref.ex2", "can": "can.vtu (|DISPL|)", "structgrid": "SampleStructGrid.vtk",
-    "hydrogen": "hydrogen.vti as voxels", "notch": "notch_stress.vtk (hexahedra only)",
+    "hydrogen": "hydrogen.vti as voxels", "notch": "notch_stress.vtk (2,188 hexahedra, 4 wedges)",
 }
 
 GPU = "this mapper"

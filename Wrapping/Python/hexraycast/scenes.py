@@ -171,21 +171,15 @@ def load_hydrogen(data_dir=None):
 
 
 def load_notch(data_dir=None):
-    """notch_stress.vtk with its hexahedra only (its 4 wedges dropped, so that
-    every mapper renders the same cells), point `Nodal Stress-normed` active."""
-    from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON
-    from vtkmodules.vtkFiltersExtraction import vtkExtractCellsByType
+    """notch_stress.vtk (2,188 hexahedra and 4 wedges, listed with their
+    mid-edge nodes), point `Nodal Stress-normed` active."""
     from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
 
     reader = vtkUnstructuredGridReader()
     reader.SetFileName(os.path.join(data_dir or default_data_dir(), "notch_stress.vtk"))
     reader.ReadAllScalarsOn()
     reader.Update()
-    hexahedra = vtkExtractCellsByType()
-    hexahedra.SetInputData(reader.GetOutput())
-    hexahedra.AddCellType(VTK_HEXAHEDRON)
-    hexahedra.Update()
-    return _active(_to_unstructured(hexahedra.GetOutput()), "Nodal Stress-normed")
+    return _active(_to_unstructured(reader.GetOutput()), "Nodal Stress-normed")
 
 
 def load(name, data_dir=None):
