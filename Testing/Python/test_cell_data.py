@@ -19,6 +19,7 @@ import pytest
 import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
+from paths import assert_within_float32_bound, gpu_and_cpu_images
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkFloatArray, vtkIdList, vtkPoints
 from vtkmodules.vtkCommonDataModel import (VTK_HEXAHEDRON, VTK_TRIANGLE, VTK_WEDGE, vtkImageData,
@@ -245,37 +246,15 @@ def test_gpu_path_matches_cpu_path(name):
     volume = vtkVolume()
     volume.SetProperty(scenes.make_property((low, high), 0.05 * (bounds[1] - bounds[0])))
     camera = scenes.make_camera(bounds, 40.0, 25.0, 1.2)
-    width, height = 96, 72
-    gpu = hexraycast.vtkHexahedralRayCastMapper()
-    gpu.SetRequestedRenderModeToGPU()
-    cpu = hexraycast.vtkHexahedralReferenceMapper()
-    for m in (gpu, cpu):
-        m.SetInputData(grid)
-        m.SetScalarModeToUseCellFieldData()
-        m.SelectScalarArray(array)
-        m.SetEarlyTerminationOpacity(1.0)
-    gpu.CaptureFloatImageOn()
-    volume.SetMapper(gpu)
-    window, renderer = scenes.shared_offscreen_window(width, height)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window.Render()
-    assert gpu.GetLastUsedRenderMode() == gpu.GPURenderMode
-    gpu_image = image_to_rgba(gpu.GetFloatImage()).astype(np.float64)
-    image = vtkImageData()
-    cpu.RenderImage(volume, camera, width, height, image)
-    cpu_image = image_to_rgba(image).astype(np.float64)
-    cells = vtk_to_numpy(image.GetPointData().GetArray("Cells")).reshape(height, width)
-    covered = (cpu_image[..., 3] > 0) | (gpu_image[..., 3] > 0)
-    assert covered.mean() > 0.03, "the mesh is in view"
+
+    def by_cell_array(mapper):
+        mapper.SetScalarModeToUseCellFieldData()
+        mapper.SelectScalarArray(array)
+        mapper.SetEarlyTerminationOpacity(1.0)
+
+    gpu_image, cpu_image, cells, gpu = gpu_and_cpu_images(grid, volume, camera, 96, 72, by_cell_array)
     assert gpu.GetMesh().GetCellData()
-    error = np.abs(gpu_image - cpu_image).max(axis=2)
-    over = error > 64 * 2.0 ** -24 * (1.0 + cells)
-    # Rays grazing a silhouette may see a sliver more or less of a boundary
-    # cell in float32 (as in test_gpu_mapper.py): at most 0.5 % of the pixels.
-    assert over.sum() <= 0.005 * covered.sum(), (over.sum(), error.max())
-    print(f"{name}: max |GPU - CPU| {error.max():.2e}, {over.sum()} pixels over")
+    assert_within_float32_bound(gpu_image, cpu_image, cells, name, covered_at_least=0.03)
 
 
 def step_lattice():

@@ -19,6 +19,7 @@ import pytest
 import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
+from paths import assert_within_float32_bound, gpu_and_cpu_images
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import reference, vtkCommand, vtkIdList, vtkPoints
 from vtkmodules.vtkCommonDataModel import (VTK_HEXAHEDRON, VTK_PYRAMID, VTK_TETRA, VTK_WEDGE,
@@ -244,38 +245,12 @@ def test_linear_field_draws_the_hexahedral_image(jitter):
 @pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
 def test_gpu_path_matches_cpu_path():
     """The twisted mixed lattice, both paths forced, float images: within
-    the float32 bound of test_gpu_mapper.py (64 roundings of 2^-24 per cell
-    on the ray)."""
+    the float32 bound (paths.py)."""
     grid = lattice(True, n=5, jitter=0.4)
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
-    width, height = 96, 72
-    gpu = hexraycast.vtkHexahedralRayCastMapper()
-    gpu.SetRequestedRenderModeToGPU()
-    gpu.SetInputData(grid)
-    gpu.CaptureFloatImageOn()
-    volume.SetMapper(gpu)
-    window, renderer = scenes.shared_offscreen_window(width, height)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window.Render()
-    assert gpu.GetLastUsedRenderMode() == gpu.GPURenderMode
-    gpu_image = image_to_rgba(gpu.GetFloatImage()).astype(np.float64)
-    cpu = hexraycast.vtkHexahedralReferenceMapper()
-    cpu.SetInputData(grid)
-    image = vtkImageData()
-    cpu.RenderImage(volume, camera, width, height, image)
-    cpu_image = image_to_rgba(image).astype(np.float64)
-    cells = vtk_to_numpy(image.GetPointData().GetArray("Cells")).reshape(height, width)
-    covered = (cpu_image[..., 3] > 0) | (gpu_image[..., 3] > 0)
-    assert covered.mean() > 0.2, "the mesh is in view"
-    error = np.abs(gpu_image - cpu_image).max(axis=2)
-    over = error > 64 * 2.0 ** -24 * (1.0 + cells)
-    # Rays grazing a silhouette may see a sliver more or less of a boundary
-    # cell in float32 (as in test_gpu_mapper.py): at most 0.5 % of the pixels.
-    assert over.sum() <= 0.005 * covered.sum(), (over.sum(), error.max())
-    print(f"mixed cells: max |GPU - CPU| {error.max():.2e}, {over.sum()} pixels over")
+    gpu_image, cpu_image, cells, _ = gpu_and_cpu_images(grid, volume, camera, 96, 72)
+    assert_within_float32_bound(gpu_image, cpu_image, cells, "mixed cells", covered_at_least=0.2)
 
 
 def read_notch():

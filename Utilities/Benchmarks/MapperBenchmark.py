@@ -117,9 +117,25 @@ def lod_rows(window, renderer, volume, mapper, truth, rows, rate=10.0, frames=8)
     mapper.AutoAdjustSampleDistancesOff()
 
 
+def load_mesh(name):
+    """A shared mesh by name, or latticeN / mixedN."""
+    for prefix, mixed in (("lattice", False), ("mixed", True)):
+        if name.startswith(prefix) and name[len(prefix):].isdigit():
+            n = int(name[len(prefix):])
+            source = hexraycast.vtkHexahedralLatticeSource()
+            source.SetDimensions(n, n, n)
+            source.SetMixedCells(mixed)
+            source.Update()
+            return source.GetOutput()
+    return scenes.load(name)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--mesh", default="bluntfin")
+    parser.add_argument("--mesh", default="bluntfin",
+                        help="a shared mesh (scenes.load), or latticeN / mixedN: an N^3 box of "
+                             "hexahedra, or of hexahedra, wedges, pyramids and tetrahedra "
+                             "(vtkHexahedralLatticeSource, MixedCells)")
     parser.add_argument("--size", default="256", help="N (N x N) or WxH, e.g. 1920x1080")
     parser.add_argument("--frames", type=int, default=6)
     parser.add_argument("--resample", type=int, nargs="*", default=[128, 256])
@@ -139,7 +155,7 @@ def main():
                         help="colour every mapper by this cell array (a field constant in each cell)")
     args = parser.parse_args()
 
-    grid = scenes.load(args.mesh)
+    grid = load_mesh(args.mesh)
     volume = scenes.data_volume(grid)
     prop = volume.GetProperty()
     if args.cell_data:
@@ -262,7 +278,7 @@ def main():
                             text=True).stdout.strip()
     renderer_name = window.ReportCapabilities().split("OpenGL renderer string:")[-1].split("\n")[0]
     lines = [
-        f"{args.mesh}, {grid.GetNumberOfCells()} hexahedra, {width}x{height}"
+        f"{args.mesh}, {grid.GetNumberOfCells()} cells, {width}x{height}"
         f"{', cell array ' + args.cell_data if args.cell_data else ''}; exact reference "
         f"(CPU, adaptive 1e-10) {exact_time:.2f} s; {platform.node()}, "
         f"OpenGL renderer{renderer_name.rstrip()}, commit {commit}. Errors on the 8-bit window "

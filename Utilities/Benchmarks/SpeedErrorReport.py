@@ -58,6 +58,7 @@ TET_CELL_BYTES = 4 * 4 + 4 * 4 + 4 * 4 + 1
 # Smallest first: a slow job on a small case predicts (and skips) it on the larger ones.
 DATA_CASES = ["notch", "can", "disk", "hexa", "structgrid", "bluntfin", "comb", "hydrogen"]
 SCALE_CASES = ["lattice22", "lattice46", "lattice100"]
+MIXED_CASES = ["mixed24"]  # 30,528 cells: 13,824 cubes as hexahedra, wedges, pyramids, tetrahedra
 RESAMPLE_256_CASES = ["bluntfin", "comb", "hydrogen"]  # 256^3 resampling takes about a minute a case  # 10,648 / 97,336 / 1,000,000 cells
 CASE_TITLES = {
     "hexa": "hexa.vtk", "bluntfin": "blunt fin (PLOT3D)", "comb": "combustor (PLOT3D)",
@@ -81,6 +82,9 @@ def case_title(name):
     if name.startswith("lattice"):
         n = int(name[len("lattice"):])
         return f"lattice {n}^3 ({n ** 3:,} cells)"
+    if name.startswith("mixed"):
+        n = int(name[len("mixed"):])
+        return f"mixed lattice {n}^3 (hexahedra, wedges, pyramids, tetrahedra)"
     return CASE_TITLES.get(name, name)
 
 
@@ -91,10 +95,12 @@ def load_case(name):
     from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
     import hexraycast
 
-    if name.startswith("lattice"):
-        n = int(name[len("lattice"):])
+    if name.startswith("lattice") or name.startswith("mixed"):
+        mixed = name.startswith("mixed")
+        n = int(name[len("mixed" if mixed else "lattice"):])
         source = hexraycast.vtkHexahedralLatticeSource()
         source.SetDimensions(n, n, n)
+        source.SetMixedCells(mixed)
         source.Update()
         grid = source.GetOutput()
     else:
@@ -1148,7 +1154,7 @@ def main():
         args.scale_size = max(sizes)
         args.fresh = True
     else:
-        cases = args.cases or DATA_CASES + SCALE_CASES
+        cases = args.cases or DATA_CASES + MIXED_CASES + SCALE_CASES
         sizes = args.sizes or [256, 512]
     args.output = os.path.abspath(args.output)
     args.cache = os.path.abspath(args.cache)
