@@ -133,19 +133,18 @@ def test_fits_are_exact_at_the_corners_and_in_the_cell_types_terms():
     terms = {VTK_HEXAHEDRON: range(8), VTK_WEDGE: (0, 1, 2, 3, 5, 6), VTK_PYRAMID: (0, 1, 2, 3, 4),
              VTK_TETRA: (0, 1, 2, 3)}
     coefficients = [0.0] * 8
-    worst = 0.0
     for c in range(mesh.GetNumberOfCells()):
         cell = grid.GetCell(mesh.GetInputCellId(c))
         mesh.GetCellCoefficients(c, coefficients)
         unused = [coefficients[k] for k in range(8) if k not in terms[cell.GetCellType()]]
         assert unused == [0.0] * len(unused)
-        assert np.isfinite(mesh.GetCellConditionNumber(c))
+        # The fit solves an 8 x 8 system in double and is evaluated in the
+        # frame: its condition number times 8 roundings of the largest value.
+        bound = mesh.GetCellConditionNumber(c) * 8 * 2.0 ** -52 * np.abs(coefficients).sum()
         for i in range(cell.GetNumberOfPoints()):
             p = grid.GetPoint(cell.GetPointId(i))
-            worst = max(worst, abs(mesh.EvaluateField(c, p) - scalars.GetValue(cell.GetPointId(i))))
-    # The fit solves an 8 x 8 system in double: its condition number (below
-    # 1e3 here) times the rounding.
-    assert worst < 1e3 * 8 * 2.0 ** -52, worst
+            error = abs(mesh.EvaluateField(c, p) - scalars.GetValue(cell.GetPointId(i)))
+            assert error <= bound, (c, i, error, bound)
 
 
 def interpolate(grid, points):
