@@ -222,6 +222,35 @@ void TrilinearRow(const dvec3& q, double row[8])
   row[7] = q.x * q.y * q.z;
 }
 
+// Whether the field VTK interpolates in a cell of vertices p (hexahedron
+// order, with a wedge's, pyramid's or tetrahedron's repeats; `terms` its
+// FitTerms) differs from the fitted one: the cell is not a parallelepiped
+// (its trilinear map has a term in rs, rt, st or rst), not an affine wedge
+// (its three edges between the triangles are not one vector), and not a
+// tetrahedron. A pyramid always differs: VTK's field is rational in it.
+bool NeedsIsoparametric(const dvec3 p[8], unsigned terms)
+{
+  double size = 0.0;
+  for (int i = 1; i < 8; ++i)
+  {
+    size = std::max(size, glm::length(p[i] - p[0]));
+  }
+  const double tiny = 64.0 * std::numeric_limits<double>::epsilon() * size;
+  const auto zero = [tiny](const dvec3& v) { return glm::length(v) <= tiny; };
+  switch (terms)
+  {
+    case 0xFF: // the coefficients of rs, rt, st and rst in the trilinear map
+      return !(zero(p[0] - p[1] + p[2] - p[3]) && zero(p[0] - p[1] - p[4] + p[5]) &&
+        zero(p[0] - p[3] - p[4] + p[7]) && zero(-p[0] + p[1] - p[2] + p[3] + p[4] - p[5] + p[6] - p[7]));
+    case 0x6F: // WedgeToHex: edges (0, 4), (1, 5) and (2, 6)
+      return !(zero((p[4] - p[0]) - (p[5] - p[1])) && zero((p[4] - p[0]) - (p[6] - p[2])));
+    case 0x0F:
+      return false;
+    default:
+      return true;
+  }
+}
+
 // The system that fits the terms `terms` (FitTerms, not 0) through the
 // corners q (in the cell's frame): one row (TrilinearRow) per distinct
 // corner, then one unit row per term left out. corner[i] is the corner
@@ -1035,6 +1064,7 @@ void vtkHexahedralMesh::Pack(
   in.Clear();
   this->ScalarRange[0] = this->ScalarRange[1] = 0.0;
   this->NumberOfSkippedCells = this->NumberOfDegenerateCells = this->NumberOfInvertedCells = 0;
+  this->NumberOfIsoparametricCells = 0;
   this->NumberOfUnderdeterminedCells = this->NumberOfBoundaryPoints = 0;
   this->NumberOfNonManifoldFaces = this->NumberOfPartiallyMatchedFaces = 0;
   this->NumberOfMergedPoints = 0;
@@ -1406,6 +1436,7 @@ void vtkHexahedralMesh::Pack(
       }
       cellFlags[c] = flat ? 1 : (det < 0.0 ? 2 : 0);
       cell.Topology = cellFlags[c] == 2 ? 1 << InvertedBit : 0;
+      cell.Topology |= !cellData && !flat && NeedsIsoparametric(p, FitTerms(ids)) ? 1 << IsoparametricBit : 0;
       for (int lf = 0; lf < 6; ++lf)
       {
         cell.Topology |= FaceTriangles(ids, HexFaces[lf]) == DiagonalSplit[1] ? 1 << lf : 0;
@@ -1510,6 +1541,14 @@ void vtkHexahedralMesh::Pack(
   this->NumberOfDegenerateCells = flat.Count;
   this->NumberOfInvertedCells = inverted.Count;
   this->NumberOfUnderdeterminedCells = underdetermined.Count;
+  this->NumberOfIsoparametricCells = 0;
+  this->VisitArrays([&](const auto& arrays) {
+    for (vtkIdType c = 0; c < nCells; ++c)
+    {
+      this->NumberOfIsoparametricCells += (arrays.Cells[c].Topology >> IsoparametricBit) & 1;
+    }
+    return 0;
+  });
   if (flat.Count)
   {
     vtkWarningMacro(<< flat.Count << " cells have (nearly) zero volume; rays pass through them "
@@ -1610,7 +1649,7 @@ void vtkHexahedralMesh::Pack(
           if (changed)
           {
             auto& cell = cells[c];
-            cell.Topology &= 1 << InvertedBit;
+            cell.Topology &= (1 << InvertedBit) | (1 << IsoparametricBit);
             for (int lf = 0; lf < 6; ++lf)
             {
               cell.Topology |= FaceTriangles(ids, HexFaces[lf]) == DiagonalSplit[1] ? 1 << lf : 0;
@@ -2007,6 +2046,7 @@ void vtkHexahedralMesh::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";
   os << indent << "NumberOfDegenerateCells: " << this->NumberOfDegenerateCells << "\n";
   os << indent << "NumberOfInvertedCells: " << this->NumberOfInvertedCells << "\n";
+  os << indent << "NumberOfIsoparametricCells: " << this->NumberOfIsoparametricCells << "\n";
   os << indent << "NumberOfUnderdeterminedCells: " << this->NumberOfUnderdeterminedCells << "\n";
   os << indent << "NumberOfBoundaryPoints: " << this->NumberOfBoundaryPoints << "\n";
   os << indent << "NumberOfNonManifoldFaces: " << this->NumberOfNonManifoldFaces << "\n";

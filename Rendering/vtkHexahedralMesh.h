@@ -184,6 +184,9 @@ public:
   vtkGetMacro(NumberOfDegenerateCells, vtkIdType);
   vtkGetMacro(NumberOfInvertedCells, vtkIdType);
   vtkGetMacro(NumberOfUnderdeterminedCells, vtkIdType);
+  /// Cells where VTK's (isoparametric) interpolation differs from the
+  /// fitted field (CellOf::Topology's IsoparametricBit).
+  vtkGetMacro(NumberOfIsoparametricCells, vtkIdType);
   vtkGetMacro(NumberOfBoundaryPoints, vtkIdType);
   vtkGetMacro(NumberOfNonManifoldFaces, vtkIdType);
   vtkGetMacro(NumberOfPartiallyMatchedFaces, vtkIdType);
@@ -224,10 +227,14 @@ public:
     /// Bit f (0 to 5): local face f is split along its diagonal through
     /// positions (1, 3) of GetFaceVertices (GetFaceTriangle's split 1); bit
     /// InvertedBit: the cell's vertex order is inverted (negative Jacobian),
-    /// so its faces' vertex order turns inwards.
+    /// so its faces' vertex order turns inwards; bit IsoparametricBit: the
+    /// field VTK interpolates (isoparametrically) differs from the fitted one
+    /// inside the cell (it is not a parallelepiped, an affine wedge or a
+    /// tetrahedron).
     int Topology;
   };
   static constexpr int InvertedBit = 6;
+  static constexpr int IsoparametricBit = 8; ///< not in the GPU's flag byte: the GPU has no use for it
   template <typename Real>
   struct BoundaryTriangleOf
   {
@@ -319,6 +326,7 @@ protected:
   vtkIdType NumberOfSkippedCells = 0;
   vtkIdType NumberOfDegenerateCells = 0;
   vtkIdType NumberOfInvertedCells = 0;
+  vtkIdType NumberOfIsoparametricCells = 0;
   vtkIdType NumberOfUnderdeterminedCells = 0;
   vtkIdType NumberOfBoundaryPoints = 0;
   vtkIdType NumberOfNonManifoldFaces = 0;

@@ -66,7 +66,7 @@ struct vtkHexahedralMeshBuffers::vtkInternals
         std::copy(cell.Coefficients + 4, cell.Coefficients + 8, high.data() + 4 * c);
         std::copy(cell.Neighbors, cell.Neighbors + 6, neighbors.data() + 6 * c);
         std::copy(cell.PointIds, cell.PointIds + 8, points.data() + 8 * c);
-        flags[c] = static_cast<unsigned char>(cell.Topology);
+        flags[c] = static_cast<unsigned char>(cell.Topology & 0x7F); // splits and InvertedBit
       }
     });
     vtkOpenGLRenderWindow* w = this->Window;
@@ -246,7 +246,7 @@ bool vtkHexahedralMeshBuffers::UploadInvisibleCells(
     vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType c = begin; c < end; ++c)
       {
-        flags[c] = static_cast<unsigned char>(arrays.Cells[c].Topology | (invisible[c] ? 128 : 0));
+        flags[c] = static_cast<unsigned char>((arrays.Cells[c].Topology & 0x7F) | (invisible[c] ? 128 : 0));
       }
     });
     return 0;

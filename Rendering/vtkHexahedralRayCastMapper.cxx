@@ -623,7 +623,7 @@ int vtkHexahedralRayCastMapper::ComputeRenderMode(vtkRenderer* renderer)
     return this->RequestedRenderMode;
   }
   vtkOpenGLRenderWindow* window = vtkOpenGLRenderWindow::SafeDownCast(renderer->GetRenderWindow());
-  if (!window || IsSoftwareRenderer(window))
+  if (!window || IsSoftwareRenderer(window) || this->FieldModel == ISOPARAMETRIC_FIELD)
   {
     return CPURenderMode;
   }
@@ -755,6 +755,12 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
   parts.Projection = this->GetProjection();
+  if (this->FieldModel == ISOPARAMETRIC_FIELD)
+  {
+    vtkErrorMacro(<< "The isoparametric field model is drawn by the CPU path only; use the CPU or "
+                     "the default render mode.");
+    return;
+  }
   if (parts.Projection != 0 && !HasProjectionSupport())
   {
     vtkErrorMacro(<< "Maximum and minimum intensity projection on the GPU path need OpenGL 4.3 "

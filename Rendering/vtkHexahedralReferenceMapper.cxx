@@ -6,6 +6,7 @@
 #include "vtkDoubleArray.h"
 #include "vtkFloatArray.h"
 #include "vtkHexahedralImageComposite.h"
+#include "vtkHexahedralIsoparametric.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkHexahedralThreads.h"
@@ -301,6 +302,10 @@ public:
   bool CellData = false; // the field is constant in each cell (vtkHexahedralMesh::GetCellData)
   int Projection = 0;    // +1, -1: maximum or minimum intensity projection instead of the integral
   const float* PointGradients = nullptr; // smooth surface normals: 3 per point, or none
+  // ISOPARAMETRIC_FIELD: VTK's interpolation in the cells where it differs
+  // from the fitted field, held by cubics within FieldTolerance (scalar units).
+  bool Isoparametric = false;
+  double FieldTolerance = 0.0;
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
   template <class Integrate>
@@ -508,20 +513,162 @@ private:
     }
   }
 
-  // The field along the ray in `cell` from t0 on, as a cubic in t - t0, with
-  // the ray's start and direction in the cell's frame.
-  Cubic CellCubic(int cell, const Ray& ray, double t0, dvec3& q0, dvec3& dq, glm::dmat3& toLocal,
-    double coefficients[8]) const
+  // The ray in a cell's frame from t0 on, and the cell's fitted field.
+  struct CellFrame
+  {
+    dvec3 Q0, DQ; // the ray's point at t0 and its direction, in the frame
+    glm::dmat3 ToLocal;
+    double Coefficients[8];
+  };
+
+  // The fitted field along the ray in `cell` from t0 on, as a cubic in t - t0.
+  Cubic CellCubic(int cell, const Ray& ray, double t0, CellFrame& frame) const
   {
     const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
     const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
-    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
-    toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
+    std::copy(c.Coefficients, c.Coefficients + 8, frame.Coefficients);
+    frame.ToLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
       c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0], c.ToLocal[2][1],
       c.ToLocal[2][2]));
-    q0 = toLocal * (ray.Origin + t0 * ray.Direction - origin);
-    dq = toLocal * ray.Direction;
-    return RayCubic(coefficients, q0, dq);
+    frame.Q0 = frame.ToLocal * (ray.Origin + t0 * ray.Direction - origin);
+    frame.DQ = frame.ToLocal * ray.Direction;
+    return RayCubic(frame.Coefficients, frame.Q0, frame.DQ);
+  }
+
+  // Whether `cell` takes the isoparametric field (the model asks for it and
+  // the field VTK interpolates there differs from the fitted one).
+  bool IsIsoparametric(int cell) const
+  {
+    return this->Isoparametric &&
+      ((this->Arrays.Cells[cell].Topology >> Mesh::IsoparametricBit) & 1) != 0;
+  }
+
+  // VTK's interpolation in `cell`: its stored points, and its fitted field's
+  // values there (the fit is exact at the vertices).
+  vtkHexahedralIsoparametric::Cell IsoparametricCell(int cell) const
+  {
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+    const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
+    const glm::dmat3 toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1],
+      c.ToLocal[0][2], c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0],
+      c.ToLocal[2][1], c.ToLocal[2][2]));
+    double coefficients[8];
+    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
+    vtkHexahedralIsoparametric::Cell iso;
+    for (int v = 0; v < 8; ++v)
+    {
+      const Real* p = this->Arrays.Points + 3 * static_cast<size_t>(c.PointIds[v]);
+      iso.Points[v] = dvec3(p[0], p[1], p[2]);
+      iso.Values[v] = RayCubic(coefficients, toLocal * (iso.Points[v] - origin), dvec3(0.0)).x;
+    }
+    return iso;
+  }
+
+  // The fitted field of `cell` at x (shifted data coordinates) and its
+  // derivative along `direction`.
+  void FittedSample(int cell, const dvec3& x, const dvec3& direction, double& value, double& slope) const
+  {
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+    const dvec3 d = x - dvec3(c.Origin[0], c.Origin[1], c.Origin[2]);
+    double coefficients[8];
+    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
+    dvec3 q, dq;
+    for (int i = 0; i < 3; ++i)
+    {
+      q[i] = c.ToLocal[i][0] * d.x + c.ToLocal[i][1] * d.y + c.ToLocal[i][2] * d.z;
+      dq[i] = c.ToLocal[i][0] * direction.x + c.ToLocal[i][1] * direction.y + c.ToLocal[i][2] * direction.z;
+    }
+    const Cubic f = RayCubic(coefficients, q, dq);
+    value = f.x;
+    slope = f.y;
+  }
+
+  // The isoparametric field along the ray in `cell` (`iso`) over [t0, t1]
+  // as cubics: VTK's interpolation in the cell, or in the neighbour across
+  // the face whose bilinear patch the point is beyond.
+  void IsoparametricPieces(int cell, const vtkHexahedralIsoparametric::Cell& iso, const Ray& ray,
+    double t0, double t1, std::vector<vtkHexahedralIsoparametric::Piece>& pieces) const
+  {
+    dvec3 u(0.5), v(0.5);
+    int neighbor = -1;
+    vtkHexahedralIsoparametric::Cell across;
+    const auto field = [&](double t) {
+      const dvec3 x = ray.Origin + t * ray.Direction;
+      iso.Invert(x, u);
+      const int face = vtkHexahedralIsoparametric::FaceBeyond(u);
+      const int other = face >= 0 ? this->Arrays.Cells[cell].Neighbors[face] : -1;
+      vtkHexahedralIsoparametric::Sample sample;
+      if (other < 0)
+      {
+        iso.Sample(u, ray.Direction, sample.Value, sample.Slope);
+      }
+      else if (!this->IsIsoparametric(other))
+      {
+        this->FittedSample(other, x, ray.Direction, sample.Value, sample.Slope); // VTK's field there too
+      }
+      else
+      {
+        if (other != neighbor)
+        {
+          neighbor = other;
+          across = this->IsoparametricCell(other);
+          v = dvec3(0.5);
+        }
+        across.Invert(x, v);
+        across.Sample(v, ray.Direction, sample.Value, sample.Slope);
+      }
+      return sample;
+    };
+    // Where the ray is beyond a face's bilinear patch near the segment's
+    // ends (a sliver between the patch and its triangles), the field has a
+    // kink at the patch: the pieces are made on either side of it.
+    const auto beyond = [&](double t, int face) {
+      iso.Invert(ray.Origin + t * ray.Direction, u);
+      const int k = face / 2;
+      return face % 2 ? u[k] - 1.0 : -u[k]; // > 0: beyond face's patch
+    };
+    const auto faceBeyondAt = [&](double t) {
+      iso.Invert(ray.Origin + t * ray.Direction, u);
+      const int face = vtkHexahedralIsoparametric::FaceBeyond(u);
+      return face >= 0 && this->Arrays.Cells[cell].Neighbors[face] >= 0 ? face : -1;
+    };
+    double cuts[2] = { t0, t1 };
+    const double inset = 1e-9 * (t1 - t0);
+    for (int end = 0; end < 2; ++end)
+    {
+      const double tEnd = end == 0 ? t0 + inset : t1 - inset;
+      const double tOther = end == 0 ? t1 - inset : t0 + inset;
+      const int face = faceBeyondAt(tEnd);
+      if (face < 0)
+      {
+        continue;
+      }
+      double gEnd = beyond(tEnd, face), gOther = beyond(tOther, face);
+      if (!(gOther < 0.0))
+      {
+        continue; // beyond it all along: no kink inside
+      }
+      cuts[end] = vtkHexahedralIsoparametric::FindRoot(
+        [&](double t) { return beyond(t, face); }, tEnd, gEnd, tOther, gOther);
+    }
+    pieces.clear();
+    std::vector<vtkHexahedralIsoparametric::Piece> part;
+    // A region shorter than 1e-6 of the segment (a kink within rounding of
+    // an end) is left to its neighbour: its cubics would be ill-conditioned.
+    const double shortest = 1e-6 * (t1 - t0);
+    double bounds[4] = { t0, std::max(t0, std::min(cuts[0], cuts[1])), std::min(t1, std::max(cuts[0], cuts[1])), t1 };
+    bounds[1] = bounds[1] - t0 < shortest ? t0 : bounds[1];
+    bounds[2] = t1 - bounds[2] < shortest ? t1 : bounds[2];
+    bounds[2] = bounds[2] - bounds[1] < shortest ? bounds[1] : bounds[2];
+    for (int k = 0; k < 3; ++k)
+    {
+      if (bounds[k + 1] > bounds[k])
+      {
+        u = dvec3(0.5);
+        vtkHexahedralIsoparametric::MakePieces(field, bounds[k], bounds[k + 1], this->FieldTolerance, part);
+        pieces.insert(pieces.end(), part.begin(), part.end());
+      }
+    }
   }
 
   // Maximum or minimum intensity projection: the extreme of the field over
@@ -529,49 +676,92 @@ private:
   // equal values).
   void ProjectCell(int cell, const Ray& ray, double t0, double t1, RayStatistics& stats) const
   {
-    dvec3 q0, dq;
-    glm::dmat3 toLocal;
-    double coefficients[8];
-    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal, coefficients);
-    const SegmentExtreme e = CubicExtreme(f, t1 - t0, this->Projection > 0);
-    const bool further = this->Projection > 0 ? e.Value > stats.ProjectedValue
-                                              : e.Value < stats.ProjectedValue;
-    if (stats.ProjectedT < 0.0 || further)
+    const auto keep = [&](const Cubic& f, double from, double to) {
+      const SegmentExtreme e = CubicExtreme(f, to - from, this->Projection > 0);
+      const bool further = this->Projection > 0 ? e.Value > stats.ProjectedValue
+                                                : e.Value < stats.ProjectedValue;
+      if (stats.ProjectedT < 0.0 || further)
+      {
+        stats.ProjectedValue = e.Value;
+        stats.ProjectedT = from + e.S;
+      }
+    };
+    if (this->IsIsoparametric(cell))
     {
-      stats.ProjectedValue = e.Value;
-      stats.ProjectedT = t0 + e.S;
+      thread_local std::vector<vtkHexahedralIsoparametric::Piece> pieces;
+      this->IsoparametricPieces(cell, this->IsoparametricCell(cell), ray, t0, t1, pieces);
+      for (const auto& piece : pieces)
+      {
+        keep(piece.F, piece.T0, piece.T1);
+      }
+      return;
     }
+    CellFrame frame;
+    keep(this->CellCubic(cell, ray, t0, frame), t0, t1);
   }
 
   // Crosses an invisible cell without integrating: always without
   // iso-surfaces; with them, unless the field jumps over one at its entry
   // face (PassSegment), and then with the surface track carried through.
+  // An isoparametric cell with iso-surfaces is integrated (its pieces'
+  // track is carried by the integration).
   bool PassInvisibleCell(int cell, const Ray& ray, double t0, double t1, IsoSurfaceTrack& track) const
   {
     if (!this->Shading)
     {
       return true;
     }
-    dvec3 q0, dq;
-    glm::dmat3 toLocal;
-    double coefficients[8];
-    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal, coefficients);
+    if (this->IsIsoparametric(cell))
+    {
+      return false;
+    }
+    CellFrame frame;
+    const Cubic f = this->CellCubic(cell, ray, t0, frame);
     return PassSegment(f, t1 - t0, this->Shading->Iso.Value, track);
   }
 
-  // Integrates `cell` from t0 to t1. Its iso-surface crossings are lit with
-  // the field's gradient there; with cell data (a constant field) they lie
-  // on the face entered through, whose normal `entryNormal` is turned the
-  // way the field jumps there.
+  // Integrates `cell` from t0 to t1: its fitted field's cubic, or the
+  // isoparametric field's pieces.
   template <class Integrate>
   void IntegrateCell(int cell, const Ray& ray, double t0, double t1, Integrate& integrate,
     RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks,
     IsoSurfaceTrack& track, const dvec3& entryNormal) const
   {
-    dvec3 q0, dq;
-    glm::dmat3 toLocal;
-    double coefficients[8];
-    const Cubic f = this->CellCubic(cell, ray, t0, q0, dq, toLocal, coefficients);
+    if (this->IsIsoparametric(cell))
+    {
+      const vtkHexahedralIsoparametric::Cell iso = this->IsoparametricCell(cell);
+      thread_local std::vector<vtkHexahedralIsoparametric::Piece> pieces;
+      this->IsoparametricPieces(cell, iso, ray, t0, t1, pieces);
+      for (const auto& piece : pieces)
+      {
+        CellFrame frame;
+        this->CellCubic(cell, ray, piece.T0, frame);
+        this->IntegrateCubic(cell, ray, piece.T0, piece.T1, piece.F, frame, &iso, integrate, acc,
+          stats, breaks, track, entryNormal);
+        if (acc.Alpha() >= this->StopOpacity)
+        {
+          return;
+        }
+      }
+      return;
+    }
+    CellFrame frame;
+    const Cubic f = this->CellCubic(cell, ray, t0, frame);
+    this->IntegrateCubic(
+      cell, ray, t0, t1, f, frame, nullptr, integrate, acc, stats, breaks, track, entryNormal);
+  }
+
+  // Integrates the field `f` (a cubic in t - t0) of `cell` from t0 to t1.
+  // Its iso-surface crossings are lit with the field's gradient there (the
+  // fitted field's in `frame`, or the isoparametric one's of `iso`); with
+  // cell data (a constant field) they lie on the face entered through, whose
+  // normal `entryNormal` is turned the way the field jumps there.
+  template <class Integrate>
+  void IntegrateCubic(int cell, const Ray& ray, double t0, double t1, const Cubic& f,
+    const CellFrame& frame, const vtkHexahedralIsoparametric::Cell* iso, Integrate& integrate,
+    RayAccumulator& acc, RayStatistics& stats, std::vector<SegmentBreak>& breaks,
+    IsoSurfaceTrack& track, const dvec3& entryNormal) const
+  {
     const double length = t1 - t0;
     const double jump = f.x - track.Value; // at the entry face, where the track is known
     static const std::vector<double> noSurfaces;
@@ -590,11 +780,26 @@ private:
       s = std::max(s, b.S);
       if (b.Surface >= 0)
       {
-        const dvec3 q = q0 + s * dq;
-        const dvec3 gradient = this->CellData
-          ? (glm::dot(entryNormal, ray.Direction) * jump < 0.0 ? -entryNormal : entryNormal)
-          : (this->PointGradients ? this->SmoothGradient(cell, q)
-                                  : glm::transpose(toLocal) * TrilinearGradient(coefficients, q));
+        const dvec3 q = frame.Q0 + s * frame.DQ;
+        dvec3 gradient;
+        if (this->CellData)
+        {
+          gradient = glm::dot(entryNormal, ray.Direction) * jump < 0.0 ? -entryNormal : entryNormal;
+        }
+        else if (this->PointGradients)
+        {
+          gradient = this->SmoothGradient(cell, q);
+        }
+        else if (iso)
+        {
+          dvec3 u(0.5);
+          iso->Invert(ray.Origin + (t0 + s) * ray.Direction, u);
+          gradient = iso->Gradient(u);
+        }
+        else
+        {
+          gradient = glm::transpose(frame.ToLocal) * TrilinearGradient(frame.Coefficients, q);
+        }
         this->AddSurface(b.Surface, ray, t0 + s, gradient, EvaluateCubicDerivative(f, s), acc, stats);
       }
       if (acc.Alpha() >= this->StopOpacity)
@@ -681,6 +886,17 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.CellData = this->Mesh->GetCellData();
     w.Projection = this->Projection;
     w.PointGradients = this->SmoothNormals ? this->Mesh->GetPointGradients() : nullptr;
+    w.Isoparametric = self->GetFieldModel() == ISOPARAMETRIC_FIELD && !w.CellData;
+    if (w.Isoparametric)
+    {
+      // A fraction of the scalar range; the adaptive ground truth's at most 1e-12.
+      const double* range = this->Mesh->GetScalarRange();
+      const double span = range[1] > range[0] ? range[1] - range[0] : 1.0;
+      const double fraction = self->GetIntegrationMode() == ADAPTIVE
+        ? std::min(self->GetFieldTolerance(), 1e-12)
+        : self->GetFieldTolerance();
+      w.FieldTolerance = fraction * span;
+    }
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
     w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data(); // none with a projection
     w.MaximumSteps = self->GetMaximumStepsPerRay();

@@ -95,6 +95,8 @@ void vtkHexahedralVolumeMapper::ShallowCopy(vtkAbstractMapper* mapper)
   this->SetVectorMode(other->VectorMode);
   this->SetVectorComponent(other->VectorComponent);
   this->SetSurfaceNormalMode(other->SurfaceNormalMode);
+  this->SetFieldModel(other->FieldModel);
+  this->SetFieldTolerance(other->FieldTolerance);
   this->SetUseDoublePrecision(other->UseDoublePrecision);
   this->SetCaptureFloatImage(other->CaptureFloatImage);
   this->SetSkipInvisibleCells(other->SkipInvisibleCells);
@@ -191,6 +193,9 @@ void vtkHexahedralVolumeMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "VectorComponent: " << this->VectorComponent << "\n";
   os << indent << "SurfaceNormalMode: "
      << (this->SurfaceNormalMode == SMOOTH_NORMALS ? "SMOOTH_NORMALS" : "EXACT_NORMALS") << "\n";
+  os << indent << "FieldModel: "
+     << (this->FieldModel == ISOPARAMETRIC_FIELD ? "ISOPARAMETRIC_FIELD" : "FITTED_FIELD") << "\n";
+  os << indent << "FieldTolerance: " << this->FieldTolerance << "\n";
   os << indent << "UseDoublePrecision: " << this->UseDoublePrecision << "\n";
   os << indent << "CaptureFloatImage: " << this->CaptureFloatImage << "\n";
   os << indent << "SkipInvisibleCells: " << this->SkipInvisibleCells << "\n";

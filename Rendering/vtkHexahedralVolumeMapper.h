@@ -106,6 +106,39 @@ public:
   void SetSurfaceNormalModeToExact() { this->SetSurfaceNormalMode(EXACT_NORMALS); }
   void SetSurfaceNormalModeToSmooth() { this->SetSurfaceNormalMode(SMOOTH_NORMALS); }
 
+  /**
+   * The field inside a cell. FITTED_FIELD (default): the polynomial fitted
+   * through its vertex values in its frame (vtkHexahedralMesh), a cubic along
+   * every ray, which is VTK's own interpolation in parallelepipeds, affine
+   * wedges and tetrahedra. ISOPARAMETRIC_FIELD: VTK's interpolation in every
+   * cell (trilinear in the cell's parametric coordinates, found by Newton's
+   * method, as vtkHexahedron::EvaluatePosition and vtkProbeFilter find
+   * them), approximated along the ray in each cell where it differs by
+   * cubics within FieldTolerance; the cubics go through the same splitting,
+   * quadrature, iso-surfaces and projections. CPU path only: with it the
+   * default render mode takes the CPU path, and the forced GPU path reports
+   * an error. See Documentation/FieldModels.md.
+   */
+  enum FieldModels
+  {
+    FITTED_FIELD = 0,
+    ISOPARAMETRIC_FIELD = 1
+  };
+  vtkSetClampMacro(FieldModel, int, FITTED_FIELD, ISOPARAMETRIC_FIELD);
+  vtkGetMacro(FieldModel, int);
+  void SetFieldModelToFitted() { this->SetFieldModel(FITTED_FIELD); }
+  void SetFieldModelToIsoparametric() { this->SetFieldModel(ISOPARAMETRIC_FIELD); }
+
+  /**
+   * The largest difference allowed between the isoparametric field and the
+   * cubics that approximate it along a ray, as a fraction of the mesh's
+   * scalar range (default 1e-6, 1e-14 to 1e-2). The adaptive ground truth
+   * (vtkHexahedralReferenceMapper's ADAPTIVE mode) takes 1e-12 instead
+   * where that is smaller.
+   */
+  vtkSetClampMacro(FieldTolerance, double, 1e-14, 1e-2);
+  vtkGetMacro(FieldTolerance, double);
+
   ///@{
   /**
    * Gauss-Legendre points per span (1 to 16, default 3). The OpenGL path
@@ -282,6 +315,8 @@ protected:
   int VectorMode = MAGNITUDE;
   int VectorComponent = 0;
   int SurfaceNormalMode = SMOOTH_NORMALS;
+  int FieldModel = FITTED_FIELD;
+  double FieldTolerance = 1e-6;
   bool UseDoublePrecision = false;
   bool CaptureFloatImage = false;
   bool SkipInvisibleCells = true;

@@ -188,6 +188,24 @@
         </Documentation>
       </IntVectorProperty>
 
+      <IntVectorProperty name="HexahedralFieldModel"
+                         label="Field Model"
+                         command="SetFieldModel"
+                         default_values="0"
+                         number_of_elements="1">
+        <EnumerationDomain name="enum">
+          <Entry value="0" text="Fitted" />
+          <Entry value="1" text="Isoparametric" />
+        </EnumerationDomain>
+        <Documentation>
+          The field inside each cell: Fitted, the polynomial through its
+          vertex values (VTK's own interpolation in parallelepipeds, affine
+          wedges and tetrahedra; a cubic along every ray); Isoparametric,
+          VTK's interpolation in every cell, as slices and probes show it,
+          drawn by the CPU path and slower on twisted cells.
+        </Documentation>
+      </IntVectorProperty>
+
       <IntVectorProperty name="HexahedralShade"
                          label="Shade"
                          command="SetShade"
@@ -274,6 +292,7 @@
             <Property name="HexahedralIsosurfaceValues" />
             <Property name="HexahedralShade" />
             <Property name="HexahedralSurfaceNormals" />
+            <Property name="HexahedralFieldModel" />
             <Property name="HexahedralAmbient" />
             <Property name="HexahedralDiffuse" />
             <Property name="HexahedralSpecular" />

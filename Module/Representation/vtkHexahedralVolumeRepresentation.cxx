@@ -198,6 +198,16 @@ int vtkHexahedralVolumeRepresentation::GetSurfaceNormalMode()
   return this->HexahedralMapper->GetSurfaceNormalMode();
 }
 
+void vtkHexahedralVolumeRepresentation::SetFieldModel(int model)
+{
+  this->HexahedralMapper->SetFieldModel(model);
+}
+
+int vtkHexahedralVolumeRepresentation::GetFieldModel()
+{
+  return this->HexahedralMapper->GetFieldModel();
+}
+
 //------------------------------------------------------------------------------
 void vtkHexahedralVolumeRepresentation::SetIsoSurfaceValue(int i, double value)
 {

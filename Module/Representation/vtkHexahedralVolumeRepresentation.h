@@ -96,6 +96,13 @@ public:
   ///@}
 
   ///@{
+  /// The field inside the cells: fitted (0, the default) or VTK's
+  /// isoparametric interpolation (1, drawn by the CPU path).
+  void SetFieldModel(int model);
+  int GetFieldModel();
+  ///@}
+
+  ///@{
   /// The iso-surface values, set as ParaView sets a contour filter's values.
   void SetIsoSurfaceValue(int i, double value);
   void SetNumberOfIsoSurfaces(int count);

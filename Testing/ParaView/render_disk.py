@@ -111,6 +111,7 @@ def main():
     parser.add_argument("--iso", type=float, nargs="*", default=[], help="iso-surface values")
     parser.add_argument("--shade", action="store_true")
     parser.add_argument("--normals", type=int, default=1, help="surface normals: 1 smooth, 0 exact")
+    parser.add_argument("--field", type=int, default=0, help="field model: 0 fitted, 1 isoparametric")
     parser.add_argument("--early-termination", type=float, default=0.9999)
     parser.add_argument("--render-mode", type=int, default=0, help="0 default, 1 CPU, 2 GPU")
     args = parser.parse_args()
@@ -171,6 +172,7 @@ def main():
     display.HexahedralIsosurfaceValues = args.iso
     display.HexahedralShade = 1 if args.shade else 0
     display.HexahedralSurfaceNormals = args.normals
+    display.HexahedralFieldModel = args.field
     display.EarlyTerminationOpacity = args.early_termination
     display.HexahedralRenderMode = args.render_mode
 
@@ -227,6 +229,7 @@ def main():
             "blend_mode": mapper.GetBlendMode() if hexahedral else None,
             "shade": bool(actor.GetProperty().GetShade()),
             "surface_normals": mapper.GetSurfaceNormalMode() if hexahedral else None,
+            "field_model": mapper.GetFieldModel() if hexahedral else None,
             "iso_values": iso_values(actor.GetProperty()),
             "lights": view_lights(view),
         }

@@ -110,6 +110,7 @@ def render_vtk(record, render_mode=0):
         prop.GetIsoSurfaceValues().SetValue(i, value)
     prop.SetShade(1 if record.get("shade") else 0)
     mapper.SetSurfaceNormalMode(record.get("surface_normals", mapper.SMOOTH_NORMALS))
+    mapper.SetFieldModel(record.get("field_model") or mapper.FITTED_FIELD)
     volume.SetMapper(mapper)
     camera = scenes.vtkCamera()
     camera.SetPosition(record["camera"]["position"])
@@ -232,6 +233,27 @@ def test_isosurfaces_match_the_vtk_mapper(normals):
     assert (float_error <= bound).all()
     difference = np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int))
     assert difference.max() <= 1
+
+
+def test_field_model_property():
+    """The Field Model property reaches the mapper: Isoparametric draws the
+    plain VTK mapper's isoparametric image (float32 bound), on the CPU path.
+    (The disk's cells are close to parallelepipeds: the two models' images
+    differ by 2e-5 there; test_field_model.py shows them apart.)"""
+    stem = os.path.join(OUTPUT, "paraview_field")
+    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--field", "1",
+               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
+    assert "ERR" not in log, log
+    with open(stem + ".json") as f:
+        record = json.load(f)
+    assert record["field_model"] == hexraycast.vtkHexahedralRayCastMapper.ISOPARAMETRIC_FIELD
+    assert record["render_mode"] == hexraycast.vtkHexahedralRayCastMapper.CPURenderMode
+    rgb, rgba, cells = render_vtk(record)
+    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    print("isoparametric field, float RGBA, ParaView vs VTK: max |difference| %.3g" % float_error.max())
+    assert rgba[..., 3].max() > 0.5, "the volume is in view"
+    assert (float_error <= 64 * 2.0 ** -24 * (1.0 + cells)).all()
+    assert np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max() <= 1
 
 
 @pytest.mark.parametrize("blend", [1, 2], ids=["maximum", "minimum"])

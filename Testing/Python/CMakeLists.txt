@@ -44,6 +44,12 @@ add_test(NAME HexRayCast.Python.MixedCells
 set_tests_properties(HexRayCast.Python.MixedCells PROPERTIES
   ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
 
+add_test(NAME HexRayCast.Python.FieldModel
+  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
+          "${CMAKE_CURRENT_SOURCE_DIR}/test_field_model.py")
+set_tests_properties(HexRayCast.Python.FieldModel PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
+
 add_test(NAME HexRayCast.Python.HardCases
   COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
           "${CMAKE_CURRENT_SOURCE_DIR}/test_hard_cases.py")
