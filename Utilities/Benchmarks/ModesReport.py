@@ -8,8 +8,8 @@ section on the modes and meshes its sweep does not cover
         Utilities/Benchmarks/ModesReport.py [--size 256] [--cases notch mixed24 can bluntfin hydrogen] \\
         [--output Documentation/SpeedErrorReport/modes.md]
 
-Cases are the report's (scenes.load names, mixedN for MapperBenchmark's
-mixed lattice), with its camera (azimuth 40, elevation 25, zoom 1.2) and
+Cases are the report's (SpeedErrorReport.load_case: scenes.load names, a
+vector array's magnitude, mixedN for the mixed lattice), with its camera (azimuth 40, elevation 25, zoom 1.2) and
 transfer function (scenes.data_volume); the can is drawn by its point field
 and by its cell array EQPS. This mapper as a user gets it (the default
 render mode, which takes the CPU path on a software rasterizer), 2 Gauss
@@ -42,7 +42,8 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from MapperBenchmark import errors, load_mesh, run  # noqa: E402
+from MapperBenchmark import errors, run  # noqa: E402
+from SpeedErrorReport import load_case  # noqa: E402
 
 import hexraycast  # noqa: E402
 from hexraycast import scenes  # noqa: E402
@@ -72,7 +73,7 @@ class Case:
 
     def __init__(self, name, size, frames, cell_array=None):
         self.name, self.size, self.frames, self.cell_array = name, size, frames, cell_array
-        self.grid = load_mesh(name)
+        self.grid = load_case(name)  # a vector array's magnitude, as the report takes it
         bounds = self.grid.GetBounds()
         if cell_array:
             self.range = self.grid.GetCellData().GetArray(cell_array).GetRange()
