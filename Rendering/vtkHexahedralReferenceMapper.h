@@ -184,7 +184,7 @@ public:
    * A priori bound on |GAUSS - exact| of the colour of this ray (maximum over
    * channels), from the Bernstein-ellipse bound of Gauss-Legendre quadrature
    * applied to every span, weighted by its transmittance; early termination
-   * is not applied. See the README for the derivation.
+   * is not applied. See Documentation/Method.md for the derivation.
    */
   double ComputeGaussErrorBound(vtkVolume* volume, const double origin[3],
     const double direction[3], double tMin, double tMax);
