@@ -66,7 +66,7 @@ struct vtkHexahedralMeshBuffers::vtkInternals
         std::copy(cell.Coefficients + 4, cell.Coefficients + 8, high.data() + 4 * c);
         std::copy(cell.Neighbors, cell.Neighbors + 6, neighbors.data() + 6 * c);
         std::copy(cell.PointIds, cell.PointIds + 8, points.data() + 8 * c);
-        flags[c] = static_cast<unsigned char>(cell.Topology & 0x7F); // splits and InvertedBit
+        flags[c] = static_cast<unsigned char>(cell.Topology & (InvisibleFlag - 1)); // splits, InvertedBit
       }
     });
     vtkOpenGLRenderWindow* w = this->Window;
@@ -246,7 +246,8 @@ bool vtkHexahedralMeshBuffers::UploadInvisibleCells(
     vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType c = begin; c < end; ++c)
       {
-        flags[c] = static_cast<unsigned char>((arrays.Cells[c].Topology & 0x7F) | (invisible[c] ? 128 : 0));
+        flags[c] = static_cast<unsigned char>(
+          (arrays.Cells[c].Topology & (InvisibleFlag - 1)) | (invisible[c] ? InvisibleFlag : 0));
       }
     });
     return 0;
@@ -341,7 +342,8 @@ vtkIdType vtkHexahedralMeshBuffers::GetNumberOfBoundaryTriangles() const
 //------------------------------------------------------------------------------
 std::string vtkHexahedralMeshBuffers::GetShaderDeclarations()
 {
-  return std::string(vtkHexahedralCellFrameGLSL) + vtkHexahedralMeshBuffersGLSL;
+  return std::string(vtkHexahedralCellFrameGLSL) + "#define HRC_INVISIBLE_FLAG " +
+    std::to_string(InvisibleFlag) + "u\n" + vtkHexahedralMeshBuffersGLSL;
 }
 
 //------------------------------------------------------------------------------

@@ -108,6 +108,10 @@ public:
 
   /// The GLSL that declares the buffers and reads them (vtkHexahedralMeshBuffers.glsl).
   static std::string GetShaderDeclarations();
+
+  /// The cellFlags byte's bit for a cell crossed without integrating; the
+  /// bits below it are the cell's topology (splits, InvertedBit).
+  static constexpr unsigned InvisibleFlag = 128;
 #endif
 
   /// Boundary triangles uploaded (0: nothing to draw).

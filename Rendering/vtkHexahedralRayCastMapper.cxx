@@ -280,6 +280,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
     declarations += exactSides ? "#define HRC_EXACT_SIDES\n" : "";
     declarations += vtkHexahedralRayIntegration::GaussLegendreGLSL(n, fp64);
+    declarations += vtkHexahedralRayIntegration::SharedConstantsGLSL();
     declarations += variant;
     for (int entry = 0; entry < 2; ++entry)
     {
@@ -456,7 +457,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       GL_FRAMEBUFFER_ATTACHMENT_STENCIL_SIZE, &stencilBits);
     glGetFramebufferAttachmentParameteriv(GL_READ_FRAMEBUFFER, GL_DEPTH_ATTACHMENT,
       GL_FRAMEBUFFER_ATTACHMENT_COMPONENT_TYPE, &type);
-    const int format = stencilBits > 0 ? 100
+    // vtkTextureObject's depth formats, and one more for a packed depth and
+    // stencil target (AllocateDepthStencil has no format of its own).
+    constexpr int DepthStencil = vtkTextureObject::NumberOfDepthFormats;
+    const int format = stencilBits > 0 ? DepthStencil
       : type == GL_FLOAT              ? vtkTextureObject::Float32
       : depthBits == 24               ? vtkTextureObject::Fixed24
       : depthBits == 16               ? vtkTextureObject::Fixed16
@@ -465,7 +469,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     {
       this->SceneDepth->SetContext(this->Window);
       this->SceneDepth->ReleaseGraphicsResources(this->Window);
-      if (format == 100)
+      if (format == DepthStencil)
       {
         this->SceneDepth->AllocateDepthStencil(width, height);
       }
@@ -918,7 +922,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   const vtkHexahedralRayIntegration::SurfaceLighting lighting =
     vtkHexahedralRayIntegration::MakeSurfaceLighting(
       property, vtkHexahedralRayIntegration::CollectLights(renderer, viewDirection));
-  const int maximumLights = 8; // HRC_MAX_LIGHTS
+  const int maximumLights = vtkHexahedralRayIntegration::MaximumShaderLights;
   const int lightCount = std::min(static_cast<int>(lighting.Lights.size()), maximumLights);
   if (parts.Surfaces && lighting.Shade && static_cast<int>(lighting.Lights.size()) > maximumLights)
   {

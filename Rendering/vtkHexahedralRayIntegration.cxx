@@ -110,6 +110,17 @@ TransferFunctionTable MakeTransferFunctionTable(vtkVolumeProperty* property)
   return tf;
 }
 
+std::string SharedConstantsGLSL()
+{
+  std::ostringstream out;
+  out.precision(17);
+  out << std::showpoint; // float literals
+  out << "#define HRC_ISO_ROUNDING " << IsoSurfaceRounding << "\n";
+  out << "#define HRC_ISO_NEAR " << IsoSurfaceNear << "\n";
+  out << std::noshowpoint << "#define HRC_MAX_LIGHTS " << MaximumShaderLights << "\n";
+  return out.str();
+}
+
 std::string GaussLegendreGLSL(int n, bool fp64)
 {
   const GaussLegendreRule rule = MakeGaussLegendreRule(n);

@@ -244,6 +244,16 @@ VTKRENDERINGHEXRAYCAST_EXPORT GaussLegendreRule MakeGaussLegendreRule(int n);
  */
 VTKRENDERINGHEXRAYCAST_EXPORT std::string GaussLegendreGLSL(int n, bool fp64);
 
+/// Lights the GPU path's shader takes (its uniform arrays' size).
+constexpr int MaximumShaderLights = 8;
+
+/**
+ * The constants the C++ kernels share with the GLSL ones, as GLSL
+ * (HRC_ISO_ROUNDING, HRC_ISO_NEAR, HRC_MAX_LIGHTS), written from the
+ * constexpr values above so that both read one source.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT std::string SharedConstantsGLSL();
+
 /**
  * Transfer function as a table of its nodes, sorted by scalar. Between two
  * nodes colour and extinction are linear in the scalar; below the first and

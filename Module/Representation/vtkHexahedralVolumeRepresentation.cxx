@@ -82,9 +82,13 @@ int vtkHexahedralVolumeRepresentation::RequestData(
   }
 
   // The superclass's ProcessViewRequest hands the view its preprocessor's
-  // output: that output is made the hexahedra. The preprocessor runs once on
-  // an empty grid, so that it has an output, and never again (its input and
-  // selectors do not change).
+  // output: that output is made the hexahedra. There is no direct way: the
+  // superclass's preprocessor is a vtkNew member (ParaView 5.11), so this
+  // class cannot put its own in its place, and the superclass's RequestData
+  // always runs it (tetrahedralising). So the superclass's preprocessor runs
+  // once on an empty grid, so that it has an output, and never again (its
+  // input and selectors do not change), and the grandparent's RequestData is
+  // called past it.
   if (this->Preprocessor->GetNumberOfInputConnections(0) == 0)
   {
     vtkNew<vtkUnstructuredGrid> empty;

@@ -21,7 +21,7 @@ uniform hrc_vec3 globalOrigin;
 uniform samplerBuffer pointGradients; // per point: the field's mean gradient there (RGB32F)
 #endif
 
-#define HRC_INVISIBLE_FLAG 128u
+// HRC_INVISIBLE_FLAG: vtkHexahedralMeshBuffers::InvisibleFlag (GetShaderDeclarations).
 
 hrc_vec3 hrcMeshPoint(int i)
 {

@@ -70,7 +70,8 @@ hrc_real hrcNodeExtinction(int i)
 }
 
 #ifdef HRC_ISOSURFACES
-#define HRC_MAX_LIGHTS 8
+// HRC_MAX_LIGHTS: vtkHexahedralRayIntegration::MaximumShaderLights
+// (SharedConstantsGLSL).
 uniform HRC_REAL_SAMPLER isoValues; // sorted (vec4: 4 values)
 uniform samplerBuffer isoOptics;    // colour and opacity of each
 uniform int isoCount;

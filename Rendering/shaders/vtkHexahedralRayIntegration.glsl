@@ -421,11 +421,11 @@ struct hrcIsoTrack
 };
 
 #ifdef HRC_ISOSURFACES
-// Rounding, in units of the cubic's terms, within which f equals a value.
-#define HRC_ISO_ROUNDING 16.0
-// Bands the field must leave the surface counted last by before a new
-// crossing of it counts (vtkHexahedralRayIntegration::IsoSurfaceNear).
-#define HRC_ISO_NEAR 4.0
+// HRC_ISO_ROUNDING: rounding, in units of the cubic's terms, within which f
+// equals a value; HRC_ISO_NEAR: bands the field must leave the surface
+// counted last by before a new crossing of it counts. Both are written from
+// vtkHexahedralRayIntegration's IsoSurfaceRounding and IsoSurfaceNear
+// (SharedConstantsGLSL).
 
 hrc_real hrcIsoBand(hrc_vec4 f, hrc_real length)
 {

@@ -384,6 +384,7 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
   Replace(source, "//VTK::Extensions", fp64 ? "#extension GL_ARB_gpu_shader_fp64 : enable" : "");
   source += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
   source += hri::GaussLegendreGLSL(gaussPoints, fp64);
+  source += hri::SharedConstantsGLSL();
   std::string main = ComputeMain;
   Replace(main, "//VTK::Kernels", vtkHexahedralRayIntegrationGLSL);
   source += main;
