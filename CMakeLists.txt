@@ -22,6 +22,17 @@ find_package(VTK 9.2 REQUIRED
 
 find_path(HEXRAYCAST_GLM_INCLUDE_DIR glm/glm.hpp REQUIRED)
 
+# The float images' OpenEXR writer (vtkHexahedralEXRWriter): built where
+# OpenEXR is found (Debian: libopenexr-dev), absent otherwise.
+option(HEXRAYCAST_ENABLE_OPENEXR "Build vtkHexahedralEXRWriter (needs OpenEXR)" ON)
+if (HEXRAYCAST_ENABLE_OPENEXR)
+  find_package(OpenEXR CONFIG QUIET)
+  if (NOT OpenEXR_FOUND)
+    message(STATUS "OpenEXR not found: vtkHexahedralEXRWriter is not built.")
+    set(HEXRAYCAST_ENABLE_OPENEXR OFF)
+  endif ()
+endif ()
+
 set(HEXRAYCAST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data"
   CACHE PATH "Folder with the shared sample meshes (hexa.vtk, bluntfin*.bin, ...)")
 

@@ -1,11 +1,13 @@
 set(classes
-  vtkHexahedralEXRWriter
   vtkHexahedralLatticeSource
   vtkHexahedralMesh
   vtkHexahedralMeshBuffers
   vtkHexahedralRayCastMapper
   vtkHexahedralReferenceMapper
   vtkHexahedralVolumeMapper)
+if (HEXRAYCAST_ENABLE_OPENEXR)
+  list(APPEND classes vtkHexahedralEXRWriter)
+endif ()
 
 set(private_sources
   vtkHexahedralImageComposite.cxx
@@ -83,5 +85,6 @@ vtk_module_compile_options(HexRayCast::RenderingHexRayCast
 vtk_module_include(HexRayCast::RenderingHexRayCast
   PRIVATE "${HEXRAYCAST_GLM_INCLUDE_DIR}")
 
-find_package(OpenEXR CONFIG REQUIRED)
-vtk_module_link(HexRayCast::RenderingHexRayCast PRIVATE OpenEXR::OpenEXR)
+if (HEXRAYCAST_ENABLE_OPENEXR)
+  vtk_module_link(HexRayCast::RenderingHexRayCast PRIVATE OpenEXR::OpenEXR)
+endif ()

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkHexahedralEXRWriter.h"
 
+#include "vtkAlgorithm.h"
 #include "vtkDataArray.h"
+#include "vtkErrorCode.h"
 #include "vtkImageData.h"
 #include "vtkObjectFactory.h"
 #include "vtkPointData.h"
@@ -17,19 +19,20 @@
 vtkStandardNewMacro(vtkHexahedralEXRWriter);
 
 //------------------------------------------------------------------------------
-vtkHexahedralEXRWriter::~vtkHexahedralEXRWriter()
+void vtkHexahedralEXRWriter::Write()
 {
-  this->SetFileName(nullptr);
-}
-
-//------------------------------------------------------------------------------
-bool vtkHexahedralEXRWriter::Write(vtkImageData* image)
-{
+  this->SetErrorCode(vtkErrorCode::NoError);
+  if (this->GetInputAlgorithm())
+  {
+    this->GetInputAlgorithm()->Update();
+  }
+  vtkImageData* image = this->GetInput();
   vtkDataArray* rgba = image ? image->GetPointData()->GetArray("RGBA") : nullptr;
   if (!this->FileName || !rgba || rgba->GetNumberOfComponents() != 4)
   {
-    vtkErrorMacro(<< "Need a file name and an image with a 4-component \"RGBA\" point array.");
-    return false;
+    vtkErrorMacro(<< "Need a file name and an input image with a 4-component \"RGBA\" point array.");
+    this->SetErrorCode(this->FileName ? vtkErrorCode::UnknownError : vtkErrorCode::NoFileNameError);
+    return;
   }
   int dims[3];
   image->GetDimensions(dims);
@@ -67,14 +70,12 @@ bool vtkHexahedralEXRWriter::Write(vtkImageData* image)
   catch (const std::exception& e)
   {
     vtkErrorMacro(<< "Could not write " << this->FileName << ": " << e.what());
-    return false;
+    this->SetErrorCode(vtkErrorCode::CannotOpenFileError);
   }
-  return true;
 }
 
 //------------------------------------------------------------------------------
 void vtkHexahedralEXRWriter::PrintSelf(ostream& os, vtkIndent indent)
 {
   this->Superclass::PrintSelf(os, indent);
-  os << indent << "FileName: " << (this->FileName ? this->FileName : "(none)") << "\n";
 }

@@ -3,9 +3,11 @@ set(cxx_tests
   TestHexahedralIntegration.cxx
   TestHexahedralReferenceData.cxx
   TestHexahedralBadInput.cxx
-  TestHexahedralEXRWriter.cxx
   TestHexahedralRayCastMapperImage.cxx
   TestHexahedralRayCastMapperResources.cxx)
+if (HEXRAYCAST_ENABLE_OPENEXR)
+  list(APPEND cxx_tests TestHexahedralEXRWriter.cxx)
+endif ()
 
 create_test_sourcelist(cxx_test_sources HexRayCastCxxTests.cxx ${cxx_tests})
 add_executable(HexRayCastCxxTests ${cxx_test_sources})
@@ -16,8 +18,9 @@ target_link_libraries(HexRayCastCxxTests
     VTK::FiltersGeneral VTK::FiltersModeling VTK::IOLegacy VTK::IOXML VTK::IOParallel
     VTK::RenderingCore VTK::RenderingVolume VTK::RenderingOpenGL2 VTK::TestingRendering
     VTK::glew VTK::opengl)
-find_package(OpenEXR CONFIG REQUIRED)
-target_link_libraries(HexRayCastCxxTests PRIVATE OpenEXR::OpenEXR)
+if (HEXRAYCAST_ENABLE_OPENEXR)
+  target_link_libraries(HexRayCastCxxTests PRIVATE OpenEXR::OpenEXR)
+endif ()
 vtk_module_autoinit(TARGETS HexRayCastCxxTests MODULES VTK::RenderingOpenGL2)
 target_include_directories(HexRayCastCxxTests
   PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${HEXRAYCAST_GLM_INCLUDE_DIR}")

@@ -4,6 +4,7 @@
 #include "HexRayCastTestUtilities.h"
 
 #include "vtkDoubleArray.h"
+#include "vtkErrorCode.h"
 #include "vtkHexahedralEXRWriter.h"
 #include "vtkImageData.h"
 
@@ -37,7 +38,9 @@ int TestHexahedralEXRWriter(int, char*[])
   const std::string path = "TestHexahedralEXRWriter.exr";
   vtkNew<vtkHexahedralEXRWriter> writer;
   writer->SetFileName(path.c_str());
-  HRC_CHECK(writer->Write(image), "write failed");
+  writer->SetInputData(image);
+  writer->Write();
+  HRC_CHECK(writer->GetErrorCode() == vtkErrorCode::NoError, "write failed");
 
   Imf::InputFile file(path.c_str());
   const Imath::Box2i window = file.header().dataWindow();
@@ -72,7 +75,15 @@ int TestHexahedralEXRWriter(int, char*[])
   vtkNew<MessageObserver> observer;
   observer->Watch(writer);
   vtkNew<vtkImageData> empty;
-  HRC_CHECK(!writer->Write(empty) && observer->Errors == 1, "an image without RGBA is refused");
+  writer->SetInputData(empty);
+  writer->Write();
+  HRC_CHECK(writer->GetErrorCode() == vtkErrorCode::UnknownError && observer->Errors == 1,
+    "an image without RGBA is refused");
+  writer->SetInputData(image);
+  writer->SetFileName(nullptr);
+  writer->Write();
+  HRC_CHECK(writer->GetErrorCode() == vtkErrorCode::NoFileNameError && observer->Errors == 2,
+    "no file name is refused");
   std::remove(path.c_str());
   return Result("TestHexahedralEXRWriter");
 }

@@ -395,13 +395,16 @@ def test_regression_images(tmp_path):
     assert regression_test(hexa.window, "TestGPUMapperSphere", tmp_path)
 
 
+@pytest.mark.skipif(not hasattr(hexraycast, "vtkHexahedralEXRWriter"), reason="built without OpenEXR")
 def test_capture_writes_openexr(tmp_path):
     scene = mesh_scene("hexa")
     scene.render()
     writer = hexraycast.vtkHexahedralEXRWriter()
     path = tmp_path / "capture.exr"
     writer.SetFileName(str(path))
-    assert writer.Write(scene.mapper.GetFloatImage())
+    writer.SetInputData(scene.mapper.GetFloatImage())
+    writer.Write()
+    assert writer.GetErrorCode() == 0
     # 4 float channels, uncompressed: at least the pixels' bytes.
     assert path.read_bytes()[:4] == b"\x76\x2f\x31\x01"
     assert path.stat().st_size >= WIDTH * HEIGHT * 16

@@ -8,7 +8,7 @@ wrapped C++ classes:
 - ``vtkHexahedralVolumeMapper``: what the two mappers share (options, packed mesh, level of detail).
 - ``vtkHexahedralRayCastMapper``: the mapper to use: the GPU or the CPU path, picked by its render mode.
 - ``vtkHexahedralReferenceMapper``: the C++ ray caster (the CPU path) and the double-precision reference.
-- ``vtkHexahedralEXRWriter``: float images as 32-bit OpenEXR.
+- ``vtkHexahedralEXRWriter``: float images as 32-bit OpenEXR (where the module was built with OpenEXR).
 - ``vtkHexahedralLatticeSource``: synthetic hexahedral grids with analytic fields.
 """
 
@@ -21,7 +21,6 @@ from vtkmodules import vtkRenderingOpenGL2, vtkRenderingVolumeOpenGL2  # noqa: F
 from .vtkRenderingHexRayCast import *  # noqa: F401,F403
 
 __all__ = [
-    "vtkHexahedralEXRWriter",
     "vtkHexahedralLatticeSource",
     "vtkHexahedralMesh",
     "vtkHexahedralMeshBuffers",
@@ -29,3 +28,5 @@ __all__ = [
     "vtkHexahedralReferenceMapper",
     "vtkHexahedralVolumeMapper",
 ]
+if "vtkHexahedralEXRWriter" in globals():
+    __all__.append("vtkHexahedralEXRWriter")
