@@ -163,6 +163,36 @@ def test_projected_extreme_is_vtk_interpolation_there(blend, mixed):
     assert errors[0][0] > 1e-4, "the fitted field is not VTK's in these cells"
 
 
+@pytest.mark.parametrize("mixed", [False, True], ids=["hexahedra", "mixed cells"])
+def test_isosurface_hits_lie_on_vtk_interpolation(mixed):
+    """Iso-surfaces alone along random rays: where the ray meets the first
+    surface, VTK's interpolation is the iso value, within the tolerance and
+    VTK's own Newton (as above). The fitted field's surface lies elsewhere."""
+    grid = jittered(0.25, mixed=mixed)
+    low, high = grid.GetPointData().GetScalars().GetRange()
+    span = high - low
+    iso_value = low + 0.45 * span
+    volume = volume_for(grid)
+    volume.GetProperty().GetIsoSurfaceValues().SetValue(0, iso_value)
+    worst = {}
+    for model in (0, 1):
+        mapper = mapper_for(grid, model)
+        mapper.SetBlendModeToIsoSurface()
+        worst[model], hits = 0.0, 0
+        rgba = [0.0] * 4
+        for origin, direction, length in random_rays(grid, 16, 7):
+            mapper.IntegrateRay(volume, origin, direction, 0.0, length, rgba)
+            t = mapper.GetLastRaySurfaceDistance()
+            if t < 0:
+                continue
+            hits += 1
+            worst[model] = max(worst[model], abs(vtk_value(grid, origin + t * direction) - iso_value) / span)
+        assert hits >= 8, hits
+    print("iso-surface hits, |VTK's field - value| / range:", worst)
+    assert worst[1] <= mapper.GetFieldTolerance() + 1e-6, worst
+    assert worst[0] > 1e-4, "the fitted field's surfaces are not VTK's"
+
+
 def brute_force(grid, origin, direction, length, samples):
     """The emission-absorption integral of VTK's field (vtkProbeFilter) by
     the midpoint rule: first order in the step."""
