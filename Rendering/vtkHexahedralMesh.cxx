@@ -1057,6 +1057,27 @@ void vtkHexahedralMesh::ReportProgress(double progress)
 }
 
 //------------------------------------------------------------------------------
+//------------------------------------------------------------------------------
+// What the packing's stages hand on to each other.
+struct vtkHexahedralMesh::PackState
+{
+  vtkUnstructuredGrid* Grid = nullptr;
+  vtkDataArray* Scalars = nullptr;
+  int Component = 0;
+  bool CellData = false;
+  vtkIdType NumberOfPoints = 0, NumberOfInputCells = 0;
+  Filled<dvec3> Points;   // shifted to the bounds' centre
+  Filled<double> Values;  // per point, or per input cell with cell data
+  dvec3 ShiftVector = dvec3(0.0);
+  Filled<std::array<vtkIdType, 8>> CellPoints; // of the cells that pack, in hexahedron order
+  vtkIdType NumberOfCells = 0;
+  std::vector<int> PackedPoint; // input point id to packed index, -1 if unused
+  double Range[2] = { 0.0, 0.0 };
+  std::vector<int> Partner; // per face instance (6 a cell): the one sharing it, -1, or -2
+};
+
+//------------------------------------------------------------------------------
+// The packing, as a list of stages (each documented where it is defined).
 void vtkHexahedralMesh::Pack(
   vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component, bool cellData)
 {
@@ -1096,12 +1117,44 @@ void vtkHexahedralMesh::Pack(
     return;
   }
 
+  PackState s;
+  s.Grid = grid;
+  s.Scalars = scalars;
+  s.Component = component;
+  s.CellData = cellData;
+  s.NumberOfPoints = nPoints;
+  s.NumberOfInputCells = nInputCells;
+  this->ReadPoints(s);
+  if (!this->GatherCells(s))
+  {
+    return;
+  }
+  this->NumberPoints(s);
+  this->FitCells(s);
+  this->MatchFaces(s);
+  this->BuildBoundary(s);
+}
+
+//------------------------------------------------------------------------------
+// Packing: the points and scalars read once, shifted to the bounds' centre.
+void vtkHexahedralMesh::ReadPoints(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  vtkUnstructuredGrid* grid = s.Grid;
+  const bool cellData = s.CellData;
+  const vtkIdType nPoints = s.NumberOfPoints;
+  vtkDataArray* scalars = s.Scalars;
+  const int component = s.Component;
+  const vtkIdType nInputCells = s.NumberOfInputCells;
+  const vtkIdType nValues = cellData ? nInputCells : nPoints;
   // Positions and scalars of all points (or of all cells, for cell data),
   // once, and the points' bounds (NaN coordinates left out, as
   // vtkPoints::GetBounds does), in one pass; then the positions shifted to
   // the bounds' centre.
-  Filled<dvec3> points(nPoints);
-  Filled<double> values(nValues);
+  auto& points = s.Points;
+  auto& values = s.Values;
+  points.resize(nPoints);
+  values.resize(nValues);
   vtkPoints* gridPoints = grid->GetPoints();
   double bounds[6] = { std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
     std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
@@ -1148,6 +1201,7 @@ void vtkHexahedralMesh::Pack(
       : 0.0;
   }
   const dvec3 shift(this->Shift[0], this->Shift[1], this->Shift[2]);
+  s.ShiftVector = shift;
   const double diagonal = std::sqrt((bounds[1] - bounds[0]) * (bounds[1] - bounds[0]) +
     (bounds[3] - bounds[2]) * (bounds[3] - bounds[2]) + (bounds[5] - bounds[4]) * (bounds[5] - bounds[4]));
   this->Length = std::isfinite(diagonal) && diagonal > 0.0 ? diagonal : 1.0;
@@ -1158,7 +1212,20 @@ void vtkHexahedralMesh::Pack(
     }
   });
   this->ReportProgress(0.1);
+}
 
+//------------------------------------------------------------------------------
+// Packing: the cells that pack, in hexahedron order, and the bad ones counted;
+// false if none packs.
+bool vtkHexahedralMesh::GatherCells(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  vtkUnstructuredGrid* grid = s.Grid;
+  const bool cellData = s.CellData;
+  const vtkIdType nPoints = s.NumberOfPoints;
+  const vtkIdType nInputCells = s.NumberOfInputCells;
+  const auto& points = s.Points;
+  const auto& values = s.Values;
   // Gather the cells we can pack, with their point ids in hexahedron order:
   // each input cell's verdict and ids in parallel, then the counts and the
   // first offenders in input order, then the packable cells' ids (kept as
@@ -1282,7 +1349,7 @@ void vtkHexahedralMesh::Pack(
       in.InputCellIds.push_back(cellId);
     }
   }
-  Filled<std::array<vtkIdType, 8>> cellPoints;
+  auto& cellPoints = s.CellPoints;
   if (in.InputCellIds.size() == inputIds.size())
   {
     cellPoints.swap(inputIds); // every cell packs
@@ -1332,7 +1399,7 @@ void vtkHexahedralMesh::Pack(
                     << "their faces with fewer than 3 points bound nothing (first: input cell "
                     << repeated.First << ").");
   }
-  const vtkIdType nCells = static_cast<vtkIdType>(cellPoints.size());
+  const vtkIdType nCells = s.NumberOfCells = static_cast<vtkIdType>(cellPoints.size());
   if (nCells == 0)
   {
     vtkErrorMacro(<< "The grid has no cells that can be rendered ("
@@ -1340,7 +1407,7 @@ void vtkHexahedralMesh::Pack(
                   << " skipped).");
     in.Clear();
     this->ReportProgress(1.0);
-    return;
+    return false;
   }
   if (6 * nCells >= std::numeric_limits<int>::max() / 2)
   {
@@ -1348,10 +1415,23 @@ void vtkHexahedralMesh::Pack(
                   << std::numeric_limits<int>::max() / 12 << " can be packed.");
     in.Clear();
     this->ReportProgress(1.0);
-    return;
+    return false;
   }
   this->ReportProgress(0.2);
+  return true;
+}
 
+//------------------------------------------------------------------------------
+// Packing: the points the cells use, numbered, and the scalars' range.
+void vtkHexahedralMesh::NumberPoints(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  const bool cellData = s.CellData;
+  const vtkIdType nPoints = s.NumberOfPoints;
+  const vtkIdType nCells = s.NumberOfCells;
+  const auto& points = s.Points;
+  const auto& values = s.Values;
+  const auto& cellPoints = s.CellPoints;
   // The points the cells use (marked in parallel), numbered in the order of
   // their input ids, so that an edge's canonical direction (from its lower
   // id) is the order of its packed indices too; their scalars' range in the
@@ -1366,11 +1446,14 @@ void vtkHexahedralMesh::Pack(
       }
     }
   });
-  std::vector<int> packedPoint(nPoints, -1);
+  auto& packedPoint = s.PackedPoint;
+  packedPoint.assign(nPoints, -1);
   in.Double.Points.clear();
   in.Double.Points.reserve(3 * static_cast<size_t>(std::count_if(used.begin(), used.end(),
     [](const std::atomic<unsigned char>& u) { return u.load(std::memory_order_relaxed) != 0; })));
-  double range[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::lowest() };
+  double* range = s.Range;
+  range[0] = std::numeric_limits<double>::max();
+  range[1] = std::numeric_limits<double>::lowest();
   for (vtkIdType id = 0; id < nPoints; ++id)
   {
     if (used[id].load(std::memory_order_relaxed))
@@ -1389,7 +1472,21 @@ void vtkHexahedralMesh::Pack(
     range[0] = std::min(range[0], values[in.InputCellIds[c]]);
     range[1] = std::max(range[1], values[in.InputCellIds[c]]);
   }
+}
 
+//------------------------------------------------------------------------------
+// Packing: each cell's frame, topology bits and fitted coefficients.
+void vtkHexahedralMesh::FitCells(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  const bool cellData = s.CellData;
+  const vtkIdType nCells = s.NumberOfCells;
+  const auto& points = s.Points;
+  const auto& values = s.Values;
+  const auto& cellPoints = s.CellPoints;
+  const auto& packedPoint = s.PackedPoint;
+  const dvec3 shift = s.ShiftVector;
+  const double* range = s.Range;
   // Per cell: frame and coefficients, computed in double and stored in the
   // precision asked for.
   if (this->UseDoublePrecision)
@@ -1568,7 +1665,19 @@ void vtkHexahedralMesh::Pack(
                     << inverted.First << ").");
   }
   this->ReportProgress(0.5);
+}
 
+//------------------------------------------------------------------------------
+// Packing: the faces matched between cells (at coincident points too), the
+// neighbours set.
+void vtkHexahedralMesh::MatchFaces(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  const vtkIdType nPoints = s.NumberOfPoints;
+  const vtkIdType nCells = s.NumberOfCells;
+  auto& cellPoints = s.CellPoints;
+  const auto& packedPoint = s.PackedPoint;
+  const bool singlePrecision = !this->UseDoublePrecision;
   // Faces: bucket the 6n face instances by their lowest point (a counting
   // sort, O(n)), then match equal sorted keys inside each small bucket. The
   // keys hold packed point indices, which keep the input ids' order in half
@@ -1608,7 +1717,8 @@ void vtkHexahedralMesh::Pack(
     }
   }
   // partner[i]: the instance sharing face i, -1 if none; -2 if more than two share it.
-  std::vector<int> partner(nInstances, -1);
+  auto& partner = s.Partner;
+  partner.assign(nInstances, -1);
   vtkHexahedralThreads::For(0, nPacked, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType p = begin; p < end; ++p)
     {
@@ -1702,7 +1812,21 @@ void vtkHexahedralMesh::Pack(
   keys.clear();
   bucketed.clear();
   this->ReportProgress(0.8);
+}
 
+//------------------------------------------------------------------------------
+// Packing: the boundary triangles rays enter by, and the faces that share
+// three points with another.
+void vtkHexahedralMesh::BuildBoundary(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  const vtkIdType nCells = s.NumberOfCells;
+  const auto& points = s.Points;
+  const auto& cellPoints = s.CellPoints;
+  const auto& packedPoint = s.PackedPoint;
+  const auto& partner = s.Partner;
+  const vtkIdType nInstances = 6 * nCells;
+  const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
   // Boundary triangles, and boundary faces that share three points with
   // another: the unpartnered face instances in order, their triangles in
   // parallel, then the triples of their points sorted to find the faces
@@ -1804,6 +1928,7 @@ void vtkHexahedralMesh::Pack(
   }
   this->ReportProgress(1.0);
 }
+
 
 //------------------------------------------------------------------------------
 bool vtkHexahedralMesh::ComputeCellFrame(

@@ -338,6 +338,16 @@ private:
   void operator=(const vtkHexahedralMesh&) = delete;
 
   void Pack(vtkUnstructuredGrid* grid, vtkDataArray* scalars, int component, bool cellData);
+  ///@{
+  /// Pack's stages, in order (vtkHexahedralMesh.cxx).
+  struct PackState;
+  void ReadPoints(PackState& s);
+  bool GatherCells(PackState& s);
+  void NumberPoints(PackState& s);
+  void FitCells(PackState& s);
+  void MatchFaces(PackState& s);
+  void BuildBoundary(PackState& s);
+  ///@}
   void ReportProgress(double progress);
 
   struct vtkInternals;
