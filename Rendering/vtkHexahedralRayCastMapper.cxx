@@ -16,6 +16,7 @@
 #include "vtkImageData.h"
 #include "vtkMatrix4x4.h"
 #include "vtkObjectFactory.h"
+#include "vtkOpenGLError.h"
 #include "vtkOpenGLFramebufferObject.h"
 #include "vtkOpenGLHelper.h"
 #include "vtkOpenGLQuadHelper.h"
@@ -755,6 +756,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     in.UploadTransferFunction(this, property, fp64);
   }
   in.UploadedDouble = fp64;
+  vtkOpenGLCheckErrorMacro("failed after uploading the mesh and the transfer function");
   BlendParts parts;
   this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
@@ -807,6 +809,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   const int rayHeight = std::max(1, static_cast<int>(height / distance));
   in.ReadyTargets(rayWidth, rayHeight);
   in.CaptureSceneDepth(renderer, rayWidth, rayHeight);
+  vtkOpenGLCheckErrorMacro("failed after readying the targets and the scene's depth");
 
   // Shifted data -> world -> clip, in double, then inverted for the rays.
   const double* shift = in.Mesh->GetShift();
@@ -1120,6 +1123,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     read = write;
   }
   in.Framebuffer->RestorePreviousBindingsAndBuffers();
+  vtkOpenGLCheckErrorMacro("failed after the depth-peeling passes");
 
   if (this->CaptureFloatImage)
   {
@@ -1147,6 +1151,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
 
   // Over the scene, premultiplied, inside the renderer's viewport; no depth written.
   vtkHexahedralImageComposite::Draw(window, renderer, in.Accumulation, in.Composite);
+  vtkOpenGLCheckErrorMacro("failed after drawing the image over the scene");
   if (this->AutoAdjustSampleDistances)
   {
     glFinish(); // the frame's time, not its submission's, drives the next distance
