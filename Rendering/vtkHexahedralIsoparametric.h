@@ -17,9 +17,11 @@
  * - **Inversion.** Newton's method on the map, from the parametric point of
  *   the previous sample along the ray (the cell's centre first), to 1e-13 of
  *   the parametric cube, at most 32 iterations, each step at most half the
- *   cube and the point kept within [-0.5, 1.5]^3 (near a wedge's collapsed
- *   edge or a pyramid's apex the map is nearly singular; a point on one,
- *   where it is singular, steps back towards the centre).
+ *   cube and the point kept within [-0.5, 1.5]^3, and at most 1 along a
+ *   wedge's or a pyramid's collapsed direction, past which the map folds
+ *   back onto the cell (near the collapsed edge or apex it is nearly
+ *   singular; a point on it, where it is singular, steps back towards the
+ *   centre).
  * - **Which cell.** The walk's cells are bounded by their faces' triangles,
  *   VTK's by the faces' bilinear patches. Where the ray is in the walk's
  *   cell but beyond the patch (the parametric point is outside the cube),
@@ -57,6 +59,10 @@ struct Cell
 {
   dvec3 Points[8];
   double Values[8];
+  /// The parametric point's upper bounds while inverting: 1 along a
+  /// collapsed direction (a wedge's s, a pyramid's t), beyond which the map
+  /// folds back onto the cell (another branch, outside it), 1.5 elsewhere.
+  dvec3 Upper = dvec3(1.5);
 
   /// The trilinear weights at parametric point u and their derivatives.
   static void Weights(const dvec3& u, double w[8], dvec3 dw[8])
@@ -80,8 +86,9 @@ struct Cell
     dw[7] = dvec3(-s * t, rm * t, rm * s);
   }
 
-  /// The parametric point of x, by Newton's method from `u` (updated).
-  void Invert(const dvec3& x, dvec3& u) const
+  /// The parametric point of x, by Newton's method from `u` (updated);
+  /// whether it converged.
+  bool Invert(const dvec3& x, dvec3& u) const
   {
     for (int iteration = 0; iteration < 32; ++iteration)
     {
@@ -110,12 +117,13 @@ struct Cell
       // nearly singular and a full step can leave for another branch: at
       // most half the cube a step, and never far outside it.
       step *= size > 0.5 ? 0.5 / size : 1.0;
-      u = glm::clamp(u + step, dvec3(-0.5), dvec3(1.5));
+      u = glm::clamp(u + step, dvec3(-0.5), this->Upper);
       if (size < 1e-13)
       {
-        return;
+        return true;
       }
     }
+    return false;
   }
 
   /// The interpolated value at parametric point u.

@@ -561,6 +561,15 @@ private:
       iso.Points[v] = dvec3(p[0], p[1], p[2]);
       iso.Values[v] = RayCubic(coefficients, toLocal * (iso.Points[v] - origin), dvec3(0.0)).x;
     }
+    const int* ids = c.PointIds;
+    if (ids[4] == ids[5] && ids[5] == ids[6] && ids[6] == ids[7])
+    {
+      iso.Upper.z = 1.0; // a pyramid's apex (or a tetrahedron's)
+    }
+    else if (ids[2] == ids[3] && ids[6] == ids[7])
+    {
+      iso.Upper.y = 1.0; // a wedge's collapsed edge
+    }
     return iso;
   }
 
@@ -592,12 +601,27 @@ private:
     dvec3 u(0.5), v(0.5);
     int neighbor = -1;
     vtkHexahedralIsoparametric::Cell across;
+    // Newton from the last point, else from the centre; where it still does
+    // not converge (near a wedge's collapsed edge, a pyramid's apex), the
+    // cell's fitted field, which is exact at its vertices.
+    const auto invert = [](const vtkHexahedralIsoparametric::Cell& c, const dvec3& x, dvec3& w) {
+      if (c.Invert(x, w))
+      {
+        return true;
+      }
+      w = dvec3(0.5);
+      return c.Invert(x, w);
+    };
     const auto field = [&](double t) {
       const dvec3 x = ray.Origin + t * ray.Direction;
-      iso.Invert(x, u);
+      vtkHexahedralIsoparametric::Sample sample;
+      if (!invert(iso, x, u))
+      {
+        this->FittedSample(cell, x, ray.Direction, sample.Value, sample.Slope);
+        return sample;
+      }
       const int face = vtkHexahedralIsoparametric::FaceBeyond(u);
       const int other = face >= 0 ? this->Arrays.Cells[cell].Neighbors[face] : -1;
-      vtkHexahedralIsoparametric::Sample sample;
       if (other < 0)
       {
         iso.Sample(u, ray.Direction, sample.Value, sample.Slope);
@@ -614,8 +638,10 @@ private:
           across = this->IsoparametricCell(other);
           v = dvec3(0.5);
         }
-        across.Invert(x, v);
-        across.Sample(v, ray.Direction, sample.Value, sample.Slope);
+        // The neighbour's field where it holds the point; else this cell's,
+        // extended (a point beyond two faces, near an edge).
+        const bool inside = invert(across, x, v) && vtkHexahedralIsoparametric::FaceBeyond(v) < 0;
+        (inside ? across : iso).Sample(inside ? v : u, ray.Direction, sample.Value, sample.Slope);
       }
       return sample;
     };
