@@ -54,44 +54,27 @@ constexpr int PyramidToHex[8] = { 0, 1, 2, 3, 4, 4, 4, 4 };
 constexpr int TetraToHex[8] = { 0, 1, 2, 2, 3, 3, 3, 3 };
 
 // The terms of the fit (bit k: coefficient k, in TrilinearRow's order) that
-// a cell's corners determine, by the pattern of its repeated points: all 8
-// for a hexahedron; 1 u v w vw uw for a wedge, 1 u v w uv for a pyramid and
-// 1 u v w for a tetrahedron, laid out as WedgeToHex, PyramidToHex and
-// TetraToHex lay them out; 0 for any other pattern of repeated points.
+// a cell's corners determine, by the shape its repeated points make
+// (vtkHexahedralWalk::ShapeOf): all 8 for a hexahedron; 1 u v w vw uw for a
+// wedge, 1 u v w uv for a pyramid and 1 u v w for a tetrahedron, laid out as
+// WedgeToHex, PyramidToHex and TetraToHex lay them out; 0 for any other
+// pattern of repeated points.
 template <class Ids>
 unsigned FitTerms(const Ids& ids)
 {
-  const auto distinct = [&ids](std::initializer_list<int> corners) {
-    for (auto a = corners.begin(); a != corners.end(); ++a)
-    {
-      for (auto b = a + 1; b != corners.end(); ++b)
-      {
-        if (ids[*a] == ids[*b])
-        {
-          return false;
-        }
-      }
-    }
-    return true;
-  };
-  const bool pole = ids[4] == ids[5] && ids[5] == ids[6] && ids[6] == ids[7];
-  if (distinct({ 0, 1, 2, 3, 4, 5, 6, 7 }))
+  switch (vtkHexahedralWalk::ShapeOf(ids))
   {
-    return 0xFF;
+    case vtkHexahedralWalk::CellShape::Hexahedron:
+      return 0xFF;
+    case vtkHexahedralWalk::CellShape::Wedge:
+      return 0x6F;
+    case vtkHexahedralWalk::CellShape::Pyramid:
+      return 0x1F;
+    case vtkHexahedralWalk::CellShape::Tetrahedron:
+      return 0x0F;
+    default:
+      return 0;
   }
-  if (ids[2] == ids[3] && ids[6] == ids[7] && distinct({ 0, 1, 2, 4, 5, 6 }))
-  {
-    return 0x6F;
-  }
-  if (pole && distinct({ 0, 1, 2, 3, 4 }))
-  {
-    return 0x1F;
-  }
-  if (pole && ids[2] == ids[3] && distinct({ 0, 1, 2, 4 }))
-  {
-    return 0x0F;
-  }
-  return 0;
 }
 
 using FaceKey = std::array<int, 4>;       // a face's packed point indices (same order)

@@ -548,25 +548,19 @@ private:
   vtkHexahedralIsoparametric::Cell IsoparametricCell(int cell) const
   {
     const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
-    const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
-    const glm::dmat3 toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1],
-      c.ToLocal[0][2], c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0],
-      c.ToLocal[2][1], c.ToLocal[2][2]));
-    double coefficients[8];
-    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
     vtkHexahedralIsoparametric::Cell iso;
     for (int v = 0; v < 8; ++v)
     {
       const Real* p = this->Arrays.Points + 3 * static_cast<size_t>(c.PointIds[v]);
       iso.Points[v] = dvec3(p[0], p[1], p[2]);
-      iso.Values[v] = RayCubic(coefficients, toLocal * (iso.Points[v] - origin), dvec3(0.0)).x;
+      double slope;
+      this->FittedSample(cell, iso.Points[v], dvec3(0.0), iso.Values[v], slope);
     }
-    const int* ids = c.PointIds;
-    if (ids[4] == ids[5] && ids[5] == ids[6] && ids[6] == ids[7])
+    if (vtkHexahedralWalk::CollapsesTop(c.PointIds))
     {
       iso.Upper.z = 1.0; // a pyramid's apex (or a tetrahedron's)
     }
-    else if (ids[2] == ids[3] && ids[6] == ids[7])
+    else if (vtkHexahedralWalk::CollapsesEdges(c.PointIds))
     {
       iso.Upper.y = 1.0; // a wedge's collapsed edge
     }
@@ -577,17 +571,8 @@ private:
   // derivative along `direction`.
   void FittedSample(int cell, const dvec3& x, const dvec3& direction, double& value, double& slope) const
   {
-    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
-    const dvec3 d = x - dvec3(c.Origin[0], c.Origin[1], c.Origin[2]);
-    double coefficients[8];
-    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
-    dvec3 q, dq;
-    for (int i = 0; i < 3; ++i)
-    {
-      q[i] = c.ToLocal[i][0] * d.x + c.ToLocal[i][1] * d.y + c.ToLocal[i][2] * d.z;
-      dq[i] = c.ToLocal[i][0] * direction.x + c.ToLocal[i][1] * direction.y + c.ToLocal[i][2] * direction.z;
-    }
-    const Cubic f = RayCubic(coefficients, q, dq);
+    CellFrame frame;
+    const Cubic f = this->CellCubic(cell, Ray{ x, direction }, 0.0, frame);
     value = f.x;
     slope = f.y;
   }

@@ -69,6 +69,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -98,6 +99,67 @@ constexpr int DiagonalSplit[2][2][3] = { { { 0, 1, 2 }, { 0, 2, 3 } }, { { 0, 1,
 constexpr int HexEdges[12][2] = { { 0, 1 }, { 1, 2 }, { 3, 2 }, { 0, 3 }, { 4, 5 }, { 5, 6 },
   { 7, 6 }, { 4, 7 }, { 0, 4 }, { 1, 5 }, { 2, 6 }, { 3, 7 } };
 constexpr int NumberOfEdges = 18;
+
+/// The repeated points by which a hexahedron's layout holds the other
+/// linear cells (vtkHexahedralMesh's WedgeToHex, PyramidToHex, TetraToHex):
+/// the top face collapsed to one point (a pyramid's apex, a tetrahedron's
+/// fourth point), and the edges (2, 3) and (6, 7) collapsed (a wedge's, or a
+/// tetrahedron's bottom edge).
+template <class Ids>
+bool CollapsesTop(const Ids& ids)
+{
+  return ids[4] == ids[5] && ids[5] == ids[6] && ids[6] == ids[7];
+}
+template <class Ids>
+bool CollapsesEdges(const Ids& ids)
+{
+  return ids[2] == ids[3] && ids[6] == ids[7];
+}
+
+/// The cell a hexahedron's point ids make (Other: repeats in no pattern).
+enum class CellShape
+{
+  Hexahedron,
+  Wedge,
+  Pyramid,
+  Tetrahedron,
+  Other
+};
+
+template <class Ids>
+CellShape ShapeOf(const Ids& ids)
+{
+  const auto distinct = [&ids](std::initializer_list<int> corners) {
+    for (auto a = corners.begin(); a != corners.end(); ++a)
+    {
+      for (auto b = a + 1; b != corners.end(); ++b)
+      {
+        if (ids[*a] == ids[*b])
+        {
+          return false;
+        }
+      }
+    }
+    return true;
+  };
+  if (distinct({ 0, 1, 2, 3, 4, 5, 6, 7 }))
+  {
+    return CellShape::Hexahedron;
+  }
+  if (CollapsesEdges(ids) && distinct({ 0, 1, 2, 4, 5, 6 }))
+  {
+    return CellShape::Wedge;
+  }
+  if (CollapsesTop(ids) && distinct({ 0, 1, 2, 3, 4 }))
+  {
+    return CellShape::Pyramid;
+  }
+  if (CollapsesTop(ids) && ids[2] == ids[3] && distinct({ 0, 1, 2, 4 }))
+  {
+    return CellShape::Tetrahedron;
+  }
+  return CellShape::Other;
+}
 
 /// For face f, split s and triangle k: its three edges (edge index and +1 or
 /// -1 for the direction the triangle goes along it) and its three local

@@ -162,6 +162,27 @@ def render_vtk(record, render_mode=0):
     return window_to_rgb(window), image_to_rgba(mapper.GetFloatImage()), cells
 
 
+def run_scene(name, *options):
+    """render_disk.py in pvbatch with these options, its log free of errors:
+    the stem of its files (PNG, JSON record, float image) and its record."""
+    stem = os.path.join(OUTPUT, name)
+    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, *options,
+               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
+    assert "ERR" not in log, log
+    with open(stem + ".json") as f:
+        return stem, json.load(f)
+
+
+def against_vtk(stem, record, render_mode=0):
+    """The plain VTK mapper's scene of a pvbatch run (render_vtk), the pvbatch
+    float image's |difference| from its float capture per pixel, and the
+    largest difference of their 8-bit windows."""
+    rgb, rgba, cells = render_vtk(record, render_mode)
+    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    window_steps = np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max()
+    return rgb, rgba, cells, float_error, window_steps
+
+
 def test_serial_uses_the_mapper(serial):
     record = serial["record"]
     assert record["mapper"] == "vtkHexahedralRayCastMapper"
@@ -209,30 +230,23 @@ def test_isosurfaces_match_the_vtk_mapper(normals):
     blend mode, values, shading and Surface Normals reach the mapper and its
     volume property, and the image is the plain VTK mapper's under the same
     lights."""
-    stem = os.path.join(OUTPUT, "paraview_iso%d" % normals)
-    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN,
-               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy",
-               "--blend", "5", "--iso", "400", "700", "--shade", "--normals", str(normals)])
-    assert "ERR" not in log, log
-    with open(stem + ".json") as f:
-        record = json.load(f)
+    stem, record = run_scene("paraview_iso%d" % normals, "--blend", "5", "--iso", "400", "700",
+                             "--shade", "--normals", str(normals))
     assert record["surface_normals"] == normals
     assert record["blend_mode"] == hexraycast.vtkHexahedralRayCastMapper.ISOSURFACE_BLEND
     assert record["iso_values"] == [400.0, 700.0]
     assert record["shade"] is True and len(record["lights"]) > 1
-    rgb, rgba, cells = render_vtk(record)
+    rgb, rgba, cells, float_error, window_steps = against_vtk(stem, record)
     # As for the volume: float32 rounding, 64 u (1 + N), plus the shading's
     # own chain of roundings per surface, 64 u times the largest colour the
     # material can give (ambient + diffuse + specular x lights).
-    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
     lights = sum(l["intensity"] for l in record["lights"])
     bound = 64 * 2.0 ** -24 * (1.0 + cells + 2 * (0.1 + (0.7 + 0.2) * lights))
     print("iso-surfaces, float RGBA, ParaView vs VTK: max |difference| %.3g, mean %.3g, worst / bound %.3g"
           % (float_error.max(), float_error.mean(), (float_error / bound).max()))
     assert rgba[..., 3].max() > 0.2, "the surfaces are in view"
     assert (float_error <= bound).all()
-    difference = np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int))
-    assert difference.max() <= 1
+    assert window_steps <= 1
 
 
 def test_field_model_property():
@@ -240,57 +254,39 @@ def test_field_model_property():
     plain VTK mapper's isoparametric image (float32 bound), on the CPU path.
     (The disk's cells are close to parallelepipeds: the two models' images
     differ by 2e-5 there; test_field_model.py shows them apart.)"""
-    stem = os.path.join(OUTPUT, "paraview_field")
-    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--field", "1",
-               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
-    assert "ERR" not in log, log
-    with open(stem + ".json") as f:
-        record = json.load(f)
+    stem, record = run_scene("paraview_field", "--field", "1")
     assert record["field_model"] == hexraycast.vtkHexahedralRayCastMapper.ISOPARAMETRIC_FIELD
     assert record["render_mode"] == hexraycast.vtkHexahedralRayCastMapper.CPURenderMode
-    rgb, rgba, cells = render_vtk(record)
-    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    rgb, rgba, cells, float_error, window_steps = against_vtk(stem, record)
     print("isoparametric field, float RGBA, ParaView vs VTK: max |difference| %.3g" % float_error.max())
     assert rgba[..., 3].max() > 0.5, "the volume is in view"
     assert (float_error <= 64 * 2.0 ** -24 * (1.0 + cells)).all()
-    assert np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max() <= 1
+    assert window_steps <= 1
 
 
 @pytest.mark.parametrize("blend", [1, 2], ids=["maximum", "minimum"])
 def test_intensity_projections_match_the_vtk_mapper(blend):
     """The Blend Mode property's Maximum and Minimum Intensity reach the
     mapper: the same image as the plain VTK mapper (float32 bound)."""
-    stem = os.path.join(OUTPUT, "paraview_projection%d" % blend)
-    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--blend", str(blend),
-               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
-    assert "ERR" not in log, log
-    with open(stem + ".json") as f:
-        record = json.load(f)
+    stem, record = run_scene("paraview_projection%d" % blend, "--blend", str(blend))
     assert record["blend_mode"] == blend
-    rgb, rgba, cells = render_vtk(record)
-    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    rgb, rgba, cells, float_error, window_steps = against_vtk(stem, record)
     print("projection %d, float RGBA, ParaView vs VTK: max |difference| %.3g" % (blend, float_error.max()))
     # (The smallest temperatures map to opacities near 0: a faint image.)
     assert rgba[..., 3].max() > (0.1 if blend == 1 else 0.005), "the projection is in view"
     assert (float_error <= 64 * 2.0 ** -24 * (1.0 + cells)).all()
-    assert np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max() <= 1
+    assert window_steps <= 1
 
 
 @pytest.mark.parametrize("mode", [1, 2], ids=["cpu", "gpu"])
 def test_render_mode_property(serial, mode):
     """The representation's Render Mode picks the path, and each path gives
     the plain VTK mapper's image on the same path (the float32 bound above)."""
-    stem = os.path.join(OUTPUT, "paraview_mode%d" % mode)
-    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--render-mode", str(mode),
-               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
-    assert "ERR" not in log, log
-    with open(stem + ".json") as f:
-        record = json.load(f)
+    stem, record = run_scene("paraview_mode%d" % mode, "--render-mode", str(mode))
     assert record["render_mode"] == mode
-    rgb, rgba, cells = render_vtk(record, mode)
-    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    rgb, rgba, cells, float_error, window_steps = against_vtk(stem, record, mode)
     assert (float_error <= 64 * 2.0 ** -24 * (1.0 + cells)).all()
-    assert np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max() <= 1
+    assert window_steps <= 1
 
 
 def test_default_render_mode_on_this_machine(serial):
@@ -315,19 +311,13 @@ def test_cell_data_matches_the_vtk_mapper():
     representation passes the cell array to the mapper, which draws the field
     constant in each cell, as the plain VTK mapper does with
     SetScalarModeToUseCellFieldData (the float32 bound of the volume test)."""
-    stem = os.path.join(OUTPUT, "paraview_cells")
-    log = run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--cell-data",
-               "--output", stem + ".png", "--json", stem + ".json", "--float", stem + ".npy"])
-    assert "ERR" not in log, log
-    with open(stem + ".json") as f:
-        record = json.load(f)
+    stem, record = run_scene("paraview_cells", "--cell-data")
     assert record["cell_data"] is True and record["packed_cells"] == 7472
-    rgb, rgba, cells = render_vtk(record)
-    float_error = np.abs(np.load(stem + ".npy") - rgba).max(axis=2)
+    rgb, rgba, cells, float_error, window_steps = against_vtk(stem, record)
     print("cell data, float RGBA, ParaView vs VTK: max |difference| %.3g" % float_error.max())
     assert rgba[..., 3].max() > 0.5, "the scene shows the volume"
     assert (float_error <= 64 * 2.0 ** -24 * (1.0 + cells)).all()
-    assert np.abs(read_png(stem + ".png").astype(int) - rgb.astype(int)).max() <= 1
+    assert window_steps <= 1
     point_rgb, _, _ = render_vtk(dict(record, cell_data=False))
     assert np.abs(point_rgb.astype(int) - rgb.astype(int)).max() > 8, "not the point field"
 
