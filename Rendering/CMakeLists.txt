@@ -82,6 +82,11 @@ vtk_module_add_module(HexRayCast::RenderingHexRayCast
 vtk_module_compile_options(HexRayCast::RenderingHexRayCast
   PRIVATE $<$<OR:$<CXX_COMPILER_ID:GNU>,$<CXX_COMPILER_ID:Clang>>:-ffp-contract=off>)
 
+# Inline functions (glm's, the walk's templates) are not exported, so the
+# library calls them directly instead of through its procedure linkage
+# table, and may inline them (as VTK builds its own modules).
+set_target_properties(RenderingHexRayCast PROPERTIES VISIBILITY_INLINES_HIDDEN ON)
+
 vtk_module_include(HexRayCast::RenderingHexRayCast
   PRIVATE "${HEXRAYCAST_GLM_INCLUDE_DIR}")
 

@@ -303,6 +303,16 @@ void ValuesWithin(const std::vector<double>& values, double lo, double hi, int& 
     static_cast<int>(std::upper_bound(values.begin(), values.end(), hi) - values.begin()));
 }
 
+// Appends a break, its fields stored in place: a temporary assembled from
+// two stores and then copied whole stalls the copy's load (about a sixth of
+// SplitSegment's time).
+void AddBreak(std::vector<SegmentBreak>& breaks, double s, int surface)
+{
+  breaks.emplace_back();
+  breaks.back().S = s;
+  breaks.back().Surface = surface;
+}
+
 // Whether a crossing of surface i counts, and records it: not if the ray
 // has stayed near that surface since it last counted it, where rounding
 // between two cells' fields, or a near-tangent ray, would count it twice.
@@ -342,7 +352,7 @@ void ArriveAt(const std::vector<double>& iso, IsoSurfaceTrack& track, double f, 
       atFace && known && !reached && !wasReached && (v - previous) * (v - f) < 0.0;
     if (((reached && !wasReached) || jumped) && CountCrossing(track, i))
     {
-      breaks.push_back({ s, i });
+      AddBreak(breaks, s, i);
     }
   }
   track.Value = f;
@@ -417,7 +427,7 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
       const double value = takeNode ? nodes[node] : iso[surface];
       double s = FindCrossing(f, value, s0, s1, f0, f1);
       s = std::min(std::max(s, std::max(s0, last)), s1);
-      breaks.push_back({ s, takeNode ? -1 : surface });
+      AddBreak(breaks, s, takeNode ? -1 : surface);
       last = s;
     }
     if (surfaces)
@@ -431,11 +441,11 @@ void SplitSegment(const Cubic& f, double length, const TransferFunctionTable* tf
       // An extremum ends a span: where it touches a node, rounding may add
       // or remove a pair of crossings next to it, and the spans then change
       // only by the pair's width, not by a span that holds the extremum.
-      breaks.push_back({ s1, -1 });
+      AddBreak(breaks, s1, -1);
       last = s1;
     }
   }
-  breaks.push_back({ std::max(length, last), -1 });
+  AddBreak(breaks, std::max(length, last), -1);
 }
 
 namespace

@@ -530,9 +530,24 @@ private:
     frame.ToLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
       c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0], c.ToLocal[2][1],
       c.ToLocal[2][2]));
-    frame.Q0 = frame.ToLocal * (ray.Origin + t0 * ray.Direction - origin);
-    frame.DQ = frame.ToLocal * ray.Direction;
-    return RayCubic(frame.Coefficients, frame.Q0, frame.DQ);
+    // frame.ToLocal * v, summed as glm sums it, from the cell's own rows: the
+    // library's copy of glm's product was not inlined, and reading its
+    // result back whole stalled (about a tenth of a cell step).
+    const auto toLocal = [&c](const dvec3& v) {
+      dvec3 r;
+      for (int i = 0; i < 3; ++i)
+      {
+        r[i] = (static_cast<double>(c.ToLocal[i][0]) * v.x +
+                 static_cast<double>(c.ToLocal[i][1]) * v.y) +
+          static_cast<double>(c.ToLocal[i][2]) * v.z;
+      }
+      return r;
+    };
+    const dvec3 q0 = toLocal(ray.Origin + t0 * ray.Direction - origin);
+    const dvec3 dq = toLocal(ray.Direction);
+    frame.Q0 = q0;
+    frame.DQ = dq;
+    return RayCubic(frame.Coefficients, q0, dq);
   }
 
   // Whether `cell` takes the isoparametric field (the model asks for it and

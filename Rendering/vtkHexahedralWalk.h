@@ -315,9 +315,13 @@ inline void OffsetPoint(const Real* p, const Line<Real>& line, PointOffset<Real>
   o.U[0] = p[0] - line.Anchor[0];
   o.U[1] = p[1] - line.Anchor[1];
   o.U[2] = p[2] - line.Anchor[2];
-  const Real z = o.U[line.Axes[2]];
-  const Real x = o.U[line.Axes[0]] - line.Shear[0] * z;
-  const Real y = o.U[line.Axes[1]] - line.Shear[1] * z;
+  // The same differences again, read by axis from p: reading o.U by a
+  // variable index right after storing it stalls the load (the store cannot
+  // be forwarded), which cost about a tenth of a cell step.
+  const int ax = line.Axes[0], ay = line.Axes[1], az = line.Axes[2];
+  const Real z = p[az] - line.Anchor[az];
+  const Real x = (p[ax] - line.Anchor[ax]) - line.Shear[0] * z;
+  const Real y = (p[ay] - line.Anchor[ay]) - line.Shear[1] * z;
   o.X = x;
   o.Y = y;
 }
@@ -502,20 +506,18 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
     return CrossingT(offsets[vertex[0]], offsets[vertex[1]], offsets[vertex[2]],
       sense[0] * side[edge[0]], sense[1] * side[edge[1]], sense[2] * side[edge[2]], line);
   };
-  Crossing<Real> best, other;
+  // The nearest crossing the way asked and the nearest the other way round
+  // (as indices into crossed and t; -1: none).
+  int best = -1, other = -1;
   Real t[12];
   for (int i = 0; i < nCrossed; ++i)
   {
-    const int f = crossed[i] / 2, k = crossed[i] % 2;
-    t[i] = crossingT(f, k);
+    t[i] = crossingT(crossed[i] / 2, crossed[i] % 2);
     const bool inOrder = leaving ? (ahead ? t[i] > tFrom : t[i] >= tFrom) : t[i] <= tFrom;
-    Crossing<Real>& kept = inOrder ? best : other;
-    const bool nearer = leaving == inOrder ? t[i] < kept.T : t[i] > kept.T;
-    if (kept.Face < 0 || nearer)
+    const int kept = inOrder ? best : other;
+    if (kept < 0 || (leaving == inOrder ? t[i] < t[kept] : t[i] > t[kept]))
     {
-      kept.Face = f;
-      kept.Triangle = k;
-      kept.T = t[i];
+      (inOrder ? best : other) = i;
     }
   }
   Real spread = std::numeric_limits<Real>::infinity();
@@ -526,21 +528,27 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
       spread = std::min(spread, std::abs(t[i] - t[j]));
     }
   }
-  best.Candidates = other.Candidates = nCrossed;
-  best.Spread = other.Spread = spread;
-  if (best.Face >= 0 || (leaving && ahead))
+  // One object returned on every path, built in place: a copy assembled
+  // from its fields' stores and read back whole stalls the load.
+  Crossing<Real> result;
+  result.Candidates = nCrossed;
+  result.Spread = spread;
+  const int kept = best >= 0 || (leaving && ahead) ? best : other;
+  if (kept >= 0)
   {
-    return best;
+    result.Face = crossed[kept] / 2;
+    result.Triangle = crossed[kept] % 2;
+    result.T = t[kept];
   }
-  if (other.Face >= 0)
+  if (result.Face >= 0 || (leaving && ahead))
   {
-    return other;
+    return result;
   }
   // The line crosses none of the cell's triangles the way asked: it passes by the
   // cell within rounding (or rasterisation started it in the cell next to
   // its own). Take the triangle it misses by the least: the least of its
   // edges' sides the wrong way, over triangles with no collapsed edge.
-  Crossing<Real> nearMiss;
+  Crossing<Real>& nearMiss = result;
   Real nearMissGap = 0;
   for (int f = 0; f < 6; ++f)
   {
@@ -566,7 +574,7 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
     }
   }
   nearMiss.T = NearMissT(offsets, crossingT(nearMiss.Face, nearMiss.Triangle), tFrom, leaving);
-  return nearMiss;
+  return result;
 }
 
 /// Zero-length steps in a row (a line along a face, or through an edge or a
