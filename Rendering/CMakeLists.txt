@@ -63,6 +63,14 @@ vtk_encode_string(
   SOURCE_OUTPUT shader_source)
 list(APPEND private_sources "${shader_source}")
 list(APPEND private_headers "${shader_header}")
+# The isoparametric field model; its C++ twin is vtkHexahedralIsoparametric.h.
+vtk_encode_string(
+  INPUT         shaders/vtkHexahedralIsoparametric.glsl
+  NAME          vtkHexahedralIsoparametricGLSL
+  HEADER_OUTPUT shader_header
+  SOURCE_OUTPUT shader_source)
+list(APPEND private_sources "${shader_source}")
+list(APPEND private_headers "${shader_header}")
 # The walk's exit test, shared with the walk test; its C++ twin is vtkHexahedralWalk.h.
 vtk_encode_string(
   INPUT         shaders/vtkHexahedralWalk.glsl

@@ -234,7 +234,9 @@ public:
     int Topology;
   };
   static constexpr int InvertedBit = 6;
-  static constexpr int IsoparametricBit = 8; ///< not in the GPU's flag byte: the GPU has no use for it
+  /// Not in the GPU's flag byte: uploaded apart, only while the isoparametric
+  /// field is drawn (vtkHexahedralMeshBuffers::UploadIsoparametricCells).
+  static constexpr int IsoparametricBit = 8;
   template <typename Real>
   struct BoundaryTriangleOf
   {

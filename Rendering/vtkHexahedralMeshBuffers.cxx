@@ -31,6 +31,24 @@ constexpr double FlagBytes = 1;
 constexpr double SinglePointBytes = 3 * 4, DoublePointBytes = 4 * 8;
 constexpr double TriangleBytes = 4 * 4 + 3 * 4; // its texel and its 3 indices
 constexpr double BoundaryPointBytes = 3 * 4;
+
+// One byte per cell of `mesh`, byteOf(its topology bits, its index), in parallel.
+template <class ByteOf>
+std::vector<unsigned char> CellBytes(vtkHexahedralMesh* mesh, ByteOf&& byteOf)
+{
+  const vtkIdType nCells = mesh->GetNumberOfCells();
+  std::vector<unsigned char> bytes(nCells);
+  mesh->VisitArrays([&](const auto& arrays) {
+    vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+      for (vtkIdType c = begin; c < end; ++c)
+      {
+        bytes[c] = static_cast<unsigned char>(byteOf(arrays.Cells[c].Topology, c));
+      }
+    });
+    return 0;
+  });
+  return bytes;
+}
 }
 
 struct vtkHexahedralMeshBuffers::vtkInternals
@@ -39,6 +57,7 @@ struct vtkHexahedralMeshBuffers::vtkInternals
   vtkHexahedralTextureBuffer CoefficientsLow, CoefficientsHigh, Neighbors, Points, Flags,
     MeshPoints, Triangles;
   vtkHexahedralTextureBuffer PointGradients; // smooth normals only: not among Samplers
+  vtkHexahedralTextureBuffer Isoparametric;  // the isoparametric field only: nor this
   vtkNew<vtkOpenGLBufferObject> BoundaryPoints;
   vtkNew<vtkOpenGLIndexBufferObject> BoundaryIndices;
   vtkIdType TriangleCount = 0;
@@ -138,6 +157,7 @@ struct vtkHexahedralMeshBuffers::vtkInternals
       sampler.second->Release(window);
     }
     this->PointGradients.Release(window);
+    this->Isoparametric.Release(window);
     this->BoundaryPoints->ReleaseGraphicsResources();
     this->BoundaryIndices->ReleaseGraphicsResources();
     this->TriangleCount = 0;
@@ -212,6 +232,7 @@ bool vtkHexahedralMeshBuffers::Upload(
   in.Window = window;
   this->UploadedBytes = 0;
   this->UploadedGradientBytes = 0;
+  this->UploadedIsoparametricBytes = 0;
   const bool ok = mesh->VisitArrays([&](const auto& arrays) {
     return in.UploadCells(arrays, mesh->GetNumberOfCells(), doublePrecision) &&
       in.UploadPoints(arrays, mesh->GetNumberOfPoints(), doublePrecision) &&
@@ -241,16 +262,8 @@ bool vtkHexahedralMeshBuffers::UploadInvisibleCells(
   {
     return false;
   }
-  std::vector<unsigned char> flags(nCells);
-  mesh->VisitArrays([&](const auto& arrays) {
-    vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
-      for (vtkIdType c = begin; c < end; ++c)
-      {
-        flags[c] = static_cast<unsigned char>(
-          (arrays.Cells[c].Topology & (InvisibleFlag - 1)) | (invisible[c] ? InvisibleFlag : 0));
-      }
-    });
-    return 0;
+  const std::vector<unsigned char> flags = CellBytes(mesh, [&](int topology, vtkIdType c) {
+    return (topology & (InvisibleFlag - 1)) | (invisible[c] ? InvisibleFlag : 0);
   });
   return in.Flags.Upload(in.Window, flags, 1, VTK_UNSIGNED_CHAR);
 }
@@ -271,6 +284,28 @@ bool vtkHexahedralMeshBuffers::UploadPointGradients(vtkHexahedralMesh* mesh)
 }
 
 //------------------------------------------------------------------------------
+bool vtkHexahedralMeshBuffers::UploadIsoparametricCells(vtkHexahedralMesh* mesh)
+{
+  vtkInternals& in = *this->Internals;
+  if (!in.Window)
+  {
+    return false;
+  }
+  const std::vector<unsigned char> flags = CellBytes(mesh, [](int topology, vtkIdType) {
+    return (topology >> vtkHexahedralMesh::IsoparametricBit) & 1;
+  });
+  const bool ok = in.Isoparametric.Upload(in.Window, flags, 1, VTK_UNSIGNED_CHAR);
+  this->UploadedIsoparametricBytes = ok ? in.Isoparametric.Bytes : 0;
+  return ok;
+}
+
+//------------------------------------------------------------------------------
+double vtkHexahedralMeshBuffers::GetIsoparametricBytesPerCell(vtkHexahedralMesh* mesh)
+{
+  return mesh && mesh->GetNumberOfCells() > 0 ? FlagBytes : 0.0;
+}
+
+//------------------------------------------------------------------------------
 double vtkHexahedralMeshBuffers::GetGradientBytesPerCell(vtkHexahedralMesh* mesh)
 {
   const double cells = mesh ? static_cast<double>(mesh->GetNumberOfCells()) : 0.0;
@@ -285,11 +320,18 @@ void vtkHexahedralMeshBuffers::Bind(vtkShaderProgram* program)
     sampler.second->Texture->Activate();
     program->SetUniformi(sampler.first, sampler.second->Texture->GetTextureUnit());
   }
-  vtkHexahedralTextureBuffer& gradients = this->Internals->PointGradients;
-  if (gradients.Texture->GetHandle() && program->IsUniformUsed("pointGradients"))
+  // The optional buffers, where uploaded and the program's variant reads them.
+  std::pair<const char*, vtkHexahedralTextureBuffer*> optional[2] = {
+    { "pointGradients", &this->Internals->PointGradients },
+    { "cellIsoparametric", &this->Internals->Isoparametric }
+  };
+  for (auto& sampler : optional)
   {
-    gradients.Texture->Activate();
-    program->SetUniformi("pointGradients", gradients.Texture->GetTextureUnit());
+    if (sampler.second->Texture->GetHandle() && program->IsUniformUsed(sampler.first))
+    {
+      sampler.second->Texture->Activate();
+      program->SetUniformi(sampler.first, sampler.second->Texture->GetTextureUnit());
+    }
   }
 }
 
@@ -300,9 +342,13 @@ void vtkHexahedralMeshBuffers::Unbind()
   {
     sampler.second->Texture->Deactivate();
   }
-  if (this->Internals->PointGradients.Texture->GetHandle())
+  for (vtkHexahedralTextureBuffer* optional :
+    { &this->Internals->PointGradients, &this->Internals->Isoparametric })
   {
-    this->Internals->PointGradients.Texture->Deactivate();
+    if (optional->Texture->GetHandle())
+    {
+      optional->Texture->Deactivate();
+    }
   }
 }
 
@@ -352,6 +398,8 @@ void vtkHexahedralMeshBuffers::ReleaseGraphicsResources(vtkWindow* window)
   this->Internals->Release(window);
   this->Internals->Window = nullptr;
   this->UploadedBytes = 0;
+  this->UploadedGradientBytes = 0;
+  this->UploadedIsoparametricBytes = 0;
 }
 
 //------------------------------------------------------------------------------
@@ -360,4 +408,6 @@ void vtkHexahedralMeshBuffers::PrintSelf(ostream& os, vtkIndent indent)
   this->Superclass::PrintSelf(os, indent);
   os << indent << "NumberOfBoundaryTriangles: " << this->GetNumberOfBoundaryTriangles() << "\n";
   os << indent << "UploadedBytes: " << this->UploadedBytes << "\n";
+  os << indent << "UploadedGradientBytes: " << this->UploadedGradientBytes << "\n";
+  os << indent << "UploadedIsoparametricBytes: " << this->UploadedIsoparametricBytes << "\n";
 }

@@ -36,7 +36,11 @@
  * function changes; the rest only when the mesh is repacked. Smooth
  * iso-surface normals add pointGradients (RGB32F per point: the mesh's point
  * gradients, GetGradientBytesPerCell), uploaded by UploadPointGradients only
- * while they are used.
+ * while they are used; the isoparametric field model adds cellIsoparametric
+ * (R8UI per cell: 1 where the cell takes VTK's interpolation, the
+ * IsoparametricBit of vtkHexahedralMesh::CellOf::Topology;
+ * GetIsoparametricBytesPerCell), uploaded by UploadIsoparametricCells only
+ * while that model is used.
  */
 
 #ifndef vtkHexahedralMeshBuffers_h
@@ -74,6 +78,9 @@ public:
   /// The point gradients' bytes per cell (smooth normals), when uploaded.
   static double GetGradientBytesPerCell(vtkHexahedralMesh* mesh);
 
+  /// The isoparametric cells' flags' bytes per cell (ISOPARAMETRIC_FIELD), when uploaded.
+  static double GetIsoparametricBytesPerCell(vtkHexahedralMesh* mesh);
+
   /// Texels of the largest texture buffer this layout needs for `mesh`.
   static vtkIdType GetLargestTextureBuffer(vtkHexahedralMesh* mesh, bool doublePrecision);
 
@@ -90,6 +97,9 @@ public:
 
   /// Uploads the mesh's point gradients (smooth normals) for the mesh uploaded.
   bool UploadPointGradients(vtkHexahedralMesh* mesh);
+
+  /// Uploads which cells take VTK's interpolation (the isoparametric field) for the mesh uploaded.
+  bool UploadIsoparametricCells(vtkHexahedralMesh* mesh);
   /// Activates the buffers' textures and sets `program`'s samplers to them.
   void Bind(vtkShaderProgram* program);
   /// Deactivates them.
@@ -117,9 +127,13 @@ public:
   /// Boundary triangles uploaded (0: nothing to draw).
   vtkIdType GetNumberOfBoundaryTriangles() const;
 
-  /// Bytes uploaded by the last Upload, all buffers together, and by the last UploadPointGradients.
+  ///@{
+  /// Bytes uploaded by the last Upload, all buffers together, and by the
+  /// last UploadPointGradients and UploadIsoparametricCells since.
   vtkGetMacro(UploadedBytes, size_t);
   vtkGetMacro(UploadedGradientBytes, size_t);
+  vtkGetMacro(UploadedIsoparametricBytes, size_t);
+  ///@}
 
   void ReleaseGraphicsResources(vtkWindow* window);
 
@@ -129,6 +143,7 @@ protected:
 
   size_t UploadedBytes = 0;
   size_t UploadedGradientBytes = 0;
+  size_t UploadedIsoparametricBytes = 0;
 
 private:
   vtkHexahedralMeshBuffers(const vtkHexahedralMeshBuffers&) = delete;

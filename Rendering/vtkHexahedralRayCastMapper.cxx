@@ -37,6 +37,7 @@
 #include "vtkHexahedralPrecisionDouble.h"
 #include "vtkHexahedralPrecisionSingle.h"
 #include "vtkHexahedralRayCastFS.h"
+#include "vtkHexahedralIsoparametricGLSL.h"
 #include "vtkHexahedralRayIntegrationGLSL.h"
 #include "vtkHexahedralTruncatedFS.h"
 #include "vtkHexahedralWalkGLSL.h"
@@ -100,6 +101,7 @@ struct BlendParts
   bool Surfaces = false;
   int Projection = 0; // +1, -1: maximum or minimum intensity projection instead
   bool SmoothNormals = false; // lit surfaces take the interpolated point gradients
+  bool Isoparametric = false; // some cells take VTK's interpolation (ISOPARAMETRIC_FIELD)
 };
 
 // Lower-case GL_RENDERER names of software rasterizers.
@@ -269,6 +271,18 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       variant += this->Mesh->GetCellData() ? "#define HRC_CELL_DATA\n" : "";
       variant += parts.SmoothNormals ? "#define HRC_SMOOTH_NORMALS\n" : "";
     }
+    if (parts.Isoparametric)
+    {
+      variant += "#define HRC_ISOPARAMETRIC\n";
+    }
+    if (vtkHexahedralRayCastMapper::IsSoftwareRenderer(this->Window))
+    {
+      // llvmpipe's loop budget (vtkHexahedralRayCastFS.glsl): 65,535
+      // iterations for the 8 pixels it shades together, whose loops run
+      // while any of them is in one; a ray counts its own, so it stops at an
+      // eighth of that.
+      variant += "#define HRC_LOOP_BUDGET 8000\n";
+    }
     const std::string key = std::to_string(n) + (fp64 ? "d" : "f") + variant;
     if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)
     {
@@ -299,6 +313,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Walk",
              vtkHexahedralMeshBuffers::GetShaderDeclarations() + vtkHexahedralWalk::TablesGLSL() +
                vtkHexahedralWalkGLSL) &&
+        ok;
+      ok = vtkShaderProgram::Substitute(
+             fs, "//VTK::HexRayCast::Isoparametric", vtkHexahedralIsoparametricGLSL) &&
         ok;
       if (!ok)
       {
@@ -628,7 +645,7 @@ int vtkHexahedralRayCastMapper::ComputeRenderMode(vtkRenderer* renderer)
     return this->RequestedRenderMode;
   }
   vtkOpenGLRenderWindow* window = vtkOpenGLRenderWindow::SafeDownCast(renderer->GetRenderWindow());
-  if (!window || IsSoftwareRenderer(window) || this->FieldModel == ISOPARAMETRIC_FIELD)
+  if (!window || IsSoftwareRenderer(window))
   {
     return CPURenderMode;
   }
@@ -761,10 +778,14 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   this->GetBlendParts(parts.Volume, parts.Surfaces);
   parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
   parts.Projection = this->GetProjection();
-  if (this->FieldModel == ISOPARAMETRIC_FIELD)
+  // The isoparametric field where some cell's differs from the fitted one
+  // (a constant field per cell has no interpolation).
+  parts.Isoparametric = this->FieldModel == ISOPARAMETRIC_FIELD && !in.Mesh->GetCellData() &&
+    in.Mesh->GetNumberOfIsoparametricCells() > 0;
+  if (parts.Isoparametric && in.MeshBuffers->GetUploadedIsoparametricBytes() == 0 &&
+    !in.MeshBuffers->UploadIsoparametricCells(in.Mesh))
   {
-    vtkErrorMacro(<< "The isoparametric field model is drawn by the CPU path only; use the CPU or "
-                     "the default render mode.");
+    vtkErrorMacro(<< "The cells of the isoparametric field model could not be uploaded.");
     return;
   }
   if (parts.Projection != 0 && !HasProjectionSupport())
@@ -986,6 +1007,11 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     program->SetUniformf("stopOpacity", stop);
     program->SetUniformi("maximumSteps", this->MaximumStepsPerRay);
     program->SetUniformi("nodeCount", in.NodeCount);
+    if (parts.Isoparametric)
+    {
+      program->SetUniformf("fieldTolerance",
+        static_cast<float>(this->GetFieldToleranceInScalarUnits(false)));
+    }
     if (parts.Projection != 0)
     {
       program->SetUniformf("unitDistance",
@@ -1157,13 +1183,16 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     glFinish(); // the frame's time, not its submission's, drives the next distance
   }
   this->LastBytesPerCell = vtkHexahedralMeshBuffers::GetBytesPerCell(this->Mesh, fp64) +
-    (parts.SmoothNormals ? vtkHexahedralMeshBuffers::GetGradientBytesPerCell(this->Mesh) : 0.0);
+    (parts.SmoothNormals ? vtkHexahedralMeshBuffers::GetGradientBytesPerCell(this->Mesh) : 0.0) +
+    (parts.Isoparametric ? vtkHexahedralMeshBuffers::GetIsoparametricBytesPerCell(this->Mesh) : 0.0);
   this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, 0, 0);
 
   if (this->LastNumberOfTruncatedRays > 0)
   {
     vtkWarningMacro(<< this->LastNumberOfTruncatedRays << " rays stopped at MaximumStepsPerRay ("
-                    << this->MaximumStepsPerRay << ") in this frame.");
+                    << this->MaximumStepsPerRay << ")"
+                    << (IsSoftwareRenderer(window) ? " or at this OpenGL's loop budget" : "")
+                    << " in this frame.");
   }
   if (this->LastNumberOfPasses == this->MaximumNumberOfPasses)
   {

@@ -915,13 +915,7 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Isoparametric = self->GetFieldModel() == ISOPARAMETRIC_FIELD && !w.CellData;
     if (w.Isoparametric)
     {
-      // A fraction of the scalar range; the adaptive ground truth's at most 1e-12.
-      const double* range = this->Mesh->GetScalarRange();
-      const double span = range[1] > range[0] ? range[1] - range[0] : 1.0;
-      const double fraction = self->GetIntegrationMode() == ADAPTIVE
-        ? std::min(self->GetFieldTolerance(), 1e-12)
-        : self->GetFieldTolerance();
-      w.FieldTolerance = fraction * span;
+      w.FieldTolerance = self->GetFieldToleranceInScalarUnits(self->GetIntegrationMode() == ADAPTIVE);
     }
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
     w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data(); // none with a projection

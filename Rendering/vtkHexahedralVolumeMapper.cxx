@@ -38,6 +38,14 @@ vtkHexahedralMesh* vtkHexahedralVolumeMapper::GetMesh()
 }
 
 //------------------------------------------------------------------------------
+double vtkHexahedralVolumeMapper::GetFieldToleranceInScalarUnits(bool groundTruth)
+{
+  const double* range = this->Mesh->GetScalarRange();
+  const double span = range[1] > range[0] ? range[1] - range[0] : 1.0;
+  return (groundTruth ? std::min(this->FieldTolerance, 1e-12) : this->FieldTolerance) * span;
+}
+
+//------------------------------------------------------------------------------
 vtkHexahedralMesh* vtkHexahedralVolumeMapper::UpdateMesh()
 {
   if (this->GetInputAlgorithm())

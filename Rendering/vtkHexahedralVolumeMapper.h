@@ -115,9 +115,8 @@ public:
    * method, as vtkHexahedron::EvaluatePosition and vtkProbeFilter find
    * them), approximated along the ray in each cell where it differs by
    * cubics within FieldTolerance; the cubics go through the same splitting,
-   * quadrature, iso-surfaces and projections. CPU path only: with it the
-   * default render mode takes the CPU path, and the forced GPU path reports
-   * an error. See Documentation/FieldModels.md.
+   * quadrature, iso-surfaces and projections, on both paths. Not with cell
+   * data, whose field is constant in each cell. See Documentation/FieldModels.md.
    */
   enum FieldModels
   {
@@ -300,6 +299,12 @@ protected:
 
   /// +1 for maximum, -1 for minimum intensity projection, 0 for the others.
   int GetProjection();
+
+  /**
+   * FieldTolerance in the packed mesh's scalar units (a fraction of its
+   * range); for the adaptive ground truth (`groundTruth`) at most 1e-12 of it.
+   */
+  double GetFieldToleranceInScalarUnits(bool groundTruth);
 
   /**
    * The start of a frame: the image sample distance it uses (level of

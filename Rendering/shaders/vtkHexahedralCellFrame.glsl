@@ -4,7 +4,8 @@
 // (x - origin): the GLSL twin of vtkHexahedralMesh::ComputeCellFrame, in the
 // same operations (the identity for a flat cell). A compiler may fuse them,
 // so the two agree to rounding (the walk test checks how closely). The
-// includer defines hrc_real, hrc_vec3 and HRC_FLAT_FRAME (the precision files).
+// includer defines hrc_real, hrc_vec3 and HRC_FLAT_FRAME (the precision files),
+// and HRC_LOOP_TICK (the ray-cast shader's loop budget).
 void hrcFrameOfPoints(hrc_vec3 p[8], out hrc_vec3 origin, out hrc_vec3 rows[3])
 {
   hrc_vec3 sum = hrc_vec3(0.0);

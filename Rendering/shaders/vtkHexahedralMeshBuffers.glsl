@@ -20,6 +20,9 @@ uniform hrc_vec3 globalOrigin;
 #ifdef HRC_SMOOTH_NORMALS
 uniform samplerBuffer pointGradients; // per point: the field's mean gradient there (RGB32F)
 #endif
+#ifdef HRC_ISOPARAMETRIC
+uniform usamplerBuffer cellIsoparametric; // 1 R8UI per cell: 1 where it takes VTK's interpolation
+#endif
 
 // HRC_INVISIBLE_FLAG: vtkHexahedralMeshBuffers::InvisibleFlag (GetShaderDeclarations).
 
@@ -49,6 +52,15 @@ int hrcCellNeighbor(int cell, int face)
   ivec4 across = texelFetch(cellNeighbors, 2 * cell + face / 3);
   return face % 3 == 0 ? across.x : (face % 3 == 1 ? across.y : across.z);
 }
+
+#ifdef HRC_ISOPARAMETRIC
+// Whether the field VTK interpolates in the cell differs from its fitted
+// field (vtkHexahedralMesh::CellOf::Topology's IsoparametricBit).
+bool hrcCellIsoparametric(int cell)
+{
+  return texelFetch(cellIsoparametric, cell).r != 0u;
+}
+#endif
 
 // Whether the last classification found the cell's field range invisible.
 bool hrcCellInvisible(int cell)

@@ -15,10 +15,25 @@
 // (with HRC_ISOSURFACES: surfaces lit with the interpolated point
 // gradients), HRC_PROJECTION (1: maximum, -1: minimum intensity projection
 // instead of the integral; each pass carries the extreme so far in output
-// 2). The mesh is read only through vtkHexahedralMeshBuffers.glsl.
+// 2), HRC_ISOPARAMETRIC (the flagged cells take VTK's interpolation:
+// vtkHexahedralIsoparametric.glsl), HRC_LOOP_BUDGET (software rasterizers:
+// rays stop at a count of loop iterations, below). The mesh is read only
+// through vtkHexahedralMeshBuffers.glsl.
 //VTK::Output::Dec
 
 //VTK::HexRayCast::Dec
+
+// Every loop iteration is counted where the shader keeps the OpenGL
+// implementation's loop budget (HRC_LOOP_BUDGET, on llvmpipe: it ends the
+// loops of an invocation after 65,535 of their iterations together,
+// silently). A ray that reaches the budget stops there and is reported as
+// truncated, as at the step bound. The shared kernels tick at HRC_LOOP_TICK.
+#ifdef HRC_LOOP_BUDGET
+int hrcLoopCount = 0;
+#define HRC_LOOP_TICK ++hrcLoopCount;
+#else
+#define HRC_LOOP_TICK
+#endif
 
 // How far exits are pushed back in the entry depth (a share of the ray's
 // length) in the first pass: beyond the float rounding of an entry's depth.
@@ -102,6 +117,14 @@ hrc_real hrcIsoValue(int i)
 
 //VTK::HexRayCast::Walk
 
+#ifdef HRC_ISOPARAMETRIC
+uniform float fieldTolerance; // the isoparametric pieces' tolerance, scalar units
+//VTK::HexRayCast::Isoparametric
+// Whether the cell being integrated takes VTK's interpolation (hrcIsoThis),
+// for its surfaces' normals.
+bool hrcCellIsIsoparametric = false;
+#endif
+
 #ifdef HRC_ISOSURFACES
 // The cell being integrated, for the surfaces crossed in it.
 hrc_vec4 hrcCellK0, hrcCellK1;        // its coefficients
@@ -130,6 +153,7 @@ vec3 hrcShadeSurface(vec3 color, vec3 normal, vec3 toEye, vec3 position)
   vec3 diffuse = vec3(0.0), specular = vec3(0.0);
   for (int i = 0; i < lightCount && i < HRC_MAX_LIGHTS; ++i)
   {
+    HRC_LOOP_TICK
     vec3 toLight = lightDirection[i];
     float strength = 1.0;
     if (lightPosition[i].w != 0.0)
@@ -170,8 +194,20 @@ void hrcSurfaceHit(int iso, hrc_real s, inout hrcRayAccumulator acc)
     gData += w[v] * hrc_vec3(hrcPointGradient(hrcCellIds[v]));
   }
 #else
-  hrc_vec3 gq = hrcTrilinearGradient(hrcCellK0, hrcCellK1, hrcCellQ0 + s * hrcCellDq);
-  hrc_vec3 gData = hrcCellRows[0] * gq.x + hrcCellRows[1] * gq.y + hrcCellRows[2] * gq.z;
+  hrc_vec3 gData;
+#ifdef HRC_ISOPARAMETRIC
+  if (hrcCellIsIsoparametric)
+  {
+    hrc_vec3 u = hrc_vec3(0.5);
+    hrcIsoInvert(hrcIsoThis, hrcRayOrigin + (hrcCellT0 + s) * hrcRayDirection, u);
+    gData = hrcIsoGradient(hrcIsoThis, u);
+  }
+  else
+#endif
+  {
+    hrc_vec3 gq = hrcTrilinearGradient(hrcCellK0, hrcCellK1, hrcCellQ0 + s * hrcCellDq);
+    gData = hrcCellRows[0] * gq.x + hrcCellRows[1] * gq.y + hrcCellRows[2] * gq.z;
+  }
 #endif
   vec3 g = normalMatrix * vec3(gData);
   vec3 direction = normalize(vec3(hrc_mat3(MCWCMatrix) * hrcRayDirection));
@@ -261,6 +297,7 @@ int hrcLocateBackwards(int cell, hrcLine line, hrc_real tStart, hrc_real tLeave)
   int stalled = 0; // zero-length steps back in a row
   for (int step = 0; step < maximumSteps && cell >= 0; ++step)
   {
+    HRC_LOOP_TICK
     int ids[8], topology;
     hrcCellTopology(cell, ids, topology);
     hrcCrossing entry = hrcCellCrossing(ids, topology, line, false, tLeave, false);
@@ -319,11 +356,11 @@ hrc_vec3 hrcFaceNormal(int ids[8], int topology, int f, int k)
 hrc_real hrcProjectedValue = 0.0;
 hrc_real hrcProjectedT = -1.0;
 
-// The extreme of the field over the cell's segment, kept if it is the ray's
-// so far (the first of equal values): the C++ walk's ProjectCell.
-void hrcProjectCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1)
+// The extreme of the field f (a cubic in t - t0) over [t0, t1], kept if it
+// is the ray's so far (the first of equal values).
+void hrcKeepExtreme(hrc_vec4 f, hrc_real t0, hrc_real t1)
 {
-  hrc_vec2 e = hrcCubicExtreme(hrcCellCubic(cell, ids, ray, t0), t1 - t0, HRC_PROJECTION > 0);
+  hrc_vec2 e = hrcCubicExtreme(f, t1 - t0, HRC_PROJECTION > 0);
   bool further = HRC_PROJECTION > 0 ? e.x > hrcProjectedValue : e.x < hrcProjectedValue;
   if (hrcProjectedT < 0.0 || further)
   {
@@ -343,9 +380,66 @@ void hrcWriteProjection()
 }
 #endif
 
+#ifdef HRC_ISOPARAMETRIC
+// The isoparametric segment whose pieces are taken: its cell's points, the
+// ray, and (integrating) the ray's accumulator and surface track.
+int hrcPieceIds[8];
+hrcRay hrcPieceRay;
+hrcRayAccumulator hrcPieceAcc;
+hrcIsoTrack hrcPieceTrack;
+
+// Takes one piece of an isoparametric cell's segment (the C++ walk's
+// IntegrateCell and ProjectCell, piece by piece): its extreme, or its
+// integral with the cell's frame at the piece's start for its surfaces.
+bool hrcIsoparametricPiece(hrc_real t0, hrc_real t1, hrc_vec4 f)
+{
+#ifdef HRC_PROJECTION
+  hrcKeepExtreme(f, t0, t1);
+  return true;
+#else
+  hrcCellCubic(hrcIsoCellId, hrcPieceIds, hrcPieceRay, t0);
+  hrcIntegrateSegment(f, t1 - t0, hrc_real(stopOpacity), hrcPieceAcc, hrcPieceTrack);
+  return hrcPieceAcc.Opacity < stopOpacity;
+#endif
+}
+#endif
+
+#ifdef HRC_PROJECTION
+// The extreme of the field over the cell's segment, kept if it is the ray's
+// so far: the C++ walk's ProjectCell.
+void hrcProjectCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1)
+{
+#ifdef HRC_ISOPARAMETRIC
+  if (hrcCellIsoparametric(cell))
+  {
+    hrcPieceIds = ids;
+    hrcPieceRay = ray;
+    hrcIsoparametricPieces(cell, ray.Origin, ray.Direction, t0, t1, hrc_real(fieldTolerance));
+    return;
+  }
+#endif
+  hrcKeepExtreme(hrcCellCubic(cell, ids, ray, t0), t0, t1);
+}
+#endif
+
 void hrcIntegrateCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1,
   inout hrcRayAccumulator acc, inout hrcIsoTrack track)
 {
+#ifdef HRC_ISOPARAMETRIC
+  if (hrcCellIsoparametric(cell))
+  {
+    hrcPieceIds = ids;
+    hrcPieceRay = ray;
+    hrcPieceAcc = acc;
+    hrcPieceTrack = track;
+    hrcCellIsIsoparametric = true;
+    hrcIsoparametricPieces(cell, ray.Origin, ray.Direction, t0, t1, hrc_real(fieldTolerance));
+    hrcCellIsIsoparametric = false;
+    acc = hrcPieceAcc;
+    track = hrcPieceTrack;
+    return;
+  }
+#endif
   hrc_vec4 f = hrcCellCubic(cell, ids, ray, t0);
 #ifdef HRC_CELL_DATA
   hrc_real jump = f.x - track.Value; // at the entry face, where the track is known
@@ -366,6 +460,12 @@ bool hrcPassInvisibleCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_rea
     return false;
   }
 #ifdef HRC_ISOSURFACES
+#ifdef HRC_ISOPARAMETRIC
+  if (hrcCellIsoparametric(cell))
+  {
+    return false; // integrated: its pieces carry the track
+  }
+#endif
   return hrcPassSegment(hrcCellCubic(cell, ids, ray, t0), t1 - t0, track);
 #else
   return true;
@@ -468,11 +568,19 @@ void main()
   int step = 0;
   for (bool walking = true; walking;)
   {
+    HRC_LOOP_TICK
     walking = false;
     bool left = false; // the mesh, through a boundary face's triangle:
     int leftFace = 0, leftTriangle = 0;
     for (; step < maximumSteps; ++step)
     {
+      HRC_LOOP_TICK
+#ifdef HRC_LOOP_BUDGET
+      if (hrcLoopCount > HRC_LOOP_BUDGET)
+      {
+        break; // exitRecord: truncated
+      }
+#endif
       hrcCellTopology(cell, ids, topology);
       hrcCrossing exit = hrcExitCrossing(ids, topology, line, t, stalled);
       if (exit.Face < 0)

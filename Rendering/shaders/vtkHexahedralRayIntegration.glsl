@@ -10,6 +10,8 @@
 //   hrcGaussNodes[], hrcGaussWeights[] of its nodes on [-1, 1] and weights
 //   hrcNodeCount(), hrcNodeScalar(i), hrcNodeColor(i), hrcNodeExtinction(i)
 //                                      the transfer-function table, sorted
+//   HRC_LOOP_TICK                      a statement each loop iteration runs
+//                                      (the ray-cast shader's loop budget)
 //
 // and, for iso-surfaces (HRC_ISOSURFACES defined),
 //
@@ -95,6 +97,7 @@ int hrcCubicExtrema(hrc_vec4 c, hrc_real length, out hrc_real roots[2])
   }
   for (int i = 0; i < nCandidates; ++i)
   {
+    HRC_LOOP_TICK
     hrc_real r = candidates[i];
     if (r > 0.0 && r < length)
     {
@@ -135,6 +138,7 @@ hrc_real hrcFindCrossing(hrc_vec4 c, hrc_real value, hrc_real s0, hrc_real s1, h
   hrc_real s = lo + (hi - lo) * (glo / (glo - ghi));
   for (int i = 0; i < 64; ++i)
   {
+    HRC_LOOP_TICK // early exits: not unrolled
     hrc_real g = hrcEvaluateCubic(c, s) - value;
     if (g == 0.0)
     {
@@ -181,6 +185,7 @@ int hrcUpperBound(hrc_real value)
   int lo = 0, hi = hrcNodeCount();
   while (lo < hi)
   {
+    HRC_LOOP_TICK
     int mid = (lo + hi) / 2;
     if (hrcNodeScalar(mid) <= value)
     {
@@ -200,6 +205,7 @@ int hrcLowerBound(hrc_real value)
   int lo = 0, hi = hrcNodeCount();
   while (lo < hi)
   {
+    HRC_LOOP_TICK
     int mid = (lo + hi) / 2;
     if (hrcNodeScalar(mid) < value)
     {
@@ -264,6 +270,7 @@ hrc_vec2 hrcCubicExtreme(hrc_vec4 f, hrc_real length, bool maximum)
   int n = hrcCubicExtrema(f, length, roots);
   for (int i = 0; i <= n; ++i)
   {
+    HRC_LOOP_TICK
     hrc_real s = i < n ? roots[i] : length;
     hrc_real v = hrcEvaluateCubic(f, s);
     if (maximum ? v > e.x : v < e.x)
@@ -380,6 +387,7 @@ hrc_real hrcSpanSample(hrc_vec4 f, hrc_real length, hrc_real a, hrc_real b)
   hrc_real lo = a, hi = b;
   for (int i = 0; i < n; ++i)
   {
+    HRC_LOOP_TICK
     if (extrema[i] > lo && extrema[i] < hi)
     {
       if (extrema[i] - lo > hi - extrema[i])
@@ -440,6 +448,7 @@ int hrcIsoUpperBound(hrc_real value)
   int lo = 0, hi = hrcIsoCount();
   while (lo < hi)
   {
+    HRC_LOOP_TICK
     int mid = (lo + hi) / 2;
     if (hrcIsoValue(mid) <= value)
     {
@@ -459,6 +468,7 @@ int hrcIsoLowerBound(hrc_real value)
   int lo = 0, hi = hrcIsoCount();
   while (lo < hi)
   {
+    HRC_LOOP_TICK
     int mid = (lo + hi) / 2;
     if (hrcIsoValue(mid) < value)
     {
@@ -506,6 +516,7 @@ bool hrcArriveAt(hrc_vec4 f, hrc_real length, inout hrcIsoTrack track, hrc_real 
   int last = max(first, hrcIsoUpperBound(max(value, previous) + margin));
   for (int k = 0; k < last - first; ++k)
   {
+    HRC_LOOP_TICK
     int i = rising ? first + k : last - 1 - k;
     hrc_real v = hrcIsoValue(i);
     bool wasReached = known && abs(v - previous) <= previousBand;
@@ -543,6 +554,7 @@ bool hrcReachesSurface(hrcIsoTrack track, hrc_real value, hrc_real band, bool at
   int last = max(first, hrcIsoUpperBound(max(value, previous) + margin));
   for (int i = first; i < last; ++i)
   {
+    HRC_LOOP_TICK
     hrc_real v = hrcIsoValue(i);
     bool wasReached = known && abs(v - previous) <= track.Band;
     bool reached = abs(v - value) <= band;
@@ -618,6 +630,7 @@ void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
 #endif
   for (int piece = 0; piece + 1 < nEnds; ++piece)
   {
+    HRC_LOOP_TICK
     hrc_real s0 = ends[piece], s1 = ends[piece + 1];
     hrc_real f0 = hrcEvaluateCubic(f, s0), f1 = hrcEvaluateCubic(f, s1);
     bool rising = f1 >= f0;
@@ -638,6 +651,7 @@ void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
     int i = 0, j = 0;
     while (i < nNodes || j < nIso)
     {
+      HRC_LOOP_TICK
       int node = rising ? first + i : first + nNodes - 1 - i;
       int surface = rising ? isoFirst + j : isoFirst + nIso - 1 - j;
       bool takeNode = j >= nIso;

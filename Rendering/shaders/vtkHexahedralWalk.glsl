@@ -7,7 +7,8 @@
 // HRC_CELL_TRIANGLES), come from vtkHexahedralWalk::TablesGLSL. The
 // includer defines
 //   hrc_vec3 hrcMeshPoint(int i)
-// the position of packed point i. Every product is `precise`, so that no
+// the position of packed point i, and HRC_LOOP_TICK, a statement each loop
+// iteration runs (the ray-cast shader's loop budget). Every product is `precise`, so that no
 // multiply and add are fused: every cell computes a shared edge's side from
 // the same operands with the same roundings, as the C++ twin does.
 

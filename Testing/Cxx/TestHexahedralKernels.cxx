@@ -86,6 +86,7 @@ constexpr int ResultSize = 8; // r, g, b, opacity; maximum and its s, minimum an
 
 const char* ComputeHeader = R"(#version 430
 //VTK::Extensions
+#define HRC_LOOP_TICK
 layout(local_size_x = 64) in;
 )";
 

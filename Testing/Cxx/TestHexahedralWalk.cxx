@@ -82,6 +82,7 @@ constexpr int CellInts = 15; // 8 point indices, topology, 6 neighbours
 
 const char* ComputeHeader = R"(#version 430
 #extension GL_ARB_gpu_shader_fp64 : enable
+#define HRC_LOOP_TICK
 layout(local_size_x = 64) in;
 )";
 

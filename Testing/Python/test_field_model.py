@@ -20,7 +20,7 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-from vtkmodules.vtkCommonCore import reference, vtkCommand, vtkPoints
+from vtkmodules.vtkCommonCore import reference, vtkPoints
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPolyData
 
 COLOR_NODES = [(0.0, (0.1, 0.2, 0.9)), (0.5, (0.9, 0.9, 0.2)), (1.0, (0.8, 0.1, 0.1))]
@@ -286,22 +286,42 @@ def test_gauss_image_is_within_its_tolerance_of_the_ground_truth():
 
 
 @pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
-def test_gpu_path_refuses_the_isoparametric_model():
-    grid = jittered(0.25)
-    volume = scenes.data_volume(grid)
-    mapper = hexraycast.vtkHexahedralRayCastMapper()
-    mapper.SetInputData(grid)
-    mapper.SetFieldModelToIsoparametric()
-    errors = []
-    mapper.AddObserver(vtkCommand.ErrorEvent, lambda obj, event: errors.append(event))
-    volume.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(32, 32)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2))
-    window.Render()
-    assert mapper.GetLastUsedRenderMode() == mapper.CPURenderMode and not errors
-    mapper.SetRequestedRenderModeToGPU()
-    window.Render()
-    assert errors, "the forced GPU path says it cannot"
-    renderer.RemoveAllViewProps()
+@pytest.mark.parametrize("blend, double", [("composite", False), ("composite", True),
+                                           ("isosurface", False), ("maximum", True)])
+def test_gpu_path_draws_the_isoparametric_field(blend, double):
+    """The GPU twin (vtkHexahedralIsoparametric.glsl) against the CPU path,
+    both forced, on the twisted lattice: within test_gpu_mapper.py's
+    float32 bound (paths.py), while each path's isoparametric image differs
+    from its fitted one by far more, so that the test fails if the GPU
+    path draws the fitted field. Hexahedra: near a wedge's collapsed edge or
+    a pyramid's apex Newton's method converges slowly, and whether it
+    converges within its 32 steps (else the cell's fitted field is taken)
+    is decided by rounding, differently in the twins (one ray of the mixed
+    lattice's 1,920, 2.4e-3 off in double precision). 5^3 cells, up to 12
+    on a ray: on llvmpipe a ray through many more isoparametric cells
+    reaches its loop budget and stops, reported as truncated."""
+    from paths import assert_within_float32_bound, gpu_and_cpu_images
+
+    grid = jittered(0.25, n=5)
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    volume = volume_for(grid)
+    if blend == "isosurface":
+        low, high = grid.GetPointData().GetScalars().GetRange()
+        volume.GetProperty().GetIsoSurfaceValues().SetValue(0, 0.5 * (low + high))
+    images = {}
+    for model in (0, 1):
+        def configure(mapper):
+            mapper.SetUseDoublePrecision(double)
+            mapper.SetFieldModel(model)
+            mapper.SetNumberOfGaussPoints(2)
+            mapper.SetEarlyTerminationOpacity(1.0)
+            {"composite": mapper.SetBlendModeToComposite, "isosurface": mapper.SetBlendModeToIsoSurface,
+             "maximum": mapper.SetBlendModeToMaximumIntensity}[blend]()
+        gpu_image, cpu_image, cells, gpu = gpu_and_cpu_images(grid, volume, camera, 48, 40, configure)
+        assert gpu.GetLastNumberOfTruncatedRays() == 0
+        images[model] = gpu_image, cpu_image
+    gpu_image, cpu_image = images[1]
+    assert_within_float32_bound(gpu_image, cpu_image, cells, f"isoparametric {blend}", 0.2)
+    for path in (0, 1):
+        apart = np.abs(images[1][path] - images[0][path]).max()
+        assert apart > 1e-3, ("the models draw alike", path, apart)

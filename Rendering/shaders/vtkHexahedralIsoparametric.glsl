@@ -1,0 +1,464 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//
+// The isoparametric field model (ISOPARAMETRIC_FIELD): the GLSL twin of
+// vtkHexahedralIsoparametric.h and of the C++ walk's IsoparametricPieces,
+// function for function. The ray-cast shader includes it in its
+// HRC_ISOPARAMETRIC variant, after the mesh's buffers (hrcMeshPoint,
+// hrcCellTopology, hrcCellFrame, hrcCellCoefficients, hrcCellNeighbor,
+// hrcCellIsoparametric) and the kernels (hrcRayCubic, hrcEvaluateCubic),
+// and defines after it
+//
+//   bool hrcIsoparametricPiece(hrc_real t0, hrc_real t1, hrc_vec4 f)
+//
+// which takes each piece of a cell's segment in order along the ray (f is
+// the cubic in t - t0 that holds the field over [t0, t1]) and returns
+// whether the ray goes on. Its loops tick HRC_LOOP_TICK (the ray-cast
+// shader's loop budget).
+//
+// One difference from the C++: a cell's points are taken relative to its
+// first point, so that in single precision Newton's method converges to the
+// precision of the cell rather than of the mesh's coordinates. Its
+// tolerance is the C++'s (1e-13) in double precision, and 64 ulps of the
+// parametric cube in single.
+
+#define HRC_ISO_NEWTON max(hrc_real(1.0e-13), 64.0 * HRC_EPSILON)
+
+// The sums over a cell's 8 vertices are written out: llvmpipe counts every
+// loop iteration of an invocation against one budget (65,535), and Newton's
+// method in every cell of a ray would spend it in loops over vertices.
+#define HRC_ISO_SUM8(TERM) TERM(0) TERM(1) TERM(2) TERM(3) TERM(4) TERM(5) TERM(6) TERM(7)
+
+bool hrcIsoparametricPiece(hrc_real t0, hrc_real t1, hrc_vec4 f);
+
+// A cell's vertices (VTK_HEXAHEDRON order, repeats included, relative to
+// Origin) and values; Upper bounds the parametric point while inverting: 1
+// along a collapsed direction (a wedge's s, a pyramid's t), 1.5 elsewhere.
+struct hrcIsoCell
+{
+  hrc_vec3 Origin;
+  hrc_vec3 Points[8];
+  hrc_real Values[8];
+  hrc_vec3 Upper;
+};
+
+// The trilinear weights at parametric point u and their derivatives.
+void hrcIsoWeights(hrc_vec3 u, out hrc_real w[8], out hrc_vec3 dw[8])
+{
+  hrc_real r = u.x, s = u.y, t = u.z, rm = 1.0 - r, sm = 1.0 - s, tm = 1.0 - t;
+  w[0] = rm * sm * tm;
+  w[1] = r * sm * tm;
+  w[2] = r * s * tm;
+  w[3] = rm * s * tm;
+  w[4] = rm * sm * t;
+  w[5] = r * sm * t;
+  w[6] = r * s * t;
+  w[7] = rm * s * t;
+  dw[0] = hrc_vec3(-sm * tm, -rm * tm, -rm * sm);
+  dw[1] = hrc_vec3(sm * tm, -r * tm, -r * sm);
+  dw[2] = hrc_vec3(s * tm, r * tm, -r * s);
+  dw[3] = hrc_vec3(-s * tm, rm * tm, -rm * s);
+  dw[4] = hrc_vec3(-sm * t, -rm * t, rm * sm);
+  dw[5] = hrc_vec3(sm * t, -r * t, r * sm);
+  dw[6] = hrc_vec3(s * t, r * t, r * s);
+  dw[7] = hrc_vec3(-s * t, rm * t, rm * s);
+}
+
+// The map's Jacobian at u (columns: d position / dr, ds, dt), and the
+// position (relative to the cell's Origin) there.
+hrc_mat3 hrcIsoJacobian(hrcIsoCell c, hrc_vec3 u, out hrc_vec3 position)
+{
+  hrc_real w[8];
+  hrc_vec3 dw[8];
+  hrcIsoWeights(u, w, dw);
+  position = hrc_vec3(0.0);
+  hrc_mat3 jacobian = hrc_mat3(0.0);
+#define HRC_ISO_JACOBIAN_TERM(i)                                                                  \
+  position += w[i] * c.Points[i];                                                                  \
+  jacobian[0] += dw[i].x * c.Points[i];                                                            \
+  jacobian[1] += dw[i].y * c.Points[i];                                                            \
+  jacobian[2] += dw[i].z * c.Points[i];
+  HRC_ISO_SUM8(HRC_ISO_JACOBIAN_TERM)
+  return jacobian;
+}
+
+// The parametric point of x, by Newton's method from u (updated); whether
+// it converged. Each step at most half the cube, the point kept within
+// [-0.5, Upper]; on a collapsed edge or apex (a singular map) a step back
+// towards the centre.
+bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
+{
+  hrc_vec3 target = x - c.Origin;
+  for (int iteration = 0; iteration < 32; ++iteration)
+  {
+    HRC_LOOP_TICK // early exits: not unrolled
+    hrc_vec3 position;
+    hrc_mat3 jacobian = hrcIsoJacobian(c, u, position);
+    if (!(abs(determinant(jacobian)) > 0.0))
+    {
+      u = 0.5 * (u + hrc_vec3(0.5));
+      continue;
+    }
+    hrc_vec3 step = inverse(jacobian) * (target - position);
+    hrc_real size = max(abs(step.x), max(abs(step.y), abs(step.z)));
+    step *= size > 0.5 ? 0.5 / size : 1.0;
+    u = clamp(u + step, hrc_vec3(-0.5), c.Upper);
+    if (size < HRC_ISO_NEWTON)
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
+// Newton's method from u, and where it does not converge, from the centre.
+bool hrcIsoInvertOrRestart(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
+{
+  if (hrcIsoInvert(c, x, u))
+  {
+    return true;
+  }
+  u = hrc_vec3(0.5);
+  return hrcIsoInvert(c, x, u);
+}
+
+// The interpolated field's gradient in space at parametric point u.
+hrc_vec3 hrcIsoGradient(hrcIsoCell c, hrc_vec3 u)
+{
+  hrc_real w[8];
+  hrc_vec3 dw[8];
+  hrcIsoWeights(u, w, dw);
+  hrc_vec3 parametric = hrc_vec3(0.0);
+#define HRC_ISO_PARAMETRIC_TERM(i) parametric += c.Values[i] * dw[i];
+  HRC_ISO_SUM8(HRC_ISO_PARAMETRIC_TERM)
+  hrc_vec3 position;
+  hrc_mat3 jacobian = hrcIsoJacobian(c, u, position);
+  return abs(determinant(jacobian)) > 0.0 ? transpose(inverse(jacobian)) * parametric
+                                          : hrc_vec3(0.0);
+}
+
+// The interpolated value at u and its derivative along `direction`.
+hrc_vec2 hrcIsoSample(hrcIsoCell c, hrc_vec3 u, hrc_vec3 direction)
+{
+  hrc_real w[8];
+  hrc_vec3 dw[8];
+  hrcIsoWeights(u, w, dw);
+  hrc_real value = 0.0;
+#define HRC_ISO_VALUE_TERM(i) value += w[i] * c.Values[i];
+  HRC_ISO_SUM8(HRC_ISO_VALUE_TERM)
+  return hrc_vec2(value, dot(hrcIsoGradient(c, u), direction));
+}
+
+// -1 if parametric point u lies in the cell (within 1e-9), else the local
+// face it lies beyond most (written out, as the sums over vertices).
+int hrcFaceBeyond(hrc_vec3 u)
+{
+  int face = -1;
+  hrc_real worst = 1.0e-9;
+#define HRC_ISO_BEYOND(k)                                                                         \
+  if (-u[k] > worst)                                                                               \
+  {                                                                                                \
+    worst = -u[k];                                                                                 \
+    face = 2 * k;                                                                                  \
+  }                                                                                                \
+  if (u[k] - 1.0 > worst)                                                                          \
+  {                                                                                                \
+    worst = u[k] - 1.0;                                                                            \
+    face = 2 * k + 1;                                                                              \
+  }
+  HRC_ISO_BEYOND(0) HRC_ISO_BEYOND(1) HRC_ISO_BEYOND(2)
+  return face;
+}
+
+// The cubic in s = t - a with value and slope fa at a and fb at b = a + h.
+hrc_vec4 hrcHermite(hrc_vec2 fa, hrc_vec2 fb, hrc_real h)
+{
+  if (!(h > 0.0))
+  {
+    return hrc_vec4(fa.x, 0.0, 0.0, 0.0);
+  }
+  hrc_real d = (fb.x - fa.x) / h;
+  hrc_real c2 = (3.0 * d - 2.0 * fa.y - fb.y) / h;
+  hrc_real c3 = (fa.y + fb.y - 2.0 * d) / (h * h);
+  return hrc_vec4(fa.x, fa.y, c2, c3);
+}
+
+// A cell's fitted field: its points, frame (local = Rows * (x - Origin))
+// and coefficients.
+struct hrcFittedField
+{
+  int Ids[8];
+  hrc_vec3 Origin, Rows[3];
+  hrc_vec4 K0, K1;
+};
+
+hrcFittedField hrcFittedFieldOf(int cell)
+{
+  hrcFittedField field;
+  int topology;
+  hrcCellTopology(cell, field.Ids, topology);
+  hrcCellFrame(field.Ids, field.Origin, field.Rows);
+  hrcCellCoefficients(cell, field.K0, field.K1);
+  return field;
+}
+
+// The fitted field along x + s d, as a cubic in s.
+hrc_vec4 hrcFittedCubicAt(hrcFittedField field, hrc_vec3 x, hrc_vec3 d)
+{
+  hrc_vec3 q = x - field.Origin;
+  hrc_vec3 rows[3] = field.Rows;
+  return hrcRayCubic(field.K0, field.K1, hrc_vec3(dot(rows[0], q), dot(rows[1], q), dot(rows[2], q)),
+    hrc_vec3(dot(rows[0], d), dot(rows[1], d), dot(rows[2], d)));
+}
+
+// The fitted field of `cell` at x and its derivative along d.
+hrc_vec2 hrcFittedSample(int cell, hrc_vec3 x, hrc_vec3 d)
+{
+  return hrcFittedCubicAt(hrcFittedFieldOf(cell), x, d).xy;
+}
+
+// VTK's interpolation in `cell`: its points, and its fitted field's values
+// there (the fit is exact at the vertices).
+hrcIsoCell hrcIsoparametricCell(int cell)
+{
+  hrcFittedField field = hrcFittedFieldOf(cell);
+  int ids[8] = field.Ids;
+  hrcIsoCell c;
+  c.Origin = hrcMeshPoint(ids[0]);
+#define HRC_ISO_VERTEX(v)                                                                         \
+  c.Points[v] = hrcMeshPoint(ids[v]) - c.Origin;                                                   \
+  c.Values[v] = hrcFittedCubicAt(field, hrcMeshPoint(ids[v]), hrc_vec3(0.0)).x;
+  HRC_ISO_SUM8(HRC_ISO_VERTEX)
+  c.Upper = hrc_vec3(1.5);
+  if (ids[4] == ids[5] && ids[5] == ids[6] && ids[6] == ids[7])
+  {
+    c.Upper.z = 1.0; // a pyramid's apex (or a tetrahedron's)
+  }
+  else if (ids[2] == ids[3] && ids[6] == ids[7])
+  {
+    c.Upper.y = 1.0; // a wedge's collapsed edge
+  }
+  return c;
+}
+
+// The segment being cut into pieces: the cell, VTK's interpolation there
+// and the last parametric point; the neighbour last sampled across a face.
+int hrcIsoCellId;
+hrcIsoCell hrcIsoThis;
+hrc_vec3 hrcIsoU;
+int hrcIsoNeighbor;
+hrcIsoCell hrcIsoAcross;
+hrc_vec3 hrcIsoV;
+hrc_vec3 hrcIsoOrigin, hrcIsoDirection; // the ray
+
+// The isoparametric field at t along the ray: VTK's interpolation in the
+// cell, or in the neighbour across the face whose bilinear patch the point
+// is beyond (the neighbour's fitted field where that is not isoparametric).
+hrc_vec2 hrcIsoField(hrc_real t)
+{
+  hrc_vec3 x = hrcIsoOrigin + t * hrcIsoDirection;
+  if (!hrcIsoInvertOrRestart(hrcIsoThis, x, hrcIsoU))
+  {
+    return hrcFittedSample(hrcIsoCellId, x, hrcIsoDirection);
+  }
+  int face = hrcFaceBeyond(hrcIsoU);
+  int other = face >= 0 ? hrcCellNeighbor(hrcIsoCellId, face) : -1;
+  if (other < 0)
+  {
+    return hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
+  }
+  if (!hrcCellIsoparametric(other))
+  {
+    return hrcFittedSample(other, x, hrcIsoDirection);
+  }
+  if (other != hrcIsoNeighbor)
+  {
+    hrcIsoNeighbor = other;
+    hrcIsoAcross = hrcIsoparametricCell(other);
+    hrcIsoV = hrc_vec3(0.5);
+  }
+  // The neighbour's field where it holds the point; else this cell's,
+  // extended (a point beyond two faces, near an edge).
+  bool inside = hrcIsoInvertOrRestart(hrcIsoAcross, x, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0;
+  return inside ? hrcIsoSample(hrcIsoAcross, hrcIsoV, hrcIsoDirection)
+                : hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
+}
+
+// How far beyond `face`'s bilinear patch the ray's point t is (> 0: beyond).
+hrc_real hrcIsoBeyond(hrc_real t, int face)
+{
+  hrcIsoInvert(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoU);
+  int k = face / 2;
+  return face % 2 != 0 ? hrcIsoU[k] - 1.0 : -hrcIsoU[k];
+}
+
+// The face whose patch the ray's point t is beyond, if a cell lies across it; else -1.
+int hrcIsoFaceBeyondAt(hrc_real t)
+{
+  hrcIsoInvert(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoU);
+  int face = hrcFaceBeyond(hrcIsoU);
+  return face >= 0 && hrcCellNeighbor(hrcIsoCellId, face) >= 0 ? face : -1;
+}
+
+// Where the ray crosses `face`'s patch between a and b (hrcIsoBeyond ga and
+// gb of opposite signs): the Illinois variant of the false position, until
+// its estimate moves by less than 1e-10 of |b - a| (or by the rounding of
+// t), at most 60 steps (vtkHexahedralIsoparametric::FindRoot).
+hrc_real hrcIsoKink(int face, hrc_real a, hrc_real ga, hrc_real b, hrc_real gb)
+{
+  hrc_real tolerance = max(1.0e-10 * abs(b - a), 4.0 * HRC_EPSILON * max(abs(a), abs(b)));
+  int side = 0;
+  hrc_real c = a, previous = b;
+  for (int iteration = 0; iteration < 60 && abs(c - previous) > tolerance; ++iteration)
+  {
+    HRC_LOOP_TICK
+    previous = c;
+    c = (a * gb - b * ga) / (gb - ga);
+    hrc_real gc = hrcIsoBeyond(c, face);
+    if (gc == 0.0)
+    {
+      return c;
+    }
+    if ((gc > 0.0) == (gb > 0.0))
+    {
+      b = c;
+      gb = gc;
+      ga *= side == -1 ? 0.5 : 1.0;
+      side = -1;
+    }
+    else
+    {
+      a = c;
+      ga = gc;
+      gb *= side == 1 ? 0.5 : 1.0;
+      side = 1;
+    }
+  }
+  return c;
+}
+
+// The intervals hrcIsoMakePieces has still to check, depth first: at most
+// one a level and the first.
+hrc_real hrcIsoStackA[13], hrcIsoStackB[13];
+hrc_vec2 hrcIsoStackFA[13], hrcIsoStackFB[13], hrcIsoStackFM[13];
+int hrcIsoStackDepth[13];
+int hrcIsoStackTop = 0;
+
+// Pushes [a, b] with the field at its ends and middle, `depth` halvings in.
+void hrcIsoPush(hrc_real a, hrc_real b, hrc_vec2 fa, hrc_vec2 fb, hrc_vec2 fm, int depth)
+{
+  hrcIsoStackA[hrcIsoStackTop] = a;
+  hrcIsoStackB[hrcIsoStackTop] = b;
+  hrcIsoStackFA[hrcIsoStackTop] = fa;
+  hrcIsoStackFB[hrcIsoStackTop] = fb;
+  hrcIsoStackFM[hrcIsoStackTop] = fm;
+  hrcIsoStackDepth[hrcIsoStackTop] = depth;
+  ++hrcIsoStackTop;
+}
+
+// The field over [t0, t1] as pieces whose cubics are within `tolerance` of
+// it, handed to hrcIsoparametricPiece in order: the cubic Hermite of the
+// ends' values and slopes, checked at a quarter, the middle and three
+// quarters; halved where it is off, at most 12 times, the middle becoming
+// the halves' end and the quarters their middles, the nearer half pushed
+// last (vtkHexahedralIsoparametric::MakePieces). Returns whether the ray
+// goes on.
+bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
+{
+  hrcIsoStackTop = 0;
+  hrc_vec2 f0 = hrcIsoField(t0);
+  hrc_vec2 f1 = hrcIsoField(t1);
+  hrcIsoPush(t0, t1, f0, f1, hrcIsoField(0.5 * (t0 + t1)), 0);
+  while (hrcIsoStackTop > 0)
+  {
+    HRC_LOOP_TICK
+#ifdef HRC_LOOP_BUDGET
+    if (hrcLoopCount > HRC_LOOP_BUDGET)
+    {
+      return false; // the walk ends the ray as truncated
+    }
+#endif
+    int top = --hrcIsoStackTop;
+    hrc_real a = hrcIsoStackA[top], b = hrcIsoStackB[top];
+    hrc_vec2 fa = hrcIsoStackFA[top], fb = hrcIsoStackFB[top], fm = hrcIsoStackFM[top];
+    int depth = hrcIsoStackDepth[top];
+    hrc_real h = b - a;
+    hrc_vec4 p = hrcHermite(fa, fb, h);
+    bool leaf = !(h > 1.0e-9 * (t1 - t0)) || depth >= 12;
+    hrc_vec2 q1 = fm, q3 = fm;
+    if (!leaf)
+    {
+      q1 = hrcIsoField(a + 0.25 * h);
+      q3 = hrcIsoField(a + 0.75 * h);
+      hrc_real error = max(abs(fm.x - hrcEvaluateCubic(p, 0.5 * h)),
+        max(abs(q1.x - hrcEvaluateCubic(p, 0.25 * h)), abs(q3.x - hrcEvaluateCubic(p, 0.75 * h))));
+      leaf = error <= tolerance;
+    }
+    if (leaf)
+    {
+      if (!hrcIsoparametricPiece(a, b, p))
+      {
+        return false;
+      }
+      continue;
+    }
+    hrc_real mid = a + 0.5 * h;
+    hrcIsoPush(mid, b, fm, fb, q3, depth + 1);
+    hrcIsoPush(a, mid, fa, fm, q1, depth + 1);
+  }
+  return true;
+}
+
+// The isoparametric field along the ray (origin, direction) in `cell` over
+// [t0, t1] as pieces (hrcIsoparametricPiece), within `tolerance` (scalar
+// units). Where the ray is beyond a face's bilinear patch near the segment's
+// ends, the field has a kink at the patch: the pieces are made on either
+// side of it. Returns whether the ray goes on.
+bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_real t0,
+  hrc_real t1, hrc_real tolerance)
+{
+  hrcIsoCellId = cell;
+  hrcIsoThis = hrcIsoparametricCell(cell);
+  hrcIsoU = hrc_vec3(0.5);
+  hrcIsoV = hrc_vec3(0.5);
+  hrcIsoNeighbor = -1;
+  hrcIsoOrigin = origin;
+  hrcIsoDirection = direction;
+  hrc_real cuts[2] = hrc_real[2](t0, t1);
+  hrc_real inset = 1.0e-9 * (t1 - t0);
+  for (int end = 0; end < 2; ++end)
+  {
+    hrc_real tEnd = end == 0 ? t0 + inset : t1 - inset;
+    hrc_real tOther = end == 0 ? t1 - inset : t0 + inset;
+    int face = hrcIsoFaceBeyondAt(tEnd);
+    if (face < 0)
+    {
+      continue;
+    }
+    hrc_real gEnd = hrcIsoBeyond(tEnd, face), gOther = hrcIsoBeyond(tOther, face);
+    if (!(gOther < 0.0))
+    {
+      continue; // beyond it all along: no kink inside
+    }
+    cuts[end] = hrcIsoKink(face, tEnd, gEnd, tOther, gOther);
+  }
+  // A region shorter than 1e-6 of the segment (a kink within rounding of an
+  // end) is left to its neighbour: its cubics would be ill-conditioned.
+  hrc_real shortest = 1.0e-6 * (t1 - t0);
+  hrc_real bounds[4] = hrc_real[4](t0, max(t0, min(cuts[0], cuts[1])),
+    min(t1, max(cuts[0], cuts[1])), t1);
+  bounds[1] = bounds[1] - t0 < shortest ? t0 : bounds[1];
+  bounds[2] = t1 - bounds[2] < shortest ? t1 : bounds[2];
+  bounds[2] = bounds[2] - bounds[1] < shortest ? bounds[1] : bounds[2];
+  for (int k = 0; k < 3; ++k)
+  {
+    if (bounds[k + 1] > bounds[k])
+    {
+      hrcIsoU = hrc_vec3(0.5);
+      if (!hrcIsoMakePieces(bounds[k], bounds[k + 1], tolerance))
+      {
+        return false;
+      }
+    }
+  }
+  return true;
+}
