@@ -108,6 +108,123 @@ struct BlendParts
 const char* const SoftwareRenderers[] = { "llvmpipe", "softpipe", "swr", "osmesa", "gdi generic",
   "software rasterizer", "microsoft basic render" };
 
+// Whether the current context can carry an intensity projection from pass
+// to pass (HRC_PROJECTION's copy and clear of its targets).
+bool HasProjectionSupport()
+{
+  return (GLEW_VERSION_4_3 || GLEW_ARB_copy_image) && (GLEW_VERSION_4_4 || GLEW_ARB_clear_texture);
+}
+
+constexpr int MaximumLights = vtkHexahedralRayIntegration::MaximumShaderLights;
+
+// A frame's pixel rays: shifted data to world to clip coordinates and back,
+// in double, and the rays' near points and spans to the far plane.
+struct RayFrame
+{
+  vtkNew<vtkMatrix4x4> ShiftToWorld, ShiftToClip, ClipToShift;
+  // Affine in the pixel's NDC (x, y) (a camera's projection divides by a w
+  // that depends on the depth alone): their value at (0, 0) and steps per
+  // unit of x and y.
+  double NearPoint[3][3], FarSpan[3][3];
+};
+
+// The frame's rays for `renderer`'s camera and `volume`'s matrix, in the
+// mesh's shifted data coordinates (`shift` added gives data coordinates).
+// In double: the shader would cancel catastrophically unprojecting the far
+// plane in float when near / far is small.
+void MakeRayFrame(vtkRenderer* renderer, vtkVolume* volume, const double shift[3], RayFrame& rays)
+{
+  rays.ShiftToWorld->DeepCopy(volume->GetMatrix());
+  vtkNew<vtkMatrix4x4> translate;
+  for (int i = 0; i < 3; ++i)
+  {
+    translate->SetElement(i, 3, shift[i]);
+  }
+  vtkMatrix4x4::Multiply4x4(rays.ShiftToWorld, translate, rays.ShiftToWorld);
+  vtkMatrix4x4::Multiply4x4(renderer->GetActiveCamera()->GetCompositeProjectionTransformMatrix(
+                              renderer->GetTiledAspectRatio(), -1.0, 1.0),
+    rays.ShiftToWorld, rays.ShiftToClip);
+  vtkMatrix4x4::Invert(rays.ShiftToClip, rays.ClipToShift);
+  const auto unproject = [&](double x, double y, double z, double p[3]) {
+    double h[4] = { x, y, z, 1.0 };
+    rays.ClipToShift->MultiplyPoint(h, h);
+    for (int i = 0; i < 3; ++i)
+    {
+      p[i] = h[i] / h[3];
+    }
+  };
+  double n[3][3], f[3][3];
+  const double at[3][2] = { { 0.0, 0.0 }, { 1.0, 0.0 }, { 0.0, 1.0 } };
+  for (int k = 0; k < 3; ++k)
+  {
+    unproject(at[k][0], at[k][1], -1.0, n[k]);
+    unproject(at[k][0], at[k][1], 1.0, f[k]);
+  }
+  for (int i = 0; i < 3; ++i)
+  {
+    rays.NearPoint[0][i] = n[0][i];
+    rays.FarSpan[0][i] = f[0][i] - n[0][i];
+    for (int k = 1; k < 3; ++k)
+    {
+      rays.NearPoint[k][i] = n[k][i] - n[0][i];
+      rays.FarSpan[k][i] = (f[k][i] - n[k][i]) - rays.FarSpan[0][i];
+    }
+  }
+}
+
+// The iso-surfaces' uniforms: normals to world space, the material, the lights.
+struct SurfaceUniforms
+{
+  float NormalMatrix[9] = {}; // column-major inverse transpose of the volume matrix's 3x3
+  int Shade = 0;
+  float Material[4] = {}; // ambient, diffuse, specular, specular power
+  int LightCount = 0;
+  float LightPosition[MaximumLights][4] = {}, LightDirection[MaximumLights][3] = {},
+        LightDiffuse[MaximumLights][3] = {}, LightSpecular[MaximumLights][3] = {},
+        LightAttenuation[MaximumLights][3] = {}, LightCone[MaximumLights][2] = {};
+};
+
+// What both passes' programs read.
+struct PassUniforms
+{
+  const RayFrame* Rays;
+  const SurfaceUniforms* Surfaces; // read where Parts.Surfaces
+  BlendParts Parts;
+  bool Double;
+  float ViewportSize[2]; // the rays' targets
+  float StopOpacity;     // 2: never stop
+  int MaximumSteps;
+  float FieldTolerance; // the isoparametric pieces', in scalar units
+  float UnitDistance;   // the scalar opacity unit distance (projections)
+};
+
+// The OpenGL state the passes change, restored when this goes out of scope.
+struct SavedState
+{
+  explicit SavedState(vtkOpenGLState* state)
+    : Viewport(state)
+    , Blend(state)
+    , DepthMask(state)
+    , DepthFunc(state)
+    , ColorMask(state)
+    , ClearColor(state)
+    , Blending(state, GL_BLEND)
+    , DepthTest(state, GL_DEPTH_TEST)
+    , Culling(state, GL_CULL_FACE)
+    , Scissor(state, GL_SCISSOR_TEST)
+    , ScissorBox(state)
+  {
+  }
+  vtkOpenGLState::ScopedglViewport Viewport;
+  vtkOpenGLState::ScopedglBlendFuncSeparate Blend;
+  vtkOpenGLState::ScopedglDepthMask DepthMask;
+  vtkOpenGLState::ScopedglDepthFunc DepthFunc;
+  vtkOpenGLState::ScopedglColorMask ColorMask;
+  vtkOpenGLState::ScopedglClearColor ClearColor;
+  vtkOpenGLState::ScopedglEnableDisable Blending, DepthTest, Culling, Scissor;
+  vtkOpenGLState::ScopedglScissor ScissorBox;
+};
+
 } // namespace
 
 struct vtkHexahedralRayCastMapper::vtkInternals
@@ -532,6 +649,437 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     return samples;
   }
 
+  // The window this frame draws into; what was uploaded to another is released.
+  void UseWindow(vtkOpenGLRenderWindow* window)
+  {
+    if (this->Window && this->Window != window)
+    {
+      this->Release(this->Window);
+    }
+    this->Window = window;
+  }
+
+  // Whether the mesh fits the largest texture buffer this OpenGL (or
+  // MaximumTextureBufferSize) allows; an error and an empty capture if not.
+  bool FitsTextureBuffers(vtkHexahedralRayCastMapper* self, bool fp64)
+  {
+    GLint contextTexels = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &contextTexels);
+    const vtkIdType cap = self->MaximumTextureBufferSize;
+    const bool capped = cap > 0 && cap < contextTexels;
+    const vtkIdType maximumTexels = capped ? cap : contextTexels;
+    const vtkIdType needed = vtkHexahedralRayCastMapper::GetLargestTextureBuffer(this->Mesh, fp64);
+    if (needed <= maximumTexels)
+    {
+      return true;
+    }
+    vtkErrorWithObjectMacro(self, << "The mesh (" << this->Mesh->GetNumberOfCells()
+                  << " cells) needs " << needed << " texels in one texture buffer, more than "
+                  << (capped ? "MaximumTextureBufferSize" : "this OpenGL's GL_MAX_TEXTURE_BUFFER_SIZE")
+                  << " of " << maximumTexels << "; it is not rendered."
+                  << (fp64 ? " Single precision needs half as many." : ""));
+    this->FloatImage->Initialize();
+    return false;
+  }
+
+  // The mesh and the transfer function into their buffers, where either
+  // (or the precision) changed since they were uploaded.
+  void UploadScene(vtkHexahedralRayCastMapper* self, vtkVolumeProperty* property, bool fp64)
+  {
+    if (this->UploadedPackCount != this->Mesh->GetPackCount() || this->UploadedDouble != fp64)
+    {
+      this->UploadMesh(self, fp64);
+      this->UploadedPackCount = this->Mesh->GetPackCount();
+    }
+    if (this->UploadedProperty != property ||
+      this->UploadedPropertyTime != property->GetMTime() || this->UploadedDouble != fp64)
+    {
+      this->UploadTransferFunction(self, property, fp64);
+    }
+    this->UploadedDouble = fp64;
+  }
+
+  // What the frame draws (`parts`), with the buffers its variant reads
+  // uploaded and its invisible cells classified; false, with an error where
+  // it cannot be drawn here, if there is nothing to draw.
+  bool ReadyParts(vtkHexahedralRayCastMapper* self, vtkVolumeProperty* property, BlendParts& parts)
+  {
+    self->GetBlendParts(parts.Volume, parts.Surfaces);
+    parts.Surfaces = parts.Surfaces && this->IsoCount > 0;
+    parts.Projection = self->GetProjection();
+    // The isoparametric field where some cell's differs from the fitted one
+    // (a constant field per cell has no interpolation).
+    parts.Isoparametric = self->FieldModel == ISOPARAMETRIC_FIELD && !this->Mesh->GetCellData() &&
+      this->Mesh->GetNumberOfIsoparametricCells() > 0;
+    if (parts.Isoparametric && this->MeshBuffers->GetUploadedIsoparametricBytes() == 0 &&
+      !this->MeshBuffers->UploadIsoparametricCells(this->Mesh))
+    {
+      vtkErrorWithObjectMacro(self, << "The cells of the isoparametric field model could not be uploaded.");
+      return false;
+    }
+    if (parts.Projection != 0 && !HasProjectionSupport())
+    {
+      vtkErrorWithObjectMacro(self, << "Maximum and minimum intensity projection on the GPU path "
+                                       "need OpenGL 4.3 and 4.4 (or GL_ARB_copy_image and "
+                                       "GL_ARB_clear_texture); use the CPU path.");
+      return false;
+    }
+    parts.SmoothNormals = parts.Surfaces && property->GetShade(0) &&
+      self->SurfaceNormalMode == SMOOTH_NORMALS && !this->Mesh->GetCellData();
+    if (parts.SmoothNormals && this->MeshBuffers->GetUploadedGradientBytes() == 0 &&
+      !this->MeshBuffers->UploadPointGradients(this->Mesh))
+    {
+      vtkErrorWithObjectMacro(self, << "The point gradients of smooth normals could not be uploaded.");
+      return false;
+    }
+    this->InvisibleCount = 0;
+    if (self->SkipInvisibleCells && parts.Projection == 0) // a projection reaches every cell
+    {
+      this->UploadInvisibleCells(self, parts);
+      this->InvisibleCount = this->ClassifiedCount;
+    }
+    self->LastNumberOfInvisibleCells = this->InvisibleCount;
+    const bool drawn = parts.Volume || parts.Surfaces || parts.Projection != 0;
+    const bool tabled = parts.Volume || parts.Projection != 0; // needs the transfer function's nodes
+    return this->MeshBuffers->GetNumberOfBoundaryTriangles() > 0 && drawn &&
+      !(tabled && this->NodeCount == 0);
+  }
+
+  // The passes' targets bound and cleared: the accumulation, the exits, and
+  // the first surface crossings or the projection's extremes where captured.
+  void BindTargets(const BlendParts& parts, bool captureSurfaces, int width, int height)
+  {
+    vtkOpenGLState* state = this->Window->GetState();
+    // The renderer's scissor box is in window coordinates; the passes draw
+    // into their own targets from (0, 0).
+    state->vtkglDisable(GL_SCISSOR_TEST);
+    this->Framebuffer->SaveCurrentBindingsAndBuffers();
+    this->Framebuffer->Bind();
+    this->Framebuffer->AddColorAttachment(1, this->Exits[1]);
+    if (captureSurfaces)
+    {
+      this->ReadySurfaceTargets();
+      this->Framebuffer->AddColorAttachment(2, this->SurfaceNormals);
+      this->Framebuffer->AddColorAttachment(3, this->SurfaceDepths);
+      this->Framebuffer->ActivateDrawBuffers(4);
+      const float none[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
+      glClearBufferfv(GL_COLOR, 2, none);
+      glClearBufferfv(GL_COLOR, 3, none);
+    }
+    else if (parts.Projection != 0)
+    {
+      this->ReadyProjectionTargets();
+      this->Framebuffer->AddColorAttachment(2, this->Projections[1]);
+      this->Framebuffer->ActivateDrawBuffers(3);
+    }
+    else
+    {
+      this->Framebuffer->ActivateDrawBuffers(2);
+    }
+    state->vtkglViewport(0, 0, width, height);
+    state->vtkglDisable(GL_CULL_FACE);
+    state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    state->vtkglClearColor(0.0, 0.0, 0.0, 0.0);
+    state->vtkglClear(GL_COLOR_BUFFER_BIT);
+  }
+
+  // The iso-surfaces' uniforms: normals to world space, the material and
+  // the renderer's lights (the first MaximumLights, with a warning).
+  void MakeSurfaceUniforms(vtkHexahedralRayCastMapper* self, vtkRenderer* renderer,
+    vtkVolume* volume, SurfaceUniforms& u)
+  {
+    vtkNew<vtkMatrix4x4> normalToWorld;
+    vtkMatrix4x4::Invert(volume->GetMatrix(), normalToWorld);
+    for (int i = 0; i < 3; ++i) // column-major inverse transpose of the matrix's 3x3
+    {
+      for (int j = 0; j < 3; ++j)
+      {
+        u.NormalMatrix[3 * i + j] = static_cast<float>(normalToWorld->GetElement(i, j));
+      }
+    }
+    double viewDirection[3];
+    renderer->GetActiveCamera()->GetDirectionOfProjection(viewDirection);
+    const vtkHexahedralRayIntegration::SurfaceLighting lighting =
+      vtkHexahedralRayIntegration::MakeSurfaceLighting(
+        volume->GetProperty(), vtkHexahedralRayIntegration::CollectLights(renderer, viewDirection));
+    const int count = static_cast<int>(lighting.Lights.size());
+    u.LightCount = std::min(count, MaximumLights);
+    if (lighting.Shade && count > MaximumLights)
+    {
+      vtkWarningWithObjectMacro(self, << "Iso-surfaces are lit by the first " << MaximumLights
+                                      << " of " << count << " lights.");
+    }
+    for (int i = 0; i < u.LightCount; ++i)
+    {
+      const vtkHexahedralRayIntegration::SurfaceLight& l = lighting.Lights[i];
+      for (int c = 0; c < 3; ++c)
+      {
+        u.LightPosition[i][c] = static_cast<float>(l.Position[c]);
+        u.LightDirection[i][c] = static_cast<float>(l.Direction[c]);
+        u.LightDiffuse[i][c] = static_cast<float>(l.Diffuse[c]);
+        u.LightSpecular[i][c] = static_cast<float>(l.Specular[c]);
+        u.LightAttenuation[i][c] = static_cast<float>(l.Attenuation[c]);
+      }
+      u.LightPosition[i][3] = l.Positional ? 1.0f : 0.0f;
+      u.LightCone[i][0] = static_cast<float>(l.ConeCosine);
+      u.LightCone[i][1] = static_cast<float>(l.Exponent);
+    }
+    u.Shade = lighting.Shade ? 1 : 0;
+    u.Material[0] = static_cast<float>(lighting.Ambient);
+    u.Material[1] = static_cast<float>(lighting.Diffuse);
+    u.Material[2] = static_cast<float>(lighting.Specular);
+    u.Material[3] = static_cast<float>(lighting.SpecularPower);
+  }
+
+  // The uniforms and textures both passes read (the entry pass uses some).
+  void SetPassUniforms(vtkShaderProgram* program, const PassUniforms& u)
+  {
+    const RayFrame& rays = *u.Rays;
+    SetMatrixUniform(program, "MCDCMatrix", rays.ShiftToClip);
+    SetRealMatrixUniform(program, "DCMCMatrix", rays.ClipToShift, u.Double);
+    for (int k = 0; k < 3; ++k)
+    {
+      const std::string index = "[" + std::to_string(k) + "]";
+      SetRealVectorUniform(program, ("nearPoint" + index).c_str(), rays.NearPoint[k], u.Double);
+      SetRealVectorUniform(program, ("farSpan" + index).c_str(), rays.FarSpan[k], u.Double);
+    }
+    SetRealMatrixUniform(program, "MCWCMatrix", rays.ShiftToWorld, u.Double);
+    program->SetUniform2f("viewportSize", u.ViewportSize);
+    program->SetUniformf("stopOpacity", u.StopOpacity);
+    program->SetUniformi("maximumSteps", u.MaximumSteps);
+    program->SetUniformi("nodeCount", this->NodeCount);
+    if (u.Parts.Isoparametric)
+    {
+      program->SetUniformf("fieldTolerance", u.FieldTolerance);
+    }
+    if (u.Parts.Projection != 0)
+    {
+      program->SetUniformf("unitDistance", u.UnitDistance);
+    }
+    this->MeshBuffers->Bind(program);
+    if (this->Mesh->GetCoefficientFrame() == vtkHexahedralMesh::GLOBAL_FRAME)
+    {
+      const double* shift = this->Mesh->GetShift();
+      const double origin[3] = { -shift[0], -shift[1], -shift[2] };
+      SetRealVectorUniform(program, "globalOrigin", origin, u.Double);
+    }
+    for (const auto& b : { std::make_pair("nodeScalars", &this->NodeScalars),
+           std::make_pair("nodeOptics", &this->NodeOptics) })
+    {
+      b.second->Texture->Activate();
+      program->SetUniformi(b.first, b.second->Texture->GetTextureUnit());
+    }
+    this->SceneDepth->Activate();
+    program->SetUniformi("sceneDepth", this->SceneDepth->GetTextureUnit());
+    if (!u.Parts.Surfaces)
+    {
+      return;
+    }
+    const SurfaceUniforms& s = *u.Surfaces;
+    program->SetUniformi("isoCount", this->IsoCount);
+    program->SetUniformMatrix3x3("normalMatrix", const_cast<float*>(s.NormalMatrix));
+    program->SetUniformi("shade", s.Shade);
+    program->SetUniform4f("material", s.Material);
+    program->SetUniformi("lightCount", s.LightCount);
+    program->SetUniform4fv("lightPosition", MaximumLights, s.LightPosition);
+    program->SetUniform3fv("lightDirection", MaximumLights, s.LightDirection);
+    program->SetUniform3fv("lightDiffuse", MaximumLights, s.LightDiffuse);
+    program->SetUniform3fv("lightSpecular", MaximumLights, s.LightSpecular);
+    program->SetUniform3fv("lightAttenuation", MaximumLights, s.LightAttenuation);
+    program->SetUniform2fv("lightCone", MaximumLights, s.LightCone);
+    for (const auto& b : { std::make_pair("isoValues", &this->IsoValues),
+           std::make_pair("isoOptics", &this->IsoOptics) })
+    {
+      b.second->Texture->Activate();
+      program->SetUniformi(b.first, b.second->Texture->GetTextureUnit());
+    }
+  }
+
+  // Deactivates what SetPassUniforms activated.
+  void UnsetPassUniforms(const PassUniforms& u)
+  {
+    this->MeshBuffers->Unbind();
+    for (TextureBuffer* b : { &this->NodeScalars, &this->NodeOptics })
+    {
+      b->Texture->Deactivate();
+    }
+    this->SceneDepth->Deactivate();
+    if (u.Parts.Surfaces)
+    {
+      this->IsoValues.Texture->Deactivate();
+      this->IsoOptics.Texture->Deactivate();
+    }
+  }
+
+  // Entry: the nearest boundary entry behind each ray's previous exit (in
+  // Exits[read]) into EntryDepth; returns how many fragments entered.
+  GLuint RunEntryPass(const PassUniforms& u, int pass, int read)
+  {
+    vtkOpenGLState* state = this->Window->GetState();
+    state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    state->vtkglEnable(GL_DEPTH_TEST);
+    state->vtkglDepthMask(GL_TRUE);
+    state->vtkglDepthFunc(GL_LESS);
+    state->vtkglClearDepth(1.0);
+    state->vtkglClear(GL_DEPTH_BUFFER_BIT);
+    state->vtkglDisable(GL_BLEND);
+    this->MeshBuffers->BindBoundary(this->EntryPass);
+    this->SetPassUniforms(this->EntryPass.Program, u);
+    this->EntryPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
+    this->Exits[read]->Activate();
+    this->EntryPass.Program->SetUniformi("previousExits", this->Exits[read]->GetTextureUnit());
+    this->CountSamples(true);
+    this->MeshBuffers->DrawBoundary(this->EntryPass);
+    const GLuint entering = this->CountSamples(false);
+    this->Exits[read]->Deactivate();
+    this->UnsetPassUniforms(u);
+    return entering;
+  }
+
+  // Integration: walk from those entries; blend front to back into the
+  // accumulation, write the exits (not blended) for the next pass. The
+  // fragment shader writes its depth, so the depth test would come after
+  // it: instead each fragment compares its depth with the entries' (read
+  // from EntryDepth, detached) and only the one kept walks.
+  void RunIntegrationPass(const PassUniforms& u, int pass, int read)
+  {
+    vtkOpenGLState* state = this->Window->GetState();
+    state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    const float nothing[4] = { 3.0e38f, 3.0e38f, 3.0e38f, 3.0e38f };
+    glClearBufferfv(GL_COLOR, 1, nothing);
+    state->vtkglDepthMask(GL_FALSE);
+    state->vtkglDisable(GL_DEPTH_TEST);
+    this->Framebuffer->RemoveDepthAttachment();
+    state->vtkglEnable(GL_BLEND);
+    state->vtkglBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
+    glDisablei(GL_BLEND, 1);
+    this->MeshBuffers->BindBoundary(this->IntegrationPass);
+    this->SetPassUniforms(this->IntegrationPass.Program, u);
+    this->IntegrationPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
+    this->EntryDepth->Activate();
+    this->IntegrationPass.Program->SetUniformi("entryDepth", this->EntryDepth->GetTextureUnit());
+    if (u.Parts.Projection != 0)
+    {
+      // Each walking ray writes its extreme so far from the passes' before
+      // (read from the other target, which the pixels that do not walk keep
+      // through the copy), and the colour of it, replacing the last.
+      vtkTextureObject* before = this->Projections[read];
+      vtkTextureObject* after = this->Projections[1 - read];
+      glCopyImageSubData(before->GetHandle(), GL_TEXTURE_2D, 0, 0, 0, 0, after->GetHandle(),
+        GL_TEXTURE_2D, 0, 0, 0, 0, this->Size[0], this->Size[1], 1);
+      this->Framebuffer->AddColorAttachment(2, after);
+      before->Activate();
+      this->IntegrationPass.Program->SetUniformi("previousProjection", before->GetTextureUnit());
+      state->vtkglDisable(GL_BLEND);
+    }
+    this->MeshBuffers->DrawBoundary(this->IntegrationPass);
+    this->EntryDepth->Deactivate();
+    if (u.Parts.Projection != 0)
+    {
+      this->Projections[read]->Deactivate();
+    }
+    else
+    {
+      glEnablei(GL_BLEND, 1);
+    }
+    this->UnsetPassUniforms(u);
+  }
+
+  // The rays that hit the step bound marked their exit record truncated
+  // (in Exits[write]): how many.
+  GLuint CountTruncatedRays(int write)
+  {
+    vtkOpenGLState* state = this->Window->GetState();
+    state->vtkglDisable(GL_DEPTH_TEST);
+    state->vtkglDisable(GL_BLEND);
+    state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    if (!this->Truncated)
+    {
+      this->Truncated = new vtkOpenGLQuadHelper(this->Window, nullptr, vtkHexahedralTruncatedFS, "");
+    }
+    if (!this->Truncated->Program)
+    {
+      return 0;
+    }
+    this->Window->GetShaderCache()->ReadyShaderProgram(this->Truncated->Program);
+    this->Exits[write]->Activate();
+    this->Truncated->Program->SetUniformi("exits", this->Exits[write]->GetTextureUnit());
+    this->CountSamples(true);
+    this->Truncated->Render();
+    const GLuint truncated = this->CountSamples(false);
+    this->Exits[write]->Deactivate();
+    return truncated;
+  }
+
+  // The depth-peeling passes: each entry pass keeps the nearest boundary
+  // entry behind each ray's previous exit, its integration pass walks from
+  // there; until no ray enters again or MaximumNumberOfPasses. Returns
+  // which of the two projection targets holds the last pass's extremes.
+  int RunPasses(vtkHexahedralRayCastMapper* self, const PassUniforms& u)
+  {
+    int read = 0; // Exits[read] holds the previous pass's exits
+    for (int pass = 0; pass < self->MaximumNumberOfPasses; ++pass)
+    {
+      const int write = 1 - read;
+      this->Framebuffer->AddColorAttachment(1, this->Exits[write]);
+      this->Framebuffer->AddDepthAttachment(this->EntryDepth);
+      if (this->RunEntryPass(u, pass, read) == 0)
+      {
+        break;
+      }
+      ++self->LastNumberOfPasses;
+      this->RunIntegrationPass(u, pass, read);
+      self->LastNumberOfTruncatedRays += this->CountTruncatedRays(write);
+      read = write;
+    }
+    return read;
+  }
+
+  // CaptureFloatImage: the accumulated RGBA into the float image, and the
+  // first surface crossings or the projection's extremes (`projection`).
+  void DownloadCaptures(
+    const BlendParts& parts, bool captureSurfaces, int width, int height, int projection)
+  {
+    vtkPixelBufferObject* pixels = this->Accumulation->Download();
+    vtkNew<vtkFloatArray> rgba;
+    rgba->SetName("RGBA");
+    rgba->SetNumberOfComponents(4);
+    rgba->SetNumberOfTuples(static_cast<vtkIdType>(width) * height);
+    const float* mapped = static_cast<const float*>(pixels->MapPackedBuffer());
+    std::copy(mapped, mapped + 4 * static_cast<size_t>(width) * height, rgba->GetPointer(0));
+    pixels->UnmapPackedBuffer();
+    pixels->Delete();
+    this->FloatImage->SetDimensions(width, height, 1);
+    this->FloatImage->GetPointData()->Initialize();
+    this->FloatImage->GetPointData()->SetScalars(rgba);
+    if (captureSurfaces)
+    {
+      this->DownloadSurfaceCapture(width, height);
+    }
+    if (parts.Projection != 0)
+    {
+      this->DownloadProjectionCapture(width, height, this->Projections[projection]);
+    }
+  }
+
+  // Warnings for a frame that reached a limit: the step bound (or the
+  // software rasterizer's loop budget), or the passes.
+  void ReportFrameLimits(vtkHexahedralRayCastMapper* self)
+  {
+    if (self->LastNumberOfTruncatedRays > 0)
+    {
+      vtkWarningWithObjectMacro(self, << self->LastNumberOfTruncatedRays
+                      << " rays stopped at MaximumStepsPerRay (" << self->MaximumStepsPerRay << ")"
+                      << (vtkHexahedralRayCastMapper::IsSoftwareRenderer(this->Window) ? " or at this OpenGL's loop budget" : "")
+                      << " in this frame.");
+    }
+    if (self->LastNumberOfPasses == self->MaximumNumberOfPasses)
+    {
+      vtkWarningWithObjectMacro(self, << "The frame used all " << self->MaximumNumberOfPasses
+                                      << " depth-peeling passes; rays may miss later entries.");
+    }
+  }
+
   void Release(vtkWindow* window)
   {
     for (TextureBuffer* b : { &this->NodeScalars, &this->NodeOptics, &this->IsoValues, &this->IsoOptics })
@@ -623,17 +1171,6 @@ vtkIdType vtkHexahedralRayCastMapper::GetLargestTextureBuffer(vtkHexahedralMesh*
 {
   return vtkHexahedralMeshBuffers::GetLargestTextureBuffer(mesh, fp64);
 }
-
-//------------------------------------------------------------------------------
-// Whether the current context can carry an intensity projection from pass
-// to pass (HRC_PROJECTION's copy and clear of its targets).
-namespace
-{
-bool HasProjectionSupport()
-{
-  return (GLEW_VERSION_4_3 || GLEW_ARB_copy_image) && (GLEW_VERSION_4_4 || GLEW_ARB_clear_texture);
-}
-} // namespace
 
 //------------------------------------------------------------------------------
 // Which path draws this frame: the one requested, or for DefaultRenderMode
@@ -735,85 +1272,25 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   {
     return;
   }
-  if (in.Window && in.Window != window)
-  {
-    in.Release(in.Window);
-  }
-  in.Window = window;
+  in.UseWindow(window);
   this->LastNumberOfPasses = 0;
   this->LastNumberOfTruncatedRays = 0;
-
   in.Mesh = this->UpdateMesh();
   const bool fp64 = this->UseDoublePrecision;
-  GLint contextTexels = 0;
-  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &contextTexels);
-  const bool capped =
-    this->MaximumTextureBufferSize > 0 && this->MaximumTextureBufferSize < contextTexels;
-  const vtkIdType maximumTexels = capped ? this->MaximumTextureBufferSize : contextTexels;
-  const vtkIdType needed = GetLargestTextureBuffer(in.Mesh, fp64);
-  if (needed > maximumTexels)
+  if (!in.FitsTextureBuffers(this, fp64))
   {
-    vtkErrorMacro(<< "The mesh (" << in.Mesh->GetNumberOfCells() << " cells) needs " << needed
-                  << " texels in one texture buffer, more than "
-                  << (capped ? "MaximumTextureBufferSize" : "this OpenGL's GL_MAX_TEXTURE_BUFFER_SIZE")
-                  << " of " << maximumTexels << "; it is not rendered."
-                  << (fp64 ? " Single precision needs half as many." : ""));
-    in.FloatImage->Initialize();
     return;
-  }
-  if (in.UploadedPackCount != in.Mesh->GetPackCount() || in.UploadedDouble != fp64)
-  {
-    in.UploadMesh(this, fp64);
-    in.UploadedPackCount = in.Mesh->GetPackCount();
   }
   vtkVolumeProperty* property = volume->GetProperty();
-  if (in.UploadedProperty != property || in.UploadedPropertyTime != property->GetMTime() ||
-    in.UploadedDouble != fp64)
-  {
-    in.UploadTransferFunction(this, property, fp64);
-  }
-  in.UploadedDouble = fp64;
+  in.UploadScene(this, property, fp64);
   vtkOpenGLCheckErrorMacro("failed after uploading the mesh and the transfer function");
   BlendParts parts;
-  this->GetBlendParts(parts.Volume, parts.Surfaces);
-  parts.Surfaces = parts.Surfaces && in.IsoCount > 0;
-  parts.Projection = this->GetProjection();
-  // The isoparametric field where some cell's differs from the fitted one
-  // (a constant field per cell has no interpolation).
-  parts.Isoparametric = this->FieldModel == ISOPARAMETRIC_FIELD && !in.Mesh->GetCellData() &&
-    in.Mesh->GetNumberOfIsoparametricCells() > 0;
-  if (parts.Isoparametric && in.MeshBuffers->GetUploadedIsoparametricBytes() == 0 &&
-    !in.MeshBuffers->UploadIsoparametricCells(in.Mesh))
+  if (!in.ReadyParts(this, property, parts))
   {
-    vtkErrorMacro(<< "The cells of the isoparametric field model could not be uploaded.");
-    return;
-  }
-  if (parts.Projection != 0 && !HasProjectionSupport())
-  {
-    vtkErrorMacro(<< "Maximum and minimum intensity projection on the GPU path need OpenGL 4.3 "
-                     "and 4.4 (or GL_ARB_copy_image and GL_ARB_clear_texture); use the CPU path.");
-    return;
-  }
-  parts.SmoothNormals = parts.Surfaces && property->GetShade(0) &&
-    this->SurfaceNormalMode == SMOOTH_NORMALS && !in.Mesh->GetCellData();
-  if (parts.SmoothNormals && in.MeshBuffers->GetUploadedGradientBytes() == 0 &&
-    !in.MeshBuffers->UploadPointGradients(in.Mesh))
-  {
-    vtkErrorMacro(<< "The point gradients of smooth normals could not be uploaded.");
     return;
   }
   const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;
-  in.InvisibleCount = 0;
-  if (this->SkipInvisibleCells && parts.Projection == 0) // a projection reaches every cell
-  {
-    in.UploadInvisibleCells(this, parts);
-    in.InvisibleCount = in.ClassifiedCount;
-  }
-  this->LastNumberOfInvisibleCells = in.InvisibleCount;
-  const bool drawn = parts.Volume || parts.Surfaces || parts.Projection != 0;
-  const bool tabled = parts.Volume || parts.Projection != 0; // needs the transfer function's nodes
-  if (in.MeshBuffers->GetNumberOfBoundaryTriangles() == 0 || !drawn ||
-    (tabled && in.NodeCount == 0) || !in.ReadyPrograms(this, parts, captureSurfaces))
+  if (!in.ReadyPrograms(this, parts, captureSurfaces))
   {
     return;
   }
@@ -832,347 +1309,27 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   in.CaptureSceneDepth(renderer, rayWidth, rayHeight);
   vtkOpenGLCheckErrorMacro("failed after readying the targets and the scene's depth");
 
-  // Shifted data -> world -> clip, in double, then inverted for the rays.
-  const double* shift = in.Mesh->GetShift();
-  vtkNew<vtkMatrix4x4> shiftToWorld;
-  shiftToWorld->DeepCopy(volume->GetMatrix());
-  vtkNew<vtkMatrix4x4> translate;
-  for (int i = 0; i < 3; ++i)
+  RayFrame rays;
+  MakeRayFrame(renderer, volume, in.Mesh->GetShift(), rays);
+  SurfaceUniforms surfaces;
+  if (parts.Surfaces)
   {
-    translate->SetElement(i, 3, shift[i]);
+    in.MakeSurfaceUniforms(this, renderer, volume, surfaces);
   }
-  vtkMatrix4x4::Multiply4x4(shiftToWorld, translate, shiftToWorld);
-  vtkNew<vtkMatrix4x4> shiftToClip;
-  vtkMatrix4x4::Multiply4x4(renderer->GetActiveCamera()->GetCompositeProjectionTransformMatrix(
-                              renderer->GetTiledAspectRatio(), -1.0, 1.0),
-    shiftToWorld, shiftToClip);
-  vtkNew<vtkMatrix4x4> clipToShift;
-  vtkMatrix4x4::Invert(shiftToClip, clipToShift);
-  // The pixel rays' near points and spans to the far plane, affine in the
-  // pixel's NDC (x, y) (a camera's projection divides by a w that depends on
-  // the depth alone): their value at (0, 0) and steps per unit of x and y,
-  // in double. The shader would cancel catastrophically unprojecting the far
-  // plane in float when near / far is small.
-  double nearPoint[3][3], farSpan[3][3];
-  {
-    const auto unproject = [&](double x, double y, double z, double p[3]) {
-      double h[4] = { x, y, z, 1.0 };
-      clipToShift->MultiplyPoint(h, h);
-      for (int i = 0; i < 3; ++i)
-      {
-        p[i] = h[i] / h[3];
-      }
-    };
-    double n[3][3], f[3][3];
-    const double at[3][2] = { { 0.0, 0.0 }, { 1.0, 0.0 }, { 0.0, 1.0 } };
-    for (int k = 0; k < 3; ++k)
-    {
-      unproject(at[k][0], at[k][1], -1.0, n[k]);
-      unproject(at[k][0], at[k][1], 1.0, f[k]);
-    }
-    for (int i = 0; i < 3; ++i)
-    {
-      nearPoint[0][i] = n[0][i];
-      farSpan[0][i] = f[0][i] - n[0][i];
-      for (int k = 1; k < 3; ++k)
-      {
-        nearPoint[k][i] = n[k][i] - n[0][i];
-        farSpan[k][i] = (f[k][i] - n[k][i]) - farSpan[0][i];
-      }
-    }
-  }
+  PassUniforms uniforms{ &rays, &surfaces, parts, fp64,
+    { static_cast<float>(rayWidth), static_cast<float>(rayHeight) },
+    this->EarlyTerminationOpacity >= 1.0 ? 2.0f : static_cast<float>(this->EarlyTerminationOpacity),
+    this->MaximumStepsPerRay, static_cast<float>(this->GetFieldToleranceInScalarUnits(false)),
+    static_cast<float>(std::max(property->GetScalarOpacityUnitDistance(0), 1e-300)) };
 
-  vtkOpenGLState* state = window->GetState();
-  vtkOpenGLState::ScopedglViewport savedViewport(state);
-  vtkOpenGLState::ScopedglBlendFuncSeparate savedBlend(state);
-  vtkOpenGLState::ScopedglDepthMask savedDepthMask(state);
-  vtkOpenGLState::ScopedglDepthFunc savedDepthFunc(state);
-  vtkOpenGLState::ScopedglColorMask savedColorMask(state);
-  vtkOpenGLState::ScopedglClearColor savedClearColor(state);
-  vtkOpenGLState::ScopedglEnableDisable savedBlending(state, GL_BLEND);
-  vtkOpenGLState::ScopedglEnableDisable savedDepthTest(state, GL_DEPTH_TEST);
-  vtkOpenGLState::ScopedglEnableDisable savedCulling(state, GL_CULL_FACE);
-
-  // The renderer's scissor box is in window coordinates; the passes draw
-  // into their own targets from (0, 0).
-  vtkOpenGLState::ScopedglEnableDisable savedScissor(state, GL_SCISSOR_TEST);
-  vtkOpenGLState::ScopedglScissor savedScissorBox(state);
-  state->vtkglDisable(GL_SCISSOR_TEST);
-  in.Framebuffer->SaveCurrentBindingsAndBuffers();
-  in.Framebuffer->Bind();
-  in.Framebuffer->AddColorAttachment(1, in.Exits[1]);
-  if (captureSurfaces)
-  {
-    in.ReadySurfaceTargets();
-    in.Framebuffer->AddColorAttachment(2, in.SurfaceNormals);
-    in.Framebuffer->AddColorAttachment(3, in.SurfaceDepths);
-    in.Framebuffer->ActivateDrawBuffers(4);
-    const float none[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
-    glClearBufferfv(GL_COLOR, 2, none);
-    glClearBufferfv(GL_COLOR, 3, none);
-  }
-  else if (parts.Projection != 0)
-  {
-    in.ReadyProjectionTargets();
-    in.Framebuffer->AddColorAttachment(2, in.Projections[1]);
-    in.Framebuffer->ActivateDrawBuffers(3);
-  }
-  else
-  {
-    in.Framebuffer->ActivateDrawBuffers(2);
-  }
-  state->vtkglViewport(0, 0, rayWidth, rayHeight);
-  state->vtkglDisable(GL_CULL_FACE);
-  state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  state->vtkglClearColor(0.0, 0.0, 0.0, 0.0);
-  state->vtkglClear(GL_COLOR_BUFFER_BIT);
-
-  const float viewportSize[2] = { static_cast<float>(rayWidth), static_cast<float>(rayHeight) };
-  const float stop =
-    this->EarlyTerminationOpacity >= 1.0 ? 2.0f : static_cast<float>(this->EarlyTerminationOpacity);
-  // Iso-surfaces: normals to world space, the material and the lights.
-  vtkNew<vtkMatrix4x4> normalToWorld;
-  vtkMatrix4x4::Invert(volume->GetMatrix(), normalToWorld);
-  float normalMatrix[9]; // column-major inverse transpose of the matrix's 3x3
-  for (int i = 0; i < 3; ++i)
-  {
-    for (int j = 0; j < 3; ++j)
-    {
-      normalMatrix[3 * i + j] = static_cast<float>(normalToWorld->GetElement(i, j));
-    }
-  }
-  double viewDirection[3];
-  renderer->GetActiveCamera()->GetDirectionOfProjection(viewDirection);
-  const vtkHexahedralRayIntegration::SurfaceLighting lighting =
-    vtkHexahedralRayIntegration::MakeSurfaceLighting(
-      property, vtkHexahedralRayIntegration::CollectLights(renderer, viewDirection));
-  const int maximumLights = vtkHexahedralRayIntegration::MaximumShaderLights;
-  const int lightCount = std::min(static_cast<int>(lighting.Lights.size()), maximumLights);
-  if (parts.Surfaces && lighting.Shade && static_cast<int>(lighting.Lights.size()) > maximumLights)
-  {
-    vtkWarningMacro(<< "Iso-surfaces are lit by the first " << maximumLights << " of "
-                    << lighting.Lights.size() << " lights.");
-  }
-  float lightPosition[8][4] = {}, lightDirection[8][3] = {}, lightDiffuse[8][3] = {},
-        lightSpecular[8][3] = {}, lightAttenuation[8][3] = {}, lightCone[8][2] = {};
-  for (int i = 0; i < lightCount; ++i)
-  {
-    const vtkHexahedralRayIntegration::SurfaceLight& l = lighting.Lights[i];
-    for (int c = 0; c < 3; ++c)
-    {
-      lightPosition[i][c] = static_cast<float>(l.Position[c]);
-      lightDirection[i][c] = static_cast<float>(l.Direction[c]);
-      lightDiffuse[i][c] = static_cast<float>(l.Diffuse[c]);
-      lightSpecular[i][c] = static_cast<float>(l.Specular[c]);
-      lightAttenuation[i][c] = static_cast<float>(l.Attenuation[c]);
-    }
-    lightPosition[i][3] = l.Positional ? 1.0f : 0.0f;
-    lightCone[i][0] = static_cast<float>(l.ConeCosine);
-    lightCone[i][1] = static_cast<float>(l.Exponent);
-  }
-  const float material[4] = { static_cast<float>(lighting.Ambient),
-    static_cast<float>(lighting.Diffuse), static_cast<float>(lighting.Specular),
-    static_cast<float>(lighting.SpecularPower) };
-  auto setSurfaceUniforms = [&](vtkShaderProgram* program) {
-    program->SetUniformi("isoCount", in.IsoCount);
-    program->SetUniformMatrix3x3("normalMatrix", normalMatrix);
-    program->SetUniformi("shade", lighting.Shade ? 1 : 0);
-    program->SetUniform4f("material", material);
-    program->SetUniformi("lightCount", lightCount);
-    program->SetUniform4fv("lightPosition", maximumLights, lightPosition);
-    program->SetUniform3fv("lightDirection", maximumLights, lightDirection);
-    program->SetUniform3fv("lightDiffuse", maximumLights, lightDiffuse);
-    program->SetUniform3fv("lightSpecular", maximumLights, lightSpecular);
-    program->SetUniform3fv("lightAttenuation", maximumLights, lightAttenuation);
-    program->SetUniform2fv("lightCone", maximumLights, lightCone);
-    for (const auto& b : { std::make_pair("isoValues", &in.IsoValues),
-           std::make_pair("isoOptics", &in.IsoOptics) })
-    {
-      b.second->Texture->Activate();
-      program->SetUniformi(b.first, b.second->Texture->GetTextureUnit());
-    }
-  };
-
-  auto setUniforms = [&](vtkShaderProgram* program) {
-    SetMatrixUniform(program, "MCDCMatrix", shiftToClip);
-    SetRealMatrixUniform(program, "DCMCMatrix", clipToShift, fp64);
-    for (int k = 0; k < 3; ++k)
-    {
-      const std::string index = "[" + std::to_string(k) + "]";
-      SetRealVectorUniform(program, ("nearPoint" + index).c_str(), nearPoint[k], fp64);
-      SetRealVectorUniform(program, ("farSpan" + index).c_str(), farSpan[k], fp64);
-    }
-    SetRealMatrixUniform(program, "MCWCMatrix", shiftToWorld, fp64);
-    program->SetUniform2f("viewportSize", viewportSize);
-    program->SetUniformf("stopOpacity", stop);
-    program->SetUniformi("maximumSteps", this->MaximumStepsPerRay);
-    program->SetUniformi("nodeCount", in.NodeCount);
-    if (parts.Isoparametric)
-    {
-      program->SetUniformf("fieldTolerance",
-        static_cast<float>(this->GetFieldToleranceInScalarUnits(false)));
-    }
-    if (parts.Projection != 0)
-    {
-      program->SetUniformf("unitDistance",
-        static_cast<float>(std::max(property->GetScalarOpacityUnitDistance(0), 1e-300)));
-    }
-    in.MeshBuffers->Bind(program);
-    if (in.Mesh->GetCoefficientFrame() == vtkHexahedralMesh::GLOBAL_FRAME)
-    {
-      const double* shift = in.Mesh->GetShift();
-      const double origin[3] = { -shift[0], -shift[1], -shift[2] };
-      SetRealVectorUniform(program, "globalOrigin", origin, fp64);
-    }
-    const std::pair<const char*, TextureBuffer*> buffers[] = { { "nodeScalars", &in.NodeScalars },
-      { "nodeOptics", &in.NodeOptics } };
-    for (const auto& b : buffers)
-    {
-      b.second->Texture->Activate();
-      program->SetUniformi(b.first, b.second->Texture->GetTextureUnit());
-    }
-    in.SceneDepth->Activate();
-    program->SetUniformi("sceneDepth", in.SceneDepth->GetTextureUnit());
-    if (parts.Surfaces)
-    {
-      setSurfaceUniforms(program);
-    }
-  };
-  auto deactivate = [&]() {
-    in.MeshBuffers->Unbind();
-    for (TextureBuffer* b : { &in.NodeScalars, &in.NodeOptics })
-    {
-      b->Texture->Deactivate();
-    }
-    in.SceneDepth->Deactivate();
-    if (parts.Surfaces)
-    {
-      in.IsoValues.Texture->Deactivate();
-      in.IsoOptics.Texture->Deactivate();
-    }
-  };
-
-  int read = 0; // Exits[read] holds the previous pass's exits
-  for (int pass = 0; pass < this->MaximumNumberOfPasses; ++pass)
-  {
-    const int write = 1 - read;
-    in.Framebuffer->AddColorAttachment(1, in.Exits[write]);
-    in.Framebuffer->AddDepthAttachment(in.EntryDepth);
-
-    // Entry: the nearest boundary entry behind each ray's previous exit.
-    state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    state->vtkglEnable(GL_DEPTH_TEST);
-    state->vtkglDepthMask(GL_TRUE);
-    state->vtkglDepthFunc(GL_LESS);
-    state->vtkglClearDepth(1.0);
-    state->vtkglClear(GL_DEPTH_BUFFER_BIT);
-    state->vtkglDisable(GL_BLEND);
-    in.MeshBuffers->BindBoundary(in.EntryPass);
-    setUniforms(in.EntryPass.Program);
-    in.EntryPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
-    in.Exits[read]->Activate();
-    in.EntryPass.Program->SetUniformi("previousExits", in.Exits[read]->GetTextureUnit());
-    in.CountSamples(true);
-    in.MeshBuffers->DrawBoundary(in.EntryPass);
-    const GLuint entering = in.CountSamples(false);
-    in.Exits[read]->Deactivate();
-    deactivate();
-    if (entering == 0)
-    {
-      break;
-    }
-    ++this->LastNumberOfPasses;
-
-    // Integration: walk from those entries; blend front to back into the
-    // accumulation, write the exits (not blended) for the next pass. The
-    // fragment shader writes its depth, so the depth test would come after
-    // it: instead each fragment compares its depth with the entries' (read
-    // from EntryDepth, detached) and only the one kept walks.
-    state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    const float nothing[4] = { 3.0e38f, 3.0e38f, 3.0e38f, 3.0e38f };
-    glClearBufferfv(GL_COLOR, 1, nothing);
-    state->vtkglDepthMask(GL_FALSE);
-    state->vtkglDisable(GL_DEPTH_TEST);
-    in.Framebuffer->RemoveDepthAttachment();
-    state->vtkglEnable(GL_BLEND);
-    state->vtkglBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
-    glDisablei(GL_BLEND, 1);
-    in.MeshBuffers->BindBoundary(in.IntegrationPass);
-    setUniforms(in.IntegrationPass.Program);
-    in.IntegrationPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
-    in.EntryDepth->Activate();
-    in.IntegrationPass.Program->SetUniformi("entryDepth", in.EntryDepth->GetTextureUnit());
-    if (parts.Projection != 0)
-    {
-      // Each walking ray writes its extreme so far from the passes' before
-      // (read from the other target, which the pixels that do not walk keep
-      // through the copy), and the colour of it, replacing the last.
-      vtkTextureObject* before = in.Projections[read];
-      vtkTextureObject* after = in.Projections[write];
-      glCopyImageSubData(before->GetHandle(), GL_TEXTURE_2D, 0, 0, 0, 0, after->GetHandle(),
-        GL_TEXTURE_2D, 0, 0, 0, 0, rayWidth, rayHeight, 1);
-      in.Framebuffer->AddColorAttachment(2, after);
-      before->Activate();
-      in.IntegrationPass.Program->SetUniformi("previousProjection", before->GetTextureUnit());
-      state->vtkglDisable(GL_BLEND);
-    }
-    in.MeshBuffers->DrawBoundary(in.IntegrationPass);
-    in.EntryDepth->Deactivate();
-    if (parts.Projection != 0)
-    {
-      in.Projections[read]->Deactivate();
-    }
-    else
-    {
-      glEnablei(GL_BLEND, 1);
-    }
-    deactivate();
-
-    // Rays that hit the step bound marked their exit record truncated: count them.
-    state->vtkglDisable(GL_DEPTH_TEST);
-    state->vtkglDisable(GL_BLEND);
-    state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    if (!in.Truncated)
-    {
-      in.Truncated = new vtkOpenGLQuadHelper(window, nullptr, vtkHexahedralTruncatedFS, "");
-    }
-    if (in.Truncated->Program)
-    {
-      window->GetShaderCache()->ReadyShaderProgram(in.Truncated->Program);
-      in.Exits[write]->Activate();
-      in.Truncated->Program->SetUniformi("exits", in.Exits[write]->GetTextureUnit());
-      in.CountSamples(true);
-      in.Truncated->Render();
-      this->LastNumberOfTruncatedRays += in.CountSamples(false);
-      in.Exits[write]->Deactivate();
-    }
-    read = write;
-  }
+  SavedState saved(window->GetState()); // until the frame is drawn over the scene
+  in.BindTargets(parts, captureSurfaces, rayWidth, rayHeight);
+  const int projection = in.RunPasses(this, uniforms);
   in.Framebuffer->RestorePreviousBindingsAndBuffers();
   vtkOpenGLCheckErrorMacro("failed after the depth-peeling passes");
-
   if (this->CaptureFloatImage)
   {
-    vtkPixelBufferObject* pixels = in.Accumulation->Download();
-    vtkNew<vtkFloatArray> rgba;
-    rgba->SetName("RGBA");
-    rgba->SetNumberOfComponents(4);
-    rgba->SetNumberOfTuples(static_cast<vtkIdType>(rayWidth) * rayHeight);
-    const float* mapped = static_cast<const float*>(pixels->MapPackedBuffer());
-    std::copy(mapped, mapped + 4 * static_cast<size_t>(rayWidth) * rayHeight, rgba->GetPointer(0));
-    pixels->UnmapPackedBuffer();
-    pixels->Delete();
-    in.FloatImage->SetDimensions(rayWidth, rayHeight, 1);
-    in.FloatImage->GetPointData()->Initialize();
-    in.FloatImage->GetPointData()->SetScalars(rgba);
-    if (captureSurfaces)
-    {
-      in.DownloadSurfaceCapture(rayWidth, rayHeight);
-    }
-    if (parts.Projection != 0)
-    {
-      in.DownloadProjectionCapture(rayWidth, rayHeight, in.Projections[read]);
-    }
+    in.DownloadCaptures(parts, captureSurfaces, rayWidth, rayHeight, projection);
   }
 
   // Over the scene, premultiplied, inside the renderer's viewport; no depth written.
@@ -1186,19 +1343,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     (parts.SmoothNormals ? vtkHexahedralMeshBuffers::GetGradientBytesPerCell(this->Mesh) : 0.0) +
     (parts.Isoparametric ? vtkHexahedralMeshBuffers::GetIsoparametricBytesPerCell(this->Mesh) : 0.0);
   this->EndFrame(static_cast<vtkIdType>(rayWidth) * rayHeight, 0, 0);
-
-  if (this->LastNumberOfTruncatedRays > 0)
-  {
-    vtkWarningMacro(<< this->LastNumberOfTruncatedRays << " rays stopped at MaximumStepsPerRay ("
-                    << this->MaximumStepsPerRay << ")"
-                    << (IsSoftwareRenderer(window) ? " or at this OpenGL's loop budget" : "")
-                    << " in this frame.");
-  }
-  if (this->LastNumberOfPasses == this->MaximumNumberOfPasses)
-  {
-    vtkWarningMacro(<< "The frame used all " << this->MaximumNumberOfPasses
-                    << " depth-peeling passes; rays may miss later entries.");
-  }
+  in.ReportFrameLimits(this);
 }
 
 //------------------------------------------------------------------------------
