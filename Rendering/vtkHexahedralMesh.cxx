@@ -5,6 +5,7 @@
 #include "vtkCellType.h"
 #include "vtkCommand.h"
 #include "vtkDataArray.h"
+#include "vtkHexahedralIsoparametric.h"
 #include "vtkHexahedralRayIntegration.h"
 #include "vtkHexahedralThreads.h"
 #include "vtkHexahedralWalk.h"
@@ -867,6 +868,7 @@ struct vtkHexahedralMesh::vtkInternals
   bool GlobalFrame = false;          // the frame the cells were fitted in
   std::vector<double> Condition;     // per cell, computed on first request
   std::vector<float> PointGradients; // 3 per point, computed on first request
+  std::vector<float> ModelDifferences; // per cell, computed on first request
   double WorstCondition = 0.0;
   Filled<float> CellRanges;          // 2 per cell
   vtkIdType NumberOfCells = 0, NumberOfFaces = 0, NumberOfBoundaryTriangles = 0,
@@ -888,6 +890,7 @@ struct vtkHexahedralMesh::vtkInternals
     this->InputCellIds.clear();
     this->Condition.clear();
     this->PointGradients.clear();
+    this->ModelDifferences.clear();
     this->WorstCondition = 0.0;
     this->CellRanges.clear();
     this->NumberOfCells = this->NumberOfFaces = this->NumberOfBoundaryTriangles = 0;
@@ -918,6 +921,76 @@ struct vtkHexahedralMesh::vtkInternals
   // PointGradients: each cell's field gradient at its vertices, in data
   // coordinates (the frame's rows transposed), summed per point, divided by
   // the number of cells there.
+  // ModelDifferences: per flagged cell, the largest difference between
+  // VTK's interpolation (trilinear in the parametric point u, of the fitted
+  // field's values at the vertices, as the walks take it) and the fitted
+  // field, over the 5^3 points u in {0, 1/4, 1/2, 3/4, 1}^3; 0 elsewhere.
+  void ComputeModelDifferences()
+  {
+    if (!this->ModelDifferences.empty() || this->NumberOfCells == 0)
+    {
+      return;
+    }
+    this->ModelDifferences.assign(this->NumberOfCells, 0.0f);
+    this->Visit([&](const auto& arrays) {
+      vtkHexahedralThreads::For(0, this->NumberOfCells, [&](vtkIdType begin, vtkIdType end) {
+        for (vtkIdType c = begin; c < end; ++c)
+        {
+          const auto& cell = arrays.Cells[c];
+          if (((cell.Topology >> IsoparametricBit) & 1) == 0)
+          {
+            continue;
+          }
+          const auto fitted = [&cell](const dvec3& x) {
+            dvec3 q(0.0);
+            for (int i = 0; i < 3; ++i)
+            {
+              for (int j = 0; j < 3; ++j)
+              {
+                q[i] += cell.ToLocal[i][j] * (x[j] - cell.Origin[j]);
+              }
+            }
+            double row[8];
+            TrilinearRow(q, row);
+            double value = 0.0;
+            for (int k = 0; k < 8; ++k)
+            {
+              value += row[k] * cell.Coefficients[k];
+            }
+            return value;
+          };
+          dvec3 p[8];
+          double f[8];
+          for (int v = 0; v < 8; ++v)
+          {
+            const auto* point = arrays.Points.data() + 3 * static_cast<size_t>(cell.PointIds[v]);
+            p[v] = dvec3(point[0], point[1], point[2]);
+            f[v] = fitted(p[v]);
+          }
+          double worst = 0.0;
+          for (int sample = 0; sample < 125; ++sample)
+          {
+            const dvec3 u(0.25 * (sample % 5), 0.25 * (sample / 5 % 5), 0.25 * (sample / 25));
+            double w[8];
+            dvec3 dw[8];
+            vtkHexahedralIsoparametric::Cell::Weights(u, w, dw);
+            dvec3 x(0.0);
+            double iso = 0.0;
+            for (int v = 0; v < 8; ++v)
+            {
+              x += w[v] * p[v];
+              iso += w[v] * f[v];
+            }
+            worst = std::max(worst, std::abs(iso - fitted(x)));
+          }
+          // Rounded up, so that a difference is never taken as smaller.
+          this->ModelDifferences[c] = std::nextafter(static_cast<float>(worst), 3.0e38f);
+        }
+      });
+      return 0;
+    });
+  }
+
   void ComputePointGradients()
   {
     if (!this->PointGradients.empty() || this->NumberOfCells == 0)
@@ -2023,6 +2096,23 @@ const float* vtkHexahedralMesh::GetPointGradients() const
 {
   this->Internals->ComputePointGradients();
   return this->Internals->PointGradients.empty() ? nullptr : this->Internals->PointGradients.data();
+}
+
+//------------------------------------------------------------------------------
+vtkIdType vtkHexahedralMesh::GetNumberOfCellsWhereModelsDiffer(double difference) const
+{
+  const float* differences = this->GetCellModelDifferences();
+  return differences ? std::count_if(differences, differences + this->GetNumberOfCells(),
+                         [difference](float d) { return d > difference; })
+                     : 0;
+}
+
+//------------------------------------------------------------------------------
+const float* vtkHexahedralMesh::GetCellModelDifferences() const
+{
+  this->Internals->ComputeModelDifferences();
+  return this->Internals->ModelDifferences.empty() ? nullptr
+                                                   : this->Internals->ModelDifferences.data();
 }
 
 //------------------------------------------------------------------------------

@@ -170,6 +170,16 @@ public:
   void GetPointGradient(vtkIdType point, double gradient[3]) const;
 #ifndef __VTK_WRAP__
   const float* GetPointGradients() const;
+
+  /**
+   * Per cell, how far VTK's (isoparametric) interpolation is from the fitted
+   * field, in scalar units: the largest difference over the 5^3 parametric
+   * points (0, 1/4, 1/2, 3/4, 1 along each direction), 0 in the cells the
+   * IsoparametricBit leaves out. The isoparametric field model takes VTK's
+   * interpolation only where this exceeds half its tolerance. Computed when
+   * first asked after a packing, in parallel.
+   */
+  const float* GetCellModelDifferences() const;
 #endif
 
   /// The shift subtracted from every position (centre of the grid's bounds).
@@ -187,6 +197,9 @@ public:
   /// Cells where VTK's (isoparametric) interpolation differs from the
   /// fitted field (CellOf::Topology's IsoparametricBit).
   vtkGetMacro(NumberOfIsoparametricCells, vtkIdType);
+  /// Of those, the cells where it differs by more than `difference` (scalar
+  /// units) at a parametric point of GetCellModelDifferences.
+  vtkIdType GetNumberOfCellsWhereModelsDiffer(double difference) const;
   vtkGetMacro(NumberOfBoundaryPoints, vtkIdType);
   vtkGetMacro(NumberOfNonManifoldFaces, vtkIdType);
   vtkGetMacro(NumberOfPartiallyMatchedFaces, vtkIdType);

@@ -284,15 +284,16 @@ bool vtkHexahedralMeshBuffers::UploadPointGradients(vtkHexahedralMesh* mesh)
 }
 
 //------------------------------------------------------------------------------
-bool vtkHexahedralMeshBuffers::UploadIsoparametricCells(vtkHexahedralMesh* mesh)
+bool vtkHexahedralMeshBuffers::UploadIsoparametricCells(vtkHexahedralMesh* mesh, double difference)
 {
   vtkInternals& in = *this->Internals;
-  if (!in.Window)
+  const float* differences = mesh->GetCellModelDifferences();
+  if (!in.Window || !differences)
   {
     return false;
   }
-  const std::vector<unsigned char> flags = CellBytes(mesh, [](int topology, vtkIdType) {
-    return (topology >> vtkHexahedralMesh::IsoparametricBit) & 1;
+  const std::vector<unsigned char> flags = CellBytes(mesh, [&](int topology, vtkIdType c) {
+    return ((topology >> vtkHexahedralMesh::IsoparametricBit) & 1) && differences[c] > difference;
   });
   const bool ok = in.Isoparametric.Upload(in.Window, flags, 1, VTK_UNSIGNED_CHAR);
   this->UploadedIsoparametricBytes = ok ? in.Isoparametric.Bytes : 0;

@@ -37,8 +37,9 @@
  * iso-surface normals add pointGradients (RGB32F per point: the mesh's point
  * gradients, GetGradientBytesPerCell), uploaded by UploadPointGradients only
  * while they are used; the isoparametric field model adds cellIsoparametric
- * (R8UI per cell: 1 where the cell takes VTK's interpolation, the
- * IsoparametricBit of vtkHexahedralMesh::CellOf::Topology;
+ * (R8UI per cell: 1 where the cell takes VTK's interpolation: the
+ * IsoparametricBit of vtkHexahedralMesh::CellOf::Topology, and a model
+ * difference beyond half the field tolerance;
  * GetIsoparametricBytesPerCell), uploaded by UploadIsoparametricCells only
  * while that model is used.
  */
@@ -98,8 +99,10 @@ public:
   /// Uploads the mesh's point gradients (smooth normals) for the mesh uploaded.
   bool UploadPointGradients(vtkHexahedralMesh* mesh);
 
-  /// Uploads which cells take VTK's interpolation (the isoparametric field) for the mesh uploaded.
-  bool UploadIsoparametricCells(vtkHexahedralMesh* mesh);
+  /// Uploads which cells take VTK's interpolation (the isoparametric field)
+  /// for the mesh uploaded: those where it is further from the fitted field
+  /// than `difference` (vtkHexahedralMesh::GetCellModelDifferences).
+  bool UploadIsoparametricCells(vtkHexahedralMesh* mesh, double difference);
   /// Activates the buffers' textures and sets `program`'s samplers to them.
   void Bind(vtkShaderProgram* program);
   /// Deactivates them.

@@ -247,6 +247,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   int InvisiblePackCount = -1;
   int InvisibleUploads = -1; // NumberOfTransferFunctionUploads
   int InvisibleParts = -1;   // 1: volume, 2: surfaces
+  double IsoparametricDifference = -1.0; // of the isoparametric cells uploaded
   vtkHexahedralRayIntegration::TransferFunctionTable Table;
   std::vector<double> IsoTable; // the iso values, sorted
   vtkVolumeProperty* UploadedProperty = nullptr;
@@ -708,15 +709,21 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     parts.Surfaces = parts.Surfaces && this->IsoCount > 0;
     parts.Projection = self->GetProjection();
     // The isoparametric field where some cell's differs from the fitted one
-    // (a constant field per cell has no interpolation).
+    // by more than half the tolerance (a constant field per cell has no
+    // interpolation), as on the CPU path.
+    const double difference = 0.5 * self->GetFieldToleranceInScalarUnits(false);
     parts.Isoparametric = self->FieldModel == ISOPARAMETRIC_FIELD && !this->Mesh->GetCellData() &&
-      this->Mesh->GetNumberOfIsoparametricCells() > 0;
-    if (parts.Isoparametric && this->MeshBuffers->GetUploadedIsoparametricBytes() == 0 &&
-      !this->MeshBuffers->UploadIsoparametricCells(this->Mesh))
+      this->Mesh->GetNumberOfIsoparametricCells() > 0 &&
+      this->Mesh->GetNumberOfCellsWhereModelsDiffer(difference) > 0;
+    const bool uploaded = this->MeshBuffers->GetUploadedIsoparametricBytes() > 0 &&
+      this->IsoparametricDifference == difference;
+    if (parts.Isoparametric && !uploaded &&
+      !this->MeshBuffers->UploadIsoparametricCells(this->Mesh, difference))
     {
       vtkErrorWithObjectMacro(self, << "The cells of the isoparametric field model could not be uploaded.");
       return false;
     }
+    this->IsoparametricDifference = parts.Isoparametric ? difference : this->IsoparametricDifference;
     if (parts.Projection != 0 && !HasProjectionSupport())
     {
       vtkErrorWithObjectMacro(self, << "Maximum and minimum intensity projection on the GPU path "

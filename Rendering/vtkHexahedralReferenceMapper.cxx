@@ -306,6 +306,10 @@ public:
   // from the fitted field, held by cubics within FieldTolerance (scalar units).
   bool Isoparametric = false;
   double FieldTolerance = 0.0;
+  // Per cell, how far VTK's interpolation is from the fitted field
+  // (vtkHexahedralMesh::GetCellModelDifferences): the fitted cubic is kept
+  // where that is within half the tolerance.
+  const float* ModelDifferences = nullptr;
   double StopOpacity = 1.0; // >= 1: never stop
   int MaximumSteps = 100000;
   template <class Integrate>
@@ -550,12 +554,14 @@ private:
     return RayCubic(frame.Coefficients, q0, dq);
   }
 
-  // Whether `cell` takes the isoparametric field (the model asks for it and
-  // the field VTK interpolates there differs from the fitted one).
+  // Whether `cell` takes the isoparametric field: the model asks for it and
+  // the field VTK interpolates there is further from the fitted one than
+  // half the tolerance.
   bool IsIsoparametric(int cell) const
   {
     return this->Isoparametric &&
-      ((this->Arrays.Cells[cell].Topology >> Mesh::IsoparametricBit) & 1) != 0;
+      ((this->Arrays.Cells[cell].Topology >> Mesh::IsoparametricBit) & 1) != 0 &&
+      this->ModelDifferences[cell] > 0.5 * this->FieldTolerance;
   }
 
   // VTK's interpolation in `cell`: its stored points, and its fitted field's
@@ -916,6 +922,8 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     if (w.Isoparametric)
     {
       w.FieldTolerance = self->GetFieldToleranceInScalarUnits(self->GetIntegrationMode() == ADAPTIVE);
+      w.ModelDifferences = this->Mesh->GetCellModelDifferences();
+      w.Isoparametric = w.ModelDifferences != nullptr;
     }
     w.Shading = this->Surfaces && this->Shading.Iso.Size() > 0 ? &this->Shading : nullptr;
     w.Invisible = this->Invisible.empty() ? nullptr : this->Invisible.data(); // none with a projection

@@ -256,6 +256,44 @@ def test_cells_the_models_share_draw_the_same_image():
         assert np.array_equal(images[0], images[1])
 
 
+def test_cells_within_half_the_tolerance_take_the_fitted_field():
+    """A cell whose VTK interpolation is within half the field tolerance of
+    its fitted field (vtkHexahedralMesh::GetCellModelDifferences, at 5^3
+    parametric points) keeps the fitted cubic: where every cell is, the
+    isoparametric image is the fitted one, bit for bit; where about half
+    are, the image is nearer VTK's than the fitted one is."""
+    grid = jittered(0.05)
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    volume = volume_for(grid)
+    mesh = mapper_for(grid, 1).UpdateMesh()
+    low, high = mesh.GetScalarRange()
+    cells = mesh.GetNumberOfCells()
+    assert mesh.GetNumberOfIsoparametricCells() == cells
+    assert mesh.GetNumberOfCellsWhereModelsDiffer(0.0) == cells
+    half = [f for f in 10.0 ** np.arange(-9.0, -1.0, 0.25)
+            if 0.25 * cells < mesh.GetNumberOfCellsWhereModelsDiffer(0.5 * f * (high - low)) < 0.75 * cells]
+    assert half, "a tolerance that keeps about half the cells"
+
+    def render(model, tolerance=1e-6, exact=False):
+        mapper = mapper_for(grid, model, double=True)
+        mapper.SetFieldTolerance(tolerance)
+        if exact:
+            mapper.SetIntegrationModeToAdaptive()
+        image = vtkImageData()
+        mapper.RenderImage(volume, camera, 48, 40, image)
+        return image_to_rgba(image).astype(np.float64)
+
+    fitted, truth = render(0), render(1, exact=True)
+    assert np.array_equal(render(1, tolerance=1e-2), fitted)
+    some = render(1, tolerance=half[0])
+    rmse = lambda a, b: np.sqrt(((a - b) ** 2).mean())  # noqa: E731
+    print(f"tolerance {half[0]:.1e}: {mesh.GetNumberOfCellsWhereModelsDiffer(0.5 * half[0] * (high - low))} "
+          f"of {cells} cells isoparametric; RMSE against VTK's {rmse(some, truth):.1e}, "
+          f"fitted {rmse(fitted, truth):.1e}")
+    assert not np.array_equal(some, fitted)
+    assert rmse(some, truth) < rmse(fitted, truth)
+
+
 def test_gauss_image_is_within_its_tolerance_of_the_ground_truth():
     """The mapper as created, but with the isoparametric model, on the
     twisted mixed lattice in single precision: its float image against the

@@ -32,7 +32,7 @@ from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonDataModel import vtkImageData
 
-CASES = ["lattice:0", "lattice:0.1", "lattice:0.25", "mixed:0.25", "hexa", "notch", "can", "bluntfin",
+CASES = ["lattice:0", "lattice:0.1", "lattice:0.25", "mixed:0.25", "hexa", "notch", "can", "disk", "bluntfin",
          "structgrid", "comb"]
 
 
@@ -80,7 +80,8 @@ def main():
     lines = [f"Field models at {args.size}x{args.size}, commit {commit}, {os.cpu_count()} cores, CPU path "
              "(`Utilities/Benchmarks/FieldModelBenchmark.py`). RGB RMSE of float images; *fitted* and "
              "*isoparametric* are the mapper's settings as created (fp32, 3 Gauss points) in each model.", "",
-             "| case | cells | cells where the models differ | fitted truth against VTK's | fitted: s | "
+             "| case | cells | cells where the models differ (by over half the tolerance) | "
+             "fitted truth against VTK's | fitted: s | "
              "fitted against VTK's | isoparametric: s | isoparametric against VTK's | time ratio |",
              "|---|---|---|---|---|---|---|---|---|"]
     for case in args.cases:
@@ -92,7 +93,10 @@ def main():
         fitted, fitted_time, _ = render(grid, volume, camera, args.size, 0, False)
         iso, iso_time, _ = render(grid, volume, camera, args.size, 1, False)
         mesh = mapper.GetMesh()
-        lines.append(f"| {title} | {mesh.GetNumberOfCells():,} | {mesh.GetNumberOfIsoparametricCells():,} | "
+        low, high = mesh.GetScalarRange()
+        beyond = mesh.GetNumberOfCellsWhereModelsDiffer(0.5 * mapper.GetFieldTolerance() * (high - low))
+        lines.append(f"| {title} | {mesh.GetNumberOfCells():,} | {mesh.GetNumberOfIsoparametricCells():,} "
+                     f"({beyond:,}) | "
                      f"{rmse(fitted_truth, vtk_truth):.1e} | {fitted_time:.3f} | {rmse(fitted, vtk_truth):.1e} | "
                      f"{iso_time:.3f} | {rmse(iso, vtk_truth):.1e} | {iso_time / fitted_time:.1f}x |")
         print(lines[-1], f"(isoparametric truth {truth_time:.1f} s)", flush=True)
