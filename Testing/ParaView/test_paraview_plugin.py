@@ -10,18 +10,21 @@ import glob
 import json
 import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 import hexraycast
 from hexraycast import scenes
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "Python"))
+import shared_data  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.join(HERE, "render_disk.py")
 BASELINES = os.path.join(HERE, "..", "Data", "Baseline")
 PLUGIN = os.environ["HEXRAYCAST_PLUGIN"]
-DATA_DIR = os.environ.get("HEXRAYCAST_DATA_DIR") or scenes.default_data_dir()
+DATA_DIR = os.environ.get("HEXRAYCAST_DATA_DIR") or shared_data.data_folder()
 PVBATCH = os.environ.get("PVBATCH", "pvbatch")
 MPIEXEC = os.environ.get("MPIEXEC", "mpiexec")
 OUTPUT = os.environ.get("HEXRAYCAST_TEST_OUTPUT") or os.getcwd()
@@ -84,7 +87,7 @@ def serial():
 
 def render_vtk(record, render_mode=0):
     """The scene of the pvbatch run, in plain VTK with the same mapper."""
-    grid = scenes.load("disk", DATA_DIR)
+    grid = shared_data.load("disk", DATA_DIR)
     assert list(grid.GetBounds()) == pytest.approx(record["bounds"])
     volume = scenes.data_volume(grid)
     if record.get("cell_data"):
@@ -119,7 +122,7 @@ def render_vtk(record, render_mode=0):
     camera.SetViewAngle(record["camera"]["view_angle"])
     # One window for every scene of this process (VTK 9.2 under Xvfb aborts
     # now and then when windows are created and destroyed in turn).
-    window, renderer = scenes.shared_offscreen_window(400, 300)
+    window, renderer = shared_data.shared_offscreen_window(400, 300)
     renderer.RemoveAllViewProps()
     renderer.RemoveAllLights()
     renderer.AutomaticLightCreationOn()
@@ -292,7 +295,7 @@ def test_render_mode_property(serial, mode):
 def test_default_render_mode_on_this_machine(serial):
     """Default: the CPU path on a software rasterizer (the plain VTK window
     of the same machine says which OpenGL this is)."""
-    window, renderer = scenes.shared_offscreen_window(400, 300)
+    window, renderer = shared_data.shared_offscreen_window(400, 300)
     window.Render()
     software = hexraycast.vtkHexahedralRayCastMapper.IsSoftwareRenderer(window)
     assert serial["record"]["render_mode"] == (1 if software else 2)

@@ -6,6 +6,7 @@ import numpy as np
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData
@@ -23,7 +24,7 @@ def gpu_and_cpu_images(grid, volume, camera, width, height, configure=lambda map
         configure(mapper)
     gpu.CaptureFloatImageOn()
     volume.SetMapper(gpu)
-    window, renderer = scenes.shared_offscreen_window(width, height)
+    window, renderer = shared_data.shared_offscreen_window(width, height)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(camera)

@@ -18,6 +18,7 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from paths import assert_within_float32_bound, gpu_and_cpu_images
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
@@ -148,7 +149,7 @@ def skipped_cell_grid():
     from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
 
     reader = vtkUnstructuredGridReader()
-    reader.SetFileName(os.path.join(scenes.default_data_dir(), "notch_stress.vtk"))
+    reader.SetFileName(os.path.join(shared_data.data_folder(), "notch_stress.vtk"))
     reader.ReadAllScalarsOn()
     reader.Update()
     notch = reader.GetOutput()
@@ -238,7 +239,7 @@ def test_gpu_path_matches_cpu_path(name):
     """Both paths forced, float images: within the float32 bound of
     test_gpu_mapper.py (64 roundings of 2^-24 per cell on the ray)."""
     if name == "can":
-        grid, array = scenes.load("can"), "EQPS"
+        grid, array = shared_data.load("can"), "EQPS"
     else:
         grid, array = skipped_cell_grid()
     low, high = grid.GetCellData().GetArray(array).GetRange()
@@ -303,7 +304,7 @@ def test_gpu_isosurfaces_match_cpu_path():
     the float images within the bound of the iso-surface tests (64 u for the
     cells on the ray and for the shading's chain per surface), and the same
     first surface's depth and normal."""
-    grid, array = scenes.load("can"), "EQPS"
+    grid, array = shared_data.load("can"), "EQPS"
     low, high = grid.GetCellData().GetArray(array).GetRange()
     bounds = grid.GetBounds()
     volume = vtkVolume()
@@ -319,7 +320,7 @@ def test_gpu_isosurfaces_match_cpu_path():
     cpu = hexraycast.vtkHexahedralRayCastMapper()
     cpu.SetRequestedRenderModeToCPU()
     images = []
-    window, renderer = scenes.shared_offscreen_window(width, height)
+    window, renderer = shared_data.shared_offscreen_window(width, height)
     for m in (gpu, cpu):
         m.SetInputData(grid)
         m.SetScalarModeToUseCellFieldData()

@@ -18,6 +18,7 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import reference, vtkPoints
@@ -244,7 +245,7 @@ def test_cells_the_models_share_draw_the_same_image():
     """Where no cell is flagged (a turned plain lattice, hexa.vtk's
     parallelepipeds) the isoparametric model's image is the fitted one's,
     bit for bit."""
-    for grid in (jittered(0.0), scenes.load("hexa")):
+    for grid in (jittered(0.0), shared_data.load("hexa")):
         camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
         volume = scenes.data_volume(grid)
         images = []

@@ -16,6 +16,7 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
 from vtkmodules.vtkCommonCore import vtkCommand, vtkPoints
@@ -149,7 +150,7 @@ def test_random_mesh(index):
         mapper.CaptureFloatImageOn()
         gpu_messages = Messages(mapper, mapper.GetMesh())
         volume.SetMapper(mapper)
-        window, renderer = scenes.shared_offscreen_window(16, 16)
+        window, renderer = shared_data.shared_offscreen_window(16, 16)
         renderer.RemoveAllViewProps()
         renderer.AddVolume(volume)
         renderer.SetActiveCamera(camera)

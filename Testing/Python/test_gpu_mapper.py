@@ -32,6 +32,7 @@ import pytest
 import hexraycast
 from regression import regression_test
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkCommand, vtkFloatArray, vtkIdList, vtkPoints
@@ -57,7 +58,7 @@ class Scene:
         self.mapper.CaptureFloatImageOn()
         self.mapper.SetUseDoublePrecision(double)
         self.volume.SetMapper(self.mapper)
-        self.window, self.renderer = scenes.shared_offscreen_window(WIDTH, HEIGHT)
+        self.window, self.renderer = shared_data.shared_offscreen_window(WIDTH, HEIGHT)
         self.renderer.RemoveAllViewProps()
         self.renderer.AddVolume(self.volume)
         self.renderer.SetActiveCamera(camera)
@@ -78,7 +79,7 @@ class Scene:
 
 
 def mesh_scene(name, azimuth=40.0, elevation=25.0, zoom=1.2, double=False):
-    grid = scenes.load(name)
+    grid = shared_data.load(name)
     camera = scenes.make_camera(grid.GetBounds(), azimuth, elevation, zoom)
     return Scene(grid, scenes.data_volume(grid), camera, double)
 
@@ -127,10 +128,10 @@ def test_rays_enter_again_through_folded_boundary_faces():
     that missed it lost everything behind, an error of the order of its
     alpha (0.92 there). Roundings and silhouette slivers stay far below 1e-2
     (3.6e-4 measured); pixels on the silhouette are left out."""
-    grid = scenes.load("structgrid")
+    grid = shared_data.load("structgrid")
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
-    window, renderer = scenes.shared_offscreen_window(256, 256)
+    window, renderer = shared_data.shared_offscreen_window(256, 256)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(camera)
@@ -449,7 +450,7 @@ def test_new_state_after_changes_between_frames():
     scene = mesh_scene("hexa")
     scene.render()
     # Another grid.
-    fin = scenes.load("bluntfin")
+    fin = shared_data.load("bluntfin")
     scene.grid = fin
     scene.mapper.SetInputData(fin)
     scene.volume.SetProperty(scenes.data_volume(fin).GetProperty())
@@ -457,7 +458,7 @@ def test_new_state_after_changes_between_frames():
     scene.camera = scene.renderer.GetActiveCamera()
     check_against_reference(scene, scene.render(), "new grid")
     # Another array of the same grid, selected the VTK way.
-    disk = scenes.load("disk")
+    disk = shared_data.load("disk")
     scene.grid = disk
     scene.mapper.SetInputData(disk)
     scene.mapper.SetScalarModeToUsePointFieldData()

@@ -21,6 +21,7 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData
@@ -87,7 +88,7 @@ def gpu(grid, volume, camera, double, points=5):
     mapper.SetUseDoublePrecision(double)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(SIZE, SIZE)
+    window, renderer = shared_data.shared_offscreen_window(SIZE, SIZE)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(camera)
@@ -462,7 +463,7 @@ def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size
     error, second order, is about |B(n) - B(2n)| / 3 at 2n, so the walk must be
     within |B(n) - B(2n)| (plus rounding) of B(2n). The GPU, at the same
     pixels, within m u (1 + N) of the reference."""
-    grid = scenes.load(name)
+    grid = shared_data.load(name)
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), *view)
     reference = hexraycast.vtkHexahedralReferenceMapper()
@@ -480,7 +481,7 @@ def test_non_convex_cells_are_left_through_the_triangle_crossed(name, view, size
         mapper.SetNumberOfGaussPoints(5)
         mapper.CaptureFloatImageOn()
         volume.SetMapper(mapper)
-        window, renderer = scenes.shared_offscreen_window(*size)
+        window, renderer = shared_data.shared_offscreen_window(*size)
         renderer.RemoveAllViewProps()
         renderer.AddVolume(volume)
         renderer.SetActiveCamera(camera)
@@ -532,7 +533,7 @@ def test_nearly_flat_faces_in_single_precision():
     view at 1024 x 1024) lost 3 of its 43 cells that way in single precision:
     it must cross the cells the double-precision walk crosses, to the float32
     bound m u (1 + N) of test_gpu_mapper."""
-    grid = scenes.load("comb")
+    grid = shared_data.load("comb")
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     [(_, origin, direction, length)] = pixel_rays(camera, 1024, 1024, [(715, 712)])
@@ -552,7 +553,7 @@ def test_boundary_hierarchy_boxes_hold_the_line_of_the_triangle_test():
     as a window grab re-rendered them) missed it in single precision that
     way: they must enter once and give the double-precision integral, to the
     float32 bound m u (1 + N) of test_gpu_mapper."""
-    grid = scenes.load("bluntfin")
+    grid = shared_data.load("bluntfin")
     volume = scenes.data_volume(grid)
     rays = [  # origin, direction, length (world)
         ((16.253323797435904, -2.5029392680894005, 3.1399947170088143),

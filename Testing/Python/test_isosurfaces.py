@@ -47,6 +47,7 @@ import pytest
 import hexraycast
 from regression import regression_test
 from hexraycast import scenes
+import shared_data
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
 from vtkmodules.vtkCommonCore import vtkPoints
 from vtkmodules.vtkCommonDataModel import VTK_HEXAHEDRON, vtkImageData, vtkUnstructuredGrid
@@ -240,7 +241,7 @@ def test_gpu_finds_the_exact_roots(case, double):
     mapper.SetUseDoublePrecision(double)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(9, 9)
+    window, renderer = shared_data.shared_offscreen_window(9, 9)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     camera = central_ray_camera(point, direction)
@@ -275,7 +276,7 @@ def test_gpu_finds_the_exact_roots(case, double):
 # -- the shared meshes: GPU against the reference -------------------------------
 
 def mesh_surfaces(name, mode, double, fractions=(0.3, 0.6), size=(WIDTH, HEIGHT), view=(40.0, 25.0, 1.2)):
-    grid = scenes.load(name)
+    grid = shared_data.load(name)
     volume = scenes.data_volume(grid)
     low, high = grid.GetPointData().GetScalars().GetRange(-1)
     prop = volume.GetProperty()
@@ -290,7 +291,7 @@ def mesh_surfaces(name, mode, double, fractions=(0.3, 0.6), size=(WIDTH, HEIGHT)
     mapper.SetUseDoublePrecision(double)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(*size)
+    window, renderer = shared_data.shared_offscreen_window(*size)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(scenes.make_camera(grid.GetBounds(), *view))
@@ -444,7 +445,7 @@ def test_normals_follow_the_gradient_through_the_volume_matrix():
     mapper.SetBlendModeToIsoSurface()
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(WIDTH, HEIGHT)
+    window, renderer = shared_data.shared_offscreen_window(WIDTH, HEIGHT)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(scenes.make_camera(volume.GetBounds(), 20.0, 30.0, 1.0))
@@ -478,7 +479,7 @@ def test_regression_images(mode, baseline, tmp_path):
     mapper.SetInputData(grid)
     mapper.SetBlendMode(mode)
     volume.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(WIDTH * 2, HEIGHT * 2)
+    window, renderer = shared_data.shared_offscreen_window(WIDTH * 2, HEIGHT * 2)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(camera)
@@ -596,11 +597,11 @@ def test_smooth_normals_on_both_paths_and_their_bytes():
     image and normals against the CPU path's (float rounding of the stored
     point gradients and of the shading); the point gradients' 12 B per point
     are uploaded, and counted, only while smooth normals light surfaces."""
-    grid = scenes.load("hydrogen")
+    grid = shared_data.load("hydrogen")
     low, high = grid.GetPointData().GetScalars().GetRange()
     volume = shaded_surface_volume(low + 0.1 * (high - low), (low, high))
     camera = scenes.make_camera(grid.GetBounds(), 30.0, 20.0, 1.3)
-    window, renderer = scenes.shared_offscreen_window(96, 96)
+    window, renderer = shared_data.shared_offscreen_window(96, 96)
     captured, bytes_per_cell = {}, {}
     for path in ("GPU", "CPU"):
         for mode in ("Smooth", "Exact"):

@@ -18,6 +18,7 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from paths import assert_within_float32_bound, gpu_and_cpu_images
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
@@ -256,7 +257,7 @@ def read_notch():
     from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
 
     reader = vtkUnstructuredGridReader()
-    reader.SetFileName(os.path.join(scenes.default_data_dir(), "notch_stress.vtk"))
+    reader.SetFileName(os.path.join(shared_data.data_folder(), "notch_stress.vtk"))
     reader.ReadAllScalarsOn()
     reader.Update()
     grid = reader.GetOutput()
@@ -322,7 +323,7 @@ def test_notch_covers_the_pixels_its_surface_covers():
     mapper.ScalarVisibilityOff()
     actor = vtkActor()
     actor.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(width, height)
+    window, renderer = shared_data.shared_offscreen_window(width, height)
     renderer.RemoveAllViewProps()
     renderer.AddActor(actor)
     renderer.SetActiveCamera(camera)

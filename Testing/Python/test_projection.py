@@ -21,6 +21,7 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import window_to_rgb
 from regression import regression_test
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
@@ -177,7 +178,7 @@ def test_dense_sampling_of_the_field_along_rays():
 
 def render_both_paths(grid, volume, camera, mode, width=96, height=72):
     images = []
-    window, renderer = scenes.shared_offscreen_window(width, height)
+    window, renderer = shared_data.shared_offscreen_window(width, height)
     for path in ("GPU", "CPU"):
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         getattr(mapper, "SetRequestedRenderModeTo" + path)()
@@ -205,7 +206,7 @@ def test_gpu_path_matches_cpu_path(name, mode):
     ray, and the colours within the float32 bound of test_gpu_mapper.py (a
     projection composites nothing: the mapping of one value). The can takes
     several passes, which carry the extreme from one to the next."""
-    grid = scenes.load(name)
+    grid = shared_data.load(name)
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     (g_rgba, g_value, g_depth), (c_rgba, c_value, c_depth) = render_both_paths(grid, volume, camera, mode)
@@ -238,17 +239,17 @@ def test_vtk_gpu_ray_caster_samples_below_the_exact_maximum():
     from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 
     reader = vtkXMLImageDataReader()
-    reader.SetFileName(os.path.join(scenes.default_data_dir(), "hydrogen.vti"))
+    reader.SetFileName(os.path.join(shared_data.data_folder(), "hydrogen.vti"))
     reader.Update()
     image = reader.GetOutput()
     image.GetPointData().SetActiveScalars("probability_density")
-    grid = scenes.load("hydrogen")
+    grid = shared_data.load("hydrogen")
     low, high = image.GetPointData().GetScalars().GetRange()
     prop = scenes.gray_ramp_property((low, high))
     spacing = image.GetSpacing()[0]
     width, height = 96, 96
     camera = scenes.make_camera(grid.GetBounds(), 30.0, 20.0, 1.3)
-    window, renderer = scenes.shared_offscreen_window(width, height)
+    window, renderer = shared_data.shared_offscreen_window(width, height)
     values = []
     for mapper in (vtkOpenGLGPUVolumeRayCastMapper(), hexraycast.vtkHexahedralRayCastMapper()):
         if isinstance(mapper, vtkOpenGLGPUVolumeRayCastMapper):
@@ -285,10 +286,10 @@ def test_vtk_gpu_ray_caster_samples_below_the_exact_maximum():
 
 @needs_display
 def test_regression_image(tmp_path):
-    grid = scenes.load("bluntfin")
+    grid = shared_data.load("bluntfin")
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
-    window, renderer = scenes.shared_offscreen_window(300, 300)
+    window, renderer = shared_data.shared_offscreen_window(300, 300)
     mapper = hexraycast.vtkHexahedralRayCastMapper()
     mapper.SetInputData(grid)
     mapper.SetBlendModeToMaximumIntensity()

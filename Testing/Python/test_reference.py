@@ -8,6 +8,7 @@ import pytest
 
 import hexraycast
 from hexraycast import scenes
+import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonCore import vtkCommand, vtkIdList
 from vtkmodules.vtkCommonDataModel import vtkImageData
@@ -114,7 +115,7 @@ def test_pack_once_per_data_change():
 
 
 def test_selects_array_like_vtk_mappers():
-    grid = scenes.load_hexa()
+    grid = shared_data.load_hexa()
     mapper = hexraycast.vtkHexahedralReferenceMapper()
     mapper.SetInputData(grid)
     mapper.SetScalarModeToUsePointFieldData()

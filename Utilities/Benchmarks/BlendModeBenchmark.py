@@ -8,6 +8,7 @@ after the first, cell steps counted, bytes per cell as the path keeps them.
     /usr/bin/python3 Utilities/Benchmarks/BlendModeBenchmark.py MESH SIZE
 """
 
+import os
 import sys
 import time
 
@@ -15,13 +16,15 @@ import numpy as np
 
 import hexraycast
 from hexraycast import scenes
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 name = sys.argv[1]; size = int(sys.argv[2])
-g = scenes.load(name); vol = scenes.data_volume(g); prop = vol.GetProperty()
+g = shared_data.load(name); vol = scenes.data_volume(g); prop = vol.GetProperty()
 low, high = g.GetPointData().GetScalars().GetRange()
 prop.GetIsoSurfaceValues().SetValue(0, low + 0.3 * (high - low)); prop.GetIsoSurfaceValues().SetValue(1, low + 0.6 * (high - low))
 prop.ShadeOn()
 cam = scenes.make_camera(g.GetBounds(), 40, 25, 1.2)
-w, r = scenes.shared_offscreen_window(size, size)
+w, r = shared_data.shared_offscreen_window(size, size)
 rows = []
 for label, blend, normals in [("composite", 0, 1), ("maximum intensity", 1, 1), ("minimum intensity", 2, 1),
                                ("iso-surfaces, exact normals", 5, 0), ("iso-surfaces, smooth normals", 5, 1),

@@ -23,6 +23,7 @@ import argparse
 import os
 import statistics
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -31,6 +32,8 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonDataModel import vtkImageData
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 CASES = ["lattice:0", "lattice:0.1", "lattice:0.25", "mixed:0.25", "hexa", "notch", "can", "disk", "bluntfin",
          "structgrid", "comb"]
@@ -45,7 +48,7 @@ def load(case):
         source.SetMixedCells(kind == "mixed")
         source.Update()
         return source.GetOutput(), f"{kind} 16^3, jitter {float(jitter):g} of a cell"
-    return scenes.load(case), case
+    return shared_data.load(case), case
 
 
 def render(grid, volume, camera, size, model, exact):

@@ -20,6 +20,8 @@ import statistics
 import subprocess
 import sys
 import time
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
 def measure(name, size, frames, double):
@@ -28,7 +30,7 @@ def measure(name, size, frames, double):
     from hexraycast import scenes
     from hexraycast.numpy_support import image_to_rgba
 
-    grid = scenes.load(name)
+    grid = shared_data.load(name)
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     window, renderer = scenes.offscreen_window(volume, camera, size, size)

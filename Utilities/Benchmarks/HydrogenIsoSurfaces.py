@@ -39,12 +39,14 @@ from vtkmodules.vtkIOXML import vtkXMLImageDataReader
 from vtkmodules.vtkRenderingCore import (vtkActor, vtkColorTransferFunction, vtkPolyDataMapper,
                                          vtkVolume, vtkVolumeProperty)
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
 def coarse_grid(rate, data_dir=None):
     """hydrogen.vti's probability density, every `rate`-th point: an image."""
     reader = vtkXMLImageDataReader()
-    reader.SetFileName(os.path.join(data_dir or scenes.default_data_dir(), "hydrogen.vti"))
+    reader.SetFileName(os.path.join(data_dir or shared_data.data_folder(), "hydrogen.vti"))
     reader.Update()
     reader.GetOutput().GetPointData().SetActiveScalars("probability_density")
     voi = vtkExtractVOI()
@@ -205,7 +207,7 @@ def ray_cast_image(grid, values, ctf, camera, size, double=False, smooth=False):
     mapper.SetSurfaceNormalMode(mapper.SMOOTH_NORMALS if smooth else mapper.EXACT_NORMALS)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, renderer = scenes.shared_offscreen_window(size, size)
+    window, renderer = shared_data.shared_offscreen_window(size, size)
     renderer.RemoveAllViewProps()
     renderer.SetBackground(0.0, 0.0, 0.0)
     renderer.AddVolume(volume)
@@ -241,7 +243,7 @@ def hit_points(camera, depth, size):
 
 def polygon_image(surfaces, ctf, camera, size):
     """vtkPolyDataMapper's image of the triangle surfaces, lit like the ray caster's."""
-    window, renderer = scenes.shared_offscreen_window(size, size)
+    window, renderer = shared_data.shared_offscreen_window(size, size)
     renderer.RemoveAllViewProps()
     renderer.SetBackground(0.0, 0.0, 0.0)
     for polydata in surfaces:

@@ -29,6 +29,7 @@ import os
 import platform
 import statistics
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -45,6 +46,8 @@ from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,
                                            vtkUnstructuredGridVolumeZSweepMapper)
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
 def window_rgb(window, size):
@@ -127,13 +130,13 @@ def load_mesh(name):
             source.SetMixedCells(mixed)
             source.Update()
             return source.GetOutput()
-    return scenes.load(name)
+    return shared_data.load(name)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default="bluntfin",
-                        help="a shared mesh (scenes.load), or latticeN / mixedN: an N^3 box of "
+                        help="a shared mesh (shared_data.load), or latticeN / mixedN: an N^3 box of "
                              "hexahedra, or of hexahedra, wedges, pyramids and tetrahedra "
                              "(vtkHexahedralLatticeSource, MixedCells)")
     parser.add_argument("--size", default="256", help="N (N x N) or WxH, e.g. 1920x1080")

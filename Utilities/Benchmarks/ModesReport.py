@@ -8,7 +8,7 @@ section on the modes and meshes its sweep does not cover
         Utilities/Benchmarks/ModesReport.py [--size 256] [--cases notch mixed24 can bluntfin hydrogen] \\
         [--output Documentation/SpeedErrorReport/modes.md]
 
-Cases are the report's (SpeedErrorReport.load_case: scenes.load names, a
+Cases are the report's (SpeedErrorReport.load_case: shared_data.load names, a
 vector array's magnitude, mixedN for the mixed lattice), with its camera (azimuth 40, elevation 25, zoom 1.2) and
 transfer function (scenes.data_volume); the can is drawn by its point field
 and by its cell array EQPS. This mapper as a user gets it (the default
@@ -56,6 +56,8 @@ from vtkmodules.vtkRenderingCore import vtkVolume  # noqa: E402
 from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,  # noqa: E402
                                            vtkUnstructuredGridVolumeRayCastMapper)
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper  # noqa: E402
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 MODES = [  # label, blend mode, surface normal mode
     ("composite", 0, 1),
@@ -88,7 +90,7 @@ class Case:
         iso.SetValue(1, low + 0.6 * (high - low))
         self.volume.GetProperty().ShadeOn()
         self.camera = scenes.make_camera(bounds, 40.0, 25.0, 1.2)
-        self.window, self.renderer = scenes.shared_offscreen_window(size, size)
+        self.window, self.renderer = shared_data.shared_offscreen_window(size, size)
         self.renderer.SetBackground(0.0, 0.0, 0.0)
         self.renderer.SetActiveCamera(self.camera)
 

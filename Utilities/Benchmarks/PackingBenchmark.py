@@ -12,11 +12,15 @@ number.
 """
 
 import argparse
+import os
 import statistics
+import sys
 import time
 
 import hexraycast
 from hexraycast import scenes
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
 def lattice(n):
@@ -60,7 +64,7 @@ def main():
         for label, name in (("hexa.vtk", "hexa"), ("blunt fin", "bluntfin"), ("combustor", "comb"),
                             ("SampleStructGrid", "structgrid"), ("disk_out_ref.ex2", "disk"),
                             ("can.vtu", "can"), ("notch_stress.vtk", "notch")):
-            measure(label, scenes.load(name), args.repeat, args.single)
+            measure(label, shared_data.load(name), args.repeat, args.single)
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ range), in units of the range.
 
 import argparse
 import os
+import sys
 import subprocess
 import time
 
@@ -38,6 +39,8 @@ from vtkmodules.vtkFiltersCore import vtkResampleToImage
 from vtkmodules.vtkIOXML import vtkXMLImageDataReader
 from vtkmodules.vtkRenderingCore import vtkVolume
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
 def frames(window, renderer, mapper, prop, camera, count=5):
@@ -76,7 +79,7 @@ def run_case(name, grid, image_inputs, size):
     exact_time = time.perf_counter() - start
     exact = (vtk_to_numpy(image.GetPointData().GetArray("ProjectedScalar")) - low) / (high - low)
     covered = vtk_to_numpy(image.GetPointData().GetArray("ProjectedDepth")) >= 0
-    window, renderer = scenes.shared_offscreen_window(size, size)
+    window, renderer = shared_data.shared_offscreen_window(size, size)
     renderer.SetBackground(0.0, 0.0, 0.0)
     rows = []
     mapper = hexraycast.vtkHexahedralRayCastMapper()
@@ -111,16 +114,16 @@ def main():
     cases = []
 
     reader = vtkXMLImageDataReader()
-    reader.SetFileName(os.path.join(scenes.default_data_dir(), "hydrogen.vti"))
+    reader.SetFileName(os.path.join(shared_data.data_folder(), "hydrogen.vti"))
     reader.Update()
     hydrogen = reader.GetOutput()
     hydrogen.GetPointData().SetActiveScalars("probability_density")
     spacing = hydrogen.GetSpacing()[0]
-    cases.append(run_case("hydrogen.vti", scenes.load("hydrogen"),
+    cases.append(run_case("hydrogen.vti", shared_data.load("hydrogen"),
                           [(f"vtkGPUVolumeRayCastMapper on the image, sample distance {d:g} voxel",
                             hydrogen, d * spacing, 0.0) for d in (1.0, 0.5, 0.25)], args.size))
 
-    fin = scenes.load("bluntfin")
+    fin = shared_data.load("bluntfin")
     inputs = []
     for n in (64, 128, 256):
         resample = vtkResampleToImage()

@@ -11,6 +11,8 @@ RGB RMSE and maximum, alpha RMSE, over all pixels, in double precision.
 """
 
 import argparse
+import os
+import sys
 import time
 
 import numpy as np
@@ -19,12 +21,14 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonDataModel import vtkImageData
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
 def load(name):
     if name == "hexa":
-        return scenes.load_hexa()
-    return scenes.load_plot3d(name)
+        return shared_data.load_hexa()
+    return shared_data.load_plot3d(name)
 
 
 def render(mapper, volume, camera, size):

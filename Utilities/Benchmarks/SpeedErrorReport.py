@@ -46,6 +46,8 @@ import sys
 import time
 
 import numpy as np
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -104,7 +106,7 @@ def load_case(name):
         source.Update()
         grid = source.GetOutput()
     else:
-        grid = scenes.load(name)
+        grid = shared_data.load(name)
     scalars = grid.GetPointData().GetScalars()
     if scalars.GetNumberOfComponents() > 1:
         magnitude = np.linalg.norm(vtk_to_numpy(scalars).astype(np.float64), axis=1)
@@ -270,7 +272,7 @@ def job_gpu(job, grid, volume, camera, truth):
     from vtkmodules.vtkRenderingCore import vtkVolume
 
     size = job["size"]
-    window, renderer = scenes.shared_offscreen_window(size, size)
+    window, renderer = shared_data.shared_offscreen_window(size, size)
     renderer.SetActiveCamera(camera)
     renderer.SetBackground(0, 0, 0)
     rows = []
@@ -384,7 +386,7 @@ def job_peer(job, grid, volume, camera, truth):
 
     kind = job["kind"]
     size = job["size"]
-    window, renderer = scenes.shared_offscreen_window(size, size)
+    window, renderer = shared_data.shared_offscreen_window(size, size)
     renderer.SetActiveCamera(camera)
     mapper, converter, setup, ntets, gpu_bytes, note = peer_mapper(kind, grid)
     v = vtkVolume()
@@ -438,7 +440,7 @@ def worker(job):
            "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
     if job.get("want_renderer"):
         from hexraycast import scenes
-        window, _ = scenes.shared_offscreen_window(job["size"], job["size"])
+        window, _ = shared_data.shared_offscreen_window(job["size"], job["size"])
         caps = window.ReportCapabilities()
         out["renderer"] = caps.split("OpenGL renderer string:")[-1].split("\n")[0].strip()
     print("RESULT " + json.dumps(out), flush=True)

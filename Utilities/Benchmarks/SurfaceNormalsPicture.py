@@ -10,6 +10,7 @@ normals (vtkHexahedralMesh's point gradients interpolated) on the right.
     /usr/bin/python3 Utilities/Benchmarks/SurfaceNormalsPicture.py OUTPUT.png MESH [MESH ...]
 """
 
+import os
 import sys
 
 import numpy as np
@@ -21,12 +22,14 @@ from vtkmodules.util.numpy_support import numpy_to_vtk
 from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkIOImage import vtkPNGWriter
 from vtkmodules.vtkRenderingCore import vtkVolume
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 SIZE = 300
 
 
 def row(name):
-    grid = scenes.load(name)
+    grid = shared_data.load(name)
     low, high = grid.GetPointData().GetScalars().GetRange()
     span = high - low
     prop = scenes.gray_ramp_property((low - span, high + span))  # mid-gray, opaque

@@ -1,11 +1,7 @@
-"""Scenes shared by the examples, tests and benchmarks.
-
-``default_scene()`` needs no data file. The loaders read the sample meshes of
-``../shared/data`` (or the folder given) and return a vtkUnstructuredGrid of
-hexahedra with the point array to render as its active scalars.
+"""Scenes to start from: the built-in scene (``default_scene()``, no data
+file), and a colour map and opacity ramp, a camera, a volume and an
+off-screen window for any vtkUnstructuredGrid of hexahedra.
 """
-
-import os
 
 from vtkmodules.vtkCommonColor import vtkNamedColors  # noqa: F401
 from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
@@ -13,18 +9,6 @@ from vtkmodules.vtkRenderingCore import vtkCamera, vtkColorTransferFunction, vtk
 from vtkmodules.vtkRenderingCore import vtkVolumeProperty
 
 from .vtkRenderingHexRayCast import vtkHexahedralLatticeSource
-
-
-def default_data_dir():
-    """The shared data folder next to the project (override with HEXRAYCAST_DATA_DIR)."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    candidates = [os.environ.get("HEXRAYCAST_DATA_DIR", "")]
-    candidates += [os.path.join(os.getcwd(), "..", "shared", "data")]
-    candidates += [os.path.join(here, *([".."] * k), "shared", "data") for k in range(1, 8)]
-    for path in candidates:
-        if path and os.path.isfile(os.path.join(path, "hexa.vtk")):
-            return os.path.normpath(path)
-    return os.path.normpath(candidates[1])
 
 
 def make_property(scalar_range, unit_distance=None, opacity_scale=1.0):
@@ -82,120 +66,6 @@ def default_scene():
     volume.SetProperty(make_property(grid.GetPointData().GetScalars().GetRange(), 0.5))
     camera = make_camera(grid.GetBounds(), azimuth=35.0, elevation=35.0, zoom=1.4)
     return grid, volume, camera
-
-
-def _active(grid, name):
-    grid.GetPointData().SetActiveScalars(name)
-    return grid
-
-
-def _to_unstructured(dataset):
-    from vtkmodules.vtkFiltersCore import vtkAppendFilter
-
-    append = vtkAppendFilter()
-    append.AddInputData(dataset)
-    append.Update()
-    return append.GetOutput()
-
-
-def load_hexa(data_dir=None):
-    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
-
-    reader = vtkUnstructuredGridReader()
-    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "hexa.vtk"))
-    reader.Update()
-    return _active(reader.GetOutput(), "scalars")
-
-
-def load_plot3d(stem, data_dir=None):
-    """The PLOT3D grids (`bluntfin`, `comb`) with Density as point scalars."""
-    from vtkmodules.vtkIOParallel import vtkMultiBlockPLOT3DReader
-
-    folder = data_dir or default_data_dir()
-    reader = vtkMultiBlockPLOT3DReader()
-    reader.SetXYZFileName(os.path.join(folder, stem + "xyz.bin"))
-    reader.SetQFileName(os.path.join(folder, stem + "q.bin"))
-    reader.SetScalarFunctionNumber(100)  # Density
-    reader.Update()
-    grid = _to_unstructured(reader.GetOutput().GetBlock(0))
-    return _active(grid, "Density")
-
-
-def load_blunt_fin(data_dir=None):
-    return load_plot3d("bluntfin", data_dir)
-
-
-def load_disk(data_dir=None, array="Temp"):
-    """ParaView's disk_out_ref.ex2 (Exodus II), nodal arrays read, `array` active."""
-    from vtkmodules.vtkIOExodus import vtkExodusIIReader
-
-    reader = vtkExodusIIReader()
-    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "disk_out_ref.ex2"))
-    reader.UpdateInformation()
-    reader.SetAllArrayStatus(vtkExodusIIReader.NODAL, 1)
-    reader.Update()
-    grid = _to_unstructured(reader.GetOutput().GetBlock(0).GetBlock(0))
-    return _active(grid, array)
-
-
-def load_can(data_dir=None, array="DISPL"):
-    """The crushed can (not convex), with the vector array `array` active."""
-    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
-
-    reader = vtkXMLUnstructuredGridReader()
-    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "can.vtu"))
-    reader.Update()
-    return _active(reader.GetOutput(), array)
-
-
-def load_struct_grid(data_dir=None):
-    """SampleStructGrid.vtk (a legacy structured grid) as hexahedra, point `scalars` active."""
-    from vtkmodules.vtkIOLegacy import vtkStructuredGridReader
-
-    reader = vtkStructuredGridReader()
-    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "SampleStructGrid.vtk"))
-    reader.ReadAllScalarsOn()
-    reader.Update()
-    return _active(_to_unstructured(reader.GetOutput()), "scalars")
-
-
-def load_hydrogen(data_dir=None):
-    """hydrogen.vti (63^3 image data) as an unstructured grid of voxels,
-    point `probability_density` active."""
-    from vtkmodules.vtkIOXML import vtkXMLImageDataReader
-
-    reader = vtkXMLImageDataReader()
-    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "hydrogen.vti"))
-    reader.Update()
-    return _active(_to_unstructured(reader.GetOutput()), "probability_density")
-
-
-def load_notch(data_dir=None):
-    """notch_stress.vtk (2,188 hexahedra and 4 wedges, listed with their
-    mid-edge nodes), point `Nodal Stress-normed` active."""
-    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
-
-    reader = vtkUnstructuredGridReader()
-    reader.SetFileName(os.path.join(data_dir or default_data_dir(), "notch_stress.vtk"))
-    reader.ReadAllScalarsOn()
-    reader.Update()
-    return _active(_to_unstructured(reader.GetOutput()), "Nodal Stress-normed")
-
-
-def load(name, data_dir=None):
-    """A shared mesh by short name: hexa, bluntfin, comb, disk, can,
-    structgrid, hydrogen, notch."""
-    loaders = {
-        "hexa": load_hexa,
-        "bluntfin": load_blunt_fin,
-        "comb": lambda d=None: load_plot3d("comb", d),
-        "disk": load_disk,
-        "can": load_can,
-        "structgrid": load_struct_grid,
-        "hydrogen": load_hydrogen,
-        "notch": load_notch,
-    }
-    return loaders[name](data_dir)
 
 
 def volume_from_nodes(color_nodes, opacity_nodes, unit_distance=1.0):
@@ -262,16 +132,3 @@ def offscreen_window(volume, camera, width, height):
     window.SetSize(width, height)
     window.AddRenderer(renderer)
     return window, renderer
-
-
-_SHARED_WINDOWS = {}
-
-
-def shared_offscreen_window(width, height):
-    """(window, renderer) of one off-screen window per size, kept for the
-    process: VTK 9.2's X window creation aborts the process now and then when
-    many windows are created and destroyed in turn (seen under Xvfb), so tests
-    that render many scenes reuse one. Clear the renderer's props before use."""
-    if (width, height) not in _SHARED_WINDOWS:
-        _SHARED_WINDOWS[(width, height)] = offscreen_window(None, vtkCamera(), width, height)
-    return _SHARED_WINDOWS[(width, height)]

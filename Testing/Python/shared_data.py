@@ -1,0 +1,145 @@
+"""The project's sample meshes and a shared window, for its tests and
+benchmarks (not installed): the loaders read ``../shared/data`` (or the
+folder given) and return a vtkUnstructuredGrid of hexahedra (and the other
+linear cells) with the point array to render as its active scalars.
+Benchmarks put this folder on sys.path (see Utilities/Benchmarks).
+"""
+
+import os
+
+from hexraycast import scenes
+from vtkmodules.vtkRenderingCore import vtkCamera
+
+
+def data_folder():
+    """The shared data folder: HEXRAYCAST_DATA_DIR (the build sets it for the
+    tests), else ``shared/data`` next to the project's folder."""
+    return os.environ.get("HEXRAYCAST_DATA_DIR") or os.path.normpath(
+        os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "data"))
+
+
+def _active(grid, name):
+    grid.GetPointData().SetActiveScalars(name)
+    return grid
+
+
+def _to_unstructured(dataset):
+    from vtkmodules.vtkFiltersCore import vtkAppendFilter
+
+    append = vtkAppendFilter()
+    append.AddInputData(dataset)
+    append.Update()
+    return append.GetOutput()
+
+
+def load_hexa(data_dir=None):
+    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+
+    reader = vtkUnstructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or data_folder(), "hexa.vtk"))
+    reader.Update()
+    return _active(reader.GetOutput(), "scalars")
+
+
+def load_plot3d(stem, data_dir=None):
+    """The PLOT3D grids (`bluntfin`, `comb`) with Density as point scalars."""
+    from vtkmodules.vtkIOParallel import vtkMultiBlockPLOT3DReader
+
+    folder = data_dir or data_folder()
+    reader = vtkMultiBlockPLOT3DReader()
+    reader.SetXYZFileName(os.path.join(folder, stem + "xyz.bin"))
+    reader.SetQFileName(os.path.join(folder, stem + "q.bin"))
+    reader.SetScalarFunctionNumber(100)  # Density
+    reader.Update()
+    grid = _to_unstructured(reader.GetOutput().GetBlock(0))
+    return _active(grid, "Density")
+
+
+def load_blunt_fin(data_dir=None):
+    return load_plot3d("bluntfin", data_dir)
+
+
+def load_disk(data_dir=None, array="Temp"):
+    """ParaView's disk_out_ref.ex2 (Exodus II), nodal arrays read, `array` active."""
+    from vtkmodules.vtkIOExodus import vtkExodusIIReader
+
+    reader = vtkExodusIIReader()
+    reader.SetFileName(os.path.join(data_dir or data_folder(), "disk_out_ref.ex2"))
+    reader.UpdateInformation()
+    reader.SetAllArrayStatus(vtkExodusIIReader.NODAL, 1)
+    reader.Update()
+    grid = _to_unstructured(reader.GetOutput().GetBlock(0).GetBlock(0))
+    return _active(grid, array)
+
+
+def load_can(data_dir=None, array="DISPL"):
+    """The crushed can (not convex), with the vector array `array` active."""
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+
+    reader = vtkXMLUnstructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or data_folder(), "can.vtu"))
+    reader.Update()
+    return _active(reader.GetOutput(), array)
+
+
+def load_struct_grid(data_dir=None):
+    """SampleStructGrid.vtk (a legacy structured grid) as hexahedra, point `scalars` active."""
+    from vtkmodules.vtkIOLegacy import vtkStructuredGridReader
+
+    reader = vtkStructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or data_folder(), "SampleStructGrid.vtk"))
+    reader.ReadAllScalarsOn()
+    reader.Update()
+    return _active(_to_unstructured(reader.GetOutput()), "scalars")
+
+
+def load_hydrogen(data_dir=None):
+    """hydrogen.vti (63^3 image data) as an unstructured grid of voxels,
+    point `probability_density` active."""
+    from vtkmodules.vtkIOXML import vtkXMLImageDataReader
+
+    reader = vtkXMLImageDataReader()
+    reader.SetFileName(os.path.join(data_dir or data_folder(), "hydrogen.vti"))
+    reader.Update()
+    return _active(_to_unstructured(reader.GetOutput()), "probability_density")
+
+
+def load_notch(data_dir=None):
+    """notch_stress.vtk (2,188 hexahedra and 4 wedges, listed with their
+    mid-edge nodes), point `Nodal Stress-normed` active."""
+    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+
+    reader = vtkUnstructuredGridReader()
+    reader.SetFileName(os.path.join(data_dir or data_folder(), "notch_stress.vtk"))
+    reader.ReadAllScalarsOn()
+    reader.Update()
+    return _active(_to_unstructured(reader.GetOutput()), "Nodal Stress-normed")
+
+
+def load(name, data_dir=None):
+    """A shared mesh by short name: hexa, bluntfin, comb, disk, can,
+    structgrid, hydrogen, notch."""
+    loaders = {
+        "hexa": load_hexa,
+        "bluntfin": load_blunt_fin,
+        "comb": lambda d=None: load_plot3d("comb", d),
+        "disk": load_disk,
+        "can": load_can,
+        "structgrid": load_struct_grid,
+        "hydrogen": load_hydrogen,
+        "notch": load_notch,
+    }
+    return loaders[name](data_dir)
+
+
+_SHARED_WINDOWS = {}
+
+
+def shared_offscreen_window(width, height):
+    """(window, renderer) of one off-screen window per size, kept for the
+    process: VTK 9.2's X window creation aborts the process now and then when
+    many windows are created and destroyed in turn (seen under Xvfb), so tests
+    that render many scenes reuse one. Clear the renderer's props before use."""
+    if (width, height) not in _SHARED_WINDOWS:
+        _SHARED_WINDOWS[(width, height)] = scenes.offscreen_window(None, vtkCamera(), width, height)
+    return _SHARED_WINDOWS[(width, height)]
