@@ -222,9 +222,9 @@ def test_serial_matches_the_vtk_mapper(serial):
 
 
 def test_serial_baseline(serial):
-    assert regression_test(serial["png"], "TestParaViewHexahedralVolume")
+    assert regression_test(serial["png"], "TestParaView_pvbatch")
     shot = os.path.join(OUTPUT, "ParaViewHexahedralVolume.png")
-    assert regression_test(shot, "ParaViewHexahedralVolume")
+    assert regression_test(shot, "TestParaView_screenshot")
 
 
 @pytest.mark.parametrize("normals", [1, 0], ids=["smooth", "exact"])

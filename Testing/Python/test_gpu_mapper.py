@@ -388,12 +388,12 @@ def test_regression_images(tmp_path):
     can = mesh_scene("can", zoom=1.5)
     can.mapper.SetEarlyTerminationOpacity(0.99)
     can.render()
-    assert regression_test(can.window, "TestGPUMapperCan", tmp_path)
+    assert regression_test(can.window, "TestGPUMapper_can", tmp_path)
     hexa = mesh_scene("hexa", azimuth=-30.0)
     bounds = hexa.grid.GetBounds()
     hexa.renderer.AddActor(sphere_actor((bounds[1], bounds[3], bounds[5]), 0.5 * (bounds[1] - bounds[0])))
     hexa.render()
-    assert regression_test(hexa.window, "TestGPUMapperSphere", tmp_path)
+    assert regression_test(hexa.window, "TestGPUMapper_sphere", tmp_path)
 
 
 @pytest.mark.skipif(not hasattr(hexraycast, "vtkHexahedralEXRWriter"), reason="built without OpenEXR")

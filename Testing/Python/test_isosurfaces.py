@@ -459,8 +459,8 @@ def test_normals_follow_the_gradient_through_the_volume_matrix():
     assert np.abs(normals[hit] - expected).max() < 1e-5
 
 
-@pytest.mark.parametrize("mode,baseline", [(ISO.ISOSURFACE_BLEND, "TestIsoSurfacesAlone"),
-                                           (ISO.COMPOSITE_ISOSURFACE_BLEND, "TestIsoSurfacesInVolume")])
+@pytest.mark.parametrize("mode,baseline", [(ISO.ISOSURFACE_BLEND, "TestIsoSurfaces_alone"),
+                                           (ISO.COMPOSITE_ISOSURFACE_BLEND, "TestIsoSurfaces_inVolume")])
 def test_regression_images(mode, baseline, tmp_path):
     grid, volume, camera = scenes.default_scene()
     low, high = grid.GetPointData().GetScalars().GetRange()

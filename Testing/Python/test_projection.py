@@ -298,4 +298,4 @@ def test_regression_image(tmp_path):
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(camera)
     window.Render()
-    assert regression_test(window, "TestMaximumIntensityProjection", tmp_path)
+    assert regression_test(window, "TestProjection_maximum", tmp_path)
