@@ -1,68 +1,38 @@
 set(python_site "${CMAKE_BINARY_DIR}/${HEXRAYCAST_PYTHON_SITE}")
 
-# The build tree's package, with the shared data folder.
-add_test(NAME HexRayCast.Python.Reference
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_reference.py"
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_render_window.py")
+# hexraycast_add_python_test(<name> SCRIPTS <script>... [PRINT] [ENVIRONMENT <var=value>...]):
+# the pytest scripts as one test, HexRayCast.Python.<name>, run on the build
+# tree's package with the shared data folder (as vtk_add_test_python adds a
+# VTK module's Python tests); PRINT shows their output (pytest -s).
+function (hexraycast_add_python_test name)
+  cmake_parse_arguments(PARSE_ARGV 1 arg "PRINT" "" "SCRIPTS;ENVIRONMENT")
+  set(scripts)
+  foreach (script IN LISTS arg_SCRIPTS)
+    list(APPEND scripts "${CMAKE_CURRENT_SOURCE_DIR}/${script}")
+  endforeach ()
+  set(print)
+  if (arg_PRINT)
+    set(print -s)
+  endif ()
+  add_test(NAME "HexRayCast.Python.${name}"
+    COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider ${print} ${scripts})
+  set(environment "PYTHONPATH=${python_site}" "HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}"
+    ${arg_ENVIRONMENT})
+  set_tests_properties("HexRayCast.Python.${name}" PROPERTIES ENVIRONMENT "${environment}")
+endfunction ()
 
-add_test(NAME HexRayCast.Python.GPUMapper
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_gpu_mapper.py")
-set_tests_properties(HexRayCast.Python.GPUMapper PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-set_tests_properties(HexRayCast.Python.Reference PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
-add_test(NAME HexRayCast.Python.RenderModes
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_render_modes.py")
-set_tests_properties(HexRayCast.Python.RenderModes PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
-add_test(NAME HexRayCast.Python.IsoSurfaces
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_isosurfaces.py")
-set_tests_properties(HexRayCast.Python.IsoSurfaces PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
-add_test(NAME HexRayCast.Python.CellData
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_cell_data.py")
-set_tests_properties(HexRayCast.Python.CellData PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
-add_test(NAME HexRayCast.Python.Projection
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_projection.py")
-set_tests_properties(HexRayCast.Python.Projection PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
-add_test(NAME HexRayCast.Python.MixedCells
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_mixed_cells.py")
-set_tests_properties(HexRayCast.Python.MixedCells PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
-add_test(NAME HexRayCast.Python.FieldModel
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -s
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_field_model.py")
-set_tests_properties(HexRayCast.Python.FieldModel PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
-add_test(NAME HexRayCast.Python.HardCases
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_hard_cases.py")
-set_tests_properties(HexRayCast.Python.HardCases PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}")
-
+hexraycast_add_python_test(Reference SCRIPTS test_reference.py test_render_window.py)
+hexraycast_add_python_test(GPUMapper PRINT SCRIPTS test_gpu_mapper.py)
+hexraycast_add_python_test(RenderModes PRINT SCRIPTS test_render_modes.py)
+hexraycast_add_python_test(IsoSurfaces PRINT SCRIPTS test_isosurfaces.py)
+hexraycast_add_python_test(CellData PRINT SCRIPTS test_cell_data.py)
+hexraycast_add_python_test(Projection PRINT SCRIPTS test_projection.py)
+hexraycast_add_python_test(MixedCells PRINT SCRIPTS test_mixed_cells.py)
+hexraycast_add_python_test(FieldModel PRINT SCRIPTS test_field_model.py)
+hexraycast_add_python_test(HardCases SCRIPTS test_hard_cases.py)
 # Random valid and invalid meshes through both mappers (a sample; the README
 # gives the long run).
-add_test(NAME HexRayCast.Python.Fuzz
-  COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider
-          "${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py")
-set_tests_properties(HexRayCast.Python.Fuzz PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR};HEXRAYCAST_FUZZ_COUNT=40")
+hexraycast_add_python_test(Fuzz SCRIPTS test_fuzz.py ENVIRONMENT HEXRAYCAST_FUZZ_COUNT=40)
 
 # The installed package and CMake package, as a user gets them after the
 # README's setup: a clean environment, nothing set by hand.

@@ -34,6 +34,7 @@ from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonDataModel import vtkImageData
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
+from report import print_and_write  # noqa: E402
 
 CASES = ["lattice:0", "lattice:0.1", "lattice:0.25", "mixed:0.25", "hexa", "notch", "can", "disk", "bluntfin",
          "structgrid", "comb"]
@@ -103,11 +104,7 @@ def main():
                      f"{rmse(fitted_truth, vtk_truth):.1e} | {fitted_time:.3f} | {rmse(fitted, vtk_truth):.1e} | "
                      f"{iso_time:.3f} | {rmse(iso, vtk_truth):.1e} | {iso_time / fitted_time:.1f}x |")
         print(lines[-1], f"(isoparametric truth {truth_time:.1f} s)", flush=True)
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if args.output:
-        with open(args.output, "w") as out:
-            out.write(text)
+    print_and_write(lines, args.output)
 
 
 if __name__ == "__main__":

@@ -48,6 +48,7 @@ from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
+from report import print_and_write  # noqa: E402
 
 
 def window_rgb(window, size):
@@ -293,11 +294,7 @@ def main():
     ]
     for name, first, median, rms, worst, notes in rows:
         lines.append(f"| {name} | {first:.3f} | {median:.3f} | {rms:.2e} | {worst:.2e} | {notes} |")
-    text = "\n".join(lines)
-    print(text)
-    if args.output:
-        with open(args.output, "w") as out:
-            out.write(text + "\n")
+    print_and_write(lines, args.output)
 
 
 if __name__ == "__main__":

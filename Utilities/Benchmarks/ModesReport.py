@@ -58,6 +58,7 @@ from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,  # noqa
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper  # noqa: E402
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
+from report import print_and_write  # noqa: E402
 
 MODES = [  # label, blend mode, surface normal mode
     ("composite", 0, 1),
@@ -257,11 +258,7 @@ def main():
         lines += section(case)
         print("\n".join(lines[-40:]), flush=True)
     lines.append(f"Run time {time.perf_counter() - start:.0f} s.")
-    text = "\n".join(lines) + "\n"
-    print(text)
-    if args.output:
-        with open(args.output, "w") as out:
-            out.write(text)
+    print_and_write(lines, args.output)
 
 
 if __name__ == "__main__":

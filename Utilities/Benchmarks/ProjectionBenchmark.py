@@ -41,6 +41,7 @@ from vtkmodules.vtkRenderingCore import vtkVolume
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
+from report import print_and_write  # noqa: E402
 
 
 def frames(window, renderer, mapper, prop, camera, count=5):
@@ -149,11 +150,7 @@ def main():
         for label, median, largest, mean, share, source in rows:
             lines.append(f"| {label} | {median:.3f} | {largest:.2e} | {mean:.2e} | {100 * share:.1f} % | {source} |")
         lines.append("")
-    text = "\n".join(lines)
-    print(text)
-    if args.output:
-        with open(args.output, "w") as out:
-            out.write(text)
+    print_and_write(lines, args.output)
 
 
 if __name__ == "__main__":
