@@ -37,51 +37,59 @@ foreach (test_file IN LISTS cxx_tests)
     WORKING_DIRECTORY "${CMAKE_BINARY_DIR}/Testing/Temporary")
 endforeach ()
 
-# The GLSL kernels against their C++ twin, in an OSMesa context: a program of
-# its own, apart from VTK's OpenGL (libOSMesa provides the GL entry points).
+# The GLSL twins against their C++ twins, each in an OSMesa context: programs
+# of their own, apart from VTK's OpenGL (libOSMesa provides the GL entry
+# points), the C++ twins compiled in, not imported from the module's library.
 find_library(HEXRAYCAST_OSMESA_LIBRARY NAMES OSMesa REQUIRED)
 set(generated "${CMAKE_BINARY_DIR}/Rendering")
-add_executable(HexRayCastKernelTests
-  TestHexahedralKernels.cxx
-  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralRayIntegration.cxx"
-  "${generated}/vtkHexahedralRayIntegrationGLSL.cxx"
-  "${generated}/vtkHexahedralPrecisionDouble.cxx"
-  "${generated}/vtkHexahedralPrecisionSingle.cxx")
 set_source_files_properties(
   "${generated}/vtkHexahedralRayIntegrationGLSL.cxx"
-  "${generated}/vtkHexahedralPrecisionDouble.cxx"
-  "${generated}/vtkHexahedralPrecisionSingle.cxx"
-  PROPERTIES GENERATED TRUE)
-add_dependencies(HexRayCastKernelTests RenderingHexRayCast)
-target_include_directories(HexRayCastKernelTests
-  PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${generated}" "${HEXRAYCAST_GLM_INCLUDE_DIR}")
-# The C++ twin is compiled in, not imported from the module's library.
-target_compile_definitions(HexRayCastKernelTests PRIVATE VTKRENDERINGHEXRAYCAST_STATIC_DEFINE)
-target_link_libraries(HexRayCastKernelTests
-  PRIVATE "${HEXRAYCAST_OSMESA_LIBRARY}" VTK::CommonCore VTK::RenderingCore)
-add_test(NAME HexRayCast.Cxx.TestHexahedralKernels COMMAND HexRayCastKernelTests 100000)
-
-# The GLSL walk against its C++ twin, in an OSMesa context as above; the
-# packing and the C++ walk are compiled in.
-add_executable(HexRayCastWalkTests
-  TestHexahedralWalk.cxx
-  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralLatticeSource.cxx"
-  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralMesh.cxx"
-  "${PROJECT_SOURCE_DIR}/Rendering/vtkHexahedralWalk.cxx"
+  "${generated}/vtkHexahedralIsoparametricGLSL.cxx"
   "${generated}/vtkHexahedralWalkGLSL.cxx"
   "${generated}/vtkHexahedralCellFrameGLSL.cxx"
   "${generated}/vtkHexahedralPrecisionDouble.cxx"
-  "${generated}/vtkHexahedralPrecisionSingle.cxx")
-set_source_files_properties("${generated}/vtkHexahedralWalkGLSL.cxx"
-  "${generated}/vtkHexahedralCellFrameGLSL.cxx" PROPERTIES GENERATED TRUE)
-add_dependencies(HexRayCastWalkTests RenderingHexRayCast)
-target_include_directories(HexRayCastWalkTests
-  PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${generated}" "${HEXRAYCAST_GLM_INCLUDE_DIR}")
-target_compile_definitions(HexRayCastWalkTests
-  PRIVATE VTKRENDERINGHEXRAYCAST_STATIC_DEFINE HEXRAYCAST_DATA_DIR="${HEXRAYCAST_DATA_DIR}")
-target_compile_options(HexRayCastWalkTests
-  PRIVATE $<$<OR:$<CXX_COMPILER_ID:GNU>,$<CXX_COMPILER_ID:Clang>>:-ffp-contract=off>)
-target_link_libraries(HexRayCastWalkTests
-  PRIVATE "${HEXRAYCAST_OSMESA_LIBRARY}" VTK::CommonCore VTK::CommonDataModel VTK::FiltersCore
-    VTK::IOLegacy VTK::IOXML VTK::IOParallel VTK::RenderingCore)
-add_test(NAME HexRayCast.Cxx.TestHexahedralWalk COMMAND HexRayCastWalkTests 4000 -D "${HEXRAYCAST_DATA_DIR}")
+  "${generated}/vtkHexahedralPrecisionSingle.cxx"
+  PROPERTIES GENERATED TRUE)
+
+# hexraycast_add_osmesa_test(<test> <program> SOURCES <file>... [LIBRARIES <target>...]
+#   [ARGUMENTS <argument>...]): HexRayCast.Cxx.<test>, the program built from
+# <test>.cxx, the sources (from Rendering/, or generated there: the GLSL
+# strings) and both precisions' declarations.
+function (hexraycast_add_osmesa_test test program)
+  cmake_parse_arguments(PARSE_ARGV 2 arg "" "" "SOURCES;LIBRARIES;ARGUMENTS")
+  set(sources "${test}.cxx" "${generated}/vtkHexahedralPrecisionDouble.cxx"
+    "${generated}/vtkHexahedralPrecisionSingle.cxx")
+  foreach (source IN LISTS arg_SOURCES)
+    if (source MATCHES "GLSL$")
+      list(APPEND sources "${generated}/${source}.cxx")
+    else ()
+      list(APPEND sources "${PROJECT_SOURCE_DIR}/Rendering/${source}")
+    endif ()
+  endforeach ()
+  add_executable(${program} ${sources})
+  add_dependencies(${program} RenderingHexRayCast)
+  target_include_directories(${program}
+    PRIVATE "${PROJECT_SOURCE_DIR}/Rendering" "${generated}" "${HEXRAYCAST_GLM_INCLUDE_DIR}")
+  target_compile_definitions(${program}
+    PRIVATE VTKRENDERINGHEXRAYCAST_STATIC_DEFINE HEXRAYCAST_DATA_DIR="${HEXRAYCAST_DATA_DIR}")
+  target_compile_options(${program}
+    PRIVATE $<$<OR:$<CXX_COMPILER_ID:GNU>,$<CXX_COMPILER_ID:Clang>>:-ffp-contract=off>)
+  target_link_libraries(${program}
+    PRIVATE "${HEXRAYCAST_OSMESA_LIBRARY}" VTK::CommonCore VTK::RenderingCore ${arg_LIBRARIES})
+  add_test(NAME "HexRayCast.Cxx.${test}" COMMAND ${program} ${arg_ARGUMENTS})
+endfunction ()
+
+# The integration kernels.
+hexraycast_add_osmesa_test(TestHexahedralKernels HexRayCastKernelTests
+  SOURCES vtkHexahedralRayIntegration.cxx vtkHexahedralRayIntegrationGLSL
+  ARGUMENTS 100000)
+# The isoparametric field's cell functions (vtkHexahedralIsoparametric.h, header only).
+hexraycast_add_osmesa_test(TestHexahedralIsoparametric HexRayCastIsoparametricTests
+  SOURCES vtkHexahedralIsoparametricGLSL
+  ARGUMENTS 3000)
+# The walk, on packed meshes (the packing compiled in too).
+hexraycast_add_osmesa_test(TestHexahedralWalk HexRayCastWalkTests
+  SOURCES vtkHexahedralLatticeSource.cxx vtkHexahedralMesh.cxx vtkHexahedralWalk.cxx
+    vtkHexahedralWalkGLSL vtkHexahedralCellFrameGLSL
+  LIBRARIES VTK::CommonDataModel VTK::FiltersCore VTK::IOLegacy VTK::IOXML VTK::IOParallel
+  ARGUMENTS 4000 -D "${HEXRAYCAST_DATA_DIR}")
