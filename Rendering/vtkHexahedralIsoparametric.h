@@ -126,6 +126,20 @@ struct Cell
     return false;
   }
 
+  /// The trilinear map's position at parametric point u.
+  dvec3 Position(const dvec3& u) const
+  {
+    double w[8];
+    dvec3 dw[8];
+    Weights(u, w, dw);
+    dvec3 position(0.0);
+    for (int i = 0; i < 8; ++i)
+    {
+      position += w[i] * this->Points[i];
+    }
+    return position;
+  }
+
   /// The interpolated value at parametric point u.
   double Value(const dvec3& u) const
   {

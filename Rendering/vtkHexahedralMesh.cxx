@@ -959,29 +959,18 @@ struct vtkHexahedralMesh::vtkInternals
             }
             return value;
           };
-          dvec3 p[8];
-          double f[8];
+          vtkHexahedralIsoparametric::Cell vtk; // VTK's interpolation, as the walks take it
           for (int v = 0; v < 8; ++v)
           {
             const auto* point = arrays.Points.data() + 3 * static_cast<size_t>(cell.PointIds[v]);
-            p[v] = dvec3(point[0], point[1], point[2]);
-            f[v] = fitted(p[v]);
+            vtk.Points[v] = dvec3(point[0], point[1], point[2]);
+            vtk.Values[v] = fitted(vtk.Points[v]);
           }
           double worst = 0.0;
           for (int sample = 0; sample < 125; ++sample)
           {
             const dvec3 u(0.25 * (sample % 5), 0.25 * (sample / 5 % 5), 0.25 * (sample / 25));
-            double w[8];
-            dvec3 dw[8];
-            vtkHexahedralIsoparametric::Cell::Weights(u, w, dw);
-            dvec3 x(0.0);
-            double iso = 0.0;
-            for (int v = 0; v < 8; ++v)
-            {
-              x += w[v] * p[v];
-              iso += w[v] * f[v];
-            }
-            worst = std::max(worst, std::abs(iso - fitted(x)));
+            worst = std::max(worst, std::abs(vtk.Value(u) - fitted(vtk.Position(u))));
           }
           // Rounded up, so that a difference is never taken as smaller.
           this->ModelDifferences[c] = std::nextafter(static_cast<float>(worst), 3.0e38f);

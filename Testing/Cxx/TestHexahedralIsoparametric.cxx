@@ -181,15 +181,7 @@ Case MakeCase(int kind, std::mt19937_64& random)
     }
     c.Cell.Values[v] = round(c.Cell.Values[v]);
   }
-  const dvec3 u(inside(random), inside(random), inside(random));
-  double w[8];
-  dvec3 dw[8];
-  iso::Cell::Weights(u, w, dw);
-  c.X = dvec3(0.0);
-  for (int v = 0; v < 8; ++v)
-  {
-    c.X += w[v] * c.Cell.Points[v];
-  }
+  c.X = c.Cell.Position(dvec3(inside(random), inside(random), inside(random)));
   dvec3 d(unit(random) - 0.5, unit(random) - 0.5, unit(random) - 0.5);
   d /= std::max(glm::length(d), 1e-3);
   c.Outside = dvec3(around(random), around(random), around(random));
