@@ -116,9 +116,24 @@ def load_notch(data_dir=None):
     return _active(_to_unstructured(reader.GetOutput()), "Nodal Stress-normed")
 
 
+def lattice(n, mixed=False):
+    """An n^3 box of hexahedra (vtkHexahedralLatticeSource), or of hexahedra,
+    wedges, pyramids and tetrahedra (`mixed`)."""
+    import hexraycast
+
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(n, n, n)
+    source.SetMixedCells(mixed)
+    source.Update()
+    return source.GetOutput()
+
+
 def load(name, data_dir=None):
     """A shared mesh by short name: hexa, bluntfin, comb, disk, can,
-    structgrid, hydrogen, notch."""
+    structgrid, hydrogen, notch; or latticeN / mixedN (lattice)."""
+    for prefix, mixed in (("lattice", False), ("mixed", True)):
+        if name.startswith(prefix) and name[len(prefix):].isdigit():
+            return lattice(int(name[len(prefix):]), mixed)
     loaders = {
         "hexa": load_hexa,
         "bluntfin": load_blunt_fin,

@@ -121,19 +121,6 @@ def lod_rows(window, renderer, volume, mapper, truth, rows, rate=10.0, frames=8)
     mapper.AutoAdjustSampleDistancesOff()
 
 
-def load_mesh(name):
-    """A shared mesh by name, or latticeN / mixedN."""
-    for prefix, mixed in (("lattice", False), ("mixed", True)):
-        if name.startswith(prefix) and name[len(prefix):].isdigit():
-            n = int(name[len(prefix):])
-            source = hexraycast.vtkHexahedralLatticeSource()
-            source.SetDimensions(n, n, n)
-            source.SetMixedCells(mixed)
-            source.Update()
-            return source.GetOutput()
-    return shared_data.load(name)
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default="bluntfin",
@@ -159,7 +146,7 @@ def main():
                         help="colour every mapper by this cell array (a field constant in each cell)")
     args = parser.parse_args()
 
-    grid = load_mesh(args.mesh)
+    grid = shared_data.load(args.mesh)
     volume = scenes.data_volume(grid)
     prop = volume.GetProperty()
     if args.cell_data:

@@ -93,20 +93,9 @@ def case_title(name):
 def load_case(name):
     """The grid of a case with one single-component point array active (the
     magnitude of a vector array), so that every mapper reads the same scalar."""
-    from hexraycast import scenes
     from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-    import hexraycast
 
-    if name.startswith("lattice") or name.startswith("mixed"):
-        mixed = name.startswith("mixed")
-        n = int(name[len("mixed" if mixed else "lattice"):])
-        source = hexraycast.vtkHexahedralLatticeSource()
-        source.SetDimensions(n, n, n)
-        source.SetMixedCells(mixed)
-        source.Update()
-        grid = source.GetOutput()
-    else:
-        grid = shared_data.load(name)
+    grid = shared_data.load(name)
     scalars = grid.GetPointData().GetScalars()
     if scalars.GetNumberOfComponents() > 1:
         magnitude = np.linalg.norm(vtk_to_numpy(scalars).astype(np.float64), axis=1)
