@@ -247,7 +247,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   int InvisiblePackCount = -1;
   int InvisibleUploads = -1; // NumberOfTransferFunctionUploads
   int InvisibleParts = -1;   // 1: volume, 2: surfaces
-  double IsoparametricDifference = -1.0; // of the isoparametric cells uploaded
+  // The isoparametric cells uploaded, and at which difference (-1: none since the mesh was uploaded).
+  double IsoparametricDifference = -1.0;
+  vtkIdType IsoparametricCount = 0;
   vtkHexahedralRayIntegration::TransferFunctionTable Table;
   std::vector<double> IsoTable; // the iso values, sorted
   vtkVolumeProperty* UploadedProperty = nullptr;
@@ -290,6 +292,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     }
     this->InvisiblePackCount = -1;
     this->ClassifiedCount = 0;
+    this->IsoparametricDifference = -1.0;
     ++self->NumberOfCellUploads;
   }
 
@@ -700,6 +703,35 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->UploadedDouble = fp64;
   }
 
+  // The isoparametric field's cells (parts.Isoparametric): those whose VTK
+  // interpolation is further than half the tolerance from their fitted
+  // field, as on the CPU path (a constant field per cell has none); counted
+  // and uploaded when the mesh or the tolerance changes, not every frame.
+  bool ReadyIsoparametricCells(vtkHexahedralRayCastMapper* self, BlendParts& parts)
+  {
+    parts.Isoparametric = false;
+    if (self->FieldModel != ISOPARAMETRIC_FIELD || this->Mesh->GetCellData() ||
+      this->Mesh->GetNumberOfIsoparametricCells() == 0)
+    {
+      return true;
+    }
+    const double difference = 0.5 * self->GetFieldToleranceInScalarUnits(false);
+    if (difference != this->IsoparametricDifference)
+    {
+      this->IsoparametricCount = this->Mesh->GetNumberOfCellsWhereModelsDiffer(difference);
+      if (this->IsoparametricCount > 0 &&
+        !this->MeshBuffers->UploadIsoparametricCells(this->Mesh, difference))
+      {
+        vtkErrorWithObjectMacro(
+          self, << "The cells of the isoparametric field model could not be uploaded.");
+        return false;
+      }
+      this->IsoparametricDifference = difference;
+    }
+    parts.Isoparametric = this->IsoparametricCount > 0;
+    return true;
+  }
+
   // What the frame draws (`parts`), with the buffers its variant reads
   // uploaded and its invisible cells classified; false, with an error where
   // it cannot be drawn here, if there is nothing to draw.
@@ -708,22 +740,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     self->GetBlendParts(parts.Volume, parts.Surfaces);
     parts.Surfaces = parts.Surfaces && this->IsoCount > 0;
     parts.Projection = self->GetProjection();
-    // The isoparametric field where some cell's differs from the fitted one
-    // by more than half the tolerance (a constant field per cell has no
-    // interpolation), as on the CPU path.
-    const double difference = 0.5 * self->GetFieldToleranceInScalarUnits(false);
-    parts.Isoparametric = self->FieldModel == ISOPARAMETRIC_FIELD && !this->Mesh->GetCellData() &&
-      this->Mesh->GetNumberOfIsoparametricCells() > 0 &&
-      this->Mesh->GetNumberOfCellsWhereModelsDiffer(difference) > 0;
-    const bool uploaded = this->MeshBuffers->GetUploadedIsoparametricBytes() > 0 &&
-      this->IsoparametricDifference == difference;
-    if (parts.Isoparametric && !uploaded &&
-      !this->MeshBuffers->UploadIsoparametricCells(this->Mesh, difference))
+    if (!this->ReadyIsoparametricCells(self, parts))
     {
-      vtkErrorWithObjectMacro(self, << "The cells of the isoparametric field model could not be uploaded.");
       return false;
     }
-    this->IsoparametricDifference = parts.Isoparametric ? difference : this->IsoparametricDifference;
     if (parts.Projection != 0 && !HasProjectionSupport())
     {
       vtkErrorWithObjectMacro(self, << "Maximum and minimum intensity projection on the GPU path "

@@ -116,16 +116,38 @@ def load_notch(data_dir=None):
     return _active(_to_unstructured(reader.GetOutput()), "Nodal Stress-normed")
 
 
-def lattice(n, mixed=False):
-    """An n^3 box of hexahedra (vtkHexahedralLatticeSource), or of hexahedra,
-    wedges, pyramids and tetrahedra (`mixed`)."""
+def lattice_box(nx, ny, nz, mixed=False):
+    """An nx x ny x nz box of hexahedra (vtkHexahedralLatticeSource), or of
+    hexahedra, wedges, pyramids and tetrahedra (`mixed`)."""
     import hexraycast
 
     source = hexraycast.vtkHexahedralLatticeSource()
-    source.SetDimensions(n, n, n)
+    source.SetDimensions(nx, ny, nz)
     source.SetMixedCells(mixed)
     source.Update()
     return source.GetOutput()
+
+
+def lattice(n, mixed=False):
+    """An n^3 lattice_box."""
+    return lattice_box(n, n, n, mixed)
+
+
+def column(cells):
+    """(grid, volume, camera): a 4 x 4 x `cells` lattice column, a nearly
+    transparent volume on it and a camera down its axis (rays across every
+    cell of it)."""
+    from vtkmodules.vtkRenderingCore import vtkCamera
+
+    grid = lattice_box(4, 4, cells)
+    b = grid.GetBounds()
+    volume = scenes.data_volume(grid, 100.0)
+    camera = vtkCamera()
+    centre = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
+    camera.SetFocalPoint(*centre)
+    camera.SetPosition(centre[0], centre[1], b[5] + 2 * (b[1] - b[0]))
+    camera.SetViewAngle(10)
+    return grid, volume, camera
 
 
 def load(name, data_dir=None):

@@ -630,3 +630,36 @@ def test_discretized_colour_map_is_read_continuously():
     assert stepped != exact, "GetColor of the discrete map is its 8-bit table"
     prop.SetColor(discrete)
     assert np.array_equal(scene.render(), plain)
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
+def test_rays_over_the_loop_budget_stop_and_are_reported():
+    """Where OpenGL is a software rasterizer (llvmpipe ends the loops of a
+    shader invocation after 65,535 iterations, without a word), a ray that
+    needs more stops and is reported as truncated, whether llvmpipe ends the
+    walk's loop (the ray keeps its truncated exit record) or the shader's own
+    count of the ray's iterations (HRC_LOOP_BUDGET, 8,000) does first. Down a
+    4 x 4 x 300 column no ray stops and the image is the CPU path's within
+    the float32 bound; down a 4 x 4 x 600 column (about 500 cells is where
+    llvmpipe's loops end) every ray through the whole column stops and is
+    counted. Elsewhere there is no cap and no ray stops."""
+    from paths import assert_within_float32_bound, gpu_and_cpu_images
+
+    window, _ = shared_data.shared_offscreen_window(16, 16)
+    for length in (300, 600):
+        grid, volume, camera = shared_data.column(length)
+        camera.SetClippingRange(0.1, 4.0 * length)
+
+        def configure(mapper):
+            mapper.SetNumberOfGaussPoints(2)
+            mapper.SetEarlyTerminationOpacity(1.0)
+        gpu_image, cpu_image, cells, gpu = gpu_and_cpu_images(grid, volume, camera, 16, 16, configure)
+        software = hexraycast.vtkHexahedralRayCastMapper.IsSoftwareRenderer(window)
+        truncated = gpu.GetLastNumberOfTruncatedRays()
+        through = int((cells >= length).sum())  # CPU rays across every cell
+        print(f"{length} cells: {truncated} rays stopped, {through} cross the whole column")
+        if length == 300 or not software:
+            assert truncated == 0
+            assert_within_float32_bound(gpu_image, cpu_image, cells, f"column of {length}", 0.5)
+        else:
+            assert through > 0 and truncated >= through

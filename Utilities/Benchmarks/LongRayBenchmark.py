@@ -6,11 +6,14 @@ N lattice column seen end on, for each N, in both precisions.
 
 Prints each precision's largest difference from the exact image (the
 reference mapper in double precision, 2 Gauss points like the GPU), its
-depth-peeling passes and truncated rays. On llvmpipe the GPU path goes wrong
-past about 500 cells (see the README's limits). Needs an X display (or Xvfb).
+depth-peeling passes and truncated rays. On llvmpipe the GPU path stops rays
+past about 500 cells, reported as truncated (see the README's limits). Needs
+an X display (or Xvfb).
 """
 
 import argparse
+import os
+import sys
 
 import numpy as np
 
@@ -19,24 +22,10 @@ from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkRenderingCore import vtkCamera
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
+import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 SIZE = 16
-
-
-def column(cells):
-    """The column, a nearly transparent volume on it and a camera down its axis."""
-    source = hexraycast.vtkHexahedralLatticeSource()
-    source.SetDimensions(4, 4, cells)
-    source.Update()
-    grid = source.GetOutput()
-    b = grid.GetBounds()
-    volume = scenes.data_volume(grid, 100.0)
-    camera = vtkCamera()
-    centre = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
-    camera.SetFocalPoint(*centre)
-    camera.SetPosition(centre[0], centre[1], b[5] + 2 * (b[1] - b[0]))
-    camera.SetViewAngle(10)
-    return grid, volume, camera
 
 
 def exact(grid, volume, camera):
@@ -56,7 +45,7 @@ def main():
     args = parser.parse_args()
     window, renderer = scenes.offscreen_window(None, vtkCamera(), SIZE, SIZE)
     for cells in args.cells:
-        grid, volume, camera = column(cells)
+        grid, volume, camera = shared_data.column(cells)
         renderer.RemoveAllViewProps()
         renderer.AddVolume(volume)
         renderer.SetActiveCamera(camera)
