@@ -64,121 +64,138 @@ struct Cell
   /// folds back onto the cell (another branch, outside it), 1.5 elsewhere.
   dvec3 Upper = dvec3(1.5);
 
-  /// The trilinear weights at parametric point u and their derivatives.
-  static void Weights(const dvec3& u, double w[8], dvec3 dw[8])
+  /**
+   * The trilinear interpolant of the vertex quantities c (VTK_HEXAHEDRON
+   * order) at u, and its derivatives along r, s and t: linear along the
+   * four edges in r, then in s, then in t (vtkHexahedron's interpolation
+   * functions, summed in about a third of the operations; the derivatives
+   * come from the same edge differences).
+   */
+  template <class T>
+  static T Trilinear(const T c[8], const dvec3& u, T derivative[3])
   {
-    const double r = u.x, s = u.y, t = u.z, rm = 1.0 - r, sm = 1.0 - s, tm = 1.0 - t;
-    w[0] = rm * sm * tm;
-    w[1] = r * sm * tm;
-    w[2] = r * s * tm;
-    w[3] = rm * s * tm;
-    w[4] = rm * sm * t;
-    w[5] = r * sm * t;
-    w[6] = r * s * t;
-    w[7] = rm * s * t;
-    dw[0] = dvec3(-sm * tm, -rm * tm, -rm * sm);
-    dw[1] = dvec3(sm * tm, -r * tm, -r * sm);
-    dw[2] = dvec3(s * tm, r * tm, -r * s);
-    dw[3] = dvec3(-s * tm, rm * tm, -rm * s);
-    dw[4] = dvec3(-sm * t, -rm * t, rm * sm);
-    dw[5] = dvec3(sm * t, -r * t, r * sm);
-    dw[6] = dvec3(s * t, r * t, r * s);
-    dw[7] = dvec3(-s * t, rm * t, rm * s);
+    const double r = u.x, s = u.y, t = u.z;
+    const T e0 = c[1] - c[0], e1 = c[2] - c[3], e2 = c[5] - c[4], e3 = c[6] - c[7];
+    const T a = c[0] + r * e0, b = c[3] + r * e1, d = c[4] + r * e2, e = c[7] + r * e3;
+    const T ab = a + s * (b - a), de = d + s * (e - d);
+    const T along0 = e0 + s * (e1 - e0), along1 = e2 + s * (e3 - e2);
+    derivative[0] = along0 + t * (along1 - along0);
+    derivative[1] = (b - a) + t * ((e - d) - (b - a));
+    derivative[2] = de - ab;
+    return ab + t * derivative[2];
   }
+
+  /// The inverse of a matrix with columns c: its rows are the columns'
+  /// cross products over the determinant (Det, 0 if singular).
+  struct Inverse
+  {
+    dvec3 Rows[3];
+    double Det;
+    explicit Inverse(const dvec3 c[3])
+      : Rows{ glm::cross(c[1], c[2]), glm::cross(c[2], c[0]), glm::cross(c[0], c[1]) }
+      , Det(glm::dot(c[0], this->Rows[0]))
+    {
+    }
+    /// The inverse times v.
+    dvec3 Times(const dvec3& v) const
+    {
+      return dvec3(glm::dot(this->Rows[0], v), glm::dot(this->Rows[1], v), glm::dot(this->Rows[2], v)) *
+        (1.0 / this->Det);
+    }
+    /// The inverse's transpose times g.
+    dvec3 TransposeTimes(const dvec3& g) const
+    {
+      return (g.x * this->Rows[0] + g.y * this->Rows[1] + g.z * this->Rows[2]) * (1.0 / this->Det);
+    }
+  };
+
+  /// The trilinear map's position at u and its Jacobian's columns (d
+  /// position / dr, ds, dt).
+  dvec3 Map(const dvec3& u, dvec3 jacobian[3]) const { return Trilinear(this->Points, u, jacobian); }
 
   /// The parametric point of x, by Newton's method from `u` (updated);
   /// whether it converged.
   bool Invert(const dvec3& x, dvec3& u) const
   {
+    double previous = 0.0; // the last step's size
     for (int iteration = 0; iteration < 32; ++iteration)
     {
-      double w[8];
-      dvec3 dw[8];
-      Weights(u, w, dw);
-      dvec3 position(0.0);
-      glm::dmat3 jacobian(0.0); // columns: d position / dr, ds, dt
-      for (int i = 0; i < 8; ++i)
-      {
-        position += w[i] * this->Points[i];
-        for (int k = 0; k < 3; ++k)
-        {
-          jacobian[k] += dw[i][k] * this->Points[i];
-        }
-      }
-      const double det = glm::determinant(jacobian);
-      if (!(std::abs(det) > 1e-300))
+      dvec3 jacobian[3];
+      const dvec3 position = this->Map(u, jacobian);
+      const Inverse inverse(jacobian);
+      if (!(std::abs(inverse.Det) > 1e-300))
       {
         u = 0.5 * (u + dvec3(0.5)); // on a collapsed edge or apex: step back towards the centre
         continue;
       }
-      dvec3 step = glm::inverse(jacobian) * (x - position);
+      dvec3 step = inverse.Times(x - position);
       const double size = std::max(std::abs(step.x), std::max(std::abs(step.y), std::abs(step.z)));
       // Near a collapsed edge or apex (a wedge's, a pyramid's) the map is
       // nearly singular and a full step can leave for another branch: at
       // most half the cube a step, and never far outside it.
       step *= size > 0.5 ? 0.5 / size : 1.0;
       u = glm::clamp(u + step, dvec3(-0.5), this->Upper);
-      if (size < 1e-13)
+      if (Converged(size, previous, 1e-13))
       {
         return true;
       }
+      previous = size;
     }
     return false;
+  }
+
+  /**
+   * Whether Newton's method is within `tolerance` once its step of `size`
+   * (after one of `previous`, 0 for none) is taken: the step was below it,
+   * or the steps contract by a ratio q < 1/2, so that those still to come
+   * sum to at most size q / (1 - q) (one step fewer where the convergence is
+   * quadratic).
+   */
+  static bool Converged(double size, double previous, double tolerance)
+  {
+    const double q = size < 0.5 * previous ? size / previous : 1.0;
+    return size < tolerance || size * q < tolerance * (1.0 - q);
   }
 
   /// The trilinear map's position at parametric point u.
   dvec3 Position(const dvec3& u) const
   {
-    double w[8];
-    dvec3 dw[8];
-    Weights(u, w, dw);
-    dvec3 position(0.0);
-    for (int i = 0; i < 8; ++i)
-    {
-      position += w[i] * this->Points[i];
-    }
-    return position;
+    dvec3 jacobian[3];
+    return this->Map(u, jacobian);
   }
 
   /// The interpolated value at parametric point u.
   double Value(const dvec3& u) const
   {
-    double w[8];
-    dvec3 dw[8];
-    Weights(u, w, dw);
-    double value = 0.0;
-    for (int i = 0; i < 8; ++i)
-    {
-      value += w[i] * this->Values[i];
-    }
-    return value;
+    double parametric[3];
+    return Trilinear(this->Values, u, parametric);
   }
 
   /// The interpolated value at u and its derivative along `direction`.
   void Sample(const dvec3& u, const dvec3& direction, double& value, double& slope) const
   {
-    value = this->Value(u);
-    slope = glm::dot(this->Gradient(u), direction);
+    double parametric[3];
+    value = Trilinear(this->Values, u, parametric);
+    slope = glm::dot(this->GradientOf(u, dvec3(parametric[0], parametric[1], parametric[2])), direction);
   }
 
   /// The interpolated field's gradient in space at parametric point u.
   dvec3 Gradient(const dvec3& u) const
   {
-    double w[8];
-    dvec3 dw[8];
-    Weights(u, w, dw);
-    glm::dmat3 jacobian(0.0);
-    dvec3 parametric(0.0);
-    for (int i = 0; i < 8; ++i)
-    {
-      parametric += this->Values[i] * dw[i];
-      for (int k = 0; k < 3; ++k)
-      {
-        jacobian[k] += dw[i][k] * this->Points[i];
-      }
-    }
-    const double det = glm::determinant(jacobian);
-    return std::abs(det) > 0.0 ? glm::transpose(glm::inverse(jacobian)) * parametric : dvec3(0.0);
+    double parametric[3];
+    Trilinear(this->Values, u, parametric);
+    return this->GradientOf(u, dvec3(parametric[0], parametric[1], parametric[2]));
+  }
+
+private:
+  // The gradient in space of a field whose parametric gradient at u is
+  // `parametric` (J^-T times it; 0 where the map is singular).
+  dvec3 GradientOf(const dvec3& u, const dvec3& parametric) const
+  {
+    dvec3 jacobian[3];
+    this->Map(u, jacobian);
+    const Inverse inverse(jacobian);
+    return std::abs(inverse.Det) > 0.0 ? inverse.TransposeTimes(parametric) : dvec3(0.0);
   }
 };
 

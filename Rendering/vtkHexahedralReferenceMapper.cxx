@@ -534,24 +534,36 @@ private:
     frame.ToLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
       c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0], c.ToLocal[2][1],
       c.ToLocal[2][2]));
-    // frame.ToLocal * v, summed as glm sums it, from the cell's own rows: the
-    // library's copy of glm's product was not inlined, and reading its
-    // result back whole stalled (about a tenth of a cell step).
-    const auto toLocal = [&c](const dvec3& v) {
-      dvec3 r;
-      for (int i = 0; i < 3; ++i)
-      {
-        r[i] = (static_cast<double>(c.ToLocal[i][0]) * v.x +
-                 static_cast<double>(c.ToLocal[i][1]) * v.y) +
-          static_cast<double>(c.ToLocal[i][2]) * v.z;
-      }
-      return r;
-    };
-    const dvec3 q0 = toLocal(ray.Origin + t0 * ray.Direction - origin);
-    const dvec3 dq = toLocal(ray.Direction);
+    const dvec3 q0 = ToLocal(c, ray.Origin + t0 * ray.Direction - origin);
+    const dvec3 dq = ToLocal(c, ray.Direction);
     frame.Q0 = q0;
     frame.DQ = dq;
     return RayCubic(frame.Coefficients, q0, dq);
+  }
+
+  // A vector in the frame of cell c (its ToLocal rows times v, summed as
+  // glm sums it): the library's copy of glm's product was not inlined, and
+  // reading its result back whole stalled (about a tenth of a cell step).
+  static dvec3 ToLocal(const Mesh::CellOf<Real>& c, const dvec3& v)
+  {
+    dvec3 r;
+    for (int i = 0; i < 3; ++i)
+    {
+      r[i] = (static_cast<double>(c.ToLocal[i][0]) * v.x +
+               static_cast<double>(c.ToLocal[i][1]) * v.y) +
+        static_cast<double>(c.ToLocal[i][2]) * v.z;
+    }
+    return r;
+  }
+
+  // The fitted field of `cell` at x (shifted data coordinates): CellCubic's
+  // value there, without the ray.
+  double FittedValue(int cell, const dvec3& x) const
+  {
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+    double coefficients[8];
+    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
+    return EvaluateTrilinear(coefficients, ToLocal(c, x - dvec3(c.Origin[0], c.Origin[1], c.Origin[2])));
   }
 
   // Whether `cell` takes the isoparametric field: the model asks for it and
@@ -574,8 +586,7 @@ private:
     {
       const Real* p = this->Arrays.Points + 3 * static_cast<size_t>(c.PointIds[v]);
       iso.Points[v] = dvec3(p[0], p[1], p[2]);
-      double slope;
-      this->FittedSample(cell, iso.Points[v], dvec3(0.0), iso.Values[v], slope);
+      iso.Values[v] = this->FittedValue(cell, iso.Points[v]);
     }
     if (vtkHexahedralWalk::CollapsesTop(c.PointIds))
     {
@@ -654,10 +665,12 @@ private:
     // Where the ray is beyond a face's bilinear patch near the segment's
     // ends (a sliver between the patch and its triangles), the field has a
     // kink at the patch: the pieces are made on either side of it.
+    // How far the last parametric point u lies beyond face's patch (> 0:
+    // beyond); and the ray's point t.
+    const auto excess = [&](int face) { return face % 2 ? u[face / 2] - 1.0 : -u[face / 2]; };
     const auto beyond = [&](double t, int face) {
       iso.Invert(ray.Origin + t * ray.Direction, u);
-      const int k = face / 2;
-      return face % 2 ? u[k] - 1.0 : -u[k]; // > 0: beyond face's patch
+      return excess(face);
     };
     const auto faceBeyondAt = [&](double t) {
       iso.Invert(ray.Origin + t * ray.Direction, u);
@@ -675,7 +688,7 @@ private:
       {
         continue;
       }
-      double gEnd = beyond(tEnd, face), gOther = beyond(tOther, face);
+      const double gEnd = excess(face), gOther = beyond(tOther, face);
       if (!(gOther < 0.0))
       {
         continue; // beyond it all along: no kink inside

@@ -23,9 +23,9 @@
 
 #define HRC_ISO_NEWTON max(hrc_real(1.0e-13), 64.0 * HRC_EPSILON)
 
-// The sums over a cell's 8 vertices are written out: llvmpipe counts every
-// loop iteration of an invocation against one budget (65,535), and Newton's
-// method in every cell of a ray would spend it in loops over vertices.
+// Loops over a cell's 8 vertices are written out: llvmpipe counts every
+// loop iteration of an invocation against one budget (65,535), which loops
+// over vertices in every cell of a ray would spend.
 #define HRC_ISO_SUM8(TERM) TERM(0) TERM(1) TERM(2) TERM(3) TERM(4) TERM(5) TERM(6) TERM(7)
 
 bool hrcIsoparametricPiece(hrc_real t0, hrc_real t1, hrc_vec4 f);
@@ -41,44 +41,64 @@ struct hrcIsoCell
   hrc_vec3 Upper;
 };
 
-// The trilinear weights at parametric point u and their derivatives.
-void hrcIsoWeights(hrc_vec3 u, out hrc_real w[8], out hrc_vec3 dw[8])
+// The trilinear interpolant of the vertex quantities C (8 of type T) at u,
+// and its derivatives D0, D1, D2 along r, s and t: linear along the four
+// edges in r, then in s, then in t (vtkHexahedralIsoparametric::Cell::Trilinear).
+#define HRC_ISO_TRILINEAR(T, C, u, D0, D1, D2, RESULT)                                          \
+  {                                                                                                \
+    T e0 = C[1] - C[0], e1 = C[2] - C[3], e2 = C[5] - C[4], e3 = C[6] - C[7];                   \
+    T a = C[0] + u.x * e0, b = C[3] + u.x * e1, d = C[4] + u.x * e2, e = C[7] + u.x * e3;       \
+    T ab = a + u.y * (b - a), de = d + u.y * (e - d);                                            \
+    T along0 = e0 + u.y * (e1 - e0), along1 = e2 + u.y * (e3 - e2);                              \
+    D0 = along0 + u.z * (along1 - along0);                                                        \
+    D1 = (b - a) + u.z * ((e - d) - (b - a));                                                     \
+    D2 = de - ab;                                                                                 \
+    RESULT = ab + u.z * D2;                                                                       \
+  }
+
+// The map's position at u (relative to the cell's Origin) and its Jacobian
+// there (columns: d position / dr, ds, dt).
+hrc_vec3 hrcIsoMap(hrcIsoCell c, hrc_vec3 u, out hrc_mat3 jacobian)
 {
-  hrc_real r = u.x, s = u.y, t = u.z, rm = 1.0 - r, sm = 1.0 - s, tm = 1.0 - t;
-  w[0] = rm * sm * tm;
-  w[1] = r * sm * tm;
-  w[2] = r * s * tm;
-  w[3] = rm * s * tm;
-  w[4] = rm * sm * t;
-  w[5] = r * sm * t;
-  w[6] = r * s * t;
-  w[7] = rm * s * t;
-  dw[0] = hrc_vec3(-sm * tm, -rm * tm, -rm * sm);
-  dw[1] = hrc_vec3(sm * tm, -r * tm, -r * sm);
-  dw[2] = hrc_vec3(s * tm, r * tm, -r * s);
-  dw[3] = hrc_vec3(-s * tm, rm * tm, -rm * s);
-  dw[4] = hrc_vec3(-sm * t, -rm * t, rm * sm);
-  dw[5] = hrc_vec3(sm * t, -r * t, r * sm);
-  dw[6] = hrc_vec3(s * t, r * t, r * s);
-  dw[7] = hrc_vec3(-s * t, rm * t, rm * s);
+  hrc_vec3 position;
+  HRC_ISO_TRILINEAR(hrc_vec3, c.Points, u, jacobian[0], jacobian[1], jacobian[2], position)
+  return position;
 }
 
-// The map's Jacobian at u (columns: d position / dr, ds, dt), and the
-// position (relative to the cell's Origin) there.
-hrc_mat3 hrcIsoJacobian(hrcIsoCell c, hrc_vec3 u, out hrc_vec3 position)
+// The interpolated value at u and its parametric gradient.
+hrc_real hrcIsoValue(hrcIsoCell c, hrc_vec3 u, out hrc_vec3 parametric)
 {
-  hrc_real w[8];
-  hrc_vec3 dw[8];
-  hrcIsoWeights(u, w, dw);
-  position = hrc_vec3(0.0);
-  hrc_mat3 jacobian = hrc_mat3(0.0);
-#define HRC_ISO_JACOBIAN_TERM(i)                                                                  \
-  position += w[i] * c.Points[i];                                                                  \
-  jacobian[0] += dw[i].x * c.Points[i];                                                            \
-  jacobian[1] += dw[i].y * c.Points[i];                                                            \
-  jacobian[2] += dw[i].z * c.Points[i];
-  HRC_ISO_SUM8(HRC_ISO_JACOBIAN_TERM)
-  return jacobian;
+  hrc_real value;
+  HRC_ISO_TRILINEAR(hrc_real, c.Values, u, parametric.x, parametric.y, parametric.z, value)
+  return value;
+}
+
+// The inverse of a matrix with columns m: its rows are the columns' cross
+// products over the determinant (Det, 0 if singular).
+struct hrcIsoInverse
+{
+  hrc_vec3 Rows[3];
+  hrc_real Det;
+};
+
+hrcIsoInverse hrcIsoInverseOf(hrc_mat3 m)
+{
+  hrcIsoInverse inverse;
+  inverse.Rows[0] = cross(m[1], m[2]);
+  inverse.Rows[1] = cross(m[2], m[0]);
+  inverse.Rows[2] = cross(m[0], m[1]);
+  inverse.Det = dot(m[0], inverse.Rows[0]);
+  return inverse;
+}
+
+// Whether Newton's method is within `tolerance` once its step of `size`
+// (after one of `previous`, 0 for none) is taken: the step was below it, or
+// the steps contract by a ratio q < 1/2, so that those still to come sum to
+// at most size q / (1 - q) (vtkHexahedralIsoparametric::Cell::Converged).
+bool hrcIsoConverged(hrc_real size, hrc_real previous, hrc_real tolerance)
+{
+  hrc_real q = size < 0.5 * previous ? size / previous : 1.0;
+  return size < tolerance || size * q < tolerance * (1.0 - q);
 }
 
 // The parametric point of x, by Newton's method from u (updated); whether
@@ -88,24 +108,28 @@ hrc_mat3 hrcIsoJacobian(hrcIsoCell c, hrc_vec3 u, out hrc_vec3 position)
 bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
 {
   hrc_vec3 target = x - c.Origin;
+  hrc_real previous = 0.0; // the last step's size
   for (int iteration = 0; iteration < 32; ++iteration)
   {
     HRC_LOOP_TICK // early exits: not unrolled
-    hrc_vec3 position;
-    hrc_mat3 jacobian = hrcIsoJacobian(c, u, position);
-    if (!(abs(determinant(jacobian)) > 0.0))
+    hrc_mat3 jacobian;
+    hrc_vec3 residual = target - hrcIsoMap(c, u, jacobian);
+    hrcIsoInverse inverse = hrcIsoInverseOf(jacobian);
+    if (!(abs(inverse.Det) > 0.0))
     {
       u = 0.5 * (u + hrc_vec3(0.5));
       continue;
     }
-    hrc_vec3 step = inverse(jacobian) * (target - position);
+    hrc_vec3 step = hrc_vec3(dot(inverse.Rows[0], residual), dot(inverse.Rows[1], residual),
+                      dot(inverse.Rows[2], residual)) * (1.0 / inverse.Det);
     hrc_real size = max(abs(step.x), max(abs(step.y), abs(step.z)));
     step *= size > 0.5 ? 0.5 / size : 1.0;
     u = clamp(u + step, hrc_vec3(-0.5), c.Upper);
-    if (size < HRC_ISO_NEWTON)
+    if (hrcIsoConverged(size, previous, HRC_ISO_NEWTON))
     {
       return true;
     }
+    previous = size;
   }
   return false;
 }
@@ -121,31 +145,32 @@ bool hrcIsoInvertOrRestart(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
   return hrcIsoInvert(c, x, u);
 }
 
+// The gradient in space of a field whose parametric gradient at u is
+// `parametric` (J^-T times it; 0 where the map is singular).
+hrc_vec3 hrcIsoGradientOf(hrcIsoCell c, hrc_vec3 u, hrc_vec3 parametric)
+{
+  hrc_mat3 jacobian;
+  hrcIsoMap(c, u, jacobian);
+  hrcIsoInverse inverse = hrcIsoInverseOf(jacobian);
+  return abs(inverse.Det) > 0.0 ? (parametric.x * inverse.Rows[0] + parametric.y * inverse.Rows[1] +
+                                    parametric.z * inverse.Rows[2]) * (1.0 / inverse.Det)
+                                : hrc_vec3(0.0);
+}
+
 // The interpolated field's gradient in space at parametric point u.
 hrc_vec3 hrcIsoGradient(hrcIsoCell c, hrc_vec3 u)
 {
-  hrc_real w[8];
-  hrc_vec3 dw[8];
-  hrcIsoWeights(u, w, dw);
-  hrc_vec3 parametric = hrc_vec3(0.0);
-#define HRC_ISO_PARAMETRIC_TERM(i) parametric += c.Values[i] * dw[i];
-  HRC_ISO_SUM8(HRC_ISO_PARAMETRIC_TERM)
-  hrc_vec3 position;
-  hrc_mat3 jacobian = hrcIsoJacobian(c, u, position);
-  return abs(determinant(jacobian)) > 0.0 ? transpose(inverse(jacobian)) * parametric
-                                          : hrc_vec3(0.0);
+  hrc_vec3 parametric;
+  hrcIsoValue(c, u, parametric);
+  return hrcIsoGradientOf(c, u, parametric);
 }
 
 // The interpolated value at u and its derivative along `direction`.
 hrc_vec2 hrcIsoSample(hrcIsoCell c, hrc_vec3 u, hrc_vec3 direction)
 {
-  hrc_real w[8];
-  hrc_vec3 dw[8];
-  hrcIsoWeights(u, w, dw);
-  hrc_real value = 0.0;
-#define HRC_ISO_VALUE_TERM(i) value += w[i] * c.Values[i];
-  HRC_ISO_SUM8(HRC_ISO_VALUE_TERM)
-  return hrc_vec2(value, dot(hrcIsoGradient(c, u), direction));
+  hrc_vec3 parametric;
+  hrc_real value = hrcIsoValue(c, u, parametric);
+  return hrc_vec2(value, dot(hrcIsoGradientOf(c, u, parametric), direction));
 }
 
 // -1 if parametric point u lies in the cell (within 1e-9), else the local
@@ -283,12 +308,18 @@ hrc_vec2 hrcIsoField(hrc_real t)
                 : hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
 }
 
-// How far beyond `face`'s bilinear patch the ray's point t is (> 0: beyond).
+// How far the last parametric point lies beyond `face`'s bilinear patch (> 0: beyond).
+hrc_real hrcIsoExcess(int face)
+{
+  int k = face / 2;
+  return face % 2 != 0 ? hrcIsoU[k] - 1.0 : -hrcIsoU[k];
+}
+
+// How far beyond `face`'s bilinear patch the ray's point t is.
 hrc_real hrcIsoBeyond(hrc_real t, int face)
 {
   hrcIsoInvert(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoU);
-  int k = face / 2;
-  return face % 2 != 0 ? hrcIsoU[k] - 1.0 : -hrcIsoU[k];
+  return hrcIsoExcess(face);
 }
 
 // The face whose patch the ray's point t is beyond, if a cell lies across it; else -1.
@@ -434,7 +465,7 @@ bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_r
     {
       continue;
     }
-    hrc_real gEnd = hrcIsoBeyond(tEnd, face), gOther = hrcIsoBeyond(tOther, face);
+    hrc_real gEnd = hrcIsoExcess(face), gOther = hrcIsoBeyond(tOther, face);
     if (!(gOther < 0.0))
     {
       continue; // beyond it all along: no kink inside

@@ -14,12 +14,14 @@
 // shader's arithmetic and its Newton tolerance only.
 //
 // Bounds. Newton's method stops after a step below tol (1e-13 in double
-// precision, 64 ulps of the cube in single: HRC_ISO_NEWTON), and it
-// converges quadratically, so each side's u is within tol of the solution
-// but for rounding: the map's residual is computed from sums of 8 products
-// (at most m = 64 roundings of relative size e, the precision's epsilon, of
-// the points' size), which the inverse Jacobian amplifies by its condition
-// number k (infinity norm, from the C++ side). So
+// precision, 64 ulps of the cube in single: HRC_ISO_NEWTON), or after one
+// whose steps contract by q < 1/2 so that size q / (1 - q), what is still
+// to come, is below tol (Cell::Converged), so each side's u is within tol
+// of the solution but for rounding: the map's residual is computed from
+// the cell's edges, lerped along r, s and t (at most m = 64 roundings of
+// relative size e, the precision's epsilon, of the points' size), which
+// the inverse Jacobian amplifies by its condition number k (infinity norm,
+// from the C++ side). So
 //   |u_GLSL - u_C++| <= 2 tol + m e k = Bu,
 // the values, multilinear in u, differ by at most |grad_u f|_1 Bu + m e
 // sum |f_i|, and the slopes (the gradient through J^-T, each factor
@@ -198,17 +200,9 @@ Case MakeCase(int kind, std::mt19937_64& random)
 // number in the infinity norm.
 double ConditionAt(const iso::Cell& cell, const dvec3& u)
 {
-  double w[8];
-  dvec3 dw[8];
-  iso::Cell::Weights(u, w, dw);
-  glm::dmat3 jacobian(0.0);
-  for (int i = 0; i < 8; ++i)
-  {
-    for (int k = 0; k < 3; ++k)
-    {
-      jacobian[k] += dw[i][k] * cell.Points[i];
-    }
-  }
+  dvec3 columns[3];
+  cell.Map(u, columns);
+  const glm::dmat3 jacobian(columns[0], columns[1], columns[2]);
   const auto norm = [](const glm::dmat3& m) {
     double worst = 0.0;
     for (int row = 0; row < 3; ++row)
@@ -325,14 +319,12 @@ int RunPrecision(int count)
       const double boundU = 2.0 * tol + m * e * kappa;
       double value, slope;
       c.Cell.Sample(u, c.Direction, value, slope);
-      double w[8];
-      dvec3 dw[8];
-      iso::Cell::Weights(u, w, dw);
-      dvec3 parametric(0.0);
+      double derivative[3];
+      iso::Cell::Trilinear(c.Cell.Values, u, derivative);
+      const dvec3 parametric(derivative[0], derivative[1], derivative[2]);
       double sum = 0.0;
       for (int v = 0; v < 8; ++v)
       {
-        parametric += c.Cell.Values[v] * dw[v];
         sum += std::abs(c.Cell.Values[v]);
       }
       const double gradient = glm::length(c.Cell.Gradient(u));
