@@ -31,9 +31,10 @@
  *   made on either side of it.
  * - **Along the ray.** Over a cell's segment the field is held by the cubic
  *   Hermite of its values and slopes at the segment's ends (the slope from
- *   the gradient, J^-T times the parametric one), checked at its quarters
- *   and middle; where it is off by more than the tolerance the segment is
- *   halved, at most 12 times (4,096 pieces), the samples reused. Each
+ *   the gradient, J^-T times the parametric one), checked by the value and
+ *   the slope at its middle (HoldsField); where it is off by more than the
+ *   tolerance the segment is halved, at most 12 times (4,096 pieces), the
+ *   samples reused. Each
  *   piece's cubic goes through the fitted model's machinery: splitting,
  *   quadrature, iso-surface roots, projections.
  *
@@ -286,11 +287,29 @@ inline Cubic Hermite(const Sample& fa, const Sample& fb, double h)
 }
 
 /**
+ * Whether the cubic Hermite p of a piece of length h holds the field within
+ * `tolerance`, from the field's value and slope at the piece's middle
+ * (`middle`). A cubic Hermite's error is e(s) = f^(4)(xi) / 24 s^2 (h - s)^2;
+ * with f^(4) taken linear along the piece (the next term of its expansion),
+ * e(s) = (A + B (s - h/2)) s^2 (h - s)^2, whose value and slope at the
+ * middle are A h^4 / 16 and B h^4 / 16. Over the piece it is then at most
+ * |e| + K h |e'| for the errors e and e' of the value and the slope at the
+ * middle, K = 16 / (50 sqrt 5) (the largest of s^2 (h - s)^2 |s - h/2| is
+ * h^5 / (50 sqrt 5)).
+ */
+inline bool HoldsField(const Cubic& p, double h, const Sample& middle, double tolerance)
+{
+  constexpr double K = 0.14311; // 16 / (50 sqrt 5), rounded up
+  const double e = middle.Value - vtkHexahedralRayIntegration::EvaluateCubic(p, 0.5 * h);
+  const double de = middle.Slope - vtkHexahedralRayIntegration::EvaluateCubicDerivative(p, 0.5 * h);
+  return std::abs(e) + K * h * std::abs(de) <= tolerance;
+}
+
+/**
  * `field(t)` (a Sample) over [t0, t1] as pieces whose cubics are within
  * `tolerance` of it, in order: the cubic Hermite of the ends' values and
- * slopes, checked at a quarter, the middle and three quarters of the piece;
- * halved where it is off, at most 12 times (4,096 pieces), the middle
- * becoming the halves' end and the quarters their middles.
+ * slopes, checked at the piece's middle (HoldsField); halved where it is
+ * off, at most 12 times (4,096 pieces), the middle becoming the halves' end.
  */
 template <class Field>
 void MakePieces(Field& field, double t0, double t1, double tolerance, std::vector<Piece>& pieces)
@@ -299,10 +318,10 @@ void MakePieces(Field& field, double t0, double t1, double tolerance, std::vecto
   struct Interval
   {
     double A, B;
-    Sample FA, FB, FM; // at A, B and the middle
+    Sample FA, FB; // at A and B
     int Depth;
   };
-  std::vector<Interval> stack{ { t0, t1, field(t0), field(t1), field(0.5 * (t0 + t1)), 0 } };
+  std::vector<Interval> stack{ { t0, t1, field(t0), field(t1), 0 } };
   // Depth first, the nearer half last pushed: pieces come out in order.
   while (!stack.empty())
   {
@@ -315,19 +334,15 @@ void MakePieces(Field& field, double t0, double t1, double tolerance, std::vecto
       pieces.push_back({ in.A, in.B, p });
       continue;
     }
-    const Sample q1 = field(in.A + 0.25 * h), q3 = field(in.A + 0.75 * h);
-    const auto off = [&](const Sample& f, double s) {
-      return std::abs(f.Value - vtkHexahedralRayIntegration::EvaluateCubic(p, s));
-    };
-    const double error = std::max(off(in.FM, 0.5 * h), std::max(off(q1, 0.25 * h), off(q3, 0.75 * h)));
-    if (error <= tolerance)
+    const double mid = in.A + 0.5 * h;
+    const Sample fm = field(mid);
+    if (HoldsField(p, h, fm, tolerance))
     {
       pieces.push_back({ in.A, in.B, p });
       continue;
     }
-    const double mid = in.A + 0.5 * h;
-    stack.push_back({ mid, in.B, in.FM, in.FB, q3, in.Depth + 1 });
-    stack.push_back({ in.A, mid, in.FA, in.FM, q1, in.Depth + 1 });
+    stack.push_back({ mid, in.B, fm, in.FB, in.Depth + 1 });
+    stack.push_back({ in.A, mid, in.FA, fm, in.Depth + 1 });
   }
 }
 } // namespace vtkHexahedralIsoparametric

@@ -370,35 +370,43 @@ hrc_real hrcIsoKink(int face, hrc_real a, hrc_real ga, hrc_real b, hrc_real gb)
 // The intervals hrcIsoMakePieces has still to check, depth first: at most
 // one a level and the first.
 hrc_real hrcIsoStackA[13], hrcIsoStackB[13];
-hrc_vec2 hrcIsoStackFA[13], hrcIsoStackFB[13], hrcIsoStackFM[13];
+hrc_vec2 hrcIsoStackFA[13], hrcIsoStackFB[13];
 int hrcIsoStackDepth[13];
 int hrcIsoStackTop = 0;
 
-// Pushes [a, b] with the field at its ends and middle, `depth` halvings in.
-void hrcIsoPush(hrc_real a, hrc_real b, hrc_vec2 fa, hrc_vec2 fb, hrc_vec2 fm, int depth)
+// Pushes [a, b] with the field at its ends, `depth` halvings in.
+void hrcIsoPush(hrc_real a, hrc_real b, hrc_vec2 fa, hrc_vec2 fb, int depth)
 {
   hrcIsoStackA[hrcIsoStackTop] = a;
   hrcIsoStackB[hrcIsoStackTop] = b;
   hrcIsoStackFA[hrcIsoStackTop] = fa;
   hrcIsoStackFB[hrcIsoStackTop] = fb;
-  hrcIsoStackFM[hrcIsoStackTop] = fm;
   hrcIsoStackDepth[hrcIsoStackTop] = depth;
   ++hrcIsoStackTop;
 }
 
+// Whether the cubic Hermite p of a piece of length h holds the field within
+// `tolerance`, from the field's value and slope at its middle: the error's
+// value e and slope e' there bound it by |e| + K h |e'| over the piece, K =
+// 16 / (50 sqrt 5) (vtkHexahedralIsoparametric::HoldsField derives it).
+bool hrcIsoHoldsField(hrc_vec4 p, hrc_real h, hrc_vec2 middle, hrc_real tolerance)
+{
+  hrc_real e = middle.x - hrcEvaluateCubic(p, 0.5 * h);
+  hrc_real de = middle.y - hrcEvaluateCubicDerivative(p, 0.5 * h);
+  return abs(e) + 0.14311 * h * abs(de) <= tolerance;
+}
+
 // The field over [t0, t1] as pieces whose cubics are within `tolerance` of
 // it, handed to hrcIsoparametricPiece in order: the cubic Hermite of the
-// ends' values and slopes, checked at a quarter, the middle and three
-// quarters; halved where it is off, at most 12 times, the middle becoming
-// the halves' end and the quarters their middles, the nearer half pushed
-// last (vtkHexahedralIsoparametric::MakePieces). Returns whether the ray
-// goes on.
+// ends' values and slopes, checked at its middle (hrcIsoHoldsField); halved
+// where it is off, at most 12 times, the middle becoming the halves' end,
+// the nearer half pushed last (vtkHexahedralIsoparametric::MakePieces).
+// Returns whether the ray goes on.
 bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
 {
   hrcIsoStackTop = 0;
   hrc_vec2 f0 = hrcIsoField(t0);
-  hrc_vec2 f1 = hrcIsoField(t1);
-  hrcIsoPush(t0, t1, f0, f1, hrcIsoField(0.5 * (t0 + t1)), 0);
+  hrcIsoPush(t0, t1, f0, hrcIsoField(t1), 0);
   while (hrcIsoStackTop > 0)
   {
     HRC_LOOP_TICK
@@ -410,19 +418,17 @@ bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
 #endif
     int top = --hrcIsoStackTop;
     hrc_real a = hrcIsoStackA[top], b = hrcIsoStackB[top];
-    hrc_vec2 fa = hrcIsoStackFA[top], fb = hrcIsoStackFB[top], fm = hrcIsoStackFM[top];
+    hrc_vec2 fa = hrcIsoStackFA[top], fb = hrcIsoStackFB[top];
     int depth = hrcIsoStackDepth[top];
     hrc_real h = b - a;
     hrc_vec4 p = hrcHermite(fa, fb, h);
     bool leaf = !(h > 1.0e-9 * (t1 - t0)) || depth >= 12;
-    hrc_vec2 q1 = fm, q3 = fm;
+    hrc_real mid = a + 0.5 * h;
+    hrc_vec2 fm = fa;
     if (!leaf)
     {
-      q1 = hrcIsoField(a + 0.25 * h);
-      q3 = hrcIsoField(a + 0.75 * h);
-      hrc_real error = max(abs(fm.x - hrcEvaluateCubic(p, 0.5 * h)),
-        max(abs(q1.x - hrcEvaluateCubic(p, 0.25 * h)), abs(q3.x - hrcEvaluateCubic(p, 0.75 * h))));
-      leaf = error <= tolerance;
+      fm = hrcIsoField(mid);
+      leaf = hrcIsoHoldsField(p, h, fm, tolerance);
     }
     if (leaf)
     {
@@ -432,9 +438,8 @@ bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
       }
       continue;
     }
-    hrc_real mid = a + 0.5 * h;
-    hrcIsoPush(mid, b, fm, fb, q3, depth + 1);
-    hrcIsoPush(a, mid, fa, fm, q1, depth + 1);
+    hrcIsoPush(mid, b, fm, fb, depth + 1);
+    hrcIsoPush(a, mid, fa, fm, depth + 1);
   }
   return true;
 }

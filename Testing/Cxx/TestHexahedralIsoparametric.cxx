@@ -95,6 +95,7 @@ int hrcCellNeighbor(int cell, int face) { return -1; }
 bool hrcCellIsoparametric(int cell) { return false; }
 hrc_vec4 hrcRayCubic(hrc_vec4 k0, hrc_vec4 k1, hrc_vec3 q0, hrc_vec3 dq) { return k0; }
 hrc_real hrcEvaluateCubic(hrc_vec4 c, hrc_real s) { return c.x; }
+hrc_real hrcEvaluateCubicDerivative(hrc_vec4 c, hrc_real s) { return c.y; }
 //VTK::Isoparametric
 bool hrcIsoparametricPiece(hrc_real t0, hrc_real t1, hrc_vec4 f) { return true; }
 hrc_vec3 hrcCaseVector(int c, int k)
