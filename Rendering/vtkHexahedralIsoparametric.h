@@ -14,8 +14,9 @@
  * its square's collapsed onto the triangle, linear in the triangle's
  * barycentric coordinates.
  *
- * - **Inversion.** Newton's method on the map, from the parametric point of
- *   the previous sample along the ray (the cell's centre first), to 1e-13 of
+ * - **Inversion.** Newton's method on the map, from the line through the
+ *   parametric points of the last two samples along the ray in the cell
+ *   (ParametricTrack; the centre first, then the last point), to 1e-13 of
  *   the parametric cube, at most 32 iterations, each step at most half the
  *   cube and the point kept within [-0.5, 1.5]^3, and at most 1 along a
  *   wedge's or a pyramid's collapsed direction, past which the map folds
@@ -199,6 +200,59 @@ private:
     return std::abs(inverse.Det) > 0.0 ? inverse.TransposeTimes(parametric) : dvec3(0.0);
   }
 };
+
+/**
+ * The parametric points found along a ray in one cell, where the next
+ * inversion starts: on the line through the last two (along a ray through
+ * a cell the parametric point is close to linear in t), else at the last,
+ * else at the centre.
+ */
+struct ParametricTrack
+{
+  double T[2] = { 0.0, 0.0 };
+  dvec3 U[2] = { dvec3(0.5), dvec3(0.5) };
+  int Count = 0;
+
+  /// Where Newton's method starts for the ray's point t, within [-0.5, upper].
+  dvec3 Start(double t, const dvec3& upper) const
+  {
+    if (this->Count < 2 || this->T[1] == this->T[0])
+    {
+      return this->U[1];
+    }
+    const double along = (t - this->T[1]) / (this->T[1] - this->T[0]);
+    return glm::clamp(this->U[1] + along * (this->U[1] - this->U[0]), dvec3(-0.5), upper);
+  }
+
+  void Add(double t, const dvec3& u)
+  {
+    this->T[0] = this->T[1];
+    this->U[0] = this->U[1];
+    this->T[1] = t;
+    this->U[1] = u;
+    this->Count = std::min(this->Count + 1, 2);
+  }
+};
+
+/**
+ * The parametric point u in c of the ray's point x at t: Newton's method
+ * from the track's start, and where it does not converge, from the centre.
+ * Whether it converged; the point found is added to the track.
+ */
+inline bool Locate(const Cell& c, const dvec3& x, double t, ParametricTrack& track, dvec3& u)
+{
+  u = track.Start(t, c.Upper);
+  if (!c.Invert(x, u))
+  {
+    u = dvec3(0.5);
+    if (!c.Invert(x, u))
+    {
+      return false;
+    }
+  }
+  track.Add(t, u);
+  return true;
+}
 
 /// A piece of a cell's segment, [T0, T1] along the ray, and the cubic in
 /// t - T0 that holds the field there.

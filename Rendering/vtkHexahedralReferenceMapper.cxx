@@ -615,24 +615,18 @@ private:
   void IsoparametricPieces(int cell, const vtkHexahedralIsoparametric::Cell& iso, const Ray& ray,
     double t0, double t1, std::vector<vtkHexahedralIsoparametric::Piece>& pieces) const
   {
-    dvec3 u(0.5), v(0.5);
+    using vtkHexahedralIsoparametric::Locate;
+    dvec3 u(0.5), v(0.5); // the last parametric points in the cell and in its neighbour
+    vtkHexahedralIsoparametric::ParametricTrack here, there;
     int neighbor = -1;
     vtkHexahedralIsoparametric::Cell across;
-    // Newton from the last point, else from the centre; where it still does
-    // not converge (near a wedge's collapsed edge, a pyramid's apex), the
-    // cell's fitted field, which is exact at its vertices.
-    const auto invert = [](const vtkHexahedralIsoparametric::Cell& c, const dvec3& x, dvec3& w) {
-      if (c.Invert(x, w))
-      {
-        return true;
-      }
-      w = dvec3(0.5);
-      return c.Invert(x, w);
-    };
+    // Where Newton's method does not converge (near a wedge's collapsed
+    // edge, a pyramid's apex), the cell's fitted field, which is exact at
+    // its vertices.
     const auto field = [&](double t) {
       const dvec3 x = ray.Origin + t * ray.Direction;
       vtkHexahedralIsoparametric::Sample sample;
-      if (!invert(iso, x, u))
+      if (!Locate(iso, x, t, here, u))
       {
         this->FittedSample(cell, x, ray.Direction, sample.Value, sample.Slope);
         return sample;
@@ -653,11 +647,12 @@ private:
         {
           neighbor = other;
           across = this->IsoparametricCell(other);
-          v = dvec3(0.5);
+          there = vtkHexahedralIsoparametric::ParametricTrack();
         }
         // The neighbour's field where it holds the point; else this cell's,
         // extended (a point beyond two faces, near an edge).
-        const bool inside = invert(across, x, v) && vtkHexahedralIsoparametric::FaceBeyond(v) < 0;
+        const bool inside =
+          Locate(across, x, t, there, v) && vtkHexahedralIsoparametric::FaceBeyond(v) < 0;
         (inside ? across : iso).Sample(inside ? v : u, ray.Direction, sample.Value, sample.Slope);
       }
       return sample;
@@ -669,11 +664,11 @@ private:
     // beyond); and the ray's point t.
     const auto excess = [&](int face) { return face % 2 ? u[face / 2] - 1.0 : -u[face / 2]; };
     const auto beyond = [&](double t, int face) {
-      iso.Invert(ray.Origin + t * ray.Direction, u);
+      Locate(iso, ray.Origin + t * ray.Direction, t, here, u);
       return excess(face);
     };
     const auto faceBeyondAt = [&](double t) {
-      iso.Invert(ray.Origin + t * ray.Direction, u);
+      Locate(iso, ray.Origin + t * ray.Direction, t, here, u);
       const int face = vtkHexahedralIsoparametric::FaceBeyond(u);
       return face >= 0 && this->Arrays.Cells[cell].Neighbors[face] >= 0 ? face : -1;
     };
@@ -709,7 +704,6 @@ private:
     {
       if (bounds[k + 1] > bounds[k])
       {
-        u = dvec3(0.5);
         vtkHexahedralIsoparametric::MakePieces(field, bounds[k], bounds[k + 1], this->FieldTolerance, part);
         pieces.insert(pieces.end(), part.begin(), part.end());
       }

@@ -134,15 +134,58 @@ bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
   return false;
 }
 
-// Newton's method from u, and where it does not converge, from the centre.
-bool hrcIsoInvertOrRestart(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
+// The parametric points found along a ray in one cell, where the next
+// inversion starts: on the line through the last two, else at the last,
+// else at the centre (vtkHexahedralIsoparametric::Track).
+struct hrcParametricTrack
 {
-  if (hrcIsoInvert(c, x, u))
+  hrc_real T[2];
+  hrc_vec3 U[2];
+  int Count;
+};
+
+hrcParametricTrack hrcNewParametricTrack()
+{
+  return hrcParametricTrack(hrc_real[2](0.0, 0.0), hrc_vec3[2](hrc_vec3(0.5), hrc_vec3(0.5)), 0);
+}
+
+// Where Newton's method starts for the ray's point t, within [-0.5, upper].
+hrc_vec3 hrcParametricTrackStart(hrcParametricTrack track, hrc_real t, hrc_vec3 upper)
+{
+  if (track.Count < 2 || track.T[1] == track.T[0])
   {
-    return true;
+    return track.U[1];
   }
-  u = hrc_vec3(0.5);
-  return hrcIsoInvert(c, x, u);
+  hrc_real along = (t - track.T[1]) / (track.T[1] - track.T[0]);
+  return clamp(track.U[1] + along * (track.U[1] - track.U[0]), hrc_vec3(-0.5), upper);
+}
+
+void hrcParametricTrackAdd(inout hrcParametricTrack track, hrc_real t, hrc_vec3 u)
+{
+  track.T[0] = track.T[1];
+  track.U[0] = track.U[1];
+  track.T[1] = t;
+  track.U[1] = u;
+  track.Count = min(track.Count + 1, 2);
+}
+
+// The parametric point u in c of the ray's point x at t: Newton's method
+// from the track's start, and where it does not converge, from the centre.
+// Whether it converged; the point found is added to the track
+// (vtkHexahedralIsoparametric::Locate).
+bool hrcIsoLocate(hrcIsoCell c, hrc_vec3 x, hrc_real t, inout hrcParametricTrack track, out hrc_vec3 u)
+{
+  u = hrcParametricTrackStart(track, t, c.Upper);
+  if (!hrcIsoInvert(c, x, u))
+  {
+    u = hrc_vec3(0.5);
+    if (!hrcIsoInvert(c, x, u))
+    {
+      return false;
+    }
+  }
+  hrcParametricTrackAdd(track, t, u);
+  return true;
 }
 
 // The gradient in space of a field whose parametric gradient at u is
@@ -265,14 +308,17 @@ hrcIsoCell hrcIsoparametricCell(int cell)
   return c;
 }
 
-// The segment being cut into pieces: the cell, VTK's interpolation there
-// and the last parametric point; the neighbour last sampled across a face.
+// The segment being cut into pieces: the cell, VTK's interpolation there,
+// the last parametric point and the track of those found; the neighbour
+// last sampled across a face, the same there.
 int hrcIsoCellId;
 hrcIsoCell hrcIsoThis;
 hrc_vec3 hrcIsoU;
+hrcParametricTrack hrcIsoHere;
 int hrcIsoNeighbor;
 hrcIsoCell hrcIsoAcross;
 hrc_vec3 hrcIsoV;
+hrcParametricTrack hrcIsoThere;
 hrc_vec3 hrcIsoOrigin, hrcIsoDirection; // the ray
 
 // The isoparametric field at t along the ray: VTK's interpolation in the
@@ -281,7 +327,7 @@ hrc_vec3 hrcIsoOrigin, hrcIsoDirection; // the ray
 hrc_vec2 hrcIsoField(hrc_real t)
 {
   hrc_vec3 x = hrcIsoOrigin + t * hrcIsoDirection;
-  if (!hrcIsoInvertOrRestart(hrcIsoThis, x, hrcIsoU))
+  if (!hrcIsoLocate(hrcIsoThis, x, t, hrcIsoHere, hrcIsoU))
   {
     return hrcFittedSample(hrcIsoCellId, x, hrcIsoDirection);
   }
@@ -299,11 +345,12 @@ hrc_vec2 hrcIsoField(hrc_real t)
   {
     hrcIsoNeighbor = other;
     hrcIsoAcross = hrcIsoparametricCell(other);
-    hrcIsoV = hrc_vec3(0.5);
+    hrcIsoThere = hrcNewParametricTrack();
   }
   // The neighbour's field where it holds the point; else this cell's,
   // extended (a point beyond two faces, near an edge).
-  bool inside = hrcIsoInvertOrRestart(hrcIsoAcross, x, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0;
+  bool inside =
+    hrcIsoLocate(hrcIsoAcross, x, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0;
   return inside ? hrcIsoSample(hrcIsoAcross, hrcIsoV, hrcIsoDirection)
                 : hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
 }
@@ -318,14 +365,14 @@ hrc_real hrcIsoExcess(int face)
 // How far beyond `face`'s bilinear patch the ray's point t is.
 hrc_real hrcIsoBeyond(hrc_real t, int face)
 {
-  hrcIsoInvert(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoU);
+  hrcIsoLocate(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, t, hrcIsoHere, hrcIsoU);
   return hrcIsoExcess(face);
 }
 
 // The face whose patch the ray's point t is beyond, if a cell lies across it; else -1.
 int hrcIsoFaceBeyondAt(hrc_real t)
 {
-  hrcIsoInvert(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoU);
+  hrcIsoLocate(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, t, hrcIsoHere, hrcIsoU);
   int face = hrcFaceBeyond(hrcIsoU);
   return face >= 0 && hrcCellNeighbor(hrcIsoCellId, face) >= 0 ? face : -1;
 }
@@ -455,7 +502,9 @@ bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_r
   hrcIsoCellId = cell;
   hrcIsoThis = hrcIsoparametricCell(cell);
   hrcIsoU = hrc_vec3(0.5);
+  hrcIsoHere = hrcNewParametricTrack();
   hrcIsoV = hrc_vec3(0.5);
+  hrcIsoThere = hrcNewParametricTrack();
   hrcIsoNeighbor = -1;
   hrcIsoOrigin = origin;
   hrcIsoDirection = direction;
@@ -489,7 +538,6 @@ bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_r
   {
     if (bounds[k + 1] > bounds[k])
     {
-      hrcIsoU = hrc_vec3(0.5);
       if (!hrcIsoMakePieces(bounds[k], bounds[k + 1], tolerance))
       {
         return false;
