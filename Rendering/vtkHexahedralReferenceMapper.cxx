@@ -620,12 +620,34 @@ private:
     vtkHexahedralIsoparametric::ParametricTrack here, there;
     int neighbor = -1;
     vtkHexahedralIsoparametric::Cell across;
+    const auto acrossFrom = [&](int other) {
+      if (other != neighbor)
+      {
+        neighbor = other;
+        across = this->IsoparametricCell(other);
+        there = vtkHexahedralIsoparametric::ParametricTrack();
+      }
+    };
+    // The face whose patch the part of the segment being made lies beyond
+    // (between a kink and the segment's end), or -1.
+    int partBeyond = -1;
     // Where Newton's method does not converge (near a wedge's collapsed
     // edge, a pyramid's apex), the cell's fitted field, which is exact at
     // its vertices.
     const auto field = [&](double t) {
       const dvec3 x = ray.Origin + t * ray.Direction;
       vtkHexahedralIsoparametric::Sample sample;
+      const int beyondOther = partBeyond >= 0 ? this->Arrays.Cells[cell].Neighbors[partBeyond] : -1;
+      if (beyondOther >= 0 && this->IsIsoparametric(beyondOther))
+      {
+        // Beyond the patch: the neighbour's field where it holds the point.
+        acrossFrom(beyondOther);
+        if (Locate(across, x, t, there, v) && vtkHexahedralIsoparametric::FaceBeyond(v) < 0)
+        {
+          across.Sample(v, ray.Direction, sample.Value, sample.Slope);
+          return sample;
+        }
+      }
       if (!Locate(iso, x, t, here, u))
       {
         this->FittedSample(cell, x, ray.Direction, sample.Value, sample.Slope);
@@ -643,12 +665,7 @@ private:
       }
       else
       {
-        if (other != neighbor)
-        {
-          neighbor = other;
-          across = this->IsoparametricCell(other);
-          there = vtkHexahedralIsoparametric::ParametricTrack();
-        }
+        acrossFrom(other);
         // The neighbour's field where it holds the point; else this cell's,
         // extended (a point beyond two faces, near an edge).
         const bool inside =
@@ -673,6 +690,7 @@ private:
       return face >= 0 && this->Arrays.Cells[cell].Neighbors[face] >= 0 ? face : -1;
     };
     double cuts[2] = { t0, t1 };
+    int kinkFace[2] = { -1, -1 }; // the face whose patch the ray crosses at each cut, if any
     const double inset = 1e-9 * (t1 - t0);
     for (int end = 0; end < 2; ++end)
     {
@@ -690,6 +708,7 @@ private:
       }
       cuts[end] = vtkHexahedralIsoparametric::FindRoot(
         [&](double t) { return beyond(t, face); }, tEnd, gEnd, tOther, gOther);
+      kinkFace[end] = face;
     }
     pieces.clear();
     std::vector<vtkHexahedralIsoparametric::Piece> part;
@@ -704,6 +723,11 @@ private:
     {
       if (bounds[k + 1] > bounds[k])
       {
+        // The parts between an end and its kink lie beyond the kink's face.
+        const bool ordered = cuts[0] <= cuts[1];
+        partBeyond = ordered && k == 0 && bounds[1] == cuts[0]
+          ? kinkFace[0]
+          : (ordered && k == 2 && bounds[2] == cuts[1] ? kinkFace[1] : -1);
         vtkHexahedralIsoparametric::MakePieces(field, bounds[k], bounds[k + 1], this->FieldTolerance, part);
         pieces.insert(pieces.end(), part.begin(), part.end());
       }

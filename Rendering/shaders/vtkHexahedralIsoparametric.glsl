@@ -319,7 +319,21 @@ int hrcIsoNeighbor;
 hrcIsoCell hrcIsoAcross;
 hrc_vec3 hrcIsoV;
 hrcParametricTrack hrcIsoThere;
+// The face whose patch the part of the segment being made lies beyond
+// (between a kink and the segment's end), or -1.
+int hrcIsoPartBeyond;
 hrc_vec3 hrcIsoOrigin, hrcIsoDirection; // the ray
+
+// The neighbour `other` as the one sampled across a face.
+void hrcIsoAcrossFrom(int other)
+{
+  if (other != hrcIsoNeighbor)
+  {
+    hrcIsoNeighbor = other;
+    hrcIsoAcross = hrcIsoparametricCell(other);
+    hrcIsoThere = hrcNewParametricTrack();
+  }
+}
 
 // The isoparametric field at t along the ray: VTK's interpolation in the
 // cell, or in the neighbour across the face whose bilinear patch the point
@@ -327,6 +341,16 @@ hrc_vec3 hrcIsoOrigin, hrcIsoDirection; // the ray
 hrc_vec2 hrcIsoField(hrc_real t)
 {
   hrc_vec3 x = hrcIsoOrigin + t * hrcIsoDirection;
+  int beyondOther = hrcIsoPartBeyond >= 0 ? hrcCellNeighbor(hrcIsoCellId, hrcIsoPartBeyond) : -1;
+  if (beyondOther >= 0 && hrcCellIsoparametric(beyondOther))
+  {
+    // Beyond the patch: the neighbour's field where it holds the point.
+    hrcIsoAcrossFrom(beyondOther);
+    if (hrcIsoLocate(hrcIsoAcross, x, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0)
+    {
+      return hrcIsoSample(hrcIsoAcross, hrcIsoV, hrcIsoDirection);
+    }
+  }
   if (!hrcIsoLocate(hrcIsoThis, x, t, hrcIsoHere, hrcIsoU))
   {
     return hrcFittedSample(hrcIsoCellId, x, hrcIsoDirection);
@@ -341,12 +365,7 @@ hrc_vec2 hrcIsoField(hrc_real t)
   {
     return hrcFittedSample(other, x, hrcIsoDirection);
   }
-  if (other != hrcIsoNeighbor)
-  {
-    hrcIsoNeighbor = other;
-    hrcIsoAcross = hrcIsoparametricCell(other);
-    hrcIsoThere = hrcNewParametricTrack();
-  }
+  hrcIsoAcrossFrom(other);
   // The neighbour's field where it holds the point; else this cell's,
   // extended (a point beyond two faces, near an edge).
   bool inside =
@@ -506,9 +525,11 @@ bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_r
   hrcIsoV = hrc_vec3(0.5);
   hrcIsoThere = hrcNewParametricTrack();
   hrcIsoNeighbor = -1;
+  hrcIsoPartBeyond = -1;
   hrcIsoOrigin = origin;
   hrcIsoDirection = direction;
   hrc_real cuts[2] = hrc_real[2](t0, t1);
+  int kinkFace[2] = int[2](-1, -1); // the face whose patch the ray crosses at each cut, if any
   hrc_real inset = 1.0e-9 * (t1 - t0);
   for (int end = 0; end < 2; ++end)
   {
@@ -525,6 +546,7 @@ bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_r
       continue; // beyond it all along: no kink inside
     }
     cuts[end] = hrcIsoKink(face, tEnd, gEnd, tOther, gOther);
+    kinkFace[end] = face;
   }
   // A region shorter than 1e-6 of the segment (a kink within rounding of an
   // end) is left to its neighbour: its cubics would be ill-conditioned.
@@ -538,6 +560,11 @@ bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_r
   {
     if (bounds[k + 1] > bounds[k])
     {
+      // The parts between an end and its kink lie beyond the kink's face.
+      bool ordered = cuts[0] <= cuts[1];
+      hrcIsoPartBeyond = ordered && k == 0 && bounds[1] == cuts[0]
+        ? kinkFace[0]
+        : (ordered && k == 2 && bounds[2] == cuts[1] ? kinkFace[1] : -1);
       if (!hrcIsoMakePieces(bounds[k], bounds[k + 1], tolerance))
       {
         return false;
