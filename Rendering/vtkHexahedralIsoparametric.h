@@ -27,9 +27,9 @@
  *   VTK's by the faces' bilinear patches. Where the ray is in the walk's
  *   cell but beyond the patch (the parametric point is outside the cube),
  *   the value is the neighbour's across that face, as VTK's locator would
- *   find it; the field is then continuous, with a kink at the patch, which
- *   is found (false position on the parametric coordinate) and the pieces
- *   made on either side of it.
+ *   find it; the field is then continuous, with a kink where the ray
+ *   crosses the patch, which is found in closed form (PatchCrossing: a
+ *   quadratic) and the pieces made on either side of it.
  * - **Along the ray.** Over a cell's segment the field is held by the cubic
  *   Hermite of its values and slopes at the segment's ends (the slope from
  *   the gradient, J^-T times the parametric one), checked by the value and
@@ -284,40 +284,100 @@ inline int FaceBeyond(const dvec3& u)
   return face;
 }
 
-/// A root of g between a and b, where g(a) = ga and g(b) = gb have opposite
-/// signs: the Illinois variant of the false position, until its estimate
-/// moves by less than 1e-10 of |b - a| (at most 60 steps).
-template <class G>
-double FindRoot(G&& g, double a, double ga, double b, double gb)
+/// The cell's vertex (VTK_HEXAHEDRON order) at the parametric corner u (each 0 or 1).
+inline int CornerVertex(const dvec3& u)
 {
-  const double tolerance = 1e-10 * std::abs(b - a);
-  int side = 0;
-  double c = a, previous = b;
-  for (int iteration = 0; iteration < 60 && std::abs(c - previous) > tolerance; ++iteration)
+  const bool r = u.x > 0.5, s = u.y > 0.5;
+  return (u.z > 0.5 ? 4 : 0) + (s ? (r ? 2 : 3) : (r ? 1 : 0));
+}
+
+/// The parametric corner (a, b) of local face `face`: the face's bound
+/// along k = face / 2, a and b along the other two axes in order.
+inline dvec3 FaceCorner(int face, int a, int b)
+{
+  const int k = face / 2;
+  dvec3 u(0.0);
+  u[k] = face % 2;
+  u[k == 0 ? 1 : 0] = a;
+  u[k == 2 ? 1 : 2] = b;
+  return u;
+}
+
+/**
+ * Where the ray o + t d crosses the bilinear patch of the cell's local face
+ * `face` (r = 0, r = 1, s = 0, s = 1, t = 0, t = 1 for faces 0 to 5, as
+ * FaceBeyond numbers them), its other two parametric coordinates within
+ * [-0.5, Upper]: of its crossings strictly between tNear and tFar, the one
+ * nearest tNear (`t`); whether there is one. There the parametric point of
+ * the ray's point reaches the face's bound, and the field has its kink.
+ *
+ * The patch is P00 + B a + C b + A a b (a and b the two other parametric
+ * coordinates). Seen along d (each vector sheared onto the plane across d,
+ * as the walk places points), the ray's point is where
+ * A' a b + B' a + C' b + D' = 0, D' = P00 - o: two equations, whose
+ * elimination of a b leaves the quadratic
+ * (A' x C') b^2 + (A' x D' + B' x C') b + B' x D' = 0 (x: the 2D cross
+ * product); a follows from the better conditioned of the two, t from the
+ * point.
+ */
+inline bool PatchCrossing(const Cell& c, int face, const dvec3& o, const dvec3& d, double tNear,
+  double tFar, double& t)
+{
+  const int k = face / 2, ia = k == 0 ? 1 : 0, ib = k == 2 ? 1 : 2;
+  const dvec3 p00 = c.Points[CornerVertex(FaceCorner(face, 0, 0))];
+  const dvec3 p10 = c.Points[CornerVertex(FaceCorner(face, 1, 0))];
+  const dvec3 p01 = c.Points[CornerVertex(FaceCorner(face, 0, 1))];
+  const dvec3 p11 = c.Points[CornerVertex(FaceCorner(face, 1, 1))];
+  const dvec3 B = p10 - p00, C = p01 - p00, D = p00 - o;
+  const dvec3 A = (p11 - p10) - C;
+  int z = std::abs(d.x) >= std::abs(d.y) ? 0 : 1;
+  z = std::abs(d.z) > std::abs(d[z]) ? 2 : z;
+  const int x = (z + 1) % 3, y = (z + 2) % 3;
+  const glm::dvec2 shear(d[x] / d[z], d[y] / d[z]);
+  const glm::dvec2 a2 = glm::dvec2(A[x], A[y]) - A[z] * shear, b2 = glm::dvec2(B[x], B[y]) - B[z] * shear;
+  const glm::dvec2 c2 = glm::dvec2(C[x], C[y]) - C[z] * shear, d2 = glm::dvec2(D[x], D[y]) - D[z] * shear;
+  const double qa = a2.x * c2.y - a2.y * c2.x;
+  const double qb = (a2.x * d2.y - a2.y * d2.x) + (b2.x * c2.y - b2.y * c2.x);
+  const double qc = b2.x * d2.y - b2.y * d2.x;
+  double roots[2];
+  int n = 0;
+  if (qa == 0.0)
   {
-    previous = c;
-    c = (a * gb - b * ga) / (gb - ga);
-    const double gc = g(c);
-    if (gc == 0.0)
+    roots[0] = -qc / qb;
+    n = qb != 0.0 ? 1 : 0;
+  }
+  else
+  {
+    const double discriminant = qb * qb - 4.0 * qa * qc;
+    if (discriminant >= 0.0)
     {
-      return c;
-    }
-    if ((gc > 0.0) == (gb > 0.0))
-    {
-      b = c;
-      gb = gc;
-      ga *= side == -1 ? 0.5 : 1.0;
-      side = -1;
-    }
-    else
-    {
-      a = c;
-      ga = gc;
-      gb *= side == 1 ? 0.5 : 1.0;
-      side = 1;
+      const double q = -0.5 * (qb + (qb >= 0.0 ? std::sqrt(discriminant) : -std::sqrt(discriminant)));
+      roots[0] = q / qa;
+      roots[1] = qc / q;
+      n = q != 0.0 ? 2 : 1;
     }
   }
-  return c;
+  const double low = std::min(tNear, tFar), high = std::max(tNear, tFar);
+  bool found = false;
+  for (int i = 0; i < n; ++i)
+  {
+    const double b = roots[i];
+    const double e0 = a2.x * b + b2.x, e1 = a2.y * b + b2.y;
+    const bool first = std::abs(e0) >= std::abs(e1);
+    const double a = -(first ? c2.x * b + d2.x : c2.y * b + d2.y) / (first ? e0 : e1);
+    if (!(a >= -0.5 && a <= c.Upper[ia] && b >= -0.5 && b <= c.Upper[ib]))
+    {
+      continue;
+    }
+    const dvec3 point = D + a * B + b * C + (a * b) * A;
+    const double crossing = glm::dot(point, d) / glm::dot(d, d);
+    if (crossing > low && crossing < high && (!found || std::abs(crossing - tNear) < std::abs(t - tNear)))
+    {
+      t = crossing;
+      found = true;
+    }
+  }
+  return found;
 }
 
 /// A value and its derivative along the ray.

@@ -676,14 +676,7 @@ private:
     };
     // Where the ray is beyond a face's bilinear patch near the segment's
     // ends (a sliver between the patch and its triangles), the field has a
-    // kink at the patch: the pieces are made on either side of it.
-    // How far the last parametric point u lies beyond face's patch (> 0:
-    // beyond); and the ray's point t.
-    const auto excess = [&](int face) { return face % 2 ? u[face / 2] - 1.0 : -u[face / 2]; };
-    const auto beyond = [&](double t, int face) {
-      Locate(iso, ray.Origin + t * ray.Direction, t, here, u);
-      return excess(face);
-    };
+    // kink where it crosses the patch: the pieces are made on either side.
     const auto faceBeyondAt = [&](double t) {
       Locate(iso, ray.Origin + t * ray.Direction, t, here, u);
       const int face = vtkHexahedralIsoparametric::FaceBeyond(u);
@@ -697,18 +690,12 @@ private:
       const double tEnd = end == 0 ? t0 + inset : t1 - inset;
       const double tOther = end == 0 ? t1 - inset : t0 + inset;
       const int face = faceBeyondAt(tEnd);
-      if (face < 0)
+      // No crossing: not beyond the patch, or beyond it all along.
+      if (face >= 0 &&
+        vtkHexahedralIsoparametric::PatchCrossing(iso, face, ray.Origin, ray.Direction, tEnd, tOther, cuts[end]))
       {
-        continue;
+        kinkFace[end] = face;
       }
-      const double gEnd = excess(face), gOther = beyond(tOther, face);
-      if (!(gOther < 0.0))
-      {
-        continue; // beyond it all along: no kink inside
-      }
-      cuts[end] = vtkHexahedralIsoparametric::FindRoot(
-        [&](double t) { return beyond(t, face); }, tEnd, gEnd, tOther, gOther);
-      kinkFace[end] = face;
     }
     pieces.clear();
     std::vector<vtkHexahedralIsoparametric::Piece> part;

@@ -374,20 +374,6 @@ hrc_vec2 hrcIsoField(hrc_real t)
                 : hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
 }
 
-// How far the last parametric point lies beyond `face`'s bilinear patch (> 0: beyond).
-hrc_real hrcIsoExcess(int face)
-{
-  int k = face / 2;
-  return face % 2 != 0 ? hrcIsoU[k] - 1.0 : -hrcIsoU[k];
-}
-
-// How far beyond `face`'s bilinear patch the ray's point t is.
-hrc_real hrcIsoBeyond(hrc_real t, int face)
-{
-  hrcIsoLocate(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, t, hrcIsoHere, hrcIsoU);
-  return hrcIsoExcess(face);
-}
-
 // The face whose patch the ray's point t is beyond, if a cell lies across it; else -1.
 int hrcIsoFaceBeyondAt(hrc_real t)
 {
@@ -396,41 +382,90 @@ int hrcIsoFaceBeyondAt(hrc_real t)
   return face >= 0 && hrcCellNeighbor(hrcIsoCellId, face) >= 0 ? face : -1;
 }
 
-// Where the ray crosses `face`'s patch between a and b (hrcIsoBeyond ga and
-// gb of opposite signs): the Illinois variant of the false position, until
-// its estimate moves by less than 1e-10 of |b - a| (or by the rounding of
-// t), at most 60 steps (vtkHexahedralIsoparametric::FindRoot).
-hrc_real hrcIsoKink(int face, hrc_real a, hrc_real ga, hrc_real b, hrc_real gb)
+// The cell's vertex (VTK_HEXAHEDRON order) at the parametric corner u (each 0 or 1).
+int hrcIsoCornerVertex(hrc_vec3 u)
 {
-  hrc_real tolerance = max(1.0e-10 * abs(b - a), 4.0 * HRC_EPSILON * max(abs(a), abs(b)));
-  int side = 0;
-  hrc_real c = a, previous = b;
-  for (int iteration = 0; iteration < 60 && abs(c - previous) > tolerance; ++iteration)
+  bool r = u.x > 0.5, s = u.y > 0.5;
+  return (u.z > 0.5 ? 4 : 0) + (s ? (r ? 2 : 3) : (r ? 1 : 0));
+}
+
+// The parametric corner (a, b) of local face `face`: the face's bound along
+// k = face / 2, a and b along the other two axes in order.
+hrc_vec3 hrcIsoFaceCorner(int face, int a, int b)
+{
+  int k = face / 2;
+  hrc_vec3 u = hrc_vec3(0.0);
+  u[k] = hrc_real(face % 2);
+  u[k == 0 ? 1 : 0] = hrc_real(a);
+  u[k == 2 ? 1 : 2] = hrc_real(b);
+  return u;
+}
+
+// Where the ray o + t d crosses the bilinear patch of the cell's local face
+// `face`, its other two parametric coordinates within [-0.5, Upper]: of its
+// crossings strictly between tNear and tFar, the one nearest tNear (`t`);
+// whether there is one. Seen along d, the patch's equation for the ray's
+// point is a quadratic in one parametric coordinate
+// (vtkHexahedralIsoparametric::PatchCrossing derives it).
+bool hrcIsoPatchCrossing(hrcIsoCell c, int face, hrc_vec3 o, hrc_vec3 d, hrc_real tNear,
+  hrc_real tFar, inout hrc_real t)
+{
+  int k = face / 2, ia = k == 0 ? 1 : 0, ib = k == 2 ? 1 : 2;
+  hrc_vec3 p00 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 0, 0))];
+  hrc_vec3 p10 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 1, 0))];
+  hrc_vec3 p01 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 0, 1))];
+  hrc_vec3 p11 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 1, 1))];
+  hrc_vec3 B = p10 - p00, C = p01 - p00, D = p00 - (o - c.Origin);
+  hrc_vec3 A = (p11 - p10) - C;
+  int z = abs(d.x) >= abs(d.y) ? 0 : 1;
+  z = abs(d.z) > abs(d[z]) ? 2 : z;
+  int x = (z + 1) % 3, y = (z + 2) % 3;
+  hrc_vec2 shear = hrc_vec2(d[x] / d[z], d[y] / d[z]);
+  hrc_vec2 a2 = hrc_vec2(A[x], A[y]) - A[z] * shear, b2 = hrc_vec2(B[x], B[y]) - B[z] * shear;
+  hrc_vec2 c2 = hrc_vec2(C[x], C[y]) - C[z] * shear, d2 = hrc_vec2(D[x], D[y]) - D[z] * shear;
+  hrc_real qa = a2.x * c2.y - a2.y * c2.x;
+  hrc_real qb = (a2.x * d2.y - a2.y * d2.x) + (b2.x * c2.y - b2.y * c2.x);
+  hrc_real qc = b2.x * d2.y - b2.y * d2.x;
+  hrc_real roots[2] = hrc_real[2](0.0, 0.0);
+  int n = 0;
+  if (qa == 0.0)
   {
-    HRC_LOOP_TICK
-    previous = c;
-    c = (a * gb - b * ga) / (gb - ga);
-    hrc_real gc = hrcIsoBeyond(c, face);
-    if (gc == 0.0)
+    roots[0] = -qc / qb;
+    n = qb != 0.0 ? 1 : 0;
+  }
+  else
+  {
+    hrc_real discriminant = qb * qb - 4.0 * qa * qc;
+    if (discriminant >= 0.0)
     {
-      return c;
-    }
-    if ((gc > 0.0) == (gb > 0.0))
-    {
-      b = c;
-      gb = gc;
-      ga *= side == -1 ? 0.5 : 1.0;
-      side = -1;
-    }
-    else
-    {
-      a = c;
-      ga = gc;
-      gb *= side == 1 ? 0.5 : 1.0;
-      side = 1;
+      hrc_real q = -0.5 * (qb + (qb >= 0.0 ? sqrt(discriminant) : -sqrt(discriminant)));
+      roots[0] = q / qa;
+      roots[1] = qc / q;
+      n = q != 0.0 ? 2 : 1;
     }
   }
-  return c;
+  hrc_real low = min(tNear, tFar), high = max(tNear, tFar);
+  bool found = false;
+  for (int i = 0; i < n; ++i)
+  {
+    HRC_LOOP_TICK
+    hrc_real b = roots[i];
+    hrc_real e0 = a2.x * b + b2.x, e1 = a2.y * b + b2.y;
+    bool first = abs(e0) >= abs(e1);
+    hrc_real a = -(first ? c2.x * b + d2.x : c2.y * b + d2.y) / (first ? e0 : e1);
+    if (!(a >= -0.5 && a <= c.Upper[ia] && b >= -0.5 && b <= c.Upper[ib]))
+    {
+      continue;
+    }
+    hrc_vec3 point = D + a * B + b * C + (a * b) * A;
+    hrc_real crossing = dot(point, d) / dot(d, d);
+    if (crossing > low && crossing < high && (!found || abs(crossing - tNear) < abs(t - tNear)))
+    {
+      t = crossing;
+      found = true;
+    }
+  }
+  return found;
 }
 
 // The intervals hrcIsoMakePieces has still to check, depth first: at most
@@ -536,17 +571,12 @@ bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_r
     hrc_real tEnd = end == 0 ? t0 + inset : t1 - inset;
     hrc_real tOther = end == 0 ? t1 - inset : t0 + inset;
     int face = hrcIsoFaceBeyondAt(tEnd);
-    if (face < 0)
+    // No crossing: not beyond the patch, or beyond it all along.
+    if (face >= 0 &&
+      hrcIsoPatchCrossing(hrcIsoThis, face, hrcIsoOrigin, hrcIsoDirection, tEnd, tOther, cuts[end]))
     {
-      continue;
+      kinkFace[end] = face;
     }
-    hrc_real gEnd = hrcIsoExcess(face), gOther = hrcIsoBeyond(tOther, face);
-    if (!(gOther < 0.0))
-    {
-      continue; // beyond it all along: no kink inside
-    }
-    cuts[end] = hrcIsoKink(face, tEnd, gEnd, tOther, gOther);
-    kinkFace[end] = face;
   }
   // A region shorter than 1e-6 of the segment (a kink within rounding of an
   // end) is left to its neighbour: its cubics would be ill-conditioned.
