@@ -23,7 +23,7 @@ from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba, write_png
 from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkIOImage import vtkPNGWriter
-from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow, vtkWindowToImageFilter
+from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
 
 
 BLEND_MODES = {None: hexraycast.vtkHexahedralRayCastMapper.COMPOSITE_BLEND,
@@ -40,30 +40,22 @@ def add_isosurfaces(grid, volume):
     prop.ShadeOn()
 
 
-MODES = {"default": 0, "cpu": 1, "gpu": 2}
+MODES = {"default": hexraycast.vtkHexahedralRayCastMapper.DefaultRenderMode,
+         "cpu": hexraycast.vtkHexahedralRayCastMapper.CPURenderMode,
+         "gpu": hexraycast.vtkHexahedralRayCastMapper.GPURenderMode}
 
 
 def render(grid, volume, camera, size, gauss_points, frames, blend_mode, mode):
+    """(window, mapper, each frame's seconds): the mapper on the path `mode`
+    draws `frames` frames of the volume in an off-screen window."""
     mapper = hexraycast.vtkHexahedralRayCastMapper()
     mapper.SetRequestedRenderMode(MODES[mode])
     mapper.SetInputData(grid)
     mapper.SetNumberOfGaussPoints(gauss_points)
     mapper.SetBlendMode(blend_mode)
     volume.SetMapper(mapper)
-    renderer = vtkRenderer()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window = vtkRenderWindow()
-    window.SetOffScreenRendering(1)
-    window.SetMultiSamples(0)
-    window.SetSize(size, size)
-    window.AddRenderer(renderer)
-    times = []
-    for _ in range(frames):
-        start = time.perf_counter()
-        window.Render()
-        window.WaitForCompletion()
-        times.append(time.perf_counter() - start)
+    window, _ = scenes.offscreen_window(volume, camera, size, size)
+    times = [scenes.timed_render(window) for _ in range(frames)]
     return window, mapper, times
 
 

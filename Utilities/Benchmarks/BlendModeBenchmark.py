@@ -10,7 +10,6 @@ after the first, cell steps counted, bytes per cell as the path keeps them.
 
 import os
 import sys
-import time
 
 import numpy as np
 
@@ -32,9 +31,7 @@ for label, blend, normals in [("composite", 0, 1), ("maximum intensity", 1, 1), 
     m = hexraycast.vtkHexahedralRayCastMapper(); m.SetInputData(g); m.SetBlendMode(blend); m.SetSurfaceNormalMode(normals)
     m.SetNumberOfGaussPoints(2)
     vol.SetMapper(m); r.RemoveAllViewProps(); r.AddVolume(vol); r.SetActiveCamera(cam)
-    t = []
-    for i in range(6):
-        s = time.perf_counter(); w.Render(); t.append(time.perf_counter() - s)
+    t = [scenes.timed_render(w) for _ in range(6)]
     rows.append((label, np.median(t[1:]), m.GetLastNumberOfCellSteps(), m.GetLastBytesPerCell()))
 print(f"{name} {size}x{size}, default path (CPU on llvmpipe), 2 Gauss points, medians of 5 frames")
 print("| blend mode | median frame s | cell steps | B per cell |\n|---|---|---|---|")

@@ -15,7 +15,6 @@ import argparse
 import os
 import statistics
 import sys
-import time
 
 import hexraycast
 from hexraycast import scenes
@@ -23,6 +22,7 @@ from vtkmodules.vtkRenderingCore import vtkVolume
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
+from report import path_name  # noqa: E402
 
 
 def main():
@@ -42,15 +42,10 @@ def main():
     volume.SetMapper(mapper)
     renderer.AddVolume(volume)
     window.Render()  # packing, uploads, shaders
-    times = []
-    for _ in range(args.frames):
-        start = time.perf_counter()
-        window.Render()
-        window.WaitForCompletion()
-        times.append(time.perf_counter() - start)
+    times = [scenes.timed_render(window) for _ in range(args.frames)]
     steps = mapper.GetLastNumberOfCellSteps()
     threads = int(os.environ.get("VTK_SMP_MAX_THREADS", os.cpu_count()))
-    path = {1: "CPU", 2: "GPU"}.get(mapper.GetLastUsedRenderMode(), "?")
+    path = path_name(mapper)
     line = (f"{args.mesh} {args.size}^2, {path} path: fastest {min(times):.4f} s, "
             f"median {statistics.median(times):.4f} s of {args.frames}")
     if steps:

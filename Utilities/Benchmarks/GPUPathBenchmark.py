@@ -19,40 +19,30 @@ import os
 import statistics
 import subprocess
 import sys
-import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
 def measure(name, size, frames, double):
     import numpy as np
-    import hexraycast
     from hexraycast import scenes
     from hexraycast.numpy_support import image_to_rgba
+    from report import ray_cast_mapper
 
     grid = shared_data.load(name)
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     window, renderer = scenes.offscreen_window(volume, camera, size, size)
     out = {}
-    for mode in ("GPU", "CPU"):
-        mapper = hexraycast.vtkHexahedralRayCastMapper()
-        getattr(mapper, "SetRequestedRenderModeTo" + mode)()
-        mapper.SetInputData(grid)
-        mapper.SetNumberOfGaussPoints(2)
-        mapper.SetUseDoublePrecision(double)
-        mapper.CaptureFloatImageOn()
+    for mode in ("gpu", "cpu"):
+        mapper = ray_cast_mapper(grid, mode, 2, double)
         volume.SetMapper(mapper)
-        times = []
-        for _ in range(frames + 1):
-            start = time.perf_counter()
-            window.Render()
-            times.append(time.perf_counter() - start)
+        times = [scenes.timed_render(window) for _ in range(frames + 1)]
         out[mode] = dict(time=statistics.median(times[1:]),
                          image=image_to_rgba(mapper.GetFloatImage()).astype(np.float64),
                          steps=mapper.GetLastNumberOfCellSteps(), bytes=mapper.GetLastBytesPerCell(),
                          passes=mapper.GetLastNumberOfPasses())
-    gpu, cpu = out["GPU"], out["CPU"]
+    gpu, cpu = out["gpu"], out["cpu"]
     difference = np.abs(gpu["image"] - cpu["image"]).max(axis=-1)
     covered = int((cpu["image"][..., 3] > 0).sum())
     ns = gpu["time"] * os.cpu_count() / cpu["steps"] * 1e9

@@ -65,11 +65,7 @@ def main():
     images = {}
     for mode in ("GPU", "CPU"):
         getattr(mapper, "SetRequestedRenderModeTo" + mode)()
-        times = []
-        for _ in range(2):
-            start = time.perf_counter()
-            window.Render()
-            times.append(time.perf_counter() - start)
+        times = [scenes.timed_render(window) for _ in range(2)]
         images[mode] = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
         mesh = mapper.GetMesh()
         layout = hexraycast.vtkHexahedralMeshBuffers

@@ -24,6 +24,7 @@ from vtkmodules.vtkCommonDataModel import vtkImageData
 from vtkmodules.vtkRenderingCore import vtkCamera
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
+from report import ray_cast_mapper  # noqa: E402
 
 SIZE = 16
 
@@ -53,13 +54,7 @@ def main():
         truth = exact(grid, volume, camera)
         line = [f"{cells} cells"]
         for double in (False, True):
-            mapper = hexraycast.vtkHexahedralRayCastMapper()
-            mapper.SetRequestedRenderModeToGPU()
-            mapper.SetInputData(grid)
-            mapper.SetNumberOfGaussPoints(2)
-            mapper.SetEarlyTerminationOpacity(1.0)
-            mapper.SetUseDoublePrecision(double)
-            mapper.CaptureFloatImageOn()
+            mapper = ray_cast_mapper(grid, "gpu", 2, double, 1.0)
             volume.SetMapper(mapper)
             window.Render()
             image = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)

@@ -38,7 +38,6 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba
 from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPiecewiseFunction
-from vtkmodules.vtkFiltersCore import vtkResampleToImage
 from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
 from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty
 from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,
@@ -48,7 +47,7 @@ from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
-from report import print_and_write  # noqa: E402
+from report import path_name, print_and_write, ray_cast_mapper, resample_to_image  # noqa: E402
 
 
 def window_rgb(window, size):
@@ -61,12 +60,7 @@ def window_rgb(window, size):
 def run(window, renderer, volume, size, frames):
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
-    times = []
-    for _ in range(frames):
-        start = time.perf_counter()
-        window.Render()
-        window.WaitForCompletion()
-        times.append(time.perf_counter() - start)
+    times = [scenes.timed_render(window) for _ in range(frames)]
     return times[0], statistics.median(times[1:]), window_rgb(window, size)
 
 
@@ -99,17 +93,11 @@ def lod_rows(window, renderer, volume, mapper, truth, rows, rate=10.0, frames=8)
     times, distances = [], []
     for _ in range(frames):
         camera.Azimuth(1.0)
-        start = time.perf_counter()
-        window.Render()
-        window.WaitForCompletion()
-        times.append(time.perf_counter() - start)
+        times.append(scenes.timed_render(window))
         distances.append(mapper.GetLastImageSampleDistance())
     camera.Azimuth(-frames)
     window.SetDesiredUpdateRate(0.0001)
-    start = time.perf_counter()
-    window.Render()
-    window.WaitForCompletion()
-    still = time.perf_counter() - start
+    still = scenes.timed_render(window)
     rms, worst = errors(window_rgb(window, None), truth)
     rows.append((f"  interactive, {rate:g} fps asked", times[0], statistics.median(times[2:]),
                  float("nan"), float("nan"),
@@ -177,8 +165,6 @@ def main():
     window, renderer = scenes.offscreen_window(None, camera, width, height)
     rows = []
 
-    modes = {"default": 0, "cpu": 1, "gpu": 2}
-    names = {1: "CPU", 2: "GPU"}
     cores = os.cpu_count()
     configurations = [(m, n, False, stop, d) for m in args.modes for n in args.points
                       for stop in args.stop for d in args.distances]
@@ -186,15 +172,9 @@ def main():
         configurations += [(m, n, True, stop, 1.0) for m in args.modes for n in args.points
                            for stop in args.stop]
     for mode, n, double, stop, distance in configurations:
-        mapper = hexraycast.vtkHexahedralRayCastMapper()
-        mapper.SetRequestedRenderMode(modes[mode])
-        mapper.SetInputData(grid)
+        mapper = ray_cast_mapper(grid, mode, n, double, stop)
         select(mapper)
-        mapper.SetNumberOfGaussPoints(n)
-        mapper.SetUseDoublePrecision(double)
-        mapper.SetEarlyTerminationOpacity(stop)
         mapper.SetImageSampleDistance(distance)
-        mapper.CaptureFloatImageOn()
         v = vtkVolume()
         v.SetProperty(prop)
         v.SetMapper(mapper)
@@ -204,7 +184,7 @@ def main():
         # The capture has one value per ray: compared where it has the window's size.
         frms, fworst = (errors(captured[..., :3], truth) if captured.shape[:2] == truth.shape[:2]
                         else (float("nan"), float("nan")))
-        used = names.get(mapper.GetLastUsedRenderMode(), "?")
+        used = path_name(mapper)
         label = f"this mapper, {mode} ({used}), {'fp64' if double else 'fp32'}, {n} Gauss points"
         if stop != 0.9999:
             label += f", early termination {stop:g}"
@@ -246,12 +226,7 @@ def main():
                      f"{tets.GetOutput().GetNumberOfCells()} tetrahedra"))
 
     for resolution in args.resample:
-        resample = vtkResampleToImage()
-        resample.SetInputDataObject(grid)
-        resample.SetSamplingDimensions(resolution, resolution, resolution)
-        start = time.perf_counter()
-        resample.Update()
-        resample_time = time.perf_counter() - start
+        resample, resample_time = resample_to_image(grid, resolution)
         mapper = vtkOpenGLGPUVolumeRayCastMapper()
         mapper.SetInputConnection(resample.GetOutputPort())
         mapper.SetScalarModeToUsePointFieldData()  # resampling makes cell data point data

@@ -35,13 +35,12 @@ from hexraycast import scenes
 from hexraycast.numpy_support import window_to_rgb
 from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkCommonDataModel import vtkImageData
-from vtkmodules.vtkFiltersCore import vtkResampleToImage
 from vtkmodules.vtkIOXML import vtkXMLImageDataReader
 from vtkmodules.vtkRenderingCore import vtkVolume
 from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
-from report import print_and_write  # noqa: E402
+from report import path_name, print_and_write, resample_to_image  # noqa: E402
 
 
 def frames(window, renderer, mapper, prop, camera, count=5):
@@ -51,11 +50,7 @@ def frames(window, renderer, mapper, prop, camera, count=5):
     renderer.RemoveAllViewProps()
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(camera)
-    times = []
-    for _ in range(count):
-        start = time.perf_counter()
-        window.Render()
-        times.append(time.perf_counter() - start)
+    times = [scenes.timed_render(window) for _ in range(count)]
     return float(np.median(times[1:])), window_to_rgb(window)[..., 0].astype(np.float64).ravel() / 255
 
 
@@ -89,7 +84,7 @@ def run_case(name, grid, image_inputs, size):
     mapper.CaptureFloatImageOn()
     median, _ = frames(window, renderer, mapper, prop, camera)
     ours = (vtk_to_numpy(mapper.GetFloatImage().GetPointData().GetArray("ProjectedScalar")) - low) / (high - low)
-    path = "CPU" if mapper.GetLastUsedRenderMode() == mapper.CPURenderMode else "GPU"
+    path = path_name(mapper)
     rows.append((f"this mapper, default ({path} path), fp32", median, *loss(ours, exact, covered),
                  "float capture"))
     for label, source, distance, prepare in image_inputs:
@@ -127,12 +122,7 @@ def main():
     fin = shared_data.load("bluntfin")
     inputs = []
     for n in (64, 128, 256):
-        resample = vtkResampleToImage()
-        resample.SetInputDataObject(fin)
-        resample.SetSamplingDimensions(n, n, n)
-        start = time.perf_counter()
-        resample.Update()
-        elapsed = time.perf_counter() - start
+        resample, elapsed = resample_to_image(fin, n)
         out = resample.GetOutput()
         out.GetPointData().SetActiveScalars(fin.GetPointData().GetScalars().GetName())
         inputs.append((f"vtkResampleToImage {n}^3 + vtkGPUVolumeRayCastMapper (resampling "

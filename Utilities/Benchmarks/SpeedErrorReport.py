@@ -48,6 +48,7 @@ import time
 import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
+from report import path_name, ray_cast_mapper, resample_to_image  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -144,19 +145,14 @@ def window_rgb(window, size):
     return window_to_rgb(window).astype(np.float64) / 255.0
 
 
-def frame(window):
-    start = time.perf_counter()
-    window.Render()
-    window.WaitForCompletion()
-    return time.perf_counter() - start
-
-
 def more_frames(window, first, max_frames, budget):
     """Frame times after the first: up to max_frames, fewer (at least one)
     once they have taken `budget` seconds; slow configurations get fewer."""
+    from hexraycast import scenes
+
     times = []
     while len(times) < max_frames:
-        times.append(frame(window))
+        times.append(scenes.timed_render(window))
         if sum(times) > budget and len(times) >= 1:
             break
     return times
@@ -269,16 +265,9 @@ def job_gpu(job, grid, volume, camera, truth):
     start = time.perf_counter()
     mesh.Update(grid, grid.GetPointData().GetScalars(), 0)
     packing = time.perf_counter() - start
-    modes = {"gpu": 2, "cpu": 1, "default": 0}
     for key, n, double, frame_name, stop, *mode in job["configs"]:
         mode = mode[0] if mode else "gpu"
-        mapper = hexraycast.vtkHexahedralRayCastMapper()
-        mapper.SetRequestedRenderMode(modes[mode])
-        mapper.SetInputData(grid)
-        mapper.SetNumberOfGaussPoints(n)
-        mapper.SetUseDoublePrecision(double)
-        mapper.SetEarlyTerminationOpacity(stop)
-        mapper.CaptureFloatImageOn()
+        mapper = ray_cast_mapper(grid, mode, n, double, stop)
         if frame_name == "global":
             mapper.GetMesh().SetCoefficientFrame(hexraycast.vtkHexahedralMesh.GLOBAL_FRAME)
         v = vtkVolume()
@@ -286,7 +275,7 @@ def job_gpu(job, grid, volume, camera, truth):
         v.SetMapper(mapper)
         renderer.RemoveAllViewProps()
         renderer.AddVolume(v)
-        first = frame(window)
+        first = scenes.timed_render(window)
         times = more_frames(window, first, job["max_frames"], job["budget"])
         image = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
         keep_image(job, key, image)
@@ -294,7 +283,7 @@ def job_gpu(job, grid, volume, camera, truth):
         frame_label = "local frame" if frame_name == "local" else "global coefficients (seed)"
         if stop < 1.0:
             frame_label += f", early termination {stop:g}"
-        used = "CPU" if mapper.GetLastUsedRenderMode() == 1 else "GPU"
+        used = path_name(mapper)
         path = {"gpu": "", "cpu": " (CPU path)", "default": f" (default: {used})"}[mode]
         steps = mapper.GetLastNumberOfCellSteps() if used == "CPU" else 0
         emit(rows, dict(key=key, method=GPU, path=used,
@@ -319,7 +308,6 @@ def job_gpu(job, grid, volume, camera, truth):
 
 def peer_mapper(kind, grid):
     """(mapper, property converter or None, setup seconds, cell count, GPU bytes/cell, note)."""
-    from vtkmodules.vtkFiltersCore import vtkResampleToImage
     from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
     from vtkmodules.vtkRenderingVolume import (vtkProjectedTetrahedraMapper,
                                                vtkUnstructuredGridVolumeRayCastMapper,
@@ -329,10 +317,7 @@ def peer_mapper(kind, grid):
     start = time.perf_counter()
     if kind.startswith("resample"):
         resolution = int(kind.split("-")[1])
-        resample = vtkResampleToImage()
-        resample.SetInputDataObject(grid)
-        resample.SetSamplingDimensions(resolution, resolution, resolution)
-        resample.Update()
+        resample, _ = resample_to_image(grid, resolution)
         mapper = vtkOpenGLGPUVolumeRayCastMapper()
         mapper.SetInputConnection(resample.GetOutputPort())
         mapper.SetScalarModeToUsePointFieldData()
@@ -384,10 +369,10 @@ def job_peer(job, grid, volume, camera, truth):
     renderer.RemoveAllViewProps()
     renderer.AddVolume(v)
     renderer.SetBackground(0, 0, 0)
-    first = frame(window) + setup
+    first = scenes.timed_render(window) + setup
     black = window_rgb(window, size)
     renderer.SetBackground(1, 1, 1)
-    times = [frame(window)]
+    times = [scenes.timed_render(window)]
     white = window_rgb(window, size)
     renderer.SetBackground(0, 0, 0)
     if times[0] < job["budget"]:
@@ -696,6 +681,16 @@ def config_table(rows):
     return lines
 
 
+def log_log_axes(ax, xlabel, ylabel, title):
+    """A plot's axes on log scales, labelled and titled, with a light grid."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", lw=0.3, alpha=0.5)
+
+
 def plot_case(rows_by_size, case, path):
     """Log-log frame time against RGB RMSE, every configuration a point, each
     method's own Pareto front as a line, one panel per image size."""
@@ -724,12 +719,8 @@ def plot_case(rows_by_size, case, path):
         front = pareto(rows)
         ax.plot([r["median"] for r in front], [max(r["rmse"], floor) for r in front], "k--", lw=0.8,
                 label="Pareto front (all)")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("median frame time, s (llvmpipe)")
-        ax.set_ylabel("RGB RMSE against the exact image")
-        ax.set_title(f"{case_title(case)}, {size}x{size}", fontsize=9)
-        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+        log_log_axes(ax, "median frame time, s (llvmpipe)", "RGB RMSE against the exact image",
+                     f"{case_title(case)}, {size}x{size}")
     axes[0][0].legend(fontsize=6.5, loc="best")
     fig.tight_layout()
     fig.savefig(path, dpi=80)
@@ -794,12 +785,7 @@ def plot_scaling(records, cases, sizes, path):
     if packing:
         axes[1].plot([p[0] for p in packing], [p[1] for p in packing], "k--", label="packing alone", ms=3)
     for ax, title in ((axes[0], "median frame time"), (axes[1], "first frame / packing")):
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("cells")
-        ax.set_ylabel("s")
-        ax.set_title(f"{title}, scale series, {min(sizes)}^2", fontsize=9)
-        ax.grid(True, which="both", lw=0.3, alpha=0.5)
+        log_log_axes(ax, "cells", "s", f"{title}, scale series, {min(sizes)}^2")
         ax.legend(fontsize=6)
     data = [c for c in cases if c not in SCALE_CASES]
     for key, label in picks.items():

@@ -1,7 +1,10 @@
 """Scenes to start from: the built-in scene (``default_scene()``, no data
 file), and a colour map and opacity ramp, a camera, a volume and an
-off-screen window for any vtkUnstructuredGrid of hexahedra.
+off-screen window for any vtkUnstructuredGrid of hexahedra; and the time a
+frame of a window takes (``timed_render``).
 """
+
+import time
 
 from vtkmodules.vtkCommonColor import vtkNamedColors  # noqa: F401
 from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
@@ -132,3 +135,13 @@ def offscreen_window(volume, camera, width, height):
     window.SetSize(width, height)
     window.AddRenderer(renderer)
     return window, renderer
+
+
+def timed_render(window):
+    """Renders `window` and returns the frame's wall time in seconds, up to
+    the end of its drawing (WaitForCompletion: OpenGL may still be drawing
+    when Render returns)."""
+    start = time.perf_counter()
+    window.Render()
+    window.WaitForCompletion()
+    return time.perf_counter() - start
