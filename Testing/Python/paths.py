@@ -24,11 +24,7 @@ def gpu_and_cpu_images(grid, volume, camera, width, height, configure=lambda map
         configure(mapper)
     gpu.CaptureFloatImageOn()
     volume.SetMapper(gpu)
-    window, renderer = shared_data.shared_offscreen_window(width, height)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window.Render()
+    shared_data.render_volume(volume, camera, width, height)
     assert gpu.GetLastUsedRenderMode() == gpu.GPURenderMode
     gpu_image = image_to_rgba(gpu.GetFloatImage()).astype(np.float64)
     image = vtkImageData()

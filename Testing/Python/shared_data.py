@@ -1,13 +1,15 @@
-"""The project's sample meshes and a shared window, for its tests and
-benchmarks (not installed): the loaders read ``../shared/data`` (or the
-folder given) and return a vtkUnstructuredGrid of hexahedra (and the other
-linear cells) with the point array to render as its active scalars.
-Benchmarks put this folder on sys.path (see Utilities/Benchmarks).
+"""The project's sample meshes, a shared window and VTK's own interpolation
+of a field, for its tests and benchmarks (not installed): the loaders read
+``../shared/data`` (or the folder given) and return a vtkUnstructuredGrid of
+hexahedra (and the other linear cells) with the point array to render as its
+active scalars. Benchmarks put this folder on sys.path (see
+Utilities/Benchmarks).
 """
 
 import os
 
 from hexraycast import scenes
+from vtkmodules.vtkCommonCore import reference
 from vtkmodules.vtkRenderingCore import vtkCamera
 
 
@@ -180,3 +182,61 @@ def shared_offscreen_window(width, height):
     if (width, height) not in _SHARED_WINDOWS:
         _SHARED_WINDOWS[(width, height)] = scenes.offscreen_window(None, vtkCamera(), width, height)
     return _SHARED_WINDOWS[(width, height)]
+
+
+def render_volume(volume, camera, width, height):
+    """(window, renderer): the shared window of that size showing `volume`
+    alone through `camera`, rendered once."""
+    window, renderer = shared_offscreen_window(width, height)
+    renderer.RemoveAllViewProps()
+    renderer.AddVolume(volume)
+    renderer.SetActiveCamera(camera)
+    window.Render()
+    return window, renderer
+
+
+def point_arrays(image, names):
+    """The point arrays `names` of a vtkImageData (a mapper's float capture,
+    the reference's image), each as a float64 NumPy array."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    return [vtk_to_numpy(image.GetPointData().GetArray(name)).astype(np.float64) for name in names]
+
+
+def vtk_interpolation(grid, point):
+    """(value, cell, weights): VTK's own interpolation of the grid's active
+    scalars at `point`, as vtkProbeFilter makes it: the cell
+    vtkUnstructuredGrid.FindCell finds and its interpolation weights (from
+    vtkCell.EvaluatePosition), one per point of the cell; (None, -1, [])
+    where no cell holds the point."""
+    sub, pcoords, weights = reference(0), [0.0] * 3, [0.0] * 27
+    cell = grid.FindCell(point, None, -1, 1e-12, sub, pcoords, weights)
+    if cell < 0:
+        return None, -1, []
+    ids = grid.GetCell(cell).GetPointIds()
+    scalars = grid.GetPointData().GetScalars()
+    n = ids.GetNumberOfIds()
+    return sum(weights[i] * scalars.GetValue(ids.GetId(i)) for i in range(n)), cell, weights[:n]
+
+
+def probe(grid, points):
+    """(values, valid): VTK's interpolation of the grid's active scalars at
+    `points` (n x 3) by vtkProbeFilter, and 1 where a cell holds the point."""
+    import numpy as np
+    from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
+    from vtkmodules.vtkCommonCore import vtkPoints
+    from vtkmodules.vtkCommonDataModel import vtkPolyData
+    from vtkmodules.vtkFiltersCore import vtkProbeFilter
+
+    vtk_points = vtkPoints()
+    vtk_points.SetData(numpy_to_vtk(np.ascontiguousarray(points, dtype=np.float64), deep=True))
+    cloud = vtkPolyData()
+    cloud.SetPoints(vtk_points)
+    probe_filter = vtkProbeFilter()
+    probe_filter.SetInputData(cloud)
+    probe_filter.SetSourceData(grid)
+    probe_filter.Update()
+    data = probe_filter.GetOutput().GetPointData()
+    return (vtk_to_numpy(data.GetScalars()),
+            vtk_to_numpy(data.GetArray(probe_filter.GetValidPointMaskArrayName())))

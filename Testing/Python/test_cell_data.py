@@ -320,7 +320,6 @@ def test_gpu_isosurfaces_match_cpu_path():
     cpu = hexraycast.vtkHexahedralRayCastMapper()
     cpu.SetRequestedRenderModeToCPU()
     images = []
-    window, renderer = shared_data.shared_offscreen_window(width, height)
     for m in (gpu, cpu):
         m.SetInputData(grid)
         m.SetScalarModeToUseCellFieldData()
@@ -329,13 +328,8 @@ def test_gpu_isosurfaces_match_cpu_path():
         m.SetBlendModeToIsoSurface()
         m.CaptureFloatImageOn()
         volume.SetMapper(m)
-        renderer.RemoveAllViewProps()
-        renderer.AddVolume(volume)
-        renderer.SetActiveCamera(camera)
-        window.Render()
-        image = m.GetFloatImage()
-        images.append([vtk_to_numpy(image.GetPointData().GetArray(name)).astype(np.float64)
-                       for name in ("RGBA", "SurfaceDepth", "SurfaceNormal")])
+        shared_data.render_volume(volume, camera, width, height)
+        images.append(shared_data.point_arrays(m.GetFloatImage(), ("RGBA", "SurfaceDepth", "SurfaceNormal")))
     assert gpu.GetLastUsedRenderMode() == gpu.GPURenderMode
     (g_rgba, g_depth, g_normal), (c_rgba, c_depth, c_normal) = images
     hit = (c_depth < 1.0) & (g_depth < 1.0)

@@ -20,9 +20,7 @@ import hexraycast
 from hexraycast import scenes
 import shared_data
 from hexraycast.numpy_support import image_to_rgba
-from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-from vtkmodules.vtkCommonCore import reference, vtkPoints
-from vtkmodules.vtkCommonDataModel import vtkImageData, vtkPolyData
+from vtkmodules.vtkCommonDataModel import vtkImageData
 
 COLOR_NODES = [(0.0, (0.1, 0.2, 0.9)), (0.5, (0.9, 0.9, 0.2)), (1.0, (0.8, 0.1, 0.1))]
 OPACITY_NODES = [(0.0, 0.05), (0.4, 0.6), (1.0, 0.3)]
@@ -47,41 +45,21 @@ def volume_for(grid):
 
 
 def vtk_interpolation(grid, point):
-    """VTK's interpolation at a point: FindCell's weights, as vtkProbeFilter
-    takes them; and whether the point is inside that cell (no negative
-    weight: VTK's cells also take points up to 1e-3 of their parametric
-    size outside them, and then extrapolate)."""
-    sub, pcoords, weights = reference(0), [0.0] * 3, [0.0] * 27
-    cell = grid.FindCell(point, None, -1, 1e-12, sub, pcoords, weights)
+    """VTK's interpolation at a point (shared_data.vtk_interpolation, as
+    vtkProbeFilter takes it), None outside the mesh; and whether the point
+    is inside the cell found (no negative weight: VTK's cells also take
+    points up to 1e-3 of their parametric size outside them, and then
+    extrapolate)."""
+    value, cell, weights = shared_data.vtk_interpolation(grid, point)
     if cell < 0:
         return None, False
-    ids = grid.GetCell(cell).GetPointIds()
-    scalars = grid.GetPointData().GetScalars()
-    n = ids.GetNumberOfIds()
-    value = sum(weights[i] * scalars.GetValue(ids.GetId(i)) for i in range(n))
-    return value, min(weights[:n]) >= 0.0
+    return value, min(weights) >= 0.0
 
 
 def vtk_value(grid, point):
     value, _ = vtk_interpolation(grid, point)
     assert value is not None
     return value
-
-
-def probe(grid, points):
-    """vtkProbeFilter at many points: values, and 1 where a cell holds the point."""
-    from vtkmodules.vtkFiltersCore import vtkProbeFilter
-
-    vtk_points = vtkPoints()
-    vtk_points.SetData(numpy_to_vtk(np.ascontiguousarray(points), deep=True))
-    cloud = vtkPolyData()
-    cloud.SetPoints(vtk_points)
-    filter = vtkProbeFilter()
-    filter.SetInputData(cloud)
-    filter.SetSourceData(grid)
-    filter.Update()
-    data = filter.GetOutput().GetPointData()
-    return vtk_to_numpy(data.GetScalars()), vtk_to_numpy(data.GetArray(filter.GetValidPointMaskArrayName()))
 
 
 def random_rays(grid, count, seed):
@@ -150,7 +128,7 @@ def test_projected_extreme_is_vtk_interpolation_there(blend, mixed):
             at = origin + mapper.GetLastRayProjectedDistance() * direction
             worst_there = max(worst_there, abs(value - vtk_value(grid, at)))
             t = np.linspace(0.0, length, 4001)
-            samples, valid = probe(grid, origin + t[:, None] * direction)
+            samples, valid = shared_data.probe(grid, origin + t[:, None] * direction)
             slope = np.abs(np.diff(samples[valid > 0])).max() / (t[1] - t[0])
             inside = [vtk_interpolation(grid, p) for p in origin + t[valid > 0][:, None] * direction]
             samples = np.array([v for v, unambiguous in inside if unambiguous])
@@ -199,7 +177,7 @@ def brute_force(grid, origin, direction, length, samples):
     the midpoint rule: first order in the step."""
     step = length / samples
     t = (np.arange(samples) + 0.5) * step
-    f, valid = probe(grid, origin + t[:, None] * direction)
+    f, valid = shared_data.probe(grid, origin + t[:, None] * direction)
     low, high = grid.GetPointData().GetScalars().GetRange()
     x = (f - low) / (high - low)
     color = np.stack([np.interp(x, [n for n, _ in COLOR_NODES], [c[i] for _, c in COLOR_NODES])

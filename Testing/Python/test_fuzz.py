@@ -150,11 +150,7 @@ def test_random_mesh(index):
         mapper.CaptureFloatImageOn()
         gpu_messages = Messages(mapper, mapper.GetMesh())
         volume.SetMapper(mapper)
-        window, renderer = shared_data.shared_offscreen_window(16, 16)
-        renderer.RemoveAllViewProps()
-        renderer.AddVolume(volume)
-        renderer.SetActiveCamera(camera)
-        window.Render()
+        shared_data.render_volume(volume, camera, 16, 16)
         captured = mapper.GetFloatImage()
         if captured.GetNumberOfPoints():
             gpu = image_to_rgba(captured)

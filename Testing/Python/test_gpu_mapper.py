@@ -131,10 +131,6 @@ def test_rays_enter_again_through_folded_boundary_faces():
     grid = shared_data.load("structgrid")
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
-    window, renderer = shared_data.shared_offscreen_window(256, 256)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
     images = {}
     for mode in ("GPU", "CPU"):
         mapper = hexraycast.vtkHexahedralRayCastMapper()
@@ -142,7 +138,7 @@ def test_rays_enter_again_through_folded_boundary_faces():
         mapper.SetInputData(grid)
         mapper.CaptureFloatImageOn()
         volume.SetMapper(mapper)
-        window.Render()
+        shared_data.render_volume(volume, camera, 256, 256)
         assert mapper.GetLastUsedRenderMode() == getattr(mapper, mode + "RenderMode")
         images[mode] = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
     covered = images["CPU"][..., 3] > 0

@@ -159,18 +159,8 @@ def normalised(v):
 
 def field_at(grid, p):
     """The grid's trilinear field at p (through VTK's own interpolation)."""
-    from vtkmodules.vtkFiltersCore import vtkProbeFilter
-    from vtkmodules.vtkCommonDataModel import vtkPolyData
-
-    points = vtkPoints()
-    points.InsertNextPoint(p)
-    probe_points = vtkPolyData()
-    probe_points.SetPoints(points)
-    probe = vtkProbeFilter()
-    probe.SetInputData(probe_points)
-    probe.SetSourceData(grid)
-    probe.Update()
-    return probe.GetOutput().GetPointData().GetScalars().GetValue(0)
+    values, _ = shared_data.probe(grid, [p])
+    return float(values[0])
 
 
 def field_derivatives(grid, point, direction, s, step=1e-4):
@@ -241,12 +231,8 @@ def test_gpu_finds_the_exact_roots(case, double):
     mapper.SetUseDoublePrecision(double)
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, renderer = shared_data.shared_offscreen_window(9, 9)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
     camera = central_ray_camera(point, direction)
-    renderer.SetActiveCamera(camera)
-    window.Render()
+    shared_data.render_volume(volume, camera, 9, 9)
     image = mapper.GetFloatImage()
     centre = 4 * 9 + 4
     alpha = vtk_to_numpy(image.GetPointData().GetArray("RGBA"))[centre, 3]
@@ -296,10 +282,6 @@ def mesh_surfaces(name, mode, double, fractions=(0.3, 0.6), size=(WIDTH, HEIGHT)
     renderer.AddVolume(volume)
     renderer.SetActiveCamera(scenes.make_camera(grid.GetBounds(), *view))
     return grid, volume, mapper, window, renderer
-
-
-def arrays(image, names):
-    return [vtk_to_numpy(image.GetPointData().GetArray(n)).astype(np.float64) for n in names]
 
 
 def pixel_ray(camera, x, y, width, height):
@@ -353,7 +335,7 @@ def check_surfaces(name, mode, double, **scene):
     grid, volume, mapper, window, renderer = mesh_surfaces(name, mode, double, **scene)
     window.Render()
     image = mapper.GetFloatImage()
-    gpu, gpu_t, gpu_n = arrays(image, ["RGBA", "SurfaceDepth", "SurfaceNormal"])
+    gpu, gpu_t, gpu_n = shared_data.point_arrays(image, ["RGBA", "SurfaceDepth", "SurfaceNormal"])
     reference = REF()
     reference.SetInputData(grid)
     reference.SetBlendMode(mode)
@@ -362,7 +344,7 @@ def check_surfaces(name, mode, double, **scene):
     out = vtkImageData()
     reference.RenderImage(renderer, volume, out)
     volume.SetMapper(mapper)
-    cpu, cpu_t, cpu_n, slope, gradient, cells = arrays(
+    cpu, cpu_t, cpu_n, slope, gradient, cells = shared_data.point_arrays(
         out, ["RGBA", "SurfaceDepth", "SurfaceNormal", "SurfaceSlope", "SurfaceGradient", "Cells"])
 
     u = ROUNDOFF[double]
@@ -445,12 +427,8 @@ def test_normals_follow_the_gradient_through_the_volume_matrix():
     mapper.SetBlendModeToIsoSurface()
     mapper.CaptureFloatImageOn()
     volume.SetMapper(mapper)
-    window, renderer = shared_data.shared_offscreen_window(WIDTH, HEIGHT)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(scenes.make_camera(volume.GetBounds(), 20.0, 30.0, 1.0))
-    window.Render()
-    depth, normals = arrays(mapper.GetFloatImage(), ["SurfaceDepth", "SurfaceNormal"])
+    shared_data.render_volume(volume, scenes.make_camera(volume.GetBounds(), 20.0, 30.0, 1.0), WIDTH, HEIGHT)
+    depth, normals = shared_data.point_arrays(mapper.GetFloatImage(), ["SurfaceDepth", "SurfaceNormal"])
     m = np.array([[volume.GetMatrix().GetElement(i, j) for j in range(3)] for i in range(3)])
     expected = np.linalg.solve(m.T, np.array([1.0, 2.0, 3.0]))
     expected /= np.linalg.norm(expected)
@@ -479,11 +457,7 @@ def test_regression_images(mode, baseline, tmp_path):
     mapper.SetInputData(grid)
     mapper.SetBlendMode(mode)
     volume.SetMapper(mapper)
-    window, renderer = shared_data.shared_offscreen_window(WIDTH * 2, HEIGHT * 2)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window.Render()
+    window, _ = shared_data.render_volume(volume, camera, WIDTH * 2, HEIGHT * 2)
     assert regression_test(window, baseline, tmp_path)
 
 
@@ -499,11 +473,11 @@ def test_variants_follow_the_blend_mode():
     mapper.SetBlendModeToIsoSurface()
     window.Render()
     assert mapper.GetNumberOfShaderBuilds() == builds + 1
-    alone = arrays(mapper.GetFloatImage(), ["RGBA"])[0]
+    alone = shared_data.point_arrays(mapper.GetFloatImage(), ["RGBA"])[0]
     mapper.SetBlendModeToCompositeIsoSurface()
     window.Render()
     assert mapper.GetNumberOfShaderBuilds() == builds + 2
-    inside = arrays(mapper.GetFloatImage(), ["RGBA"])[0]
+    inside = shared_data.point_arrays(mapper.GetFloatImage(), ["RGBA"])[0]
     assert inside[:, 3].sum() > alone[:, 3].sum(), "the volume adds to the surfaces"
     volume.GetProperty().GetIsoSurfaceValues().SetNumberOfContours(0)
     window.Render()
@@ -601,7 +575,6 @@ def test_smooth_normals_on_both_paths_and_their_bytes():
     low, high = grid.GetPointData().GetScalars().GetRange()
     volume = shaded_surface_volume(low + 0.1 * (high - low), (low, high))
     camera = scenes.make_camera(grid.GetBounds(), 30.0, 20.0, 1.3)
-    window, renderer = shared_data.shared_offscreen_window(96, 96)
     captured, bytes_per_cell = {}, {}
     for path in ("GPU", "CPU"):
         for mode in ("Smooth", "Exact"):
@@ -612,13 +585,9 @@ def test_smooth_normals_on_both_paths_and_their_bytes():
             mapper.SetBlendModeToIsoSurface()
             mapper.CaptureFloatImageOn()
             volume.SetMapper(mapper)
-            renderer.RemoveAllViewProps()
-            renderer.AddVolume(volume)
-            renderer.SetActiveCamera(camera)
-            window.Render()
-            data = mapper.GetFloatImage().GetPointData()
-            captured[(path, mode)] = [vtk_to_numpy(data.GetArray(name)).astype(np.float64)
-                                      for name in ("RGBA", "SurfaceNormal", "SurfaceDepth")]
+            shared_data.render_volume(volume, camera, 96, 96)
+            captured[(path, mode)] = shared_data.point_arrays(mapper.GetFloatImage(),
+                                                              ("RGBA", "SurfaceNormal", "SurfaceDepth"))
             bytes_per_cell[(path, mode)] = mapper.GetLastBytesPerCell()
     (g_rgba, g_normal, g_depth), (c_rgba, c_normal, c_depth) = captured[("GPU", "Smooth")], captured[("CPU", "Smooth")]
     hit = (g_depth >= 0) & (c_depth >= 0) & (np.abs(g_depth - c_depth) < 1e-4)

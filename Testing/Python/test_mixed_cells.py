@@ -22,7 +22,7 @@ import shared_data
 from hexraycast.numpy_support import image_to_rgba
 from paths import assert_within_float32_bound, gpu_and_cpu_images
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-from vtkmodules.vtkCommonCore import reference, vtkCommand, vtkIdList, vtkPoints
+from vtkmodules.vtkCommonCore import vtkCommand, vtkIdList, vtkPoints
 from vtkmodules.vtkCommonDataModel import (VTK_HEXAHEDRON, VTK_PYRAMID, VTK_TETRA, VTK_WEDGE,
                                            vtkImageData, vtkPolyData)
 from vtkmodules.vtkRenderingCore import vtkVolume
@@ -149,18 +149,13 @@ def test_fits_are_exact_at_the_corners_and_in_the_cell_types_terms():
 
 
 def interpolate(grid, points):
-    """VTK's own interpolation at the points, as vtkProbeFilter makes it:
-    the cell vtkUnstructuredGrid.FindCell finds (-1 outside) and its
-    interpolation weights from vtkCell.EvaluatePosition. (The probe itself
-    returns no cell, and near a face it may take the other cell.)"""
-    scalars = grid.GetPointData().GetScalars()
+    """VTK's own interpolation at the points (shared_data.vtk_interpolation,
+    0 outside the mesh) and the cells that give it (-1 outside). (The probe
+    itself returns no cell, and near a face it may take the other cell.)"""
     values, cells = [], []
-    sub, pcoords, weights = reference(0), [0.0] * 3, [0.0] * 27
     for p in points:
-        cell = grid.FindCell(p, None, -1, 1e-12, sub, pcoords, weights)
-        ids = grid.GetCell(cell).GetPointIds() if cell >= 0 else None
-        values.append(sum(weights[i] * scalars.GetValue(ids.GetId(i)) for i in range(ids.GetNumberOfIds()))
-                      if ids else 0.0)
+        value, cell, _ = shared_data.vtk_interpolation(grid, p)
+        values.append(0.0 if value is None else value)
         cells.append(cell)
     return np.array(values), np.array(cells)
 

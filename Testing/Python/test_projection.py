@@ -178,7 +178,6 @@ def test_dense_sampling_of_the_field_along_rays():
 
 def render_both_paths(grid, volume, camera, mode, width=96, height=72):
     images = []
-    window, renderer = shared_data.shared_offscreen_window(width, height)
     for path in ("GPU", "CPU"):
         mapper = hexraycast.vtkHexahedralRayCastMapper()
         getattr(mapper, "SetRequestedRenderModeTo" + path)()
@@ -186,14 +185,10 @@ def render_both_paths(grid, volume, camera, mode, width=96, height=72):
         mapper.SetBlendMode(mode)
         mapper.CaptureFloatImageOn()
         volume.SetMapper(mapper)
-        renderer.RemoveAllViewProps()
-        renderer.AddVolume(volume)
-        renderer.SetActiveCamera(camera)
-        window.Render()
+        shared_data.render_volume(volume, camera, width, height)
         assert mapper.GetLastUsedRenderMode() == getattr(mapper, path + "RenderMode")
-        data = mapper.GetFloatImage().GetPointData()
-        images.append([vtk_to_numpy(data.GetArray(name)).astype(np.float64)
-                       for name in ("RGBA", "ProjectedScalar", "ProjectedDepth")])
+        images.append(shared_data.point_arrays(mapper.GetFloatImage(),
+                                               ("RGBA", "ProjectedScalar", "ProjectedDepth")))
     return images
 
 
@@ -250,6 +245,7 @@ def test_vtk_gpu_ray_caster_samples_below_the_exact_maximum():
     width, height = 96, 96
     camera = scenes.make_camera(grid.GetBounds(), 30.0, 20.0, 1.3)
     window, renderer = shared_data.shared_offscreen_window(width, height)
+    renderer.SetBackground(0.0, 0.0, 0.0)
     values = []
     for mapper in (vtkOpenGLGPUVolumeRayCastMapper(), hexraycast.vtkHexahedralRayCastMapper()):
         if isinstance(mapper, vtkOpenGLGPUVolumeRayCastMapper):
@@ -263,14 +259,9 @@ def test_vtk_gpu_ray_caster_samples_below_the_exact_maximum():
         volume = vtkVolume()
         volume.SetProperty(prop)
         volume.SetMapper(mapper)
-        renderer.RemoveAllViewProps()
-        renderer.SetBackground(0.0, 0.0, 0.0)
-        renderer.AddVolume(volume)
-        renderer.SetActiveCamera(camera)
-        window.Render()
+        shared_data.render_volume(volume, camera, width, height)
         values.append(low + (high - low) * window_to_rgb(window)[..., 0].astype(np.float64).ravel() / 255)
-    ours = vtk_to_numpy(mapper.GetFloatImage().GetPointData().GetArray("ProjectedScalar")).astype(np.float64)
-    depth = vtk_to_numpy(mapper.GetFloatImage().GetPointData().GetArray("ProjectedDepth"))
+    ours, depth = shared_data.point_arrays(mapper.GetFloatImage(), ("ProjectedScalar", "ProjectedDepth"))
     sampled = values[0]
     data = vtk_to_numpy(image.GetPointData().GetScalars()).reshape(image.GetDimensions()[::-1])
     slope = math.sqrt(3) * max(np.abs(np.diff(data, axis=a)).max() for a in range(3)) / spacing
@@ -289,13 +280,9 @@ def test_regression_image(tmp_path):
     grid = shared_data.load("bluntfin")
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
-    window, renderer = shared_data.shared_offscreen_window(300, 300)
     mapper = hexraycast.vtkHexahedralRayCastMapper()
     mapper.SetInputData(grid)
     mapper.SetBlendModeToMaximumIntensity()
     volume.SetMapper(mapper)
-    renderer.RemoveAllViewProps()
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window.Render()
+    window, _ = shared_data.render_volume(volume, camera, 300, 300)
     assert regression_test(window, "TestProjection_maximum", tmp_path)

@@ -11,7 +11,6 @@ import hexraycast
 from hexraycast import scenes
 from hexraycast.numpy_support import image_to_rgba, window_to_rgb
 from vtkmodules.vtkCommonDataModel import vtkImageData
-from vtkmodules.vtkRenderingCore import vtkRenderer, vtkRenderWindow
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
 
@@ -22,15 +21,8 @@ def test_render_matches_float_image():
     mapper.SetInputData(grid)
     volume.SetMapper(mapper)
 
-    renderer = vtkRenderer()
+    window, renderer = scenes.offscreen_window(volume, camera, 80, 60)
     renderer.SetBackground(0.0, 0.0, 0.0)
-    renderer.AddVolume(volume)
-    renderer.SetActiveCamera(camera)
-    window = vtkRenderWindow()
-    window.SetMultiSamples(0)
-    window.SetOffScreenRendering(1)
-    window.SetSize(80, 60)
-    window.AddRenderer(renderer)
     window.Render()
 
     shown = window_to_rgb(window)
