@@ -49,8 +49,9 @@ add_test(NAME HexRayCast.Installed.CxxExample
 set_tests_properties(HexRayCast.Installed.PythonImport HexRayCast.Installed.CxxExample
   PROPERTIES LABELS installed)
 
-# The speed-against-error report, smoke version (one small lattice, 64^2, a few
-# configurations): the report's files exist and its numbers are finite and sane.
+# The speed-against-error report, smoke version (one small jittered lattice, 64^2,
+# a few configurations, both field models): the report's files exist and its
+# numbers are finite and sane.
 add_test(NAME HexRayCast.Python.SpeedErrorReportSmoke
   COMMAND "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Utilities/Benchmarks/SpeedErrorReport.py"
           --smoke --output "${CMAKE_BINARY_DIR}/SpeedErrorReportSmoke"

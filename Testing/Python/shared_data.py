@@ -118,21 +118,23 @@ def load_notch(data_dir=None):
     return _active(_to_unstructured(reader.GetOutput()), "Nodal Stress-normed")
 
 
-def lattice_box(nx, ny, nz, mixed=False):
+def lattice_box(nx, ny, nz, mixed=False, jitter=0.0):
     """An nx x ny x nz box of hexahedra (vtkHexahedralLatticeSource), or of
-    hexahedra, wedges, pyramids and tetrahedra (`mixed`)."""
+    hexahedra, wedges, pyramids and tetrahedra (`mixed`), its interior points
+    moved by up to `jitter` of a cell (the source's default seed)."""
     import hexraycast
 
     source = hexraycast.vtkHexahedralLatticeSource()
     source.SetDimensions(nx, ny, nz)
     source.SetMixedCells(mixed)
+    source.SetJitter(jitter)
     source.Update()
     return source.GetOutput()
 
 
-def lattice(n, mixed=False):
+def lattice(n, mixed=False, jitter=0.0):
     """An n^3 lattice_box."""
-    return lattice_box(n, n, n, mixed)
+    return lattice_box(n, n, n, mixed, jitter)
 
 
 def column(cells):
@@ -154,10 +156,11 @@ def column(cells):
 
 def load(name, data_dir=None):
     """A shared mesh by short name: hexa, bluntfin, comb, disk, can,
-    structgrid, hydrogen, notch; or latticeN / mixedN (lattice)."""
-    for prefix, mixed in (("lattice", False), ("mixed", True)):
+    structgrid, hydrogen, notch; or latticeN / mixedN (lattice), jitteredN
+    (an N^3 lattice of hexahedra jittered by a quarter of a cell)."""
+    for prefix, mixed, jitter in (("lattice", False, 0.0), ("mixed", True, 0.0), ("jittered", False, 0.25)):
         if name.startswith(prefix) and name[len(prefix):].isdigit():
-            return lattice(int(name[len(prefix):]), mixed)
+            return lattice(int(name[len(prefix):]), mixed, jitter)
     loaders = {
         "hexa": load_hexa,
         "bluntfin": load_blunt_fin,

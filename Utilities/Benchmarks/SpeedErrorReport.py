@@ -6,13 +6,19 @@ series, written as a Markdown report with plots.
     DISPLAY=:92 VTK_SMP_BACKEND_IN_USE=STDThread \\
     PYTHONPATH=build/lib/python3.11/dist-packages /usr/bin/python3 \\
         Utilities/Benchmarks/SpeedErrorReport.py [--output Documentation/SpeedErrorReport]
-    ... SpeedErrorReport.py --smoke --output build/SpeedErrorReportSmoke   (CI: one small case, 64^2)
+    ... SpeedErrorReport.py --smoke --output build/SpeedErrorReportSmoke   (CI: one small jittered lattice, 64^2)
 
 Method
 - One case = one mesh, one image size, one camera (scenes.make_camera, 40/25
   degrees, zoom 1.2) and one transfer function (scenes.data_volume).
 - The exact image is the CPU reference in ADAPTIVE mode (tolerance 1e-10),
   computed once per case and size and cached under the cache folder.
+- Field models (at 256^2 and below): a second exact image, the same in the
+  isoparametric field model (VTK's interpolation, Documentation/FieldModels.md),
+  cached alike; and the mapper as created in each field model, in one job so
+  that their frame times are measured side by side, against both exact images.
+  These rows stay out of the fronts and the other tables: they are measured
+  against a second field.
 - Each method runs in its own subprocess (a "job"), so that the peak resident
   memory it reports (ru_maxrss of the child) belongs to that method alone.
   A job that crashes or passes its time limit is recorded as such.
@@ -71,11 +77,19 @@ CASE_TITLES = {
 
 GPU = "this mapper"
 CPU = "CPU reference"
+FIELDS = "field models"  # the rows of the "Field models" section, apart from METHOD_ORDER's
 METHOD_ORDER = [GPU, CPU, "projected tetrahedra", "Bunyk", "Bunyk + workaround",
                 "Z-sweep", "Z-sweep + workaround", "resample + GPU ray cast"]
 # Configurations whose images are kept for the difference plots.
 KEEP = ["gpu-fp32-local-3", "gpu-fp32-global-3", "pt", "bunyk", "bunyk-fix", "zsweep-fix",
         "resample-128", "resample-64"]
+
+# The field models (vtkHexahedralVolumeMapper::SetFieldModel) by the names the rows use.
+FITTED = "fitted"
+ISOPARAMETRIC = "isoparametric"
+# The exact-image jobs and the field model each draws in.
+TRUTH_MODELS = {"truth": FITTED, "truth-iso": ISOPARAMETRIC}
+FIELD_MODEL_SIZE = 256  # the largest image size the field models run at (REDUCED_TEXT)
 
 
 # ---------------------------------------------------------------------------
@@ -88,6 +102,9 @@ def case_title(name):
     if name.startswith("mixed"):
         n = int(name[len("mixed"):])
         return f"mixed lattice {n}^3 (hexahedra, wedges, pyramids, tetrahedra)"
+    if name.startswith("jittered"):
+        n = int(name[len("jittered"):])
+        return f"lattice {n}^3 jittered by a quarter of a cell ({n ** 3:,} cells)"
     return CASE_TITLES.get(name, name)
 
 
@@ -181,15 +198,27 @@ def keep_image(job, key, image):
         np.save(path, image.astype(np.float32))
 
 
-def truth_path(job):
-    return os.path.join(job["cache"], f"truth-{job['case']}-{job['size']}.npy")
+def field_model(model):
+    """The mapper's FieldModels value of a field model (FITTED, ISOPARAMETRIC)."""
+    import hexraycast
+
+    return {FITTED: hexraycast.vtkHexahedralVolumeMapper.FITTED_FIELD,
+            ISOPARAMETRIC: hexraycast.vtkHexahedralVolumeMapper.ISOPARAMETRIC_FIELD}[model]
+
+
+def truth_path(job, model=FITTED):
+    """The cached exact image of the job's case and size in a field model."""
+    stem = "truth" if model == FITTED else "truth-iso"
+    return os.path.join(job["cache"], f"{stem}-{job['case']}-{job['size']}.npy")
 
 
 # ---------------------------------------------------------------------------
 # Jobs (one subprocess each)
 
-def job_truth(job, grid, volume, camera):
-    """The exact image: CPU reference, adaptive, tolerance 1e-10."""
+def job_truth(job, grid, volume, camera, model):
+    """The exact image in a field model: CPU reference, adaptive, tolerance
+    1e-10 (in the isoparametric model its cubics within 1e-12 of the range of
+    VTK's field, which the mapper takes in ADAPTIVE mode)."""
     import hexraycast
     from hexraycast.numpy_support import image_to_rgba
     from vtkmodules.vtkCommonDataModel import vtkImageData
@@ -197,6 +226,7 @@ def job_truth(job, grid, volume, camera):
     size = job["size"]
     mapper = hexraycast.vtkHexahedralReferenceMapper()
     mapper.SetInputData(grid)
+    mapper.SetFieldModel(field_model(model))
     mapper.SetIntegrationModeToAdaptive()
     mapper.SetTolerance(1e-10)
     mapper.SetEarlyTerminationOpacity(1.0)
@@ -205,7 +235,7 @@ def job_truth(job, grid, volume, camera):
     mapper.RenderImage(volume, camera, size, size, image)
     seconds = time.perf_counter() - start
     truth = image_to_rgba(image).astype(np.float64)
-    np.save(truth_path(job), truth)
+    np.save(truth_path(job, model), truth)
     return {"seconds": seconds, "covered": float((truth[..., 3] > 0).mean()),
             "reference_bytes_per_cell": mapper.GetMesh().GetArrayBytes() / grid.GetNumberOfCells()}
 
@@ -306,6 +336,50 @@ def job_gpu(job, grid, volume, camera, truth):
     return rows
 
 
+def job_field_models(job, grid, volume, camera, truth, iso_truth):
+    """This mapper as created (the default render mode, fp32, its own Gauss
+    points and early termination) in each field model of the job, each a new
+    mapper in the same window, against both exact images."""
+    from hexraycast import scenes
+    from hexraycast.numpy_support import image_to_rgba
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    size = job["size"]
+    window, renderer = shared_data.shared_offscreen_window(size, size)
+    renderer.SetActiveCamera(camera)
+    renderer.SetBackground(0, 0, 0)
+    rows = []
+    for key, model in job["configs"]:
+        mapper = ray_cast_mapper(grid, "default")
+        mapper.SetFieldModel(field_model(model))
+        v = vtkVolume()
+        v.SetProperty(volume.GetProperty())
+        v.SetMapper(mapper)
+        renderer.RemoveAllViewProps()
+        renderer.AddVolume(v)
+        first = scenes.timed_render(window)
+        times = more_frames(window, first, job["max_frames"], job["budget"])
+        image = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+        against_vtk = errors(image, iso_truth)
+        row = dict(key=key, method=FIELDS, model=model, path=path_name(mapper),
+                   label=f"this mapper as created, {model} field",
+                   gauss_points=mapper.GetNumberOfGaussPoints(), stop=mapper.GetEarlyTerminationOpacity(),
+                   first=first, median=statistics.median(times), frames=len(times),
+                   vtk_rmse=against_vtk["rmse"], vtk_max=against_vtk["max"], **errors(image, truth))
+        if model == ISOPARAMETRIC:
+            # The cells flagged at packing, and those whose two fields are over
+            # half the field tolerance apart (which take VTK's interpolation).
+            mesh = mapper.GetMesh()
+            low, high = mesh.GetScalarRange()
+            row.update(flagged_cells=mesh.GetNumberOfIsoparametricCells(),
+                       differing_cells=mesh.GetNumberOfCellsWhereModelsDiffer(
+                           0.5 * mapper.GetFieldTolerance() * (high - low)))
+        emit(rows, row)
+        renderer.RemoveAllViewProps()
+        del v, mapper
+    return rows
+
+
 def peer_mapper(kind, grid):
     """(mapper, property converter or None, setup seconds, cell count, GPU bytes/cell, note)."""
     from vtkmodules.vtkFiltersGeneral import vtkDataSetTriangleFilter
@@ -400,14 +474,17 @@ def worker(job):
 
     grid = load_case(job["case"])
     volume, camera = scene(grid)
-    if job["kind"] == "truth":
-        result = job_truth(job, grid, volume, camera)
+    if job["kind"] in TRUTH_MODELS:
+        result = job_truth(job, grid, volume, camera, TRUTH_MODELS[job["kind"]])
     else:
         truth = np.load(truth_path(job))
         if job["kind"] == "cpu":
             result = job_cpu(job, grid, volume, camera, truth)
         elif job["kind"] == "gpu":
             result = job_gpu(job, grid, volume, camera, truth)
+        elif job["kind"] == "field-models":
+            result = job_field_models(job, grid, volume, camera, truth,
+                                      np.load(truth_path(job, ISOPARAMETRIC)))
         else:
             result = job_peer(job, grid, volume, camera, truth)
     out = {"result": result, "cells": grid.GetNumberOfCells(),
@@ -485,6 +562,11 @@ def plan(case, size, smoke):
     else:
         peers += ["resample-64", "resample-128"] + (["resample-256"] if case in RESAMPLE_256_CASES else [])
     jobs += [{"kind": p} for p in peers]
+    if size <= FIELD_MODEL_SIZE:
+        # Last, so that the jobs above run as they would without them.
+        jobs += [{"kind": "truth-iso"},
+                 {"kind": "field-models", "configs": [["fields-fitted", FITTED],
+                                                      ["fields-isoparametric", ISOPARAMETRIC]]}]
     for job in jobs:
         job.update(case=case, size=size)
     return jobs
@@ -497,7 +579,11 @@ REDUCED_TEXT = (
     "with the workaround, resampling at 64^3 and 128^3. Z-sweep (tens of seconds a frame at 256^2 on "
     "meshes above about 20,000 cells) and resampling at 256^3 run at 256^2 only; 256^3 resampling "
     "(about a minute a case on this machine, whatever the image size) only on the blunt fin, the "
-    "combustor and hydrogen.")
+    "combustor and hydrogen. The field models (VTK's exact image and the mapper as created in each model) "
+    "run at 256^2 only, in the scale series too: at 512^2 VTK's exact image alone takes about four times "
+    "as long (SampleStructGrid's took 26 s at 256^2 on this machine, so about the 100 s job limit at "
+    "512^2), which would add some 5 minutes and take the run past about 95 minutes; at 256^2 the two "
+    "jobs add about 2.")
 
 
 def job_name(job):
@@ -538,13 +624,20 @@ def run_cases(cases, sizes, args, log):
             if case in SCALE_CASES and size > args.scale_size:
                 continue
             cells = None
+            iso_truth = True  # the field models' job needs the isoparametric exact image
             for job in plan(case, size, args.smoke):
                 job.update(cache=args.cache, max_frames=args.frames, budget=args.budget)
                 name = job_name(job)
-                if job["kind"] == "truth" and os.path.exists(truth_path(job)) and not args.fresh:
-                    records.append(dict(case=case, size=size, job="truth", cached=True,
-                                        **json.load(open(truth_path(job) + ".json"))))
+                model = TRUTH_MODELS.get(job["kind"])
+                if model and os.path.exists(truth_path(job, model)) and not args.fresh:
+                    records.append(dict(case=case, size=size, job=name, cached=True,
+                                        **json.load(open(truth_path(job, model) + ".json"))))
                     cells = records[-1]["cells"]
+                    continue
+                if job["kind"] == "field-models" and not iso_truth:
+                    records.append(dict(case=case, size=size, job=name,
+                                        skipped="skipped: no isoparametric exact image"))
+                    log(f"{case} {size} {name}: {records[-1]['skipped']}")
                     continue
                 limit = args.job_limit * (2 if job["kind"] == "gpu" else 1)
                 reused = previous.get((case, size, name))
@@ -559,6 +652,8 @@ def run_cases(cases, sizes, args, log):
                                         f"skipped: predicted {guess:.0f} s from the smaller case, "
                                         f"over the {limit:.0f} s job limit"))
                     log(f"{case} {size} {name}: {records[-1]['skipped']}")
+                    if job["kind"] == "truth-iso":
+                        iso_truth = False
                     continue
                 job["want_renderer"] = renderer is None and job["kind"] == "gpu"
                 out, wall, failure, partial = run_job(job, limit, log)
@@ -575,15 +670,17 @@ def run_cases(cases, sizes, args, log):
                     log(f"{case} {size} {name}: FAILED {failure}")
                     if job["kind"] == "truth":
                         break
+                    if job["kind"] == "truth-iso":
+                        iso_truth = False
                     continue
                 cells = out["cells"]
                 history[(name, case, size, cells)] = per_config
                 renderer = renderer or out.get("renderer")
                 record = dict(case=case, size=size, job=name, wall=wall, cells=cells,
                               peak_rss_mib=out["peak_rss_mib"])
-                if job["kind"] == "truth":
+                if model:
                     record.update(out["result"])
-                    with open(truth_path(job) + ".json", "w") as f:
+                    with open(truth_path(job, model) + ".json", "w") as f:
                         json.dump({k: record[k] for k in ("cells", "seconds", "covered",
                                                           "reference_bytes_per_cell")}, f)
                 else:
@@ -598,7 +695,7 @@ def run_cases(cases, sizes, args, log):
 # ---------------------------------------------------------------------------
 # Analysis and report
 
-def rows_of(records, case, size):
+def measured_rows(records, case, size):
     """Every measured configuration of a case and size, with its job's peak RSS."""
     rows = []
     for r in records:
@@ -606,6 +703,18 @@ def rows_of(records, case, size):
             for row in r["rows"]:
                 rows.append(dict(row, peak_rss_mib=r["peak_rss_mib"], job=r["job"], cells=r["cells"]))
     return rows
+
+
+def rows_of(records, case, size):
+    """The configurations of a case and size measured against the exact
+    image: all but the field models' rows, which have a second exact image of
+    their own (field_model_rows)."""
+    return [r for r in measured_rows(records, case, size) if r["method"] != FIELDS]
+
+
+def field_model_rows(records, case, size):
+    """The field models' rows of a case and size, by field model."""
+    return {r["model"]: r for r in measured_rows(records, case, size) if r["method"] == FIELDS}
 
 
 def pareto(rows):
@@ -679,6 +788,48 @@ def config_table(rows):
                      f"{fmt(r.get('rmse_8bit'))} | {bytes_text} | {r['peak_rss_mib']:.0f} | "
                      f"{'; '.join(notes)} |")
     return lines
+
+
+def field_model_lines(records, cases, sizes):
+    """The "Field models" section: this mapper as created in each field
+    model, side by side, against the exact image of each."""
+    table = [(c, s, field_model_rows(records, c, s)) for c in cases for s in sizes]
+    table = [(c, s, models) for c, s, models in table if models]
+    if not table:
+        return []
+    created = next(iter(table[0][2].values()))
+    paths = "/".join(sorted({r["path"] for _, _, models in table for r in models.values()}))
+    lines = ["## Field models", "",
+             "The isoparametric model (`SetFieldModel(ISOPARAMETRIC_FIELD)`) is VTK's own interpolation, "
+             "trilinear in each cell's parametric coordinates as `vtkProbeFilter` finds it; the fitted model "
+             "(`FITTED_FIELD`, the default, and every row above) is the same only in affine cells "
+             "(parallelepipeds, affine wedges, tetrahedra: Documentation/FieldModels.md). Each row is this mapper as created (the default render mode, "
+             f"here its {paths} path; fp32, {created['gauss_points']} Gauss points, early termination "
+             f"{created['stop']:g}) in each model, both in one job: its median frame time, its RGB RMSE "
+             "against the fitted exact image (the report's) and against VTK's (the CPU reference, adaptive, "
+             "in the isoparametric model), and the time ratio of the two models; *cells* are those where the "
+             "models differ and, in brackets, those over half the field tolerance apart, which take VTK's "
+             "interpolation. These rows are on no front and in no other table.", "",
+             "| case | size | cells where the models differ (over half the tolerance) | fitted: median s | "
+             "fitted against the fitted exact image | fitted against VTK's | isoparametric: median s | "
+             "isoparametric against the fitted exact image | isoparametric against VTK's | "
+             "time ratio isoparametric / fitted | VTK's exact image s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for c, s, models in table:
+        fitted, iso = models.get(FITTED), models.get(ISOPARAMETRIC)
+
+        def value(row, key):
+            return fmt(row[key]) if row else "-"
+
+        cells = (f"{iso['flagged_cells']:,} of {iso['cells']:,} ({iso['differing_cells']:,})" if iso else "-")
+        ratio = f"{iso['median'] / fitted['median']:.2f}" if iso and fitted else "-"
+        truth = next((r for r in records if r["case"] == c and r["size"] == s and r.get("job") == "truth-iso"
+                      and "seconds" in r), None)
+        truth_text = (f"{truth['seconds']:.2f}{' (cached)' if truth.get('cached') else ''}" if truth else "-")
+        lines.append(f"| {case_title(c)} | {s} | {cells} | {value(fitted, 'median')} | {value(fitted, 'rmse')} | "
+                     f"{value(fitted, 'vtk_rmse')} | {value(iso, 'median')} | {value(iso, 'rmse')} | "
+                     f"{value(iso, 'vtk_rmse')} | {ratio} | {truth_text} |")
+    return lines + [""]
 
 
 def log_log_axes(ax, xlabel, ylabel, title):
@@ -940,6 +1091,7 @@ def write_report(records, cases, sizes, args, renderer, load_start, load_end, wa
                          f"{equal} |")
     lines += ["", "Configuration keys: `fp32-local-3` = this mapper, single precision, 3 Gauss points, "
               "local frame; `global` = the seed's global coefficients.", ""]
+    lines += field_model_lines(records, cases, sizes)
 
     failures = [r for r in records if "failed" in r or "skipped" in r]
     lines += ["## Failures, skips and limits", ""]
@@ -1031,6 +1183,11 @@ def method_text(args):
         "elevation 25, zoom 1.2). One off-screen window per size, multisampling off.",
         "- Exact image: the CPU reference in ADAPTIVE mode, tolerance 1e-10, computed once per case "
         "and size and cached under the build folder (`--cache`).",
+        "- Field models (their own section): a second exact image, the same CPU reference in the "
+        "isoparametric model (`SetFieldModel(ISOPARAMETRIC_FIELD)`, whose cubics ADAPTIVE mode holds "
+        "within 1e-12 of the range of VTK's field), cached alike; and this mapper as created in each model, "
+        "one after the other in one job, so that their frame times are taken side by side. Both jobs run "
+        "under the budget below.",
         "- Errors over all pixels against the exact image, on float images: this mapper's float "
         "capture; the CPU reference's double image; the peers' 8-bit window read as float, drawn "
         "over black (premultiplied colour) and over white, alpha = 1 - (white - black) averaged over "
@@ -1077,6 +1234,9 @@ def smoke_checks(records, args):
     for name in ("report.md", "results.json"):
         if not os.path.isfile(os.path.join(args.output, name)):
             problems.append(f"missing {name}")
+    report = os.path.join(args.output, "report.md")
+    if os.path.isfile(report) and "## Field models" not in open(report).read():
+        problems.append("report.md has no Field models section")
     pngs = [n for n in os.listdir(args.output) if n.endswith(".png")]
     if len(pngs) < 2:
         problems.append(f"only {len(pngs)} PNG files")
@@ -1097,6 +1257,26 @@ def smoke_checks(records, args):
                 problems.append(f"{key} RMSE {rows[key]['rmse']} is not sane")
     except KeyError as missing:
         problems.append(f"configuration {missing} not measured")
+    # The field models: both measured and finite, and where the two fields
+    # differ (the default smoke case, a jittered lattice, in every cell) the
+    # isoparametric model nearer its own exact image than the fitted one.
+    models = field_model_rows(records, records[0]["case"], records[0]["size"])
+    for model in (FITTED, ISOPARAMETRIC):
+        if model not in models:
+            problems.append(f"field model {model} not measured")
+            continue
+        for k in ("first", "median", "rmse", "vtk_rmse"):
+            value = models[model][k]
+            if not (isinstance(value, float) and math.isfinite(value) and value >= 0):
+                problems.append(f"field model {model} {k} = {value}")
+        if not models[model]["median"] > 0:
+            problems.append(f"field model {model} has a zero frame time")
+    iso = models.get(ISOPARAMETRIC)
+    if iso and records[0]["case"].startswith("jittered") and not iso["differing_cells"] > 0:
+        problems.append("no cell of the jittered lattice takes VTK's interpolation")
+    if iso and iso["differing_cells"] > 0 and not iso["vtk_rmse"] < iso["rmse"]:
+        problems.append(f"isoparametric model: RMSE {iso['vtk_rmse']} against its exact image, not below "
+                        f"{iso['rmse']} against the fitted one")
     failed = [r for r in records if "failed" in r]
     if failed:
         problems.append(f"failed jobs: {[(r['job'], r['failed']) for r in failed]}")
@@ -1106,7 +1286,8 @@ def smoke_checks(records, args):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worker", help=argparse.SUPPRESS)
-    parser.add_argument("--smoke", action="store_true", help="one small case at 64^2, a few configurations")
+    parser.add_argument("--smoke", action="store_true",
+                        help="one small jittered lattice at 64^2, a few configurations")
     parser.add_argument("--output", default=os.path.join(ROOT, "Documentation", "SpeedErrorReport"))
     parser.add_argument("--cache", default=os.path.join(ROOT, "build", "speed-error-cache"),
                         help="exact images and kept renders (not committed)")
@@ -1125,7 +1306,7 @@ def main():
         worker(json.loads(args.worker))
         return 0
     if args.smoke:
-        cases = args.cases or ["lattice16"]
+        cases = args.cases or ["jittered16"]  # distorted cells: the two field models differ
         sizes = args.sizes or [64]
         args.frames = min(args.frames, 2)
         args.scale_size = max(sizes)

@@ -13,15 +13,16 @@ RENDER_MODES = {"default": hexraycast.vtkHexahedralRayCastMapper.DefaultRenderMo
                 "gpu": hexraycast.vtkHexahedralRayCastMapper.GPURenderMode}
 
 
-def ray_cast_mapper(grid, mode, gauss_points, double=False, stop=None):
+def ray_cast_mapper(grid, mode, gauss_points=None, double=False, stop=None):
     """A vtkHexahedralRayCastMapper of `grid` on the path `mode` (a key of
     RENDER_MODES) with `gauss_points` Gauss points, in double precision if
-    `double`, rays stopped at opacity `stop` (the mapper's own default if
-    None), its float image captured."""
+    `double`, rays stopped at opacity `stop` (for `gauss_points` and `stop`,
+    the mapper's own defaults if None), its float image captured."""
     mapper = hexraycast.vtkHexahedralRayCastMapper()
     mapper.SetRequestedRenderMode(RENDER_MODES[mode])
     mapper.SetInputData(grid)
-    mapper.SetNumberOfGaussPoints(gauss_points)
+    if gauss_points is not None:
+        mapper.SetNumberOfGaussPoints(gauss_points)
     mapper.SetUseDoublePrecision(double)
     if stop is not None:
         mapper.SetEarlyTerminationOpacity(stop)
