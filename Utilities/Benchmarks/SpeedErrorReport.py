@@ -587,9 +587,12 @@ REDUCED_TEXT = (
 
 
 def job_name(job):
+    """A job's name, distinct within a case and size: the time predictions
+    and --reuse look jobs up by it."""
     if job["kind"] == "gpu":
         c = job["configs"][0]
-        return f"gpu-{'fp64' if c[2] else 'fp32'}-{c[3]}"
+        mode = c[5] if len(c) > 5 else "gpu"  # the path: GPU forced, CPU forced, or the default
+        return f"{mode}-{'fp64' if c[2] else 'fp32'}-{c[3]}"
     return job["kind"]
 
 
