@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // Helpers of the tests that run GLSL twins as compute shaders in an OSMesa
 // 4.5 core context, with no X server and no VTK window (libOSMesa provides
-// the GL entry points): the context, the shader, storage buffers.
+// the GL entry points): the program's main, the shader, storage buffers.
 #ifndef HexRayCastOSMesa_h
 #define HexRayCastOSMesa_h
 
@@ -10,6 +10,10 @@
 #include <GL/glext.h>
 #include <GL/osmesa.h>
 
+#include "vtkHexahedralPrecisionDouble.h"
+#include "vtkHexahedralPrecisionSingle.h"
+
+#include <cstdlib>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -30,6 +34,44 @@ inline OSMesaContext MakeContext(std::vector<unsigned char>& pixels)
   }
   std::cout << "OpenGL " << glGetString(GL_VERSION) << ", " << glGetString(GL_RENDERER) << std::endl;
   return context;
+}
+
+/**
+ * The body of a test program's main(): runs `checks` (which returns how many
+ * of them failed) in an OSMesa context, then says whether the `what` checks
+ * passed. EXIT_FAILURE where there is no context or a check failed.
+ */
+template <class Checks>
+int RunMain(const char* what, Checks checks)
+{
+  std::vector<unsigned char> pixels;
+  OSMesaContext context = MakeContext(pixels);
+  if (!context)
+  {
+    return EXIT_FAILURE;
+  }
+  const int failed = checks();
+  OSMesaDestroyContext(context);
+  std::cout << what << (failed ? " checks failed" : " checks passed") << std::endl;
+  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
+
+/**
+ * The start of a compute shader of 64 invocations a group in one precision:
+ * the version, the fp64 extension where it is double, HRC_LOOP_TICK (no loop
+ * budget) and the precision's declarations (vtkHexahedralPrecisionDouble.glsl
+ * or vtkHexahedralPrecisionSingle.glsl). With `exactSides`, the walk's side
+ * products in double in either precision, as the mapper has them where the
+ * card has fp64 (HRC_EXACT_SIDES, vtkHexahedralWalk.h).
+ */
+inline std::string ComputeHeader(bool fp64, bool exactSides = false)
+{
+  std::string header = "#version 430\n";
+  header += fp64 || exactSides ? "#extension GL_ARB_gpu_shader_fp64 : enable\n" : "";
+  header += "#define HRC_LOOP_TICK\nlayout(local_size_x = 64) in;\n";
+  header += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+  header += exactSides ? "#define HRC_EXACT_SIDES\n" : "";
+  return header;
 }
 
 /// Replaces the first `tag` in `text`.

@@ -36,8 +36,6 @@
 #include <glm/glm.hpp>
 
 #include "vtkHexahedralIsoparametricGLSL.h"
-#include "vtkHexahedralPrecisionDouble.h"
-#include "vtkHexahedralPrecisionSingle.h"
 
 #include "HexRayCastOSMesa.h"
 
@@ -60,12 +58,6 @@ namespace
 constexpr int CaseSize = 24 + 8 + 3 + 3 + 3 + 3; // points, values, upper, x, direction, outside
 constexpr int ResultSize = 7;                   // converged, u, value, slope, face beyond
 const char* KindNames[3] = { "hexahedra", "wedges", "pyramids" };
-
-const char* ComputeHeader = R"(#version 430
-//VTK::Extensions
-#define HRC_LOOP_TICK
-layout(local_size_x = 64) in;
-)";
 
 // What vtkHexahedralIsoparametric.glsl reads from the mesh and the kernels
 // (unused by the cell functions under test), then the file, then the cases.
@@ -236,10 +228,7 @@ int RunPrecision(int count)
 {
   const bool fp64 = std::is_same<Real, double>::value;
   const char* name = fp64 ? "double" : "single";
-  std::string source = ComputeHeader;
-  hexraycast_osmesa::Replace(source, "//VTK::Extensions",
-    fp64 ? "#extension GL_ARB_gpu_shader_fp64 : enable" : "");
-  source += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+  std::string source = hexraycast_osmesa::ComputeHeader(fp64);
   std::string main = ComputeMain();
   hexraycast_osmesa::Replace(main, "//VTK::Isoparametric", vtkHexahedralIsoparametricGLSL);
   source += main;
@@ -357,19 +346,13 @@ int RunPrecision(int count)
 int main(int argc, char* argv[])
 {
   const int count = argc > 1 ? std::max(3, std::atoi(argv[1])) : 3000;
-  std::vector<unsigned char> pixels;
-  OSMesaContext context = hexraycast_osmesa::MakeContext(pixels);
-  if (!context)
-  {
-    return EXIT_FAILURE;
-  }
-  std::cout << "| cells | precision | cases | C++ not converged | GLSL not converged where C++ did "
-               "| worst u / bound | worst value / bound | worst slope / bound | face beyond differs "
-               "| |"
-            << std::endl;
-  int failed = RunPrecision<float>(count);
-  failed += RunPrecision<double>(count);
-  OSMesaDestroyContext(context);
-  std::cout << (failed ? "isoparametric checks failed" : "isoparametric checks passed") << std::endl;
-  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+  return hexraycast_osmesa::RunMain("isoparametric", [&] {
+    std::cout << "| cells | precision | cases | C++ not converged | GLSL not converged where C++ "
+                 "did | worst u / bound | worst value / bound | worst slope / bound | face beyond "
+                 "differs | |"
+              << std::endl;
+    int failed = RunPrecision<float>(count);
+    failed += RunPrecision<double>(count);
+    return failed;
+  });
 }

@@ -56,8 +56,6 @@
 
 #include <glm/glm.hpp>
 
-#include "vtkHexahedralPrecisionDouble.h"
-#include "vtkHexahedralPrecisionSingle.h"
 #include "vtkHexahedralRayIntegrationGLSL.h"
 
 #include "HexRayCastOSMesa.h"
@@ -83,12 +81,6 @@ const char* KindNames[KindCount] = { "random cubic", "quadratic (c7 = 0)",
   "starts on a node", "extremum at an end", "extremum touching a node (double root)",
   "random cubic" };
 constexpr int ResultSize = 8; // r, g, b, opacity; maximum and its s, minimum and its s
-
-const char* ComputeHeader = R"(#version 430
-//VTK::Extensions
-#define HRC_LOOP_TICK
-layout(local_size_x = 64) in;
-)";
 
 const char* ComputeMain = R"(
 layout(std430, binding = 0) readonly buffer Nodes { hrc_real nodes[]; };
@@ -381,9 +373,7 @@ bool WithinRoundingOfTheInputs(const Real* got, const hri::Cubic& f, double leng
 template <class Real>
 int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& random)
 {
-  std::string source = ComputeHeader;
-  Replace(source, "//VTK::Extensions", fp64 ? "#extension GL_ARB_gpu_shader_fp64 : enable" : "");
-  source += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+  std::string source = hexraycast_osmesa::ComputeHeader(fp64);
   source += hri::GaussLegendreGLSL(gaussPoints, fp64);
   source += hri::SharedConstantsGLSL();
   std::string main = ComputeMain;
@@ -589,20 +579,14 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
 int main(int argc, char* argv[])
 {
   const int caseCount = argc > 1 ? std::max(1, std::atoi(argv[1])) : 100000;
-  std::vector<unsigned char> pixels;
-  OSMesaContext context = hexraycast_osmesa::MakeContext(pixels);
-  if (!context)
-  {
-    return EXIT_FAILURE;
-  }
-  std::mt19937_64 random(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 20261213);
-  int failed = 0;
-  for (int n : { 1, 3, 5 })
-  {
-    failed += RunPrecision<float>(false, n, caseCount, random);
-    failed += RunPrecision<double>(true, n, caseCount, random);
-  }
-  OSMesaDestroyContext(context);
-  std::cout << (failed ? "kernel checks failed" : "kernel checks passed") << std::endl;
-  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+  return hexraycast_osmesa::RunMain("kernel", [&] {
+    std::mt19937_64 random(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 20261213);
+    int failed = 0;
+    for (int n : { 1, 3, 5 })
+    {
+      failed += RunPrecision<float>(false, n, caseCount, random);
+      failed += RunPrecision<double>(true, n, caseCount, random);
+    }
+    return failed;
+  });
 }

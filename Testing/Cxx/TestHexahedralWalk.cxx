@@ -41,8 +41,6 @@
 #include "vtkHexahedralWalk.h"
 
 #include "vtkHexahedralCellFrameGLSL.h"
-#include "vtkHexahedralPrecisionDouble.h"
-#include "vtkHexahedralPrecisionSingle.h"
 #include "vtkHexahedralWalkGLSL.h"
 
 #include "vtkCellArray.h"
@@ -79,12 +77,6 @@ namespace
 {
 constexpr int MaximumSteps = 1024;
 constexpr int CellInts = 15; // 8 point indices, topology, 6 neighbours
-
-const char* ComputeHeader = R"(#version 430
-#extension GL_ARB_gpu_shader_fp64 : enable
-#define HRC_LOOP_TICK
-layout(local_size_x = 64) in;
-)";
 
 const char* ComputeMain = R"(
 layout(std430, binding = 0) readonly buffer Points { hrc_real points[]; };
@@ -665,15 +657,12 @@ template <typename Real>
 int RunPrecision(int argc, char* argv[], int rayCount)
 {
   const bool fp64 = std::is_same<Real, double>::value;
-  std::string source = ComputeHeader;
-  source += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
-  source += "#define HRC_EXACT_SIDES\n";
+  std::string source = hexraycast_osmesa::ComputeHeader(fp64, true);
   std::string main = ComputeMain;
   Replace(main, "//VTK::Walk", walk::TablesGLSL() + vtkHexahedralWalkGLSL);
   source += main;
   const GLuint program = Compile(source);
-  std::string frameSource = ComputeHeader;
-  frameSource += fp64 ? vtkHexahedralPrecisionDouble : vtkHexahedralPrecisionSingle;
+  std::string frameSource = hexraycast_osmesa::ComputeHeader(fp64);
   frameSource += vtkHexahedralCellFrameGLSL;
   frameSource += FrameMain;
   const GLuint frameProgram = Compile(frameSource);
@@ -763,18 +752,12 @@ int RunPrecision(int argc, char* argv[], int rayCount)
 int main(int argc, char* argv[])
 {
   const int rayCount = argc > 1 && argv[1][0] != '-' ? std::max(1, std::atoi(argv[1])) : 4000;
-  std::vector<unsigned char> pixels;
-  OSMesaContext context = hexraycast_osmesa::MakeContext(pixels);
-  if (!context)
-  {
-    return EXIT_FAILURE;
-  }
-  std::cout << "| mesh | precision | rays | GLSL differs | C++ ties | trapped by a fold | no way out "
-               "| frames: worst error / bound |"
-            << std::endl;
-  int failed = RunPrecision<float>(argc, argv, rayCount);
-  failed += RunPrecision<double>(argc, argv, rayCount);
-  OSMesaDestroyContext(context);
-  std::cout << (failed ? "walk checks failed" : "walk checks passed") << std::endl;
-  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+  return hexraycast_osmesa::RunMain("walk", [&] {
+    std::cout << "| mesh | precision | rays | GLSL differs | C++ ties | trapped by a fold | "
+                 "no way out | frames: worst error / bound |"
+              << std::endl;
+    int failed = RunPrecision<float>(argc, argv, rayCount);
+    failed += RunPrecision<double>(argc, argv, rayCount);
+    return failed;
+  });
 }
