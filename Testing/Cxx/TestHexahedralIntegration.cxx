@@ -134,6 +134,17 @@ vtkSmartPointer<vtkVolume> MakeVolume(const std::vector<Node>& nodes, double uni
   return volume;
 }
 
+// The largest difference between two RGBA colours, channel by channel.
+double LargestError(const double rgba[4], const double expected[4])
+{
+  double error = 0.0;
+  for (int i = 0; i < 4; ++i)
+  {
+    error = std::max(error, std::abs(rgba[i] - expected[i]));
+  }
+  return error;
+}
+
 // Integrates along +x at (y, z) = (0.37, 0.61) from x = start, in both modes.
 void CheckRay(vtkUnstructuredGrid* grid, vtkVolume* volume, double start, const double expected[4],
   double tolerance, const char* what)
@@ -148,11 +159,7 @@ void CheckRay(vtkUnstructuredGrid* grid, vtkVolume* volume, double start, const 
     mapper->SetNumberOfGaussPoints(5);
     double rgba[4];
     mapper->IntegrateRay(volume, origin, direction, 0.0, 100.0, rgba);
-    double error = 0.0;
-    for (int i = 0; i < 4; ++i)
-    {
-      error = std::max(error, std::abs(rgba[i] - expected[i]));
-    }
+    const double error = LargestError(rgba, expected);
     // Gauss is exact only where the colour is constant along the span.
     const double bound = mode == vtkHexahedralReferenceMapper::ADAPTIVE
       ? tolerance
@@ -282,11 +289,7 @@ void TestClosedForms()
     mapper->SetEarlyTerminationOpacity(1.0);
     double rgba[4];
     mapper->IntegrateRay(volume, origin, direction, 0.0, 100.0, rgba);
-    double error = 0.0;
-    for (int i = 0; i < 4; ++i)
-    {
-      error = std::max(error, std::abs(rgba[i] - expected[i]));
-    }
+    const double error = LargestError(rgba, expected);
     HRC_CHECK(error < tol, "cubic field, linear extinction: error " << error << ", alpha "
                                                                     << rgba[3] << " vs " << alpha);
   }
