@@ -191,6 +191,15 @@ struct Offenders
       this->First = cell;
     }
   }
+  // Warns, if there are any, that "<Count> cells <what> (first: input cell <First>)."
+  void Warn(vtkObject* self, const char* what) const
+  {
+    if (this->Count)
+    {
+      vtkWarningWithObjectMacro(
+        self, << this->Count << " cells " << what << " (first: input cell " << this->First << ").");
+    }
+  }
 };
 
 // The 8 monomials of the trilinear fit at a local point.
@@ -1411,39 +1420,17 @@ bool vtkHexahedralMesh::GatherCells(PackState& s)
   }
   inputIds = Filled<std::array<vtkIdType, 8>>();
   this->NumberOfSkippedCells = otherTypes.Count + badIds.Count + badPoints.Count + badScalars.Count;
-  if (otherTypes.Count)
-  {
-    vtkWarningMacro(<< otherTypes.Count << " cells are not hexahedra, voxels, wedges, pyramids or "
-                    << "tetrahedra and are skipped (first: input cell " << otherTypes.First << ").");
-  }
-  if (cornersOnly.Count)
-  {
-    vtkWarningMacro(<< cornersOnly.Count << " cells list more points than their corners (higher "
-                    << "order); they are rendered as linear cells through their corners (first: "
-                    << "input cell " << cornersOnly.First << ").");
-  }
-  if (badIds.Count)
-  {
-    vtkWarningMacro(<< badIds.Count << " cells have point ids out of range and are skipped "
-                    << "(first: input cell " << badIds.First << ").");
-  }
-  if (badPoints.Count)
-  {
-    vtkWarningMacro(<< badPoints.Count << " cells have non-finite point coordinates and are "
-                    << "skipped (first: input cell " << badPoints.First << ").");
-  }
-  if (badScalars.Count)
-  {
-    vtkWarningMacro(<< badScalars.Count << " cells have NaN or infinite scalars and are skipped "
-                    << "(first: input cell " << badScalars.First << ").");
-  }
-  if (repeated.Count)
-  {
-    vtkWarningMacro(<< repeated.Count << " cells have repeated point ids that do not make a "
-                    << "wedge, a pyramid or a tetrahedron; they are fitted by least squares and "
-                    << "their faces with fewer than 3 points bound nothing (first: input cell "
-                    << repeated.First << ").");
-  }
+  otherTypes.Warn(
+    this, "are not hexahedra, voxels, wedges, pyramids or tetrahedra and are skipped");
+  cornersOnly.Warn(this,
+    "list more points than their corners (higher order); they are rendered as linear cells "
+    "through their corners");
+  badIds.Warn(this, "have point ids out of range and are skipped");
+  badPoints.Warn(this, "have non-finite point coordinates and are skipped");
+  badScalars.Warn(this, "have NaN or infinite scalars and are skipped");
+  repeated.Warn(this,
+    "have repeated point ids that do not make a wedge, a pyramid or a tetrahedron; they are "
+    "fitted by least squares and their faces with fewer than 3 points bound nothing");
   const vtkIdType nCells = s.NumberOfCells = static_cast<vtkIdType>(cellPoints.size());
   if (nCells == 0)
   {
@@ -1691,24 +1678,13 @@ void vtkHexahedralMesh::FitCells(PackState& s)
     }
     return 0;
   });
-  if (flat.Count)
-  {
-    vtkWarningMacro(<< flat.Count << " cells have (nearly) zero volume; rays pass through them "
-                    << "with the mean of their vertex scalars (first: input cell " << flat.First
-                    << ").");
-  }
-  if (underdetermined.Count)
-  {
-    vtkWarningMacro(<< underdetermined.Count << " cells have coincident vertices, which do not "
-                    << "determine a trilinear field; they are fitted by least squares (first: "
-                    << "input cell " << underdetermined.First << ").");
-  }
-  if (inverted.Count)
-  {
-    vtkWarningMacro(<< inverted.Count << " cells have a negative Jacobian (inverted vertex "
-                    << "order); they are rendered as their geometry is (first: input cell "
-                    << inverted.First << ").");
-  }
+  flat.Warn(this,
+    "have (nearly) zero volume; rays pass through them with the mean of their vertex scalars");
+  underdetermined.Warn(this,
+    "have coincident vertices, which do not determine a trilinear field; they are fitted by "
+    "least squares");
+  inverted.Warn(this,
+    "have a negative Jacobian (inverted vertex order); they are rendered as their geometry is");
   this->ReportProgress(0.5);
 }
 
