@@ -4,7 +4,6 @@
 #include "vtkCamera.h"
 #include "vtkDataArray.h"
 #include "vtkDoubleArray.h"
-#include "vtkFloatArray.h"
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralIsoparametric.h"
 #include "vtkHexahedralMesh.h"
@@ -22,6 +21,7 @@
 #include "vtkOpenGLRenderWindow.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
+#include "vtkSmartPointer.h"
 #include "vtkTextureObject.h"
 #include "vtkUnsignedCharArray.h"
 #include "vtkUnstructuredGrid.h"
@@ -1479,27 +1479,27 @@ void vtkHexahedralReferenceMapper::CaptureFloatRays()
   vtkImageData* image = this->Internals->Image;
   this->FloatImage->Initialize();
   this->FloatImage->SetDimensions(image->GetDimensions());
-  vtkNew<vtkFloatArray> rgba;
-  rgba->DeepCopy(image->GetPointData()->GetArray("RGBA"));
-  rgba->SetName("RGBA");
-  this->FloatImage->GetPointData()->SetScalars(rgba);
-  if (vtkDataArray* depth = image->GetPointData()->GetArray("SurfaceDepth"))
+  vtkPointData* rays = image->GetPointData();
+  vtkPointData* captured = this->FloatImage->GetPointData();
+  // A copy of the rays' array `name`, of the type (VTK_FLOAT, VTK_DOUBLE)
+  // the OpenGL path keeps it in.
+  const auto capture = [rays, captured](const char* name, int type) {
+    auto array = vtkSmartPointer<vtkDataArray>::Take(vtkDataArray::CreateDataArray(type));
+    array->DeepCopy(rays->GetArray(name));
+    array->SetName(name);
+    captured->AddArray(array);
+  };
+  capture("RGBA", VTK_FLOAT);
+  captured->SetActiveScalars("RGBA");
+  if (rays->GetArray("SurfaceDepth"))
   {
-    vtkNew<vtkDoubleArray> surfaceDepth;
-    surfaceDepth->DeepCopy(depth);
-    this->FloatImage->GetPointData()->AddArray(surfaceDepth);
-    vtkNew<vtkFloatArray> normal;
-    normal->DeepCopy(image->GetPointData()->GetArray("SurfaceNormal"));
-    this->FloatImage->GetPointData()->AddArray(normal);
+    capture("SurfaceDepth", VTK_DOUBLE);
+    capture("SurfaceNormal", VTK_FLOAT);
   }
-  if (vtkDataArray* scalar = image->GetPointData()->GetArray("ProjectedScalar"))
+  if (rays->GetArray("ProjectedScalar"))
   {
-    vtkNew<vtkFloatArray> projected;
-    projected->DeepCopy(scalar);
-    this->FloatImage->GetPointData()->AddArray(projected);
-    vtkNew<vtkDoubleArray> depth;
-    depth->DeepCopy(image->GetPointData()->GetArray("ProjectedDepth"));
-    this->FloatImage->GetPointData()->AddArray(depth);
+    capture("ProjectedScalar", VTK_FLOAT);
+    capture("ProjectedDepth", VTK_DOUBLE);
   }
 }
 
