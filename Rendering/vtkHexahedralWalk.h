@@ -161,6 +161,27 @@ CellShape ShapeOf(const Ids& ids)
   return CellShape::Other;
 }
 
+/// Calls visit(f, s, k, j) for side j (from its vertex j to vertex j + 1)
+/// of triangle k of face f split along diagonal s: what the tables below
+/// are built over.
+template <class Visit>
+constexpr void ForEachTriangleSide(Visit&& visit)
+{
+  for (int f = 0; f < 6; ++f)
+  {
+    for (int s = 0; s < 2; ++s)
+    {
+      for (int k = 0; k < 2; ++k)
+      {
+        for (int j = 0; j < 3; ++j)
+        {
+          visit(f, s, k, j);
+        }
+      }
+    }
+  }
+}
+
 /// For face f, split s and triangle k: its three edges (edge index and +1 or
 /// -1 for the direction the triangle goes along it) and its three local
 /// vertices, in the face's order.
@@ -174,40 +195,30 @@ struct TriangleTables
 constexpr TriangleTables MakeTriangleTables()
 {
   TriangleTables tables{};
-  for (int f = 0; f < 6; ++f)
-  {
-    for (int s = 0; s < 2; ++s)
+  ForEachTriangleSide([&tables](int f, int s, int k, int j) {
+    const int from = DiagonalSplit[s][k][j], to = DiagonalSplit[s][k][(j + 1) % 3];
+    const int a = HexFaces[f][from], b = HexFaces[f][to];
+    tables.Vertex[f][s][k][j] = a;
+    if ((from - to) % 2 == 0) // the diagonal
     {
-      for (int k = 0; k < 2; ++k)
+      tables.Edge[f][s][k][j] = 12 + f;
+      tables.Sense[f][s][k][j] = from == s ? 1 : -1;
+      return;
+    }
+    for (int e = 0; e < 12; ++e)
+    {
+      if (HexEdges[e][0] == a && HexEdges[e][1] == b)
       {
-        for (int j = 0; j < 3; ++j)
-        {
-          const int from = DiagonalSplit[s][k][j], to = DiagonalSplit[s][k][(j + 1) % 3];
-          const int a = HexFaces[f][from], b = HexFaces[f][to];
-          tables.Vertex[f][s][k][j] = a;
-          if ((from - to) % 2 == 0) // the diagonal
-          {
-            tables.Edge[f][s][k][j] = 12 + f;
-            tables.Sense[f][s][k][j] = from == s ? 1 : -1;
-            continue;
-          }
-          for (int e = 0; e < 12; ++e)
-          {
-            if (HexEdges[e][0] == a && HexEdges[e][1] == b)
-            {
-              tables.Edge[f][s][k][j] = e;
-              tables.Sense[f][s][k][j] = 1;
-            }
-            else if (HexEdges[e][0] == b && HexEdges[e][1] == a)
-            {
-              tables.Edge[f][s][k][j] = e;
-              tables.Sense[f][s][k][j] = -1;
-            }
-          }
-        }
+        tables.Edge[f][s][k][j] = e;
+        tables.Sense[f][s][k][j] = 1;
+      }
+      else if (HexEdges[e][0] == b && HexEdges[e][1] == a)
+      {
+        tables.Edge[f][s][k][j] = e;
+        tables.Sense[f][s][k][j] = -1;
       }
     }
-  }
+  });
   return tables;
 }
 inline constexpr TriangleTables Triangles = MakeTriangleTables();
@@ -226,23 +237,42 @@ struct TriangleMasks
 constexpr TriangleMasks MakeTriangleMasks()
 {
   TriangleMasks masks{};
-  for (int f = 0; f < 6; ++f)
-  {
-    for (int s = 0; s < 2; ++s)
-    {
-      for (int k = 0; k < 2; ++k)
-      {
-        for (int j = 0; j < 3; ++j)
-        {
-          const unsigned bit = 1u << Triangles.Edge[f][s][k][j];
-          (Triangles.Sense[f][s][k][j] > 0 ? masks.Forward : masks.Backward)[f][s][k] |= bit;
-        }
-      }
-    }
-  }
+  ForEachTriangleSide([&masks](int f, int s, int k, int j) {
+    const unsigned bit = 1u << Triangles.Edge[f][s][k][j];
+    (Triangles.Sense[f][s][k][j] > 0 ? masks.Forward : masks.Backward)[f][s][k] |= bit;
+  });
   return masks;
 }
 inline constexpr TriangleMasks Masks = MakeTriangleMasks();
+
+/// Whether the tables are the faces' triangles: each triangle's vertices are
+/// its face's in DiagonalSplit's order, each side runs along its edge
+/// (HexEdges, or 12 + f, face f's diagonal from position s) from vertex j to
+/// vertex j + 1 where its sense is +1 and back where it is -1, and each
+/// triangle's masks hold its three edges once. Those determine the tables.
+constexpr bool TrianglesMatchFaces()
+{
+  bool match = true;
+  ForEachTriangleSide([&match](int f, int s, int k, int j) {
+    const int e = Triangles.Edge[f][s][k][j], sense = Triangles.Sense[f][s][k][j];
+    const int a = Triangles.Vertex[f][s][k][j], b = Triangles.Vertex[f][s][k][(j + 1) % 3];
+    const int start = e < 12 ? HexEdges[e][0] : HexFaces[f][s];
+    const int end = e < 12 ? HexEdges[e][1] : HexFaces[f][s + 2];
+    const unsigned forward = Masks.Forward[f][s][k], backward = Masks.Backward[f][s][k];
+    int edges = 0;
+    for (int bit = 0; bit < NumberOfEdges; ++bit)
+    {
+      edges += ((forward | backward) >> bit) & 1;
+    }
+    match = match && a == HexFaces[f][DiagonalSplit[s][k][j]] &&
+      (e < 12 || e == 12 + f) &&
+      (sense == 1 ? a == start && b == end : sense == -1 && a == end && b == start) &&
+      (((sense == 1 ? forward : backward) >> e) & 1) == 1 && (forward & backward) == 0 &&
+      edges == 3;
+  });
+  return match;
+}
+static_assert(TrianglesMatchFaces(), "the walk's triangle tables do not match the faces");
 
 /// The ray's line for the side tests, in the precision of the stored points.
 template <typename Real>
