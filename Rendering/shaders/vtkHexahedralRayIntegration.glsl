@@ -179,45 +179,37 @@ struct hrcSpanOptics
   hrc_vec3 ColorHigh;
 };
 
-// Index of the first node above `value` (upper bound), by bisection.
-int hrcUpperBound(hrc_real value)
-{
-  int lo = 0, hi = hrcNodeCount();
-  while (lo < hi)
-  {
-    HRC_LOOP_TICK
-    int mid = (lo + hi) / 2;
-    if (hrcNodeScalar(mid) <= value)
-    {
-      lo = mid + 1;
-    }
-    else
-    {
-      hi = mid;
-    }
+// HRC_BISECTION(NAME, COUNT, AT, BEFORE) defines int NAME(hrc_real value):
+// the index of the first entry i of a sorted table (COUNT() entries AT(i))
+// that is not AT(i) BEFORE value, by bisection. BEFORE <= gives the first
+// entry above `value` (std::upper_bound), < the first at or above it
+// (std::lower_bound). A macro, as GLSL passes no functions and passes arrays
+// only by copy.
+#define HRC_BISECTION(NAME, COUNT, AT, BEFORE)                                                     \
+  int NAME(hrc_real value)                                                                         \
+  {                                                                                                \
+    int lo = 0, hi = COUNT();                                                                      \
+    while (lo < hi)                                                                                \
+    {                                                                                              \
+      HRC_LOOP_TICK                                                                                \
+      int mid = (lo + hi) / 2;                                                                     \
+      if (AT(mid) BEFORE value)                                                                    \
+      {                                                                                            \
+        lo = mid + 1;                                                                              \
+      }                                                                                            \
+      else                                                                                         \
+      {                                                                                            \
+        hi = mid;                                                                                  \
+      }                                                                                            \
+    }                                                                                              \
+    return lo;                                                                                     \
   }
-  return lo;
-}
+
+// Index of the first node above `value` (upper bound).
+HRC_BISECTION(hrcUpperBound, hrcNodeCount, hrcNodeScalar, <=)
 
 // Index of the first node at or above `value` (lower bound).
-int hrcLowerBound(hrc_real value)
-{
-  int lo = 0, hi = hrcNodeCount();
-  while (lo < hi)
-  {
-    HRC_LOOP_TICK
-    int mid = (lo + hi) / 2;
-    if (hrcNodeScalar(mid) < value)
-    {
-      lo = mid + 1;
-    }
-    else
-    {
-      hi = mid;
-    }
-  }
-  return lo;
-}
+HRC_BISECTION(hrcLowerBound, hrcNodeCount, hrcNodeScalar, <)
 
 hrcSpanOptics hrcOpticsAt(hrc_real scalar)
 {
@@ -443,44 +435,10 @@ hrc_real hrcIsoBand(hrc_vec4 f, hrc_real length)
 }
 
 // Index of the first iso value above `value`.
-int hrcIsoUpperBound(hrc_real value)
-{
-  int lo = 0, hi = hrcIsoCount();
-  while (lo < hi)
-  {
-    HRC_LOOP_TICK
-    int mid = (lo + hi) / 2;
-    if (hrcIsoValue(mid) <= value)
-    {
-      lo = mid + 1;
-    }
-    else
-    {
-      hi = mid;
-    }
-  }
-  return lo;
-}
+HRC_BISECTION(hrcIsoUpperBound, hrcIsoCount, hrcIsoValue, <=)
 
 // Index of the first iso value at or above `value`.
-int hrcIsoLowerBound(hrc_real value)
-{
-  int lo = 0, hi = hrcIsoCount();
-  while (lo < hi)
-  {
-    HRC_LOOP_TICK
-    int mid = (lo + hi) / 2;
-    if (hrcIsoValue(mid) < value)
-    {
-      lo = mid + 1;
-    }
-    else
-    {
-      hi = mid;
-    }
-  }
-  return lo;
-}
+HRC_BISECTION(hrcIsoLowerBound, hrcIsoCount, hrcIsoValue, <)
 
 // Whether a crossing of surface i counts, and records it: not if the ray
 // has stayed near that surface since it last counted it, where rounding
