@@ -111,106 +111,30 @@ vtkAbstractVolumeMapper* vtkHexahedralVolumeRepresentation::GetHexahedralMapper(
 //------------------------------------------------------------------------------
 // The mapper's options change the image, not the data: they touch the mapper
 // only, so that a change re-renders without re-executing (or, in parallel,
-// redistributing) the pipeline.
-void vtkHexahedralVolumeRepresentation::SetNumberOfGaussPoints(int value)
-{
-  this->HexahedralMapper->SetNumberOfGaussPoints(value);
-}
+// redistributing) the pipeline. vtkHexahedralMapperOptionMacro(name, type)
+// defines Set<name> and Get<name>, forwarded to the mapper's.
+#define vtkHexahedralMapperOptionMacro(name, type)                                                 \
+  void vtkHexahedralVolumeRepresentation::Set##name(type value)                                    \
+  {                                                                                                \
+    this->HexahedralMapper->Set##name(value);                                                      \
+  }                                                                                                \
+  type vtkHexahedralVolumeRepresentation::Get##name()                                              \
+  {                                                                                                \
+    return this->HexahedralMapper->Get##name();                                                    \
+  }
 
-int vtkHexahedralVolumeRepresentation::GetNumberOfGaussPoints()
-{
-  return this->HexahedralMapper->GetNumberOfGaussPoints();
-}
+vtkHexahedralMapperOptionMacro(NumberOfGaussPoints, int);
+vtkHexahedralMapperOptionMacro(RequestedRenderMode, int);
+vtkHexahedralMapperOptionMacro(AutoAdjustSampleDistances, int);
+vtkHexahedralMapperOptionMacro(UseDoublePrecision, bool);
+vtkHexahedralMapperOptionMacro(MaximumNumberOfPasses, int);
+vtkHexahedralMapperOptionMacro(EarlyTerminationOpacity, double);
+vtkHexahedralMapperOptionMacro(MaximumStepsPerRay, int);
+vtkHexahedralMapperOptionMacro(BlendMode, int);
+vtkHexahedralMapperOptionMacro(SurfaceNormalMode, int);
+vtkHexahedralMapperOptionMacro(FieldModel, int);
 
-void vtkHexahedralVolumeRepresentation::SetRequestedRenderMode(int value)
-{
-  this->HexahedralMapper->SetRequestedRenderMode(value);
-}
-
-int vtkHexahedralVolumeRepresentation::GetRequestedRenderMode()
-{
-  return this->HexahedralMapper->GetRequestedRenderMode();
-}
-
-void vtkHexahedralVolumeRepresentation::SetAutoAdjustSampleDistances(int value)
-{
-  this->HexahedralMapper->SetAutoAdjustSampleDistances(value);
-}
-
-int vtkHexahedralVolumeRepresentation::GetAutoAdjustSampleDistances()
-{
-  return this->HexahedralMapper->GetAutoAdjustSampleDistances();
-}
-
-void vtkHexahedralVolumeRepresentation::SetUseDoublePrecision(bool value)
-{
-  this->HexahedralMapper->SetUseDoublePrecision(value);
-}
-
-bool vtkHexahedralVolumeRepresentation::GetUseDoublePrecision()
-{
-  return this->HexahedralMapper->GetUseDoublePrecision();
-}
-
-void vtkHexahedralVolumeRepresentation::SetMaximumNumberOfPasses(int value)
-{
-  this->HexahedralMapper->SetMaximumNumberOfPasses(value);
-}
-
-int vtkHexahedralVolumeRepresentation::GetMaximumNumberOfPasses()
-{
-  return this->HexahedralMapper->GetMaximumNumberOfPasses();
-}
-
-void vtkHexahedralVolumeRepresentation::SetEarlyTerminationOpacity(double value)
-{
-  this->HexahedralMapper->SetEarlyTerminationOpacity(value);
-}
-
-double vtkHexahedralVolumeRepresentation::GetEarlyTerminationOpacity()
-{
-  return this->HexahedralMapper->GetEarlyTerminationOpacity();
-}
-
-void vtkHexahedralVolumeRepresentation::SetMaximumStepsPerRay(int value)
-{
-  this->HexahedralMapper->SetMaximumStepsPerRay(value);
-}
-
-int vtkHexahedralVolumeRepresentation::GetMaximumStepsPerRay()
-{
-  return this->HexahedralMapper->GetMaximumStepsPerRay();
-}
-
-void vtkHexahedralVolumeRepresentation::SetBlendMode(int mode)
-{
-  this->HexahedralMapper->SetBlendMode(mode);
-}
-
-int vtkHexahedralVolumeRepresentation::GetBlendMode()
-{
-  return this->HexahedralMapper->GetBlendMode();
-}
-
-void vtkHexahedralVolumeRepresentation::SetSurfaceNormalMode(int mode)
-{
-  this->HexahedralMapper->SetSurfaceNormalMode(mode);
-}
-
-int vtkHexahedralVolumeRepresentation::GetSurfaceNormalMode()
-{
-  return this->HexahedralMapper->GetSurfaceNormalMode();
-}
-
-void vtkHexahedralVolumeRepresentation::SetFieldModel(int model)
-{
-  this->HexahedralMapper->SetFieldModel(model);
-}
-
-int vtkHexahedralVolumeRepresentation::GetFieldModel()
-{
-  return this->HexahedralMapper->GetFieldModel();
-}
+#undef vtkHexahedralMapperOptionMacro
 
 //------------------------------------------------------------------------------
 void vtkHexahedralVolumeRepresentation::SetIsoSurfaceValue(int i, double value)
