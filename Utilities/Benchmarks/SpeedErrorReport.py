@@ -278,13 +278,28 @@ def job_cpu(job, grid, volume, camera, truth):
     return rows
 
 
+def timed_frames(window, renderer, volume, mapper, job):
+    """`mapper` alone in the window with the volume's property: its first
+    frame's seconds, the seconds of the frames after it (more_frames), and
+    its float image."""
+    from hexraycast import scenes
+    from hexraycast.numpy_support import image_to_rgba
+    from vtkmodules.vtkRenderingCore import vtkVolume
+
+    v = vtkVolume()
+    v.SetProperty(volume.GetProperty())
+    v.SetMapper(mapper)
+    renderer.RemoveAllViewProps()
+    renderer.AddVolume(v)
+    first = scenes.timed_render(window)
+    times = more_frames(window, first, job["max_frames"], job["budget"])
+    return first, times, image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+
+
 def job_gpu(job, grid, volume, camera, truth):
     """This mapper: every (Gauss points, precision, frame) of the job, each a
     new mapper (first frame = packing + upload + shader build + frame)."""
     import hexraycast
-    from hexraycast import scenes
-    from hexraycast.numpy_support import image_to_rgba
-    from vtkmodules.vtkRenderingCore import vtkVolume
 
     size = job["size"]
     window, renderer = shared_data.shared_offscreen_window(size, size)
@@ -300,14 +315,7 @@ def job_gpu(job, grid, volume, camera, truth):
         mapper = ray_cast_mapper(grid, mode, n, double, stop)
         if frame_name == "global":
             mapper.GetMesh().SetCoefficientFrame(hexraycast.vtkHexahedralMesh.GLOBAL_FRAME)
-        v = vtkVolume()
-        v.SetProperty(volume.GetProperty())
-        v.SetMapper(mapper)
-        renderer.RemoveAllViewProps()
-        renderer.AddVolume(v)
-        first = scenes.timed_render(window)
-        times = more_frames(window, first, job["max_frames"], job["budget"])
-        image = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+        first, times, image = timed_frames(window, renderer, volume, mapper, job)
         keep_image(job, key, image)
         eight = errors(window_rgb(window, size), truth)
         frame_label = "local frame" if frame_name == "local" else "global coefficients (seed)"
@@ -332,7 +340,7 @@ def job_gpu(job, grid, volume, camera, truth):
                          .GetBoundaryBytesPerCell(mesh),
                          **errors(image, truth)))
         renderer.RemoveAllViewProps()
-        del v, mapper
+        del mapper
     return rows
 
 
@@ -340,10 +348,6 @@ def job_field_models(job, grid, volume, camera, truth, iso_truth):
     """This mapper as created (the default render mode, fp32, its own Gauss
     points and early termination) in each field model of the job, each a new
     mapper in the same window, against both exact images."""
-    from hexraycast import scenes
-    from hexraycast.numpy_support import image_to_rgba
-    from vtkmodules.vtkRenderingCore import vtkVolume
-
     size = job["size"]
     window, renderer = shared_data.shared_offscreen_window(size, size)
     renderer.SetActiveCamera(camera)
@@ -352,14 +356,7 @@ def job_field_models(job, grid, volume, camera, truth, iso_truth):
     for key, model in job["configs"]:
         mapper = ray_cast_mapper(grid, "default")
         mapper.SetFieldModel(field_model(model))
-        v = vtkVolume()
-        v.SetProperty(volume.GetProperty())
-        v.SetMapper(mapper)
-        renderer.RemoveAllViewProps()
-        renderer.AddVolume(v)
-        first = scenes.timed_render(window)
-        times = more_frames(window, first, job["max_frames"], job["budget"])
-        image = image_to_rgba(mapper.GetFloatImage()).astype(np.float64)
+        first, times, image = timed_frames(window, renderer, volume, mapper, job)
         against_vtk = errors(image, iso_truth)
         row = dict(key=key, method=FIELDS, model=model, path=path_name(mapper),
                    label=f"this mapper as created, {model} field",
@@ -376,7 +373,7 @@ def job_field_models(job, grid, volume, camera, truth, iso_truth):
                            0.5 * mapper.GetFieldTolerance() * (high - low)))
         emit(rows, row)
         renderer.RemoveAllViewProps()
-        del v, mapper
+        del mapper
     return rows
 
 
