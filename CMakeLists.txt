@@ -51,21 +51,45 @@ endif ()
 set(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_LIBDIR}")
 set(CMAKE_BUILD_RPATH_USE_ORIGIN OFF)
 
+# The module's tests are built with BUILD_TESTING (ENABLE_TESTS takes ON or
+# OFF, not any true value).
+if (BUILD_TESTING)
+  set(hexraycast_enable_tests ON)
+else ()
+  set(hexraycast_enable_tests OFF)
+endif ()
 vtk_module_scan(
   MODULE_FILES        "${CMAKE_CURRENT_SOURCE_DIR}/Rendering/vtk.module"
   REQUEST_MODULES     HexRayCast::RenderingHexRayCast
   PROVIDES_MODULES    hexraycast_modules
-  ENABLE_TESTS        OFF)
+  ENABLE_TESTS        "${hexraycast_enable_tests}")
 
+# vtk_module_build adds the module's tests from <module folder>/
+# <TEST_DIRECTORY_NAME>: the project's Testing/, next to Rendering/ (the
+# Python and ParaView tests share its baselines). Their -D folder is the
+# shared meshes' (not managed by ExternalData); their baselines are files in
+# Testing/Data/Baseline, not content links, so the tests' DATA{} arguments
+# name them in place: nothing is fetched and no data target is needed.
 vtk_module_build(
-  MODULES             ${hexraycast_modules}
-  INSTALL_EXPORT      HexRayCast
-  ARCHIVE_DESTINATION "${CMAKE_INSTALL_LIBDIR}"
-  HEADERS_DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/hexraycast"
-  CMAKE_DESTINATION   "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast"
-  LICENSE_DESTINATION "${CMAKE_INSTALL_DATAROOTDIR}/licenses/hexraycast"
-  VERSION             "${PROJECT_VERSION}"
-  SOVERSION           "1")
+  MODULES                    ${hexraycast_modules}
+  INSTALL_EXPORT             HexRayCast
+  ARCHIVE_DESTINATION        "${CMAKE_INSTALL_LIBDIR}"
+  HEADERS_DESTINATION        "${CMAKE_INSTALL_INCLUDEDIR}/hexraycast"
+  CMAKE_DESTINATION          "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast"
+  LICENSE_DESTINATION        "${CMAKE_INSTALL_DATAROOTDIR}/licenses/hexraycast"
+  VERSION                    "${PROJECT_VERSION}"
+  SOVERSION                  "1"
+  TEST_DIRECTORY_NAME        "../Testing"
+  TEST_INPUT_DATA_DIRECTORY  "${CMAKE_CURRENT_SOURCE_DIR}/Testing/Data"
+  TEST_OUTPUT_DATA_DIRECTORY "${HEXRAYCAST_DATA_DIR}"
+  TEST_OUTPUT_DIRECTORY      "${CMAKE_BINARY_DIR}/Testing/Temporary")
+# vtk_module_build skips a module's tests without a word where one of its
+# TEST_DEPENDS is not a target.
+if (BUILD_TESTING AND NOT TARGET vtkRenderingHexRayCastCxxTests)
+  message(FATAL_ERROR
+    "The module's tests were not added: a module of its TEST_DEPENDS "
+    "(Rendering/vtk.module) is missing from find_package(VTK).")
+endif ()
 
 vtk_module_wrap_python(
   MODULES             ${hexraycast_modules}
@@ -125,6 +149,7 @@ install(FILES
   "${CMAKE_CURRENT_BINARY_DIR}/HexRayCastConfigVersion.cmake"
   DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/HexRayCast")
 
-if (BUILD_TESTING)
-  add_subdirectory(Testing)
+# The plugin's tests (the module's own were added by vtk_module_build).
+if (BUILD_TESTING AND HEXRAYCAST_BUILD_PARAVIEW_PLUGIN)
+  add_subdirectory(Testing/ParaView)
 endif ()

@@ -194,6 +194,9 @@ int TestHexahedralBadInput(int argc, char* argv[])
     field->SetName("time");
     field->InsertNextValue(1.0);
     canGrid->GetFieldData()->AddArray(field);
+    // The mesh then reports that it has no scalars: its error is watched
+    // too, not printed (a test's printed error fails it).
+    cellObserver->Watch(mapper->GetMesh());
     mapper->SetScalarMode(VTK_SCALAR_MODE_USE_FIELD_DATA);
     mapper->SelectScalarArray("time");
     mapper->UpdateMesh();

@@ -7,6 +7,7 @@
 #include "vtkErrorCode.h"
 #include "vtkHexahedralEXRWriter.h"
 #include "vtkImageData.h"
+#include "vtkTestUtilities.h"
 
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
@@ -17,7 +18,7 @@
 
 using namespace hexraycast_test;
 
-int TestHexahedralEXRWriter(int, char*[])
+int TestHexahedralEXRWriter(int argc, char* argv[])
 {
   const int width = 5, height = 3;
   vtkNew<vtkImageData> image;
@@ -35,7 +36,11 @@ int TestHexahedralEXRWriter(int, char*[])
   }
   image->GetPointData()->AddArray(rgba);
 
-  const std::string path = "TestHexahedralEXRWriter.exr";
+  // In the test's output folder (-T).
+  char* folder = vtkTestUtilities::GetArgOrEnvOrDefault(
+    "-T", argc, argv, "VTK_TEMP_DIR", "Testing/Temporary");
+  const std::string path = std::string(folder) + "/TestHexahedralEXRWriter.exr";
+  delete[] folder;
   vtkNew<vtkHexahedralEXRWriter> writer;
   writer->SetFileName(path.c_str());
   writer->SetInputData(image);

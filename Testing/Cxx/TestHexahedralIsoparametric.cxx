@@ -30,7 +30,7 @@
 // the shader does not. FaceBeyond must agree but where the two largest
 // excesses are within m e (a tie).
 //
-//   HexRayCastIsoparametricTests [number of cells, default 3000]
+//   vtkRenderingHexRayCastOSMesaTests TestHexahedralIsoparametric [number of cells, default 3000]
 #include "vtkHexahedralIsoparametric.h"
 
 #include <glm/glm.hpp>
@@ -343,7 +343,7 @@ int RunPrecision(int count)
 }
 } // namespace
 
-int main(int argc, char* argv[])
+int TestHexahedralIsoparametric(int argc, char* argv[])
 {
   const int count = argc > 1 ? std::max(3, std::atoi(argv[1])) : 3000;
   return hexraycast_osmesa::RunMain("isoparametric", [&] {

@@ -51,7 +51,8 @@
 // extremum was integrated whole on one side and in three pieces on the
 // other, and single precision disagreed there by up to 0.14.
 //
-//   HexRayCastKernelTests [number of cases, default 100000] [random seed]
+//   vtkRenderingHexRayCastOSMesaTests TestHexahedralKernels
+//     [number of cases, default 100000] [random seed]
 #include "vtkHexahedralRayIntegration.h"
 
 #include <glm/glm.hpp>
@@ -576,7 +577,7 @@ int RunPrecision(bool fp64, int gaussPoints, int caseCount, std::mt19937_64& ran
 }
 } // namespace
 
-int main(int argc, char* argv[])
+int TestHexahedralKernels(int argc, char* argv[])
 {
   const int caseCount = argc > 1 ? std::max(1, std::atoi(argv[1])) : 100000;
   return hexraycast_osmesa::RunMain("kernel", [&] {

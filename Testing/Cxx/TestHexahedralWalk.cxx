@@ -35,7 +35,8 @@
 //   (vtkHexahedralCellFrame.glsl) and by vtkHexahedralMesh::ComputeCellFrame,
 //   within the bound CheckFrames derives.
 //
-//   HexRayCastWalkTests [number of rays per mesh, default 4000] [-D data folder]
+//   vtkRenderingHexRayCastOSMesaTests TestHexahedralWalk
+//     [number of rays per mesh, default 4000] [-D data folder]
 #include "vtkHexahedralLatticeSource.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralWalk.h"
@@ -749,7 +750,7 @@ int RunPrecision(int argc, char* argv[], int rayCount)
 }
 } // namespace
 
-int main(int argc, char* argv[])
+int TestHexahedralWalk(int argc, char* argv[])
 {
   const int rayCount = argc > 1 && argv[1][0] != '-' ? std::max(1, std::atoi(argv[1])) : 4000;
   return hexraycast_osmesa::RunMain("walk", [&] {
