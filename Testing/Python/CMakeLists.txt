@@ -1,41 +1,58 @@
 set(python_site "${CMAKE_BINARY_DIR}/${HEXRAYCAST_PYTHON_SITE}")
 
-# hexraycast_add_python_test(<name> SCRIPTS <script>... [PRINT] [ENVIRONMENT <var=value>...]):
-# the pytest scripts as one test, HexRayCast.Python.<name>, run on the build
-# tree's package with the shared data folder (as vtk_add_test_python adds a
-# VTK module's Python tests); PRINT shows their output (pytest -s).
-function (hexraycast_add_python_test name)
-  cmake_parse_arguments(PARSE_ARGV 1 arg "PRINT" "" "SCRIPTS;ENVIRONMENT")
-  set(scripts)
-  foreach (script IN LISTS arg_SCRIPTS)
-    list(APPEND scripts "${CMAKE_CURRENT_SOURCE_DIR}/${script}")
-  endforeach ()
-  set(print)
-  if (arg_PRINT)
-    set(print -s)
-  endif ()
-  add_test(NAME "HexRayCast.Python.${name}"
-    COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider ${print} ${scripts})
-  set(environment "PYTHONPATH=${python_site}" "HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR}"
-    ${arg_ENVIRONMENT})
-  set_tests_properties("HexRayCast.Python.${name}" PROPERTIES ENVIRONMENT "${environment}")
-endfunction ()
+# The module's Python tests are pytest files, registered with
+# vtk_add_test_python. It runs `<python> <args> <file> -D <data> -B <baselines>
+# -T <temporary>`, <python> and <args> from the two variables it reads for
+# them: Debian's interpreter (the one VTK is built for; an installed ParaView
+# has no vtkpython) and pytest, whose conftest.py takes VTK's -D, -B and -T
+# (pytest's own -V is its version). NO_RT: the tests compare several
+# scenes each (<test>_<scene>.png), so they get the baselines' folder (-B), not
+# one baseline (-V) for VTK's rtImageTest.py, which an installed VTK lacks.
+set(_vtk_testing_python_exe "${Python3_EXECUTABLE}")
+set(_vtk_test_python_args
+  -m pytest -q -p no:cacheprovider --rootdir "${CMAKE_CURRENT_SOURCE_DIR}")
 
-hexraycast_add_python_test(Reference SCRIPTS test_reference.py test_render_window.py)
-hexraycast_add_python_test(GPUMapper PRINT SCRIPTS test_gpu_mapper.py)
-hexraycast_add_python_test(RenderModes PRINT SCRIPTS test_render_modes.py)
-hexraycast_add_python_test(IsoSurfaces PRINT SCRIPTS test_isosurfaces.py)
-hexraycast_add_python_test(CellData PRINT SCRIPTS test_cell_data.py)
-hexraycast_add_python_test(Projection PRINT SCRIPTS test_projection.py)
-hexraycast_add_python_test(MixedCells PRINT SCRIPTS test_mixed_cells.py)
-hexraycast_add_python_test(FieldModel PRINT SCRIPTS test_field_model.py)
-hexraycast_add_python_test(HardCases SCRIPTS test_hard_cases.py)
-# Random valid and invalid meshes through both mappers (a sample; the README
-# gives the long run).
-hexraycast_add_python_test(Fuzz SCRIPTS test_fuzz.py ENVIRONMENT HEXRAYCAST_FUZZ_COUNT=40)
+# The tests whose output (pytest -s) the documentation quotes.
+vtk_add_test_python(NO_RT -s
+  TestGPUMapper,test_gpu_mapper.py
+  TestRenderModes,test_render_modes.py,NO_VALID
+  TestIsoSurfaces,test_isosurfaces.py
+  TestCellData,test_cell_data.py,NO_VALID
+  TestProjection,test_projection.py
+  TestMixedCells,test_mixed_cells.py,NO_VALID
+  TestFieldModel,test_field_model.py,NO_VALID)
+vtk_add_test_python(NO_RT
+  TestReference,test_reference.py,NO_VALID
+  TestRenderWindow,test_render_window.py,NO_VALID
+  TestHardCases,test_hard_cases.py,NO_VALID
+  TestFuzz,test_fuzz.py,NO_VALID)
+
+# They import the build tree's package.
+foreach (test IN ITEMS GPUMapper RenderModes IsoSurfaces CellData Projection MixedCells
+                       FieldModel Reference RenderWindow HardCases Fuzz)
+  set_property(TEST "${_vtk_build_test}Python-Test${test}" APPEND
+    PROPERTY ENVIRONMENT "PYTHONPATH=${python_site}")
+endforeach ()
+# Random valid and invalid meshes through both mappers: a sample
+# (Documentation/HardCases.md gives the long run).
+set_property(TEST "${_vtk_build_test}Python-TestFuzz" APPEND
+  PROPERTY ENVIRONMENT "HEXRAYCAST_FUZZ_COUNT=40")
+
+# The speed-against-error report, smoke version (one small jittered lattice,
+# 64^2, a few configurations, both field models): the report's files exist and
+# its numbers are finite and sane. A script with its own arguments outside this
+# folder, not a test file of the module: plain add_test.
+add_test(NAME HexRayCast.Python.SpeedErrorReportSmoke
+  COMMAND "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Utilities/Benchmarks/SpeedErrorReport.py"
+          --smoke --output "${CMAKE_BINARY_DIR}/SpeedErrorReportSmoke"
+          --cache "${CMAKE_BINARY_DIR}/SpeedErrorReportSmoke/cache")
+set_tests_properties(HexRayCast.Python.SpeedErrorReportSmoke PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR};VTK_SMP_BACKEND_IN_USE=STDThread"
+  TIMEOUT 300)
 
 # The installed package and CMake package, as a user gets them after the
-# README's setup: a clean environment, nothing set by hand.
+# README's setup: a clean environment, nothing set by hand. They test the
+# install, not the build tree: plain add_test, label `installed`.
 add_test(NAME HexRayCast.Installed.PythonImport
   COMMAND env -i "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/check_installed.py"
           "${CMAKE_INSTALL_PREFIX}")
@@ -48,14 +65,3 @@ add_test(NAME HexRayCast.Installed.CxxExample
     -P "${CMAKE_CURRENT_SOURCE_DIR}/BuildInstalledExample.cmake")
 set_tests_properties(HexRayCast.Installed.PythonImport HexRayCast.Installed.CxxExample
   PROPERTIES LABELS installed)
-
-# The speed-against-error report, smoke version (one small jittered lattice, 64^2,
-# a few configurations, both field models): the report's files exist and its
-# numbers are finite and sane.
-add_test(NAME HexRayCast.Python.SpeedErrorReportSmoke
-  COMMAND "${Python3_EXECUTABLE}" "${PROJECT_SOURCE_DIR}/Utilities/Benchmarks/SpeedErrorReport.py"
-          --smoke --output "${CMAKE_BINARY_DIR}/SpeedErrorReportSmoke"
-          --cache "${CMAKE_BINARY_DIR}/SpeedErrorReportSmoke/cache")
-set_tests_properties(HexRayCast.Python.SpeedErrorReportSmoke PROPERTIES
-  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR};VTK_SMP_BACKEND_IN_USE=STDThread"
-  TIMEOUT 300)

@@ -338,6 +338,9 @@ def test_bad_input_gets_the_same_error_on_both_paths():
     scene.grid.GetFieldData().AddArray(time)
     scene.mapper.SetScalarMode(VTK_SCALAR_MODE_USE_FIELD_DATA)
     scene.mapper.SelectScalarArray("time")
+    # The mapper's mesh then reports that it has no scalars: observed too, so
+    # that its expected error is not printed (a test's printed error fails it).
+    mesh_tag = scene.mapper.GetMesh().AddObserver(vtkCommand.ErrorEvent, lambda obj, event: None)
     messages = {}
     for mode in (MAPPER.GPURenderMode, MAPPER.CPURenderMode):
         errors = []
@@ -347,6 +350,7 @@ def test_bad_input_gets_the_same_error_on_both_paths():
         scene.window.Render()
         scene.mapper.RemoveObserver(tag)
         messages[mode] = len(errors)
+    scene.mapper.GetMesh().RemoveObserver(mesh_tag)
     assert messages[MAPPER.GPURenderMode] == messages[MAPPER.CPURenderMode] == 1
 
 

@@ -1,0 +1,41 @@
+"""VTK's test arguments for the pytest files: vtk_add_test_python (see
+CMakeLists.txt) runs each file as
+
+    python -m pytest ... test_<name>.py -D <data> [-B <baselines>] -T <temporary>
+
+-D is the shared meshes' folder (HEXRAYCAST_DATA_DIR, which shared_data
+reads), -B the baselines' folder (regression.py's), -T the folder the test
+writes to: each file's temporary paths (tmp_path) lie in a folder of its own
+under it, named after the file. Run by hand without them, the tests read
+../shared/data and Testing/Data/Baseline and write under pytest's default
+temporary folder."""
+
+import os
+
+import pytest
+
+import regression
+
+
+def pytest_addoption(parser):
+    group = parser.getgroup("vtk", "VTK's test arguments")
+    group.addoption("-D", dest="vtk_data_dir", metavar="DIR", help="the shared meshes' folder")
+    group.addoption("-B", dest="vtk_baseline_dir", metavar="DIR", help="the baseline images' folder")
+    group.addoption("-T", dest="vtk_temp_dir", metavar="DIR", help="the folder the tests write to")
+
+
+# Before pytest's tmp_path factory reads --basetemp.
+@pytest.hookimpl(tryfirst=True)
+def pytest_configure(config):
+    data = config.getoption("vtk_data_dir")
+    if data:
+        os.environ["HEXRAYCAST_DATA_DIR"] = data
+    baselines = config.getoption("vtk_baseline_dir")
+    if baselines:
+        regression.BASELINES = baselines
+    temporary = config.getoption("vtk_temp_dir")
+    if temporary and not config.option.basetemp:
+        names = "-".join(os.path.splitext(os.path.basename(arg))[0] for arg in config.args)
+        os.makedirs(temporary, exist_ok=True)
+        # pytest empties its base folder first: one for each file run.
+        config.option.basetemp = os.path.join(temporary, names)
