@@ -303,23 +303,22 @@ def test_gauss_image_is_within_its_tolerance_of_the_ground_truth():
 
 
 @pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
-@pytest.mark.parametrize("blend, double", [("composite", False), ("composite", True),
-                                           ("isosurface", False), ("maximum", True)])
-def test_gpu_path_draws_the_isoparametric_field(blend, double):
+@pytest.mark.parametrize("blend, double, mixed", [("composite", False, False), ("composite", True, False),
+                                                  ("isosurface", False, False), ("maximum", True, False),
+                                                  ("composite", False, True), ("composite", True, True)])
+def test_gpu_path_draws_the_isoparametric_field(blend, double, mixed):
     """The GPU twin (vtkHexahedralIsoparametric.glsl) against the CPU path,
-    both forced, on the twisted lattice: within test_gpu_mapper.py's
-    float32 bound (paths.py), while each path's isoparametric image differs
-    from its fitted one by far more, so that the test fails if the GPU
-    path draws the fitted field. Hexahedra: near a wedge's collapsed edge or
-    a pyramid's apex Newton's method converges slowly, and whether it
-    converges within its 32 steps (else the cell's fitted field is taken)
-    is decided by rounding, differently in the twins (one ray of the mixed
-    lattice's 1,920, 2.4e-3 off in double precision). 5^3 cells, up to 12
-    on a ray: on llvmpipe a ray through many more isoparametric cells
-    reaches its loop budget and stops, reported as truncated."""
+    both forced, on the twisted lattice of hexahedra, and of mixed cells
+    (near a wedge's collapsed edge or a pyramid's apex, where Newton's
+    method converges slowly): within test_gpu_mapper.py's float32 bound
+    (paths.py), while each path's isoparametric image differs from its
+    fitted one by far more, so that the test fails if the GPU path draws
+    the fitted field. 5^3 cells, up to 12 on a ray: on llvmpipe a ray
+    through many more isoparametric cells reaches its loop budget and stops,
+    reported as truncated."""
     from paths import assert_within_float32_bound, gpu_and_cpu_images
 
-    grid = jittered(0.25, n=5)
+    grid = jittered(0.25, n=5, mixed=mixed)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     volume = volume_for(grid)
     if blend == "isosurface":
@@ -338,7 +337,8 @@ def test_gpu_path_draws_the_isoparametric_field(blend, double):
         assert gpu.GetLastNumberOfTruncatedRays() == 0
         images[model] = gpu_image, cpu_image
     gpu_image, cpu_image = images[1]
-    assert_within_float32_bound(gpu_image, cpu_image, cells, f"isoparametric {blend}", 0.2)
+    assert_within_float32_bound(gpu_image, cpu_image, cells,
+                                f"isoparametric {blend}{', mixed' if mixed else ''}", 0.2)
     for path in (0, 1):
         apart = np.abs(images[1][path] - images[0][path]).max()
         assert apart > 1e-3, ("the models draw alike", path, apart)
