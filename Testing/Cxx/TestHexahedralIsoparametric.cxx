@@ -30,6 +30,13 @@
 // the shader does not. FaceBeyond must agree but where the two largest
 // excesses are within m e (a tie).
 //
+// PatchCrossing (C++ only, double precision): along the line through each
+// cell's point, each face's bilinear-patch crossing, where it lies on the
+// face itself (the other two parametric coordinates, inverted from the
+// centre, within [0, 1]; off the face the map's extension folds and the
+// point has another parametric point), inverts to within 2 tol + m e k of
+// the face's bound.
+//
 //   vtkRenderingHexRayCastOSMesaTests TestHexahedralIsoparametric [number of cells, default 3000]
 #include "vtkHexahedralIsoparametric.h"
 
@@ -341,6 +348,55 @@ int RunPrecision(int count)
   glDeleteProgram(program);
   return failed;
 }
+// PatchCrossing against Newton's inversion (C++ only): along the line
+// through each case's point, the crossing of each face's bilinear patch,
+// inverted, lies on the face's bound.
+int CheckPatchCrossings(int count)
+{
+  std::mt19937_64 random(20261218);
+  const double e = std::numeric_limits<double>::epsilon(), m = 64.0, tol = 1e-13;
+  int crossings = 0, unconverged = 0, outside = 0;
+  double worst = 0.0;
+  for (int k = 0; k < count; ++k)
+  {
+    const Case c = MakeCase<double>(k % 3, random);
+    for (int face = 0; face < 6; ++face)
+    {
+      if (face % 2 == 1 && c.Cell.Upper[face / 2] < 1.5)
+      {
+        continue; // a collapsed edge or apex: no patch
+      }
+      double t;
+      if (!iso::PatchCrossing(c.Cell, face, c.X, c.Direction, -2.0, 2.0, t))
+      {
+        continue;
+      }
+      ++crossings;
+      dvec3 u(0.5);
+      if (!c.Cell.Invert(c.X + t * c.Direction, u))
+      {
+        ++unconverged;
+        continue;
+      }
+      // Outside the face itself the map's extension folds (the point has
+      // another parametric point, which Newton's method may find instead).
+      const int ka = face / 2 == 0 ? 1 : 0, kb = face / 2 == 2 ? 1 : 2;
+      if (!(u[ka] >= 0.0 && u[ka] <= 1.0 && u[kb] >= 0.0 && u[kb] <= 1.0))
+      {
+        ++outside;
+        continue;
+      }
+      const double excess = std::abs(u[face / 2] - face % 2);
+      const double bound = 2.0 * tol + m * e * ConditionAt(c.Cell, u);
+      worst = std::max(worst, excess / bound);
+    }
+  }
+  const bool ok = crossings > count && unconverged < count / 100 + 1 && worst <= 1.0;
+  std::cout << "PatchCrossing: " << crossings << " crossings, " << unconverged << " not inverted, "
+            << outside << " off the face; on it, the worst distance from the face's bound / bound "
+            << worst << (ok ? " ok" : " FAILED") << std::endl;
+  return ok ? 0 : 1;
+}
 } // namespace
 
 int TestHexahedralIsoparametric(int argc, char* argv[])
@@ -353,6 +409,7 @@ int TestHexahedralIsoparametric(int argc, char* argv[])
               << std::endl;
     int failed = RunPrecision<float>(count);
     failed += RunPrecision<double>(count);
+    failed += CheckPatchCrossings(count);
     return failed;
   });
 }
