@@ -51,7 +51,9 @@
  *
  * A cell computes its 12 edges and 6 face diagonals once: 8 point offsets
  * and 18 side products, in the precision of the stored points, as the GLSL
- * does in its own, so that the two walks decide alike. The line's anchor is
+ * does in its own, so that the two walks decide alike (ComputeEdgeSides; in
+ * single precision, where the processor has AVX2, ComputeEdgeSidesVector
+ * gives the same bits 8 edges at a time). The line's anchor is
  * its point nearest the mesh's centre, where the stored (shifted) points
  * are small; t along the line is measured from there. Where the line leaves
  * a cell through none of its triangles (only where it does not pass through
@@ -467,6 +469,91 @@ inline Real NearMissT(const PointOffset<Real> offsets[8], Real t, Real tFrom, bo
   return !(t > tFrom) ? tFrom : (t < tFrom + extent ? t : tFrom + extent);
 }
 
+/// The side products of a cell's 12 edges and 6 face diagonals (the
+/// diagonals its topology's splits choose), and their signs as bits.
+template <typename Real>
+struct EdgeSides
+{
+  /// Edge e's side, e < NumberOfEdges; padded to 24 for the vector version's stores.
+  Real Side[24];
+  unsigned Positive; ///< bit e: edge e's sign is +1
+  unsigned Negative; ///< bit e: edge e's sign is -1 (neither: collapsed, or along the ray)
+};
+
+/// The ends (local vertices) of edge e where its face is split along
+/// diagonal s: the same for both splits below 12, HexFaces[f][s] to
+/// HexFaces[f][s + 2] for edge 12 + f.
+constexpr int EdgeEnd(int e, int s, int end)
+{
+  return e < 12 ? HexEdges[e][end] : HexFaces[e - 12][s + 2 * end];
+}
+
+/// The cell's edge sides (EdgeSide of each), in the precision of its
+/// points: the twin of the GLSL's HRC_CELL_SIDES.
+template <typename Real>
+void ComputeEdgeSides(
+  const Real* points, const int ids[8], int topology, const Line<Real>& line, EdgeSides<Real>& sides)
+{
+  PointOffset<Real> offsets[8];
+  HRC_WALK_UNROLL(8)
+  for (int v = 0; v < 8; ++v)
+  {
+    OffsetPoint(points + 3 * ids[v], line, offsets[v]);
+  }
+  unsigned positive = 0, negative = 0;
+  const auto edgeSide = [&](int e, int a, int b) {
+    int sign;
+    sides.Side[e] = EdgeSide(ids[a], ids[b], offsets[a], offsets[b], sign);
+    positive |= static_cast<unsigned>(sign > 0) << e;
+    negative |= static_cast<unsigned>(sign < 0) << e;
+  };
+  HRC_WALK_UNROLL(12)
+  for (int e = 0; e < 12; ++e)
+  {
+    edgeSide(e, HexEdges[e][0], HexEdges[e][1]);
+  }
+  HRC_WALK_UNROLL(6)
+  for (int f = 0; f < 6; ++f)
+  {
+    const int s = (topology >> f) & 1;
+    edgeSide(12 + f, EdgeEnd(12 + f, s, 0), EdgeEnd(12 + f, s, 1));
+  }
+  sides.Positive = positive;
+  sides.Negative = negative;
+}
+
+/**
+ * ComputeEdgeSides for single-precision points with the processor's vector
+ * instructions (AVX2: the 8 points' planar positions at once, then 8 edges'
+ * products at a time in double), bit for bit the same result: the same
+ * float operations in the same order, exact products, and ties resolved by
+ * EdgeSide itself. Called only where HasVectorEdgeSides says it runs.
+ */
+VTKRENDERINGHEXRAYCAST_EXPORT void ComputeEdgeSidesVector(const float* points, const int ids[8],
+  int topology, const Line<float>& line, EdgeSides<float>& sides);
+
+/// Whether this build and this processor run ComputeEdgeSidesVector.
+VTKRENDERINGHEXRAYCAST_EXPORT bool HasVectorEdgeSides();
+
+/// The cell's edge sides, by the vector version where it runs (single
+/// precision), else by ComputeEdgeSides.
+template <typename Real>
+inline void CellEdgeSides(
+  const Real* points, const int ids[8], int topology, const Line<Real>& line, EdgeSides<Real>& sides)
+{
+  if (std::is_same<Real, float>::value)
+  {
+    static const bool vector = HasVectorEdgeSides();
+    if (vector)
+    {
+      ComputeEdgeSidesVector(reinterpret_cast<const float*>(points), ids, topology,
+        reinterpret_cast<const Line<float>&>(line), reinterpret_cast<EdgeSides<float>&>(sides));
+      return;
+    }
+  }
+  ComputeEdgeSides(points, ids, topology, line, sides);
+}
+
 /**
  * The triangle of a cell (its packed point indices `ids` into `points`, and
  * its vtkHexahedralMesh::CellOf::Topology) that the line crosses outwards
@@ -480,33 +567,18 @@ template <typename Real>
 Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   const Line<Real>& line, bool leaving, Real tFrom, bool ahead)
 {
-  PointOffset<Real> offsets[8];
-  HRC_WALK_UNROLL(8)
-  for (int v = 0; v < 8; ++v)
-  {
-    OffsetPoint(points + 3 * ids[v], line, offsets[v]);
-  }
   // The edges' sides, and their signs as bits: positive, negative (neither:
   // collapsed, or along the ray).
-  Real side[NumberOfEdges];
-  unsigned positive = 0, negative = 0;
-  const auto edgeSide = [&](int e, int a, int b) {
-    int sign;
-    side[e] = EdgeSide(ids[a], ids[b], offsets[a], offsets[b], sign);
-    positive |= static_cast<unsigned>(sign > 0) << e;
-    negative |= static_cast<unsigned>(sign < 0) << e;
+  EdgeSides<Real> sides;
+  CellEdgeSides(points, ids, topology, line, sides);
+  const Real* side = sides.Side;
+  const unsigned positive = sides.Positive, negative = sides.Negative;
+  // A point's offset, for the few triangles crossed (the sides no longer need them).
+  const auto offset = [&](int v) {
+    PointOffset<Real> o;
+    OffsetPoint(points + 3 * ids[v], line, o);
+    return o;
   };
-  HRC_WALK_UNROLL(12)
-  for (int e = 0; e < 12; ++e)
-  {
-    edgeSide(e, HexEdges[e][0], HexEdges[e][1]);
-  }
-  HRC_WALK_UNROLL(6)
-  for (int f = 0; f < 6; ++f)
-  {
-    const int s = (topology >> f) & 1;
-    edgeSide(12 + f, HexFaces[f][s], HexFaces[f][s + 2]);
-  }
   const bool inverted = ((topology >> vtkHexahedralMesh::InvertedBit) & 1) != 0;
   const int wanted = (inverted ? -1 : 1) * (leaving ? 1 : -1);
   // The triangles crossed the way asked, by their edges' signs alone: those
@@ -533,7 +605,7 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
     const int* edge = Triangles.Edge[f][s][k];
     const int* sense = Triangles.Sense[f][s][k];
     const int* vertex = Triangles.Vertex[f][s][k];
-    return CrossingT(offsets[vertex[0]], offsets[vertex[1]], offsets[vertex[2]],
+    return CrossingT(offset(vertex[0]), offset(vertex[1]), offset(vertex[2]),
       sense[0] * side[edge[0]], sense[1] * side[edge[1]], sense[2] * side[edge[2]], line);
   };
   // The nearest crossing the way asked and the nearest the other way round
@@ -602,6 +674,11 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
         nearMissGap = gap;
       }
     }
+  }
+  PointOffset<Real> offsets[8];
+  for (int v = 0; v < 8; ++v)
+  {
+    offsets[v] = offset(v);
   }
   nearMiss.T = NearMissT(offsets, crossingT(nearMiss.Face, nearMiss.Triangle), tFrom, leaving);
   return result;

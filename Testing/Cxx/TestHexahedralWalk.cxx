@@ -31,6 +31,10 @@
 //   entry to its exit with no cell left by a near miss, its exits' t never
 //   decreasing, and the length walked equal to the box's chord.
 //
+// - Vector sides. In single precision, where the processor runs it, every
+//   visited cell's edge sides by ComputeEdgeSidesVector (which the CPU
+//   path's walk uses) equal ComputeEdgeSides's bit for bit, ties included.
+//
 // - Frames. Every cell's frame from its stored points, in GLSL
 //   (vtkHexahedralCellFrame.glsl) and by vtkHexahedralMesh::ComputeCellFrame,
 //   within the bound CheckFrames derives.
@@ -270,7 +274,41 @@ struct Walked
   std::vector<Real> EntryT;
   bool Tie = false; // a near miss, or exits within rounding of each other
   bool Trapped = false; // left with no way out after StallLimit zero-length steps
+  int VectorCells = 0;  // cells whose edge sides the vector version computed too
+  int VectorTies = 0;   // of those, with a side of exactly 0 on an edge of two points
+  int VectorMismatches = 0; // of those, where it differs from ComputeEdgeSides
 };
+
+// The edge sides of cell c by ComputeEdgeSidesVector (single precision,
+// where the processor runs it) against ComputeEdgeSides, bit for bit.
+template <typename Real>
+void CompareVectorSides(const Real*, const int*, const walk::Line<Real>&, Walked<Real>&)
+{
+}
+
+void CompareVectorSides(const float* points, const int* c, const walk::Line<float>& line, Walked<float>& w)
+{
+  static const bool vector = walk::HasVectorEdgeSides();
+  if (!vector)
+  {
+    return;
+  }
+  walk::EdgeSides<float> scalar, simd;
+  walk::ComputeEdgeSides(points, c, c[8], line, scalar);
+  walk::ComputeEdgeSidesVector(points, c, c[8], line, simd);
+  bool tie = false;
+  for (int e = 0; e < walk::NumberOfEdges; ++e)
+  {
+    const int s = e < 12 ? 0 : (c[8] >> (e - 12)) & 1;
+    tie = tie || (scalar.Side[e] == 0.0f && c[walk::EdgeEnd(e, s, 0)] != c[walk::EdgeEnd(e, s, 1)]);
+  }
+  ++w.VectorCells;
+  w.VectorTies += tie ? 1 : 0;
+  w.VectorMismatches += std::memcmp(scalar.Side, simd.Side, sizeof(float) * walk::NumberOfEdges) != 0 ||
+      scalar.Positive != simd.Positive || scalar.Negative != simd.Negative
+    ? 1
+    : 0;
+}
 
 template <typename Real>
 class WalkTwins
@@ -323,6 +361,7 @@ public:
     {
       const int* c = this->CellData.data() + CellInts * cell;
       w.Cells.push_back(cell);
+      CompareVectorSides(this->Arrays.Points, c, line, w);
       const walk::Crossing<Real> exit =
         walk::ExitCrossing(this->Arrays.Points, c, c[8], line, t, stalled);
       w.Exits.push_back(exit.T);
@@ -364,6 +403,7 @@ struct Outcome
   int Rays = 0, Mismatches = 0, Ties = 0, Lost = 0, Trapped = 0, ChordErrors = 0;
   double WorstChord = 0.0;
   int FrameMisfits = 0; // frame values over their bound (CheckFrames)
+  int VectorCells = 0, VectorTies = 0, VectorMismatches = 0; // as in Walked, summed
 };
 
 // The GLSL frames (hrcFrameOfPoints) of every cell against
@@ -513,6 +553,9 @@ Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::v
       }
     }
     out.Ties += cpu.Tie ? 1 : 0;
+    out.VectorCells += cpu.VectorCells;
+    out.VectorTies += cpu.VectorTies;
+    out.VectorMismatches += cpu.VectorMismatches;
     out.Trapped += cpu.Trapped ? 1 : 0;
     out.Lost += cpu.Cells.back() == -2 && !cpu.Trapped ? 1 : 0;
     if (!same)
@@ -569,6 +612,11 @@ Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::v
   if (chordBox)
   {
     std::cout << " worst chord error " << out.WorstChord << ", " << out.ChordErrors << " failed";
+  }
+  if (out.VectorCells > 0)
+  {
+    std::cout << " vector edge sides: " << out.VectorMismatches << " of " << out.VectorCells
+              << " cells differ (" << out.VectorTies << " with an exact 0)";
   }
   std::cout << std::endl;
   return out;
@@ -684,6 +732,7 @@ int RunPrecision(int argc, char* argv[], int rayCount)
     failed += exact && o.ChordErrors > 0 ? 1 : 0;
     failed += o.Rays < 10 ? 1 : 0;
     failed += o.FrameMisfits > 0 ? 1 : 0;
+    failed += o.VectorMismatches > 0 ? 1 : 0;
   };
 
   vtkNew<vtkXMLUnstructuredGridReader> canReader;
