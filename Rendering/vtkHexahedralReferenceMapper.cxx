@@ -815,8 +815,12 @@ private:
     const double length = t1 - t0;
     const double jump = f.x - track.Value; // at the entry face, where the track is known
     static const std::vector<double> noSurfaces;
-    SplitSegment(f, length, this->Volume ? this->Table : nullptr,
-      this->Shading ? this->Shading->Iso.Value : noSurfaces, track, breaks);
+    const std::vector<double>& surfaces = this->Shading ? this->Shading->Iso.Value : noSurfaces;
+    if (this->Volume && surfaces.empty() && this->IntegrateWithinPiece(f, length, integrate, acc, stats))
+    {
+      return;
+    }
+    SplitSegment(f, length, this->Volume ? this->Table : nullptr, surfaces, track, breaks);
     double s = 0.0;
     for (const SegmentBreak& b : breaks)
     {
@@ -857,6 +861,53 @@ private:
         return;
       }
     }
+  }
+
+  // Integrates the field `f` from 0 to `length` where it stays strictly
+  // inside one piece of the transfer function (between two adjacent nodes)
+  // and no iso-surface is shown; returns false, having done nothing, where
+  // it does not. There SplitSegment finds no node crossing and breaks the
+  // segment only at the field's extrema, and PieceIndex picks that piece for
+  // each span (its sample, the span's middle, is checked too): the same
+  // spans and optics, to the bit, without the searches.
+  template <class Integrate>
+  bool IntegrateWithinPiece(const Cubic& f, double length, Integrate& integrate,
+    RayAccumulator& acc, RayStatistics& stats) const
+  {
+    double ends[4] = { 0.0 };
+    const int nExtrema = CubicExtrema(f, length, ends + 1);
+    const int nSpans = nExtrema + 1;
+    ends[nSpans] = length;
+    const std::vector<double>& nodes = this->Table->Scalar;
+    const int piece = PieceIndex(*this->Table, f.x);
+    const double low = piece > 0 ? nodes[piece - 1] : -std::numeric_limits<double>::infinity();
+    const double high = piece < this->Table->Size() ? nodes[piece] : std::numeric_limits<double>::infinity();
+    const auto inside = [&](double s) {
+      const double v = EvaluateCubic(f, s);
+      return v > low && v < high;
+    };
+    for (int i = 0; i < nSpans; ++i)
+    {
+      if (!inside(ends[i]) || !inside(ends[i + 1]) ||
+        (ends[i + 1] > ends[i] && !inside(0.5 * (ends[i] + ends[i + 1]))))
+      {
+        return false;
+      }
+    }
+    const SpanOptics& optics = this->Pieces[piece];
+    for (int i = 0; i < nSpans; ++i)
+    {
+      if (ends[i + 1] > ends[i])
+      {
+        acc.Add(integrate(ShiftCubic(f, ends[i]), optics, ends[i + 1] - ends[i], acc));
+        ++stats.Spans;
+      }
+      if (acc.Alpha() >= this->StopOpacity)
+      {
+        break;
+      }
+    }
+    return true;
   }
 
   // Composites iso-surface `iso` where the ray crosses it at t, with the
