@@ -211,11 +211,13 @@ HRC_BISECTION(hrcUpperBound, hrcNodeCount, hrcNodeScalar, <=)
 // Index of the first node at or above `value` (lower bound).
 HRC_BISECTION(hrcLowerBound, hrcNodeCount, hrcNodeScalar, <)
 
-hrcSpanOptics hrcOpticsAt(hrc_real scalar)
+// The optics of piece `piece` of the table: between nodes piece - 1 and
+// piece (PieceOptics).
+hrcSpanOptics hrcPieceOptics(int piece)
 {
   hrcSpanOptics o;
   int n = hrcNodeCount();
-  int k = hrcUpperBound(scalar) - 1;
+  int k = piece - 1;
   int base = clamp(k, 0, n - 1);
   o.ScalarBase = hrcNodeScalar(base);
   o.ColorBase = hrcNodeColor(base);
@@ -234,6 +236,11 @@ hrcSpanOptics hrcOpticsAt(hrc_real scalar)
     o.ColorHigh = max(o.ColorBase, next);
   }
   return o;
+}
+
+hrcSpanOptics hrcOpticsAt(hrc_real scalar)
+{
+  return hrcPieceOptics(hrcUpperBound(scalar));
 }
 
 // Optical depth from the start of a span to h, f written about the span start.
@@ -566,6 +573,53 @@ bool hrcPassSegment(hrc_vec4 f, hrc_real length, inout hrcIsoTrack track)
 // integrated as soon as it is known, each surface composited where it is crossed. `track`
 // carries the field from the previous cell to this one's end. Stops early
 // once the opacity reaches stopOpacity.
+#if !defined(HRC_ISOSURFACES) && !defined(HRC_SURFACES_ONLY)
+// The segment's spans between its `ends` (0, its extrema, its length) where
+// the field stays strictly inside one piece of the transfer function at
+// them and at the spans' middles: no node is crossed, and each span takes
+// that piece (vtkHexahedralReferenceMapper's IntegrateWithinPiece). Returns
+// false, having done nothing, where the field leaves the piece.
+bool hrcInsidePiece(hrc_vec4 f, hrc_real s, int piece, int n, hrc_real low, hrc_real high)
+{
+  hrc_real v = hrcEvaluateCubic(f, s);
+  return (piece == 0 || v > low) && (piece == n || v < high);
+}
+
+bool hrcIntegrateWithinPiece(hrc_vec4 f, hrc_real ends[4], int nEnds, hrc_real stopOpacity,
+  inout hrcRayAccumulator acc)
+{
+  int n = hrcNodeCount();
+  int piece = hrcUpperBound(f.x);
+  hrc_real low = piece > 0 ? hrcNodeScalar(piece - 1) : hrc_real(0.0);
+  hrc_real high = piece < n ? hrcNodeScalar(piece) : hrc_real(0.0);
+  for (int i = 0; i + 1 < nEnds; ++i)
+  {
+    HRC_LOOP_TICK
+    hrc_real a = ends[i], b = ends[i + 1];
+    if (!hrcInsidePiece(f, a, piece, n, low, high) || !hrcInsidePiece(f, b, piece, n, low, high) ||
+      (b > a && !hrcInsidePiece(f, 0.5 * (a + b), piece, n, low, high)))
+    {
+      return false;
+    }
+  }
+  hrcSpanOptics o = hrcPieceOptics(piece);
+  for (int i = 0; i + 1 < nEnds; ++i)
+  {
+    HRC_LOOP_TICK
+    hrc_real a = ends[i], b = ends[i + 1];
+    if (b > a)
+    {
+      hrcAccumulate(acc, hrcIntegrateSpanGauss(hrcShiftCubic(f, a), o, b - a));
+    }
+    if (acc.Opacity >= stopOpacity)
+    {
+      break;
+    }
+  }
+  return true;
+}
+#endif
+
 void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
   inout hrcRayAccumulator acc, inout hrcIsoTrack track)
 {
@@ -577,6 +631,12 @@ void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
   ends[2] = extrema[1];
   int nEnds = nExtrema + 1;
   ends[nEnds++] = length;
+#if !defined(HRC_ISOSURFACES) && !defined(HRC_SURFACES_ONLY)
+  if (hrcIntegrateWithinPiece(f, ends, nEnds, stopOpacity, acc))
+  {
+    return;
+  }
+#endif
   hrc_real spanStart = 0.0;
 #ifdef HRC_ISOSURFACES
   hrc_real band = hrcIsoBand(f, length);
