@@ -303,6 +303,72 @@ inline dvec3 FaceCorner(int face, int a, int b)
   return u;
 }
 
+/// A face's bilinear patch seen along a ray (PatchCrossing, below).
+struct PatchView
+{
+  dvec3 A, B, C, D;          ///< the patch P00 + B a + C b + A a b, and D = P00 - o
+  glm::dvec2 A2, B2, C2, D2; ///< A, B, C, D sheared onto the plane across d
+  double Qa, Qb, Qc;         ///< the quadratic Qa b^2 + Qb b + Qc = 0
+  double Roots[2];
+  int Count; ///< of roots
+};
+
+/// The patch of the cell's local face `face` seen along d from o, and its
+/// quadratic's roots (stable form: q = -(Qb + sign(Qb) sqrt(disc)) / 2,
+/// roots q / Qa and Qc / q).
+inline PatchView ViewPatch(const Cell& c, int face, const dvec3& o, const dvec3& d)
+{
+  PatchView v;
+  const dvec3 p00 = c.Points[CornerVertex(FaceCorner(face, 0, 0))];
+  const dvec3 p10 = c.Points[CornerVertex(FaceCorner(face, 1, 0))];
+  const dvec3 p01 = c.Points[CornerVertex(FaceCorner(face, 0, 1))];
+  const dvec3 p11 = c.Points[CornerVertex(FaceCorner(face, 1, 1))];
+  v.B = p10 - p00;
+  v.C = p01 - p00;
+  v.D = p00 - o;
+  v.A = (p11 - p10) - v.C;
+  int z = std::abs(d.x) >= std::abs(d.y) ? 0 : 1;
+  z = std::abs(d.z) > std::abs(d[z]) ? 2 : z;
+  const int x = (z + 1) % 3, y = (z + 2) % 3;
+  const glm::dvec2 shear(d[x] / d[z], d[y] / d[z]);
+  v.A2 = glm::dvec2(v.A[x], v.A[y]) - v.A[z] * shear;
+  v.B2 = glm::dvec2(v.B[x], v.B[y]) - v.B[z] * shear;
+  v.C2 = glm::dvec2(v.C[x], v.C[y]) - v.C[z] * shear;
+  v.D2 = glm::dvec2(v.D[x], v.D[y]) - v.D[z] * shear;
+  v.Qa = v.A2.x * v.C2.y - v.A2.y * v.C2.x;
+  v.Qb = (v.A2.x * v.D2.y - v.A2.y * v.D2.x) + (v.B2.x * v.C2.y - v.B2.y * v.C2.x);
+  v.Qc = v.B2.x * v.D2.y - v.B2.y * v.D2.x;
+  v.Roots[0] = v.Roots[1] = 0.0;
+  v.Count = 0;
+  if (v.Qa == 0.0)
+  {
+    v.Roots[0] = -v.Qc / v.Qb;
+    v.Count = v.Qb != 0.0 ? 1 : 0;
+  }
+  else
+  {
+    const double discriminant = v.Qb * v.Qb - 4.0 * v.Qa * v.Qc;
+    if (discriminant >= 0.0)
+    {
+      const double q =
+        -0.5 * (v.Qb + (v.Qb >= 0.0 ? std::sqrt(discriminant) : -std::sqrt(discriminant)));
+      v.Roots[0] = q / v.Qa;
+      v.Roots[1] = v.Qc / q;
+      v.Count = q != 0.0 ? 2 : 1;
+    }
+  }
+  return v;
+}
+
+/// The patch's other coordinate a at its root b, from the better
+/// conditioned of its two equations (the one with the larger coefficient of a).
+inline double PatchA(const PatchView& v, double b)
+{
+  const double e0 = v.A2.x * b + v.B2.x, e1 = v.A2.y * b + v.B2.y;
+  const bool first = std::abs(e0) >= std::abs(e1);
+  return -(first ? v.C2.x * b + v.D2.x : v.C2.y * b + v.D2.y) / (first ? e0 : e1);
+}
+
 /**
  * Where the ray o + t d crosses the bilinear patch of the cell's local face
  * `face` (r = 0, r = 1, s = 0, s = 1, t = 0, t = 1 for faces 0 to 5, as
@@ -324,52 +390,18 @@ inline bool PatchCrossing(const Cell& c, int face, const dvec3& o, const dvec3& 
   double tFar, double& t)
 {
   const int k = face / 2, ia = k == 0 ? 1 : 0, ib = k == 2 ? 1 : 2;
-  const dvec3 p00 = c.Points[CornerVertex(FaceCorner(face, 0, 0))];
-  const dvec3 p10 = c.Points[CornerVertex(FaceCorner(face, 1, 0))];
-  const dvec3 p01 = c.Points[CornerVertex(FaceCorner(face, 0, 1))];
-  const dvec3 p11 = c.Points[CornerVertex(FaceCorner(face, 1, 1))];
-  const dvec3 B = p10 - p00, C = p01 - p00, D = p00 - o;
-  const dvec3 A = (p11 - p10) - C;
-  int z = std::abs(d.x) >= std::abs(d.y) ? 0 : 1;
-  z = std::abs(d.z) > std::abs(d[z]) ? 2 : z;
-  const int x = (z + 1) % 3, y = (z + 2) % 3;
-  const glm::dvec2 shear(d[x] / d[z], d[y] / d[z]);
-  const glm::dvec2 a2 = glm::dvec2(A[x], A[y]) - A[z] * shear, b2 = glm::dvec2(B[x], B[y]) - B[z] * shear;
-  const glm::dvec2 c2 = glm::dvec2(C[x], C[y]) - C[z] * shear, d2 = glm::dvec2(D[x], D[y]) - D[z] * shear;
-  const double qa = a2.x * c2.y - a2.y * c2.x;
-  const double qb = (a2.x * d2.y - a2.y * d2.x) + (b2.x * c2.y - b2.y * c2.x);
-  const double qc = b2.x * d2.y - b2.y * d2.x;
-  double roots[2];
-  int n = 0;
-  if (qa == 0.0)
-  {
-    roots[0] = -qc / qb;
-    n = qb != 0.0 ? 1 : 0;
-  }
-  else
-  {
-    const double discriminant = qb * qb - 4.0 * qa * qc;
-    if (discriminant >= 0.0)
-    {
-      const double q = -0.5 * (qb + (qb >= 0.0 ? std::sqrt(discriminant) : -std::sqrt(discriminant)));
-      roots[0] = q / qa;
-      roots[1] = qc / q;
-      n = q != 0.0 ? 2 : 1;
-    }
-  }
+  const PatchView v = ViewPatch(c, face, o, d);
   const double low = std::min(tNear, tFar), high = std::max(tNear, tFar);
   bool found = false;
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < v.Count; ++i)
   {
-    const double b = roots[i];
-    const double e0 = a2.x * b + b2.x, e1 = a2.y * b + b2.y;
-    const bool first = std::abs(e0) >= std::abs(e1);
-    const double a = -(first ? c2.x * b + d2.x : c2.y * b + d2.y) / (first ? e0 : e1);
+    const double b = v.Roots[i];
+    const double a = PatchA(v, b);
     if (!(a >= -0.5 && a <= c.Upper[ia] && b >= -0.5 && b <= c.Upper[ib]))
     {
       continue;
     }
-    const dvec3 point = D + a * B + b * C + (a * b) * A;
+    const dvec3 point = v.D + a * v.B + b * v.C + (a * b) * v.A;
     const double crossing = glm::dot(point, d) / glm::dot(d, d);
     if (crossing > low && crossing < high && (!found || std::abs(crossing - tNear) < std::abs(t - tNear)))
     {

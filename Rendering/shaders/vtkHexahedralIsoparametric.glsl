@@ -401,6 +401,70 @@ hrc_vec3 hrcIsoFaceCorner(int face, int a, int b)
   return u;
 }
 
+// A face's bilinear patch P00 + B a + C b + A a b seen along a ray
+// (vtkHexahedralIsoparametric::PatchView): D = P00 - o, the four sheared
+// onto the plane across d, the quadratic in b and its roots.
+struct hrcIsoPatchView
+{
+  hrc_vec3 A, B, C, D;
+  hrc_vec2 A2, B2, C2, D2;
+  hrc_real Qa, Qb, Qc;
+  hrc_real Roots[2];
+  int Count;
+};
+
+hrcIsoPatchView hrcIsoViewPatch(hrcIsoCell c, int face, hrc_vec3 o, hrc_vec3 d)
+{
+  hrcIsoPatchView v;
+  hrc_vec3 p00 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 0, 0))];
+  hrc_vec3 p10 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 1, 0))];
+  hrc_vec3 p01 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 0, 1))];
+  hrc_vec3 p11 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 1, 1))];
+  v.B = p10 - p00;
+  v.C = p01 - p00;
+  v.D = p00 - (o - c.Origin);
+  v.A = (p11 - p10) - v.C;
+  int z = abs(d.x) >= abs(d.y) ? 0 : 1;
+  z = abs(d.z) > abs(d[z]) ? 2 : z;
+  int x = (z + 1) % 3, y = (z + 2) % 3;
+  hrc_vec2 shear = hrc_vec2(d[x] / d[z], d[y] / d[z]);
+  v.A2 = hrc_vec2(v.A[x], v.A[y]) - v.A[z] * shear;
+  v.B2 = hrc_vec2(v.B[x], v.B[y]) - v.B[z] * shear;
+  v.C2 = hrc_vec2(v.C[x], v.C[y]) - v.C[z] * shear;
+  v.D2 = hrc_vec2(v.D[x], v.D[y]) - v.D[z] * shear;
+  v.Qa = v.A2.x * v.C2.y - v.A2.y * v.C2.x;
+  v.Qb = (v.A2.x * v.D2.y - v.A2.y * v.D2.x) + (v.B2.x * v.C2.y - v.B2.y * v.C2.x);
+  v.Qc = v.B2.x * v.D2.y - v.B2.y * v.D2.x;
+  v.Roots = hrc_real[2](0.0, 0.0);
+  v.Count = 0;
+  if (v.Qa == 0.0)
+  {
+    v.Roots[0] = -v.Qc / v.Qb;
+    v.Count = v.Qb != 0.0 ? 1 : 0;
+  }
+  else
+  {
+    hrc_real discriminant = v.Qb * v.Qb - 4.0 * v.Qa * v.Qc;
+    if (discriminant >= 0.0)
+    {
+      hrc_real q = -0.5 * (v.Qb + (v.Qb >= 0.0 ? sqrt(discriminant) : -sqrt(discriminant)));
+      v.Roots[0] = q / v.Qa;
+      v.Roots[1] = v.Qc / q;
+      v.Count = q != 0.0 ? 2 : 1;
+    }
+  }
+  return v;
+}
+
+// The patch's other coordinate a at its root b, from the better conditioned
+// of its two equations.
+hrc_real hrcIsoPatchA(hrcIsoPatchView v, hrc_real b)
+{
+  hrc_real e0 = v.A2.x * b + v.B2.x, e1 = v.A2.y * b + v.B2.y;
+  bool first = abs(e0) >= abs(e1);
+  return -(first ? v.C2.x * b + v.D2.x : v.C2.y * b + v.D2.y) / (first ? e0 : e1);
+}
+
 // Where the ray o + t d crosses the bilinear patch of the cell's local face
 // `face`, its other two parametric coordinates within [-0.5, Upper]: of its
 // crossings strictly between tNear and tFar, the one nearest tNear (`t`);
@@ -411,53 +475,19 @@ bool hrcIsoPatchCrossing(hrcIsoCell c, int face, hrc_vec3 o, hrc_vec3 d, hrc_rea
   hrc_real tFar, inout hrc_real t)
 {
   int k = face / 2, ia = k == 0 ? 1 : 0, ib = k == 2 ? 1 : 2;
-  hrc_vec3 p00 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 0, 0))];
-  hrc_vec3 p10 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 1, 0))];
-  hrc_vec3 p01 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 0, 1))];
-  hrc_vec3 p11 = c.Points[hrcIsoCornerVertex(hrcIsoFaceCorner(face, 1, 1))];
-  hrc_vec3 B = p10 - p00, C = p01 - p00, D = p00 - (o - c.Origin);
-  hrc_vec3 A = (p11 - p10) - C;
-  int z = abs(d.x) >= abs(d.y) ? 0 : 1;
-  z = abs(d.z) > abs(d[z]) ? 2 : z;
-  int x = (z + 1) % 3, y = (z + 2) % 3;
-  hrc_vec2 shear = hrc_vec2(d[x] / d[z], d[y] / d[z]);
-  hrc_vec2 a2 = hrc_vec2(A[x], A[y]) - A[z] * shear, b2 = hrc_vec2(B[x], B[y]) - B[z] * shear;
-  hrc_vec2 c2 = hrc_vec2(C[x], C[y]) - C[z] * shear, d2 = hrc_vec2(D[x], D[y]) - D[z] * shear;
-  hrc_real qa = a2.x * c2.y - a2.y * c2.x;
-  hrc_real qb = (a2.x * d2.y - a2.y * d2.x) + (b2.x * c2.y - b2.y * c2.x);
-  hrc_real qc = b2.x * d2.y - b2.y * d2.x;
-  hrc_real roots[2] = hrc_real[2](0.0, 0.0);
-  int n = 0;
-  if (qa == 0.0)
-  {
-    roots[0] = -qc / qb;
-    n = qb != 0.0 ? 1 : 0;
-  }
-  else
-  {
-    hrc_real discriminant = qb * qb - 4.0 * qa * qc;
-    if (discriminant >= 0.0)
-    {
-      hrc_real q = -0.5 * (qb + (qb >= 0.0 ? sqrt(discriminant) : -sqrt(discriminant)));
-      roots[0] = q / qa;
-      roots[1] = qc / q;
-      n = q != 0.0 ? 2 : 1;
-    }
-  }
+  hrcIsoPatchView v = hrcIsoViewPatch(c, face, o, d);
   hrc_real low = min(tNear, tFar), high = max(tNear, tFar);
   bool found = false;
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < v.Count; ++i)
   {
     HRC_LOOP_TICK
-    hrc_real b = roots[i];
-    hrc_real e0 = a2.x * b + b2.x, e1 = a2.y * b + b2.y;
-    bool first = abs(e0) >= abs(e1);
-    hrc_real a = -(first ? c2.x * b + d2.x : c2.y * b + d2.y) / (first ? e0 : e1);
+    hrc_real b = v.Roots[i];
+    hrc_real a = hrcIsoPatchA(v, b);
     if (!(a >= -0.5 && a <= c.Upper[ia] && b >= -0.5 && b <= c.Upper[ib]))
     {
       continue;
     }
-    hrc_vec3 point = D + a * B + b * C + (a * b) * A;
+    hrc_vec3 point = v.D + a * v.B + b * v.C + (a * b) * v.A;
     hrc_real crossing = dot(point, d) / dot(d, d);
     if (crossing > low && crossing < high && (!found || abs(crossing - tNear) < abs(t - tNear)))
     {

@@ -30,6 +30,18 @@
 // the shader does not. FaceBeyond must agree but where the two largest
 // excesses are within m e (a tie).
 //
+// hrcIsoPatchCrossing against PatchCrossing, along the line through each
+// case's point (a direction not of unit length), for each face with a
+// patch, within t in [-2, 2]: both find a crossing or neither, and the same
+// one, within the first-order rounding bound PatchCrossingRounding derives
+// (the shader's, plus the C++'s own in double), but where the C++ sees a
+// tie within that bound (a root at an acceptance bound, two crossings at
+// about the same distance, a discriminant near 0; at most 1 % of faces).
+// hrcIsoHoldsField against HoldsField on a Hermite piece per case whose
+// middle is off by up to 1.6 times the tolerance: the same answer but where
+// |e| + K h |e'| is within rounding of the tolerance; each answer in at
+// least a tenth of the cases.
+//
 // PatchCrossing (C++ only, double precision): along the line through each
 // cell's point, each face's bilinear-patch crossing, where it lies on the
 // face itself (the other two parametric coordinates, inverted from the
@@ -62,8 +74,12 @@ using vtkHexahedralRayIntegration::dvec3;
 
 namespace
 {
-constexpr int CaseSize = 24 + 8 + 3 + 3 + 3 + 3; // points, values, upper, x, direction, outside
-constexpr int ResultSize = 7;                   // converged, u, value, slope, face beyond
+// points, values, upper, x, direction, outside, then a Hermite piece: its
+// cubic, length, the field's value and slope at its middle, the tolerance
+constexpr int CaseSize = 24 + 8 + 3 + 3 + 3 + 3 + 4 + 1 + 2 + 1;
+// converged, u, value, slope, face beyond, each face's patch crossing
+// (found, t), whether the piece holds the field
+constexpr int ResultSize = 7 + 12 + 1;
 const char* KindNames[3] = { "hexahedra", "wedges", "pyramids" };
 
 // What vtkHexahedralIsoparametric.glsl reads from the mesh and the kernels
@@ -93,8 +109,8 @@ void hrcCellCoefficients(int cell, out hrc_vec4 k0, out hrc_vec4 k1)
 int hrcCellNeighbor(int cell, int face) { return -1; }
 bool hrcCellIsoparametric(int cell) { return false; }
 hrc_vec4 hrcRayCubic(hrc_vec4 k0, hrc_vec4 k1, hrc_vec3 q0, hrc_vec3 dq) { return k0; }
-hrc_real hrcEvaluateCubic(hrc_vec4 c, hrc_real s) { return c.x; }
-hrc_real hrcEvaluateCubicDerivative(hrc_vec4 c, hrc_real s) { return c.y; }
+hrc_real hrcEvaluateCubic(hrc_vec4 c, hrc_real s) { return ((c.w * s + c.z) * s + c.y) * s + c.x; }
+hrc_real hrcEvaluateCubicDerivative(hrc_vec4 c, hrc_real s) { return (3.0 * c.w * s + 2.0 * c.z) * s + c.y; }
 //VTK::Isoparametric
 bool hrcIsoparametricPiece(hrc_real t0, hrc_real t1, hrc_vec4 f) { return true; }
 hrc_vec3 hrcCaseVector(int c, int k)
@@ -128,6 +144,16 @@ void main()
   results[r + 4] = field.x;
   results[r + 5] = field.y;
   results[r + 6] = hrc_real(hrcFaceBeyond(hrcCaseVector(c, 41)));
+  for (int face = 0; face < 6; ++face)
+  {
+    hrc_real t = 0.0;
+    bool found = hrcIsoPatchCrossing(cell, face, hrcCaseVector(c, 35), hrcCaseVector(c, 38), -2.0, 2.0, t);
+    results[r + 7 + 2 * face] = found ? 1.0 : 0.0;
+    results[r + 8 + 2 * face] = t;
+  }
+  hrc_vec4 piece = hrc_vec4(cases[c + 44], cases[c + 45], cases[c + 46], cases[c + 47]);
+  bool holds = hrcIsoHoldsField(piece, cases[c + 48], hrc_vec2(cases[c + 49], cases[c + 50]), cases[c + 51]);
+  results[r + 19] = holds ? 1.0 : 0.0;
 }
 )";
 }
@@ -137,6 +163,12 @@ struct Case
   int Kind = 0;
   iso::Cell Cell;
   dvec3 X, Direction, Outside;
+  // A Hermite piece for HoldsField: its cubic and length, the field at its
+  // middle, and the tolerance (the middle's errors make |e| + K h |e'| up to
+  // 1.6 times it, so that both answers come up).
+  iso::Cubic Piece;
+  double Length = 0.0, Tolerance = 0.0;
+  iso::Sample Middle{ 0.0, 0.0 };
 };
 
 // A random cell of `kind` (0 hexahedron, 1 wedge, 2 pyramid) in the
@@ -186,6 +218,7 @@ Case MakeCase(int kind, std::mt19937_64& random)
   c.X = c.Cell.Position(dvec3(inside(random), inside(random), inside(random)));
   dvec3 d(unit(random) - 0.5, unit(random) - 0.5, unit(random) - 0.5);
   d /= std::max(glm::length(d), 1e-3);
+  d *= std::exp2(2.0 * unit(random) - 1.0); // not of unit length, as a ray's may not be
   c.Outside = dvec3(around(random), around(random), around(random));
   for (int i = 0; i < 3; ++i)
   {
@@ -193,6 +226,16 @@ Case MakeCase(int kind, std::mt19937_64& random)
     c.Direction[i] = round(d[i]);
     c.Outside[i] = round(c.Outside[i]);
   }
+  std::uniform_real_distribution<double> coefficient(-1.0, 1.0), length(0.05, 1.0), tolerance(-4.0, -2.0);
+  c.Piece = iso::Cubic(round(coefficient(random)), round(coefficient(random)),
+    round(coefficient(random)), round(coefficient(random)));
+  c.Length = round(length(random));
+  c.Tolerance = round(std::pow(10.0, tolerance(random)));
+  const double middle = 0.5 * c.Length;
+  c.Middle.Value = round(vtkHexahedralRayIntegration::EvaluateCubic(c.Piece, middle) +
+    0.8 * c.Tolerance * coefficient(random));
+  c.Middle.Slope = round(vtkHexahedralRayIntegration::EvaluateCubicDerivative(c.Piece, middle) +
+    0.8 * c.Tolerance / (0.14311 * c.Length) * coefficient(random));
   return c;
 }
 
@@ -214,6 +257,161 @@ double ConditionAt(const iso::Cell& cell, const dvec3& u)
   const double det = glm::determinant(jacobian);
   return std::abs(det) > 0.0 ? norm(jacobian) * norm(glm::inverse(jacobian))
                              : std::numeric_limits<double>::infinity();
+}
+
+// The rounding of hrcIsoPatchCrossing, to first order, in a precision of
+// epsilon e with m = 64 roundings a chain, at the root b (and its a) of the
+// patch seen along d (PatchView v, exact but for the C++'s own rounding in
+// double). Every vector the shader forms (A, B, C, D, from the points and o
+// less the cell's origin, point 0, and their shears onto the plane across
+// d, |shear| <= 1) is within s = m e S of its value per component, S the
+// sum of the face's points' and o's distances from the origin (1-norms).
+// A 2D cross product u x w is then within s (|u| + |w|) + m e |u| |w|, so
+// each quadratic coefficient is; the root moves by the coefficients'
+// change at b over |q'(b)| = |2 Qa b + Qb|; a = -(c b + d) / (a' b + b')
+// (PatchA's row) by its numerator's and denominator's changes; the point
+// D + a B + b C + a b A by s (1 + |a| + |b| + |a b|) plus its derivatives
+// times da and db plus its own rounding; t = point . d / d . d by that
+// times |d| over d . d, plus its rounding. The discriminant's rounding,
+// 2 |Qb| dQb + 4 (|Qa| dQc + |Qc| dQa) + m e (Qb^2 + 4 |Qa Qc|), tells
+// a pair of roots that rounding may remove.
+struct PatchRounding
+{
+  double A, B, T, Discriminant;
+};
+
+PatchRounding PatchCrossingRounding(const iso::Cell& cell, int face, const dvec3& o,
+  const dvec3& d, const iso::PatchView& v, double a, double b, double e)
+{
+  const double m = 64.0;
+  const auto l1 = [](const dvec3& x) { return std::abs(x.x) + std::abs(x.y) + std::abs(x.z); };
+  const auto l1of2 = [](const glm::dvec2& x) { return std::abs(x.x) + std::abs(x.y); };
+  double scale = l1(o - cell.Points[0]);
+  for (int i = 0; i < 2; ++i)
+  {
+    for (int j = 0; j < 2; ++j)
+    {
+      scale += l1(cell.Points[iso::CornerVertex(iso::FaceCorner(face, i, j))] - cell.Points[0]);
+    }
+  }
+  const double s = m * e * scale;
+  const auto cross = [&](const glm::dvec2& x, const glm::dvec2& y) {
+    return s * (l1of2(x) + l1of2(y)) + m * e * l1of2(x) * l1of2(y);
+  };
+  const double dQa = cross(v.A2, v.C2), dQb = cross(v.A2, v.D2) + cross(v.B2, v.C2),
+               dQc = cross(v.B2, v.D2);
+  PatchRounding r;
+  r.Discriminant = 2.0 * std::abs(v.Qb) * dQb + 4.0 * (std::abs(v.Qa) * dQc + std::abs(v.Qc) * dQa) +
+    m * e * (v.Qb * v.Qb + 4.0 * std::abs(v.Qa * v.Qc));
+  const double slope = std::abs(2.0 * v.Qa * b + v.Qb);
+  r.B = (dQa * b * b + dQb * std::abs(b) + dQc) / slope + m * e * std::abs(b);
+  const double e0 = v.A2.x * b + v.B2.x, e1 = v.A2.y * b + v.B2.y;
+  const int k = std::abs(e0) >= std::abs(e1) ? 0 : 1;
+  const double numerator = std::abs(v.C2[k] * b + v.D2[k]) + 0.0;
+  const double dNumerator = std::abs(v.C2[k]) * r.B + s * (std::abs(b) + 1.0) + m * e * numerator;
+  const double dDenominator = std::abs(v.A2[k]) * r.B + s * (std::abs(b) + 1.0) +
+    m * e * std::abs(k == 0 ? e0 : e1);
+  r.A = (dNumerator + std::abs(a) * dDenominator) / std::abs(k == 0 ? e0 : e1) + m * e * std::abs(a);
+  const dvec3 point = v.D + a * v.B + b * v.C + (a * b) * v.A;
+  const double dPoint = s * (1.0 + std::abs(a) + std::abs(b) + std::abs(a * b)) +
+    l1(v.B + b * v.A) * r.A + l1(v.C + a * v.A) * r.B +
+    m * e * (l1(v.D) + std::abs(a) * l1(v.B) + std::abs(b) * l1(v.C) + std::abs(a * b) * l1(v.A));
+  const double dd = glm::dot(d, d);
+  r.T = (dPoint * l1(d) + m * e * l1(point) * l1(d)) / dd +
+    m * e * std::abs(glm::dot(point, d)) / dd;
+  return r;
+}
+
+// What the patch-crossing twins did on one kind of cell.
+struct PatchTwins
+{
+  int Compared = 0, Ties = 0, Mismatches = 0;
+  double Worst = 0.0; // |t_GLSL - t_C++| over its bound, where both found one
+};
+
+// The shader's patch crossings of each face (`results`: found, t) against
+// PatchCrossing's along the case's line, within [-2, 2]. Where they differ
+// in whether or which, the C++ must see a tie within the rounding bound:
+// a root's a or b within it of the acceptance bounds, its t within it of
+// the interval's ends or of the other root's, or the discriminant within
+// its rounding of 0.
+template <typename Real>
+void ComparePatchCrossings(const Case& c, const Real* results, double e, PatchTwins& twins)
+{
+  const double eDouble = std::numeric_limits<double>::epsilon();
+  for (int face = 0; face < 6; ++face)
+  {
+    if (face % 2 == 1 && c.Cell.Upper[face / 2] < 1.5)
+    {
+      continue; // a collapsed edge or apex: no patch
+    }
+    ++twins.Compared;
+    const iso::PatchView v = iso::ViewPatch(c.Cell, face, c.X, c.Direction);
+    const int ia = face / 2 == 0 ? 1 : 0, ib = face / 2 == 2 ? 1 : 2;
+    bool tie = v.Qa != 0.0 &&
+      std::abs(v.Qb * v.Qb - 4.0 * v.Qa * v.Qc) <=
+        PatchCrossingRounding(c.Cell, face, c.X, c.Direction, v, 0.0, 0.0, e).Discriminant;
+    double bound = 0.0;
+    std::vector<double> accepted;
+    for (int i = 0; i < v.Count; ++i)
+    {
+      const double b = v.Roots[i], a = iso::PatchA(v, b);
+      const PatchRounding r = PatchCrossingRounding(c.Cell, face, c.X, c.Direction, v, a, b, e);
+      const PatchRounding own = PatchCrossingRounding(c.Cell, face, c.X, c.Direction, v, a, b, eDouble);
+      const double t = glm::dot(v.D + a * v.B + b * v.C + (a * b) * v.A, c.Direction) /
+        glm::dot(c.Direction, c.Direction);
+      const double dT = r.T + own.T;
+      const auto near = [](double x, double limit, double margin) { return std::abs(x - limit) <= margin; };
+      tie = tie || !(r.B < 1e-2) || near(a, -0.5, r.A + own.A) || near(a, c.Cell.Upper[ia], r.A + own.A) ||
+        near(b, -0.5, r.B + own.B) || near(b, c.Cell.Upper[ib], r.B + own.B) || near(t, -2.0, dT) ||
+        near(t, 2.0, dT);
+      if (a >= -0.5 && a <= c.Cell.Upper[ia] && b >= -0.5 && b <= c.Cell.Upper[ib] && t > -2.0 && t < 2.0)
+      {
+        accepted.push_back(t);
+        bound = accepted.size() == 1 || std::abs(t + 2.0) < std::abs(accepted[0] + 2.0) ? dT : bound;
+      }
+    }
+    if (accepted.size() == 2 && std::abs(std::abs(accepted[0] + 2.0) - std::abs(accepted[1] + 2.0)) <= 2.0 * bound)
+    {
+      tie = true; // which is nearer tNear is decided by rounding
+    }
+    double t = 0.0;
+    const bool found = iso::PatchCrossing(c.Cell, face, c.X, c.Direction, -2.0, 2.0, t);
+    const bool foundGLSL = results[7 + 2 * face] != 0.0;
+    const double tGLSL = results[8 + 2 * face];
+    if (found != foundGLSL || (found && std::abs(tGLSL - t) > bound))
+    {
+      twins.Ties += tie ? 1 : 0;
+      twins.Mismatches += tie ? 0 : 1;
+      if (!tie && std::getenv("HRC_ISO_DEBUG"))
+      {
+        std::cerr << "face " << face << ": C++ " << found << " " << t << ", GLSL " << foundGLSL << " "
+                  << tGLSL << ", bound " << bound << std::endl;
+      }
+    }
+    else if (found)
+    {
+      twins.Worst = std::max(twins.Worst, std::abs(tGLSL - t) / bound);
+    }
+  }
+}
+
+// HoldsField's answer against hrcIsoHoldsField's: they may differ only where
+// |e| + K h |e'| is within their rounding of the tolerance (m roundings of
+// the values summed, in each precision).
+bool HoldsFieldTie(const Case& c, double e)
+{
+  const double m = 64.0, K = 0.14311, s = 0.5 * c.Length;
+  const iso::Cubic& p = c.Piece;
+  const double e0 = c.Middle.Value - vtkHexahedralRayIntegration::EvaluateCubic(p, s);
+  const double e1 = c.Middle.Slope - vtkHexahedralRayIntegration::EvaluateCubicDerivative(p, s);
+  const double size0 = std::abs(c.Middle.Value) + std::abs(p.x) + std::abs(p.y) * s +
+    std::abs(p.z) * s * s + std::abs(p.w) * s * s * s;
+  const double size1 = std::abs(c.Middle.Slope) + std::abs(p.y) + 2.0 * std::abs(p.z) * s +
+    3.0 * std::abs(p.w) * s * s;
+  const double margin = m * (e + std::numeric_limits<double>::epsilon()) *
+    (size0 + K * c.Length * size1 + c.Tolerance);
+  return std::abs(std::abs(e0) + K * c.Length * std::abs(e1) - c.Tolerance) <= margin;
 }
 
 // Whether FaceBeyond's choice at u is a tie: its two largest excesses
@@ -265,6 +463,11 @@ int RunPrecision(int count)
       data.insert(data.end(),
         { static_cast<Real>(vector.x), static_cast<Real>(vector.y), static_cast<Real>(vector.z) });
     }
+    for (double v : { c.Piece.x, c.Piece.y, c.Piece.z, c.Piece.w, c.Length, c.Middle.Value,
+           c.Middle.Slope, c.Tolerance })
+    {
+      data.push_back(static_cast<Real>(v));
+    }
   }
   const GLuint input = hexraycast_osmesa::Buffer(0, data);
   const GLuint output =
@@ -282,6 +485,8 @@ int RunPrecision(int count)
   for (int kind = 0; kind < 3; ++kind)
   {
     int cells = 0, unconverged = 0, cppUnconverged = 0, ties = 0, faceMismatches = 0;
+    int holdsTies = 0, holdsMismatches = 0, holdsTrue = 0;
+    PatchTwins patches;
     double worstU = 0.0, worstValue = 0.0, worstSlope = 0.0; // as shares of their bounds
     for (int k = 0; k < count; ++k)
     {
@@ -295,6 +500,15 @@ int RunPrecision(int count)
       dvec3 u(0.5);
       const bool converged = c.Cell.Invert(c.X, u);
       cppUnconverged += converged ? 0 : 1;
+      ComparePatchCrossings(c, r, e, patches);
+      const bool holds = iso::HoldsField(c.Piece, c.Length, c.Middle, c.Tolerance);
+      holdsTrue += holds ? 1 : 0;
+      if (holds != (r[19] != 0))
+      {
+        const bool tie = HoldsFieldTie(c, e);
+        holdsTies += tie ? 1 : 0;
+        holdsMismatches += tie ? 0 : 1;
+      }
       const int face = iso::FaceBeyond(c.Outside);
       if (face != static_cast<int>(r[6]))
       {
@@ -336,12 +550,16 @@ int RunPrecision(int count)
       worstSlope = std::max(worstSlope, std::abs(r[5] - slope) / boundSlope);
     }
     const bool ok = cells > 0 && unconverged == 0 && faceMismatches == 0 && worstU <= 1.0 &&
-      worstValue <= 1.0 && worstSlope <= 1.0 && cppUnconverged < cells / 100 + 1;
+      worstValue <= 1.0 && worstSlope <= 1.0 && cppUnconverged < cells / 100 + 1 &&
+      patches.Mismatches == 0 && patches.Worst <= 1.0 && patches.Ties <= patches.Compared / 100 &&
+      holdsMismatches == 0 && holdsTrue > cells / 10 && holdsTrue < cells - cells / 10;
     failed += ok ? 0 : 1;
     std::cout << "| " << KindNames[kind] << " | " << name << " | " << cells << " | "
               << cppUnconverged << " | " << unconverged << " | " << worstU << " | " << worstValue
               << " | " << worstSlope << " | " << faceMismatches << " (" << ties << " ties) | "
-              << (ok ? "ok" : "FAILED") << " |" << std::endl;
+              << patches.Compared << " / " << patches.Mismatches << " (" << patches.Ties << " ties) / "
+              << patches.Worst << " | " << holdsTrue << " / " << holdsMismatches << " (" << holdsTies
+              << " ties) | " << (ok ? "ok" : "FAILED") << " |" << std::endl;
   }
   glDeleteBuffers(1, &input);
   glDeleteBuffers(1, &output);
@@ -405,7 +623,8 @@ int TestHexahedralIsoparametric(int argc, char* argv[])
   return hexraycast_osmesa::RunMain("isoparametric", [&] {
     std::cout << "| cells | precision | cases | C++ not converged | GLSL not converged where C++ "
                  "did | worst u / bound | worst value / bound | worst slope / bound | face beyond "
-                 "differs | |"
+                 "differs | patch crossings: faces / differ / worst t / bound | holds field: true / "
+                 "differ | |"
               << std::endl;
     int failed = RunPrecision<float>(count);
     failed += RunPrecision<double>(count);
