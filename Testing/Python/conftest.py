@@ -39,3 +39,23 @@ def pytest_configure(config):
         os.makedirs(temporary, exist_ok=True)
         # pytest empties its base folder first: one for each file run.
         config.option.basetemp = os.path.join(temporary, names)
+
+
+# VTK's code for a test that could not run (VTK_SKIP_RETURN_CODE, which
+# vtk_add_test_python gives ctest as SKIP_RETURN_CODE): a file any of whose
+# tests needed an X server that was not there is reported skipped, not passed.
+SKIP_RETURN_CODE = 125
+NEEDS_DISPLAY = "needs an X server"
+_skipped_without_display = []
+
+
+def pytest_runtest_logreport(report):
+    if report.skipped and NEEDS_DISPLAY in str(report.longrepr):
+        _skipped_without_display.append(report.nodeid)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    if exitstatus == 0 and _skipped_without_display:
+        print(f"\n{len(_skipped_without_display)} tests need an X server (DISPLAY is not set): "
+              f"reported skipped ({SKIP_RETURN_CODE})")
+        session.exitstatus = SKIP_RETURN_CODE
