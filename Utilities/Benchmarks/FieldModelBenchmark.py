@@ -52,10 +52,12 @@ def load(case):
     return shared_data.load(case), case
 
 
-def render(grid, volume, camera, size, model, exact):
+def render(grid, volume, camera, size, model, exact, tolerance=None):
     mapper = hexraycast.vtkHexahedralReferenceMapper()
     mapper.SetInputData(grid)
     mapper.SetFieldModel(model)
+    if tolerance is not None:
+        mapper.SetFieldTolerance(tolerance)
     mapper.SetEarlyTerminationOpacity(1.0)
     if exact:
         mapper.SetUseDoublePrecision(True)
@@ -79,11 +81,14 @@ def main():
     parser.add_argument("--size", type=int, default=128)
     parser.add_argument("--cases", nargs="*", default=CASES)
     parser.add_argument("--output", default=None)
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help="the isoparametric mapper's FieldTolerance (default: as created)")
     args = parser.parse_args()
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     lines = [f"Field models at {args.size}x{args.size}, commit {commit}, {os.cpu_count()} cores, CPU path "
              "(`Utilities/Benchmarks/FieldModelBenchmark.py`). RGB RMSE of float images; *fitted* and "
-             "*isoparametric* are the mapper's settings as created (fp32, 3 Gauss points) in each model.", "",
+             "*isoparametric* are the mapper's settings as created (fp32, 3 Gauss points) in each model"
+             + (f", the isoparametric one's FieldTolerance {args.tolerance:g}" if args.tolerance else "") + ".", "",
              "| case | cells | cells where the models differ (by over half the tolerance) | "
              "fitted truth against VTK's | fitted: s | "
              "fitted against VTK's | isoparametric: s | isoparametric against VTK's | time ratio |",
@@ -95,10 +100,10 @@ def main():
         fitted_truth, _, mapper = render(grid, volume, camera, args.size, 0, True)
         vtk_truth, truth_time, _ = render(grid, volume, camera, args.size, 1, True)
         fitted, fitted_time, _ = render(grid, volume, camera, args.size, 0, False)
-        iso, iso_time, _ = render(grid, volume, camera, args.size, 1, False)
+        iso, iso_time, iso_mapper = render(grid, volume, camera, args.size, 1, False, args.tolerance)
         mesh = mapper.GetMesh()
         low, high = mesh.GetScalarRange()
-        beyond = mesh.GetNumberOfCellsWhereModelsDiffer(0.5 * mapper.GetFieldTolerance() * (high - low))
+        beyond = mesh.GetNumberOfCellsWhereModelsDiffer(0.5 * iso_mapper.GetFieldTolerance() * (high - low))
         lines.append(f"| {title} | {mesh.GetNumberOfCells():,} | {mesh.GetNumberOfIsoparametricCells():,} "
                      f"({beyond:,}) | "
                      f"{rmse(fitted_truth, vtk_truth):.1e} | {fitted_time:.3f} | {rmse(fitted, vtk_truth):.1e} | "
