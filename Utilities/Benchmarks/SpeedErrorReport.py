@@ -310,17 +310,24 @@ def job_gpu(job, grid, volume, camera, truth):
     start = time.perf_counter()
     mesh.Update(grid, grid.GetPointData().GetScalars(), 0)
     packing = time.perf_counter() - start
-    for key, n, double, frame_name, stop, *mode in job["configs"]:
-        mode = mode[0] if mode else "gpu"
+    for key, n, double, frame_name, stop, *rest in job["configs"]:
+        mode = rest[0] if rest else "gpu"
+        distance = rest[1] if len(rest) > 1 else 1.0
         mapper = ray_cast_mapper(grid, mode, n, double, stop)
+        mapper.SetImageSampleDistance(distance)
         if frame_name == "global":
             mapper.GetMesh().SetCoefficientFrame(hexraycast.vtkHexahedralMesh.GLOBAL_FRAME)
         first, times, image = timed_frames(window, renderer, volume, mapper, job)
-        keep_image(job, key, image)
         eight = errors(window_rgb(window, size), truth)
         frame_label = "local frame" if frame_name == "local" else "global coefficients (seed)"
         if stop < 1.0:
             frame_label += f", early termination {stop:g}"
+        if distance != 1.0:
+            # Level of detail: the float capture has one value a ray, so the
+            # error is the 8-bit window's, as the peers' is.
+            frame_label += f", image sample distance {distance:g} (error of its 8-bit window)"
+            image = window_rgb(window, size)
+        keep_image(job, key, image)
         used = path_name(mapper)
         path = {"gpu": "", "cpu": " (CPU path)", "default": f" (default: {used})"}[mode]
         steps = mapper.GetLastNumberOfCellSteps() if used == "CPU" else 0
@@ -538,6 +545,11 @@ def gpu_configs(smoke, reduced=False):
     # the mapper is created (its default early termination, 0.9999).
     configs += [[f"{mode}-fp32-local-{n}", n, False, "local", 0.9999, mode]
                 for mode in ("default", "cpu") for n in ((2,) if smoke else (2, 3))]
+    # Level of detail, as VTK's ray-cast mappers offer it: one ray every
+    # 2 or 4 pixels, the image stretched over the window (the equal-error
+    # view may take it where the peer's error permits).
+    configs += [[f"default-fp32-local-2-lod{d}", 2, False, "local", 0.9999, "default", d]
+                for d in ((2,) if smoke else (2, 4))]
     groups = {}
     for c in configs:  # one subprocess per precision, frame and path (they differ only in the shader)
         groups.setdefault((c[2], c[3], c[5] if len(c) > 5 else "gpu"), []).append(c)
@@ -1225,6 +1237,11 @@ def method_text(args):
         "image, so that their error is the integration's; VTK's customary stop at 0.99 is measured as "
         "its own configuration (`-et0.99`), a speed setting, and the mapper as created (`default-`, "
         "`cpu-`: its default 0.9999). The peers have no such setting here.",
+        "- Level of detail: the mapper as created with 2 Gauss points and an image sample distance of "
+        "2 and 4 (`-lod2`, `-lod4`: one ray every 2 or 4 pixels, the image stretched over the window, "
+        "as `vtkUnstructuredGridVolumeRayCastMapper`'s `ImageSampleDistance`). Its float capture has one "
+        "value a ray, so its error is that of its 8-bit window, measured as the peers' is (over black); "
+        "the equal-error view may take it where the peer's error permits.",
     ]
 
 
@@ -1252,7 +1269,7 @@ def smoke_checks(records, args):
             problems.append("fp64 5 Gauss is not more accurate than fp32 1 Gauss")
         if not rows["cpu-adaptive"]["rmse"] < 1e-12:
             problems.append(f"adaptive reference against itself: {rows['cpu-adaptive']['rmse']}")
-        for key in ("pt", "bunyk", "bunyk-fix", "resample-64"):
+        for key in ("pt", "bunyk", "bunyk-fix", "resample-64", "default-fp32-local-2-lod2"):
             if not rows[key]["rmse"] < 0.5:
                 problems.append(f"{key} RMSE {rows[key]['rmse']} is not sane")
     except KeyError as missing:
