@@ -49,10 +49,31 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <string>
 #include <vector>
 
 namespace vtkHexahedralIsoparametric
 {
+/// Newton's tolerance on the parametric point, in double precision (the
+/// GLSL takes the larger of it and 64 ulps of its own precision).
+constexpr double NewtonTolerance = 1e-13;
+
+/// HoldsField's factor K = 16 / (50 sqrt 5), rounded up (derived there).
+constexpr double HermiteErrorFactor = 0.14311;
+
+/// The constants above as GLSL (HRC_ISO_NEWTON_TOLERANCE,
+/// HRC_ISO_HERMITE_FACTOR), for shaders/vtkHexahedralIsoparametric.glsl.
+inline std::string ConstantsGLSL()
+{
+  std::ostringstream out;
+  out.precision(17);
+  out << std::showpoint; // float literals
+  out << "#define HRC_ISO_NEWTON_TOLERANCE " << NewtonTolerance << "\n";
+  out << "#define HRC_ISO_HERMITE_FACTOR " << HermiteErrorFactor << "\n";
+  return out.str();
+}
+
 using vtkHexahedralRayIntegration::Cubic;
 using vtkHexahedralRayIntegration::dvec3;
 
@@ -137,7 +158,7 @@ struct Cell
       // most half the cube a step, and never far outside it.
       step *= size > 0.5 ? 0.5 / size : 1.0;
       u = glm::clamp(u + step, dvec3(-0.5), this->Upper);
-      if (Converged(size, previous, 1e-13))
+      if (Converged(size, previous, NewtonTolerance))
       {
         return true;
       }
@@ -445,10 +466,9 @@ inline Cubic Hermite(const Sample& fa, const Sample& fb, double h)
  */
 inline bool HoldsField(const Cubic& p, double h, const Sample& middle, double tolerance)
 {
-  constexpr double K = 0.14311; // 16 / (50 sqrt 5), rounded up
   const double e = middle.Value - vtkHexahedralRayIntegration::EvaluateCubic(p, 0.5 * h);
   const double de = middle.Slope - vtkHexahedralRayIntegration::EvaluateCubicDerivative(p, 0.5 * h);
-  return std::abs(e) + K * h * std::abs(de) <= tolerance;
+  return std::abs(e) + HermiteErrorFactor * h * std::abs(de) <= tolerance;
 }
 
 /**

@@ -7,6 +7,7 @@
 #include "vtkFloatArray.h"
 #include "vtkHexahedralReferenceMapper.h"
 #include "vtkHexahedralImageComposite.h"
+#include "vtkHexahedralIsoparametric.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkHexahedralMeshBuffers.h"
 #include "vtkHexahedralRayIntegration.h"
@@ -436,7 +437,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
                vtkHexahedralWalkGLSL) &&
         ok;
       ok = vtkShaderProgram::Substitute(
-             fs, "//VTK::HexRayCast::Isoparametric", vtkHexahedralIsoparametricGLSL) &&
+             fs, "//VTK::HexRayCast::Isoparametric",
+             vtkHexahedralIsoparametric::ConstantsGLSL() + vtkHexahedralIsoparametricGLSL) &&
         ok;
       if (!ok)
       {

@@ -101,8 +101,10 @@ HRC_AVX2 void ComputeEdgeSidesVector(const float* points,
     const __m256i bit = GroupLanes(Lanes.SplitBit, g);
     const __m256i split =
       _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_srlv_epi32(splits, bit), one), one);
-    const __m256i from = _mm256_blendv_epi8(GroupLanes(Lanes.From[0], g), GroupLanes(Lanes.From[1], g), split);
-    const __m256i to = _mm256_blendv_epi8(GroupLanes(Lanes.To[0], g), GroupLanes(Lanes.To[1], g), split);
+    const __m256i from =
+      _mm256_blendv_epi8(GroupLanes(Lanes.From[0], g), GroupLanes(Lanes.From[1], g), split);
+    const __m256i to =
+      _mm256_blendv_epi8(GroupLanes(Lanes.To[0], g), GroupLanes(Lanes.To[1], g), split);
     const __m256i same = _mm256_cmpeq_epi32(
       _mm256_permutevar8x32_epi32(id, from), _mm256_permutevar8x32_epi32(id, to));
     collapsed |= static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(same))) << (8 * g);
@@ -138,6 +140,7 @@ HRC_AVX2 void ComputeEdgeSidesVector(const float* points,
   sides.Positive = positive;
   sides.Negative = negative;
 }
+#undef HRC_AVX2
 
 //------------------------------------------------------------------------------
 bool HasVectorEdgeSides()
@@ -181,9 +184,9 @@ std::string TablesGLSL()
   for (int f = 0; f < 6; ++f)
   {
     out << "  if (((topology >> " << f << ") & 1) == 0) {";
-    edge(12 + f, HexFaces[f][0], HexFaces[f][2]);
+    edge(12 + f, EdgeEnd(12 + f, 0, 0), EdgeEnd(12 + f, 0, 1));
     out << " } else {";
-    edge(12 + f, HexFaces[f][1], HexFaces[f][3]);
+    edge(12 + f, EdgeEnd(12 + f, 1, 0), EdgeEnd(12 + f, 1, 1));
     out << " } \\\n";
   }
   for (int e = 0; e < NumberOfEdges; ++e)

@@ -102,6 +102,14 @@ constexpr int HexEdges[12][2] = { { 0, 1 }, { 1, 2 }, { 3, 2 }, { 0, 3 }, { 4, 5
   { 7, 6 }, { 4, 7 }, { 0, 4 }, { 1, 5 }, { 2, 6 }, { 3, 7 } };
 constexpr int NumberOfEdges = 18;
 
+/// The ends (local vertices) of edge e where its face is split along
+/// diagonal s: the same for both splits below 12, HexFaces[f][s] to
+/// HexFaces[f][s + 2] for edge 12 + f.
+constexpr int EdgeEnd(int e, int s, int end)
+{
+  return e < 12 ? HexEdges[e][end] : HexFaces[e - 12][s + 2 * end];
+}
+
 /// The repeated points by which a hexahedron's layout holds the other
 /// linear cells (vtkHexahedralMesh's WedgeToHex, PyramidToHex, TetraToHex):
 /// the top face collapsed to one point (a pyramid's apex, a tetrahedron's
@@ -258,8 +266,7 @@ constexpr bool TrianglesMatchFaces()
   ForEachTriangleSide([&match](int f, int s, int k, int j) {
     const int e = Triangles.Edge[f][s][k][j], sense = Triangles.Sense[f][s][k][j];
     const int a = Triangles.Vertex[f][s][k][j], b = Triangles.Vertex[f][s][k][(j + 1) % 3];
-    const int start = e < 12 ? HexEdges[e][0] : HexFaces[f][s];
-    const int end = e < 12 ? HexEdges[e][1] : HexFaces[f][s + 2];
+    const int start = EdgeEnd(e, s, 0), end = EdgeEnd(e, s, 1);
     const unsigned forward = Masks.Forward[f][s][k], backward = Masks.Backward[f][s][k];
     int edges = 0;
     for (int bit = 0; bit < NumberOfEdges; ++bit)
@@ -480,14 +487,6 @@ struct EdgeSides
   unsigned Negative; ///< bit e: edge e's sign is -1 (neither: collapsed, or along the ray)
 };
 
-/// The ends (local vertices) of edge e where its face is split along
-/// diagonal s: the same for both splits below 12, HexFaces[f][s] to
-/// HexFaces[f][s + 2] for edge 12 + f.
-constexpr int EdgeEnd(int e, int s, int end)
-{
-  return e < 12 ? HexEdges[e][end] : HexFaces[e - 12][s + 2 * end];
-}
-
 /// The cell's edge sides (EdgeSide of each), in the precision of its
 /// points: the twin of the GLSL's HRC_CELL_SIDES.
 template <typename Real>
@@ -541,13 +540,12 @@ template <typename Real>
 inline void CellEdgeSides(
   const Real* points, const int ids[8], int topology, const Line<Real>& line, EdgeSides<Real>& sides)
 {
-  if (std::is_same<Real, float>::value)
+  if constexpr (std::is_same<Real, float>::value)
   {
     static const bool vector = HasVectorEdgeSides();
     if (vector)
     {
-      ComputeEdgeSidesVector(reinterpret_cast<const float*>(points), ids, topology,
-        reinterpret_cast<const Line<float>&>(line), reinterpret_cast<EdgeSides<float>&>(sides));
+      ComputeEdgeSidesVector(points, ids, topology, line, sides);
       return;
     }
   }

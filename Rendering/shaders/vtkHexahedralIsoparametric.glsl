@@ -18,10 +18,10 @@
 // One difference from the C++: a cell's points are taken relative to its
 // first point, so that in single precision Newton's method converges to the
 // precision of the cell rather than of the mesh's coordinates. Its
-// tolerance is the C++'s (1e-13) in double precision, and 64 ulps of the
-// parametric cube in single.
+// tolerance is the C++'s (HRC_ISO_NEWTON_TOLERANCE, 1e-13) in double
+// precision, and 64 ulps of the parametric cube in single.
 
-#define HRC_ISO_NEWTON max(hrc_real(1.0e-13), 64.0 * HRC_EPSILON)
+#define HRC_ISO_NEWTON max(hrc_real(HRC_ISO_NEWTON_TOLERANCE), 64.0 * HRC_EPSILON)
 
 // Loops over a cell's 8 vertices are written out: llvmpipe counts every
 // loop iteration of an invocation against one budget (65,535), which loops
@@ -524,7 +524,7 @@ bool hrcIsoHoldsField(hrc_vec4 p, hrc_real h, hrc_vec2 middle, hrc_real toleranc
 {
   hrc_real e = middle.x - hrcEvaluateCubic(p, 0.5 * h);
   hrc_real de = middle.y - hrcEvaluateCubicDerivative(p, 0.5 * h);
-  return abs(e) + 0.14311 * h * abs(de) <= tolerance;
+  return abs(e) + HRC_ISO_HERMITE_FACTOR * h * abs(de) <= tolerance;
 }
 
 // The field over [t0, t1] as pieces whose cubics are within `tolerance` of

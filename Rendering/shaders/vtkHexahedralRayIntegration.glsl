@@ -567,24 +567,21 @@ bool hrcPassSegment(hrc_vec4 f, hrc_real length, inout hrcIsoTrack track)
 }
 #endif
 
-// The segment [0, length] of one cell: split at the extrema of f into
-// monotone pieces, and at every node crossing (and iso-surface crossing)
-// inside them, in order; each span between crossings and extrema is
-// integrated as soon as it is known, each surface composited where it is crossed. `track`
-// carries the field from the previous cell to this one's end. Stops early
-// once the opacity reaches stopOpacity.
 #if !defined(HRC_ISOSURFACES) && !defined(HRC_SURFACES_ONLY)
-// The segment's spans between its `ends` (0, its extrema, its length) where
-// the field stays strictly inside one piece of the transfer function at
-// them and at the spans' middles: no node is crossed, and each span takes
-// that piece (vtkHexahedralReferenceMapper's IntegrateWithinPiece). Returns
-// false, having done nothing, where the field leaves the piece.
+// Whether f(s) lies strictly inside piece `piece` of the table's n nodes
+// (between nodes piece - 1 and piece; unbounded below the first and above
+// the last).
 bool hrcInsidePiece(hrc_vec4 f, hrc_real s, int piece, int n, hrc_real low, hrc_real high)
 {
   hrc_real v = hrcEvaluateCubic(f, s);
   return (piece == 0 || v > low) && (piece == n || v < high);
 }
 
+// The segment's spans between its `ends` (0, its extrema, its length) where
+// the field stays strictly inside one piece of the transfer function at
+// them and at the spans' middles: no node is crossed, and each span takes
+// that piece (vtkHexahedralReferenceMapper's IntegrateWithinPiece). Returns
+// false, having done nothing, where the field leaves the piece.
 bool hrcIntegrateWithinPiece(hrc_vec4 f, hrc_real ends[4], int nEnds, hrc_real stopOpacity,
   inout hrcRayAccumulator acc)
 {
@@ -620,6 +617,12 @@ bool hrcIntegrateWithinPiece(hrc_vec4 f, hrc_real ends[4], int nEnds, hrc_real s
 }
 #endif
 
+// The segment [0, length] of one cell: split at the extrema of f into
+// monotone pieces, and at every node crossing (and iso-surface crossing)
+// inside them, in order; each span between crossings and extrema is
+// integrated as soon as it is known, each surface composited where it is crossed. `track`
+// carries the field from the previous cell to this one's end. Stops early
+// once the opacity reaches stopOpacity.
 void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
   inout hrcRayAccumulator acc, inout hrcIsoTrack track)
 {

@@ -235,7 +235,7 @@ Case MakeCase(int kind, std::mt19937_64& random)
   c.Middle.Value = round(vtkHexahedralRayIntegration::EvaluateCubic(c.Piece, middle) +
     0.8 * c.Tolerance * coefficient(random));
   c.Middle.Slope = round(vtkHexahedralRayIntegration::EvaluateCubicDerivative(c.Piece, middle) +
-    0.8 * c.Tolerance / (0.14311 * c.Length) * coefficient(random));
+    0.8 * c.Tolerance / (iso::HermiteErrorFactor * c.Length) * coefficient(random));
   return c;
 }
 
@@ -307,7 +307,7 @@ PatchRounding PatchCrossingRounding(const iso::Cell& cell, int face, const dvec3
   r.B = (dQa * b * b + dQb * std::abs(b) + dQc) / slope + m * e * std::abs(b);
   const double e0 = v.A2.x * b + v.B2.x, e1 = v.A2.y * b + v.B2.y;
   const int k = std::abs(e0) >= std::abs(e1) ? 0 : 1;
-  const double numerator = std::abs(v.C2[k] * b + v.D2[k]) + 0.0;
+  const double numerator = std::abs(v.C2[k] * b + v.D2[k]);
   const double dNumerator = std::abs(v.C2[k]) * r.B + s * (std::abs(b) + 1.0) + m * e * numerator;
   const double dDenominator = std::abs(v.A2[k]) * r.B + s * (std::abs(b) + 1.0) +
     m * e * std::abs(k == 0 ? e0 : e1);
@@ -401,7 +401,7 @@ void ComparePatchCrossings(const Case& c, const Real* results, double e, PatchTw
 // the values summed, in each precision).
 bool HoldsFieldTie(const Case& c, double e)
 {
-  const double m = 64.0, K = 0.14311, s = 0.5 * c.Length;
+  const double m = 64.0, K = iso::HermiteErrorFactor, s = 0.5 * c.Length;
   const iso::Cubic& p = c.Piece;
   const double e0 = c.Middle.Value - vtkHexahedralRayIntegration::EvaluateCubic(p, s);
   const double e1 = c.Middle.Slope - vtkHexahedralRayIntegration::EvaluateCubicDerivative(p, s);
@@ -435,7 +435,8 @@ int RunPrecision(int count)
   const char* name = fp64 ? "double" : "single";
   std::string source = hexraycast_osmesa::ComputeHeader(fp64);
   std::string main = ComputeMain();
-  hexraycast_osmesa::Replace(main, "//VTK::Isoparametric", vtkHexahedralIsoparametricGLSL);
+  hexraycast_osmesa::Replace(
+    main, "//VTK::Isoparametric", iso::ConstantsGLSL() + vtkHexahedralIsoparametricGLSL);
   source += main;
   const GLuint program = Compile(source);
   if (!program)
@@ -480,7 +481,7 @@ int RunPrecision(int count)
     hexraycast_osmesa::ReadBuffer<Real>(output, static_cast<size_t>(ResultSize) * count);
 
   const double e = std::numeric_limits<Real>::epsilon(), m = 64.0;
-  const double tol = std::max(1e-13, m * e);
+  const double tol = std::max(iso::NewtonTolerance, m * e);
   int failed = 0;
   for (int kind = 0; kind < 3; ++kind)
   {
@@ -572,7 +573,7 @@ int RunPrecision(int count)
 int CheckPatchCrossings(int count)
 {
   std::mt19937_64 random(20261218);
-  const double e = std::numeric_limits<double>::epsilon(), m = 64.0, tol = 1e-13;
+  const double e = std::numeric_limits<double>::epsilon(), m = 64.0, tol = iso::NewtonTolerance;
   int crossings = 0, unconverged = 0, outside = 0;
   double worst = 0.0;
   for (int k = 0; k < count; ++k)

@@ -1238,7 +1238,8 @@ def method_text(args):
         "its own configuration (`-et0.99`), a speed setting, and the mapper as created (`default-`, "
         "`cpu-`: its default 0.9999). The peers have no such setting here.",
         "- Level of detail: the mapper as created with 2 Gauss points and an image sample distance of "
-        "2 and 4 (`-lod2`, `-lod4`: one ray every 2 or 4 pixels, the image stretched over the window, "
+        + ("2 (`-lod2`: one ray every 2 pixels" if args.smoke else
+           "2 and 4 (`-lod2`, `-lod4`: one ray every 2 or 4 pixels") + ", the image stretched over the window, "
         "as `vtkUnstructuredGridVolumeRayCastMapper`'s `ImageSampleDistance`). Its float capture has one "
         "value a ray, so its error is that of its 8-bit window, measured as the peers' is (over black); "
         "the equal-error view may take it where the peer's error permits.",
