@@ -527,12 +527,12 @@ dvec3 GaussRemainder(
   const Cubic& fLocal, const SpanOptics& o, double a, double b, const GaussLegendreRule& rule)
 {
   const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
-  dvec3 sum(0.0);
+  double sum = 0.0;
   for (size_t j = 0; j < rule.Nodes.size(); ++j)
   {
     sum += rule.Weights[j] * EmissionRemainder(fLocal, o, mid + half * rule.Nodes[j]);
   }
-  return half * sum;
+  return o.ColorSlope * (half * sum);
 }
 
 SpanResult FinishSpan(const Cubic& fLocal, const SpanOptics& o, double length, const dvec3& remainder)
@@ -541,6 +541,7 @@ SpanResult FinishSpan(const Cubic& fLocal, const SpanOptics& o, double length, c
   r.OpticalDepth = OpticalDepth(fLocal, o, length);
   const dvec3 colorEnd = o.ColorBase + o.ColorSlope * (EvaluateCubic(fLocal, length) - o.ScalarBase);
   const double opacity = Opacity(r.OpticalDepth);
+  r.Opacity = opacity;
   // The colour stays between the table's two nodes, so the emission stays
   // between their colours times the opacity; this holds the result there
   // where rounding or a tangled cell's field would leave it.

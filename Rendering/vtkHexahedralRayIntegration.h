@@ -636,11 +636,15 @@ inline double Opacity(double tau)
   return 1.0 - std::exp(-tau);
 }
 
-/// The part of the emission integrand that the quadrature sees: C'(h) E(h).
-inline dvec3 EmissionRemainder(const Cubic& fLocal, const SpanOptics& o, double h)
+/**
+ * The part of the emission integrand that the quadrature sees, C'(h) E(h),
+ * over the piece's colour slope (C' = ColorSlope f', a constant vector
+ * times f'): f'(h) E(h). The quadrature sums it and scales the sum once.
+ */
+inline double EmissionRemainder(const Cubic& fLocal, const SpanOptics& o, double h)
 {
   const double df = EvaluateCubicDerivative(fLocal, h);
-  return o.ColorSlope * (df * Opacity(OpticalDepth(fLocal, o, h)));
+  return df * Opacity(OpticalDepth(fLocal, o, h));
 }
 
 /// Premultiplied colour and opacity of one span, seen from its front.
@@ -648,6 +652,7 @@ struct SpanResult
 {
   dvec3 Color = dvec3(0.0);
   double OpticalDepth = 0.0;
+  double Opacity = 0.0; ///< Opacity(OpticalDepth), which the span's colour needed too
 };
 
 /**
@@ -699,7 +704,7 @@ struct RayAccumulator
   {
     const double transmittance = 1.0 - this->Opacity;
     this->Color += transmittance * span.Color;
-    this->Opacity += transmittance * vtkHexahedralRayIntegration::Opacity(span.OpticalDepth);
+    this->Opacity += transmittance * span.Opacity;
   }
   double Alpha() const { return this->Opacity; }
   double Transmittance() const { return 1.0 - this->Opacity; }

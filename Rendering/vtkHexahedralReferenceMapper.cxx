@@ -517,12 +517,10 @@ private:
     }
   }
 
-  // The ray in a cell's frame from t0 on, and the cell's fitted field.
+  // The ray in a cell's frame from t0 on.
   struct CellFrame
   {
     dvec3 Q0, DQ; // the ray's point at t0 and its direction, in the frame
-    glm::dmat3 ToLocal;
-    double Coefficients[8];
   };
 
   // The fitted field along the ray in `cell` from t0 on, as a cubic in t - t0.
@@ -530,15 +528,26 @@ private:
   {
     const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
     const dvec3 origin(c.Origin[0], c.Origin[1], c.Origin[2]);
-    std::copy(c.Coefficients, c.Coefficients + 8, frame.Coefficients);
-    frame.ToLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
-      c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0], c.ToLocal[2][1],
-      c.ToLocal[2][2]));
+    double coefficients[8];
+    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
     const dvec3 q0 = ToLocal(c, ray.Origin + t0 * ray.Direction - origin);
     const dvec3 dq = ToLocal(c, ray.Direction);
     frame.Q0 = q0;
     frame.DQ = dq;
-    return RayCubic(frame.Coefficients, q0, dq);
+    return RayCubic(coefficients, q0, dq);
+  }
+
+  // The fitted field's gradient in `cell` at the frame point q, in data
+  // coordinates (the frame's matrix transposed times the frame's gradient).
+  dvec3 FittedGradient(int cell, const dvec3& q) const
+  {
+    const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
+    double coefficients[8];
+    std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
+    const glm::dmat3 toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1],
+      c.ToLocal[0][2], c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0],
+      c.ToLocal[2][1], c.ToLocal[2][2]));
+    return glm::transpose(toLocal) * TrilinearGradient(coefficients, q);
   }
 
   // A vector in the frame of cell c (its ToLocal rows times v, summed as
@@ -852,7 +861,7 @@ private:
         }
         else
         {
-          gradient = glm::transpose(frame.ToLocal) * TrilinearGradient(frame.Coefficients, q);
+          gradient = this->FittedGradient(cell, q);
         }
         this->AddSurface(b.Surface, ray, t0 + s, gradient, EvaluateCubicDerivative(f, s), acc, stats);
       }

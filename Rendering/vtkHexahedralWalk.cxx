@@ -88,11 +88,14 @@ HRC_AVX2 void ComputeEdgeSidesVector(const float* points,
 {
   const __m256i id = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(ids));
   const __m256i index = _mm256_add_epi32(_mm256_add_epi32(id, id), id);
+  const __m256 ux = AnchoredCoordinate(points, index, line, line.Axes[0]);
+  const __m256 uy = AnchoredCoordinate(points, index, line, line.Axes[1]);
   const __m256 z = AnchoredCoordinate(points, index, line, line.Axes[2]);
-  const __m256 x = _mm256_sub_ps(AnchoredCoordinate(points, index, line, line.Axes[0]),
-    _mm256_mul_ps(_mm256_set1_ps(line.Shear[0]), z));
-  const __m256 y = _mm256_sub_ps(AnchoredCoordinate(points, index, line, line.Axes[1]),
-    _mm256_mul_ps(_mm256_set1_ps(line.Shear[1]), z));
+  _mm256_storeu_ps(sides.U[line.Axes[0]], ux);
+  _mm256_storeu_ps(sides.U[line.Axes[1]], uy);
+  _mm256_storeu_ps(sides.U[line.Axes[2]], z);
+  const __m256 x = _mm256_sub_ps(ux, _mm256_mul_ps(_mm256_set1_ps(line.Shear[0]), z));
+  const __m256 y = _mm256_sub_ps(uy, _mm256_mul_ps(_mm256_set1_ps(line.Shear[1]), z));
   const __m256i splits = _mm256_set1_epi32(topology);
   const __m256i one = _mm256_set1_epi32(1);
   unsigned positive = 0, zero = 0, collapsed = 0;

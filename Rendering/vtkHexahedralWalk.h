@@ -71,6 +71,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <initializer_list>
 #include <limits>
 #include <string>
@@ -255,6 +256,52 @@ constexpr TriangleMasks MakeTriangleMasks()
 }
 inline constexpr TriangleMasks Masks = MakeTriangleMasks();
 
+/// Masks for each of the 64 splits of a cell's faces (its topology's low 6
+/// bits), triangle 2 f + k, as one word: Forward in bits 0 to 17, Backward
+/// in bits 32 to 49 (CrossedTriangles' test, with no lookup by split).
+struct TriangleWords
+{
+  std::uint64_t Word[64][12];
+};
+
+constexpr TriangleWords MakeTriangleWords()
+{
+  TriangleWords words{};
+  for (int splits = 0; splits < 64; ++splits)
+  {
+    for (int f = 0; f < 6; ++f)
+    {
+      const int s = (splits >> f) & 1;
+      for (int k = 0; k < 2; ++k)
+      {
+        words.Word[splits][2 * f + k] = Masks.Forward[f][s][k] |
+          (static_cast<std::uint64_t>(Masks.Backward[f][s][k]) << 32);
+      }
+    }
+  }
+  return words;
+}
+inline constexpr TriangleWords Words = MakeTriangleWords();
+
+/**
+ * The triangles (bit 2 f + k) whose forward edges all have their sign in
+ * `withWanted` and backward edges in `withOther`: those the line crosses
+ * the way wanted. Without a branch per triangle: which one is crossed
+ * changes from cell to cell, and such branches are mispredicted.
+ */
+inline unsigned CrossedTriangles(int topology, unsigned withWanted, unsigned withOther)
+{
+  const std::uint64_t lacking = ~(withWanted | (static_cast<std::uint64_t>(withOther) << 32));
+  const std::uint64_t* word = Words.Word[topology & 63];
+  unsigned crossed = 0;
+  HRC_WALK_UNROLL(12)
+  for (int t = 0; t < 12; ++t)
+  {
+    crossed |= static_cast<unsigned>((word[t] & lacking) == 0) << t;
+  }
+  return crossed;
+}
+
 /// Whether the tables are the faces' triangles: each triangle's vertices are
 /// its face's in DiagonalSplit's order, each side runs along its edge
 /// (HexEdges, or 12 + f, face f's diagonal from position s) from vertex j to
@@ -282,6 +329,21 @@ constexpr bool TrianglesMatchFaces()
   return match;
 }
 static_assert(TrianglesMatchFaces(), "the walk's triangle tables do not match the faces");
+
+/// The index of the lowest set bit of `bits` (not 0).
+inline int LowestBit(unsigned bits)
+{
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctz(bits);
+#else
+  int i = 0;
+  while (!((bits >> i) & 1u))
+  {
+    ++i;
+  }
+  return i;
+#endif
+}
 
 /// The ray's line for the side tests, in the precision of the stored points.
 template <typename Real>
@@ -485,7 +547,22 @@ struct EdgeSides
   Real Side[24];
   unsigned Positive; ///< bit e: edge e's sign is +1
   unsigned Negative; ///< bit e: edge e's sign is -1 (neither: collapsed, or along the ray)
+  /// The points' offsets from the line's anchor (PointOffset::U), by axis
+  /// and vertex, for the crossings' t.
+  Real U[3][8];
 };
+
+/// Vertex v's offset as CrossingT reads it (U only), from the sides' record.
+template <typename Real>
+inline PointOffset<Real> OffsetOf(const EdgeSides<Real>& sides, int v)
+{
+  PointOffset<Real> o;
+  o.U[0] = sides.U[0][v];
+  o.U[1] = sides.U[1][v];
+  o.U[2] = sides.U[2][v];
+  o.X = o.Y = 0.0;
+  return o;
+}
 
 /// The cell's edge sides (EdgeSide of each), in the precision of its
 /// points: the twin of the GLSL's HRC_CELL_SIDES.
@@ -498,6 +575,10 @@ void ComputeEdgeSides(
   for (int v = 0; v < 8; ++v)
   {
     OffsetPoint(points + 3 * ids[v], line, offsets[v]);
+    for (int i = 0; i < 3; ++i)
+    {
+      sides.U[i][v] = offsets[v].U[i];
+    }
   }
   unsigned positive = 0, negative = 0;
   const auto edgeSide = [&](int e, int a, int b) {
@@ -571,12 +652,7 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   CellEdgeSides(points, ids, topology, line, sides);
   const Real* side = sides.Side;
   const unsigned positive = sides.Positive, negative = sides.Negative;
-  // A point's offset, for the few triangles crossed (the sides no longer need them).
-  const auto offset = [&](int v) {
-    PointOffset<Real> o;
-    OffsetPoint(points + 3 * ids[v], line, o);
-    return o;
-  };
+  const auto offset = [&](int v) { return OffsetOf(sides, v); };
   const bool inverted = ((topology >> vtkHexahedralMesh::InvertedBit) & 1) != 0;
   const int wanted = (inverted ? -1 : 1) * (leaving ? 1 : -1);
   // The triangles crossed the way asked, by their edges' signs alone: those
@@ -585,18 +661,9 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   const unsigned withOther = wanted > 0 ? negative : positive;
   int crossed[12];
   int nCrossed = 0;
-  HRC_WALK_UNROLL(6)
-  for (int f = 0; f < 6; ++f)
+  for (unsigned bits = CrossedTriangles(topology, withWanted, withOther); bits != 0; bits &= bits - 1)
   {
-    const int s = (topology >> f) & 1;
-    for (int k = 0; k < 2; ++k)
-    {
-      const unsigned forward = Masks.Forward[f][s][k], backward = Masks.Backward[f][s][k];
-      if (((withWanted & forward) | (withOther & backward)) == (forward | backward))
-      {
-        crossed[nCrossed++] = 2 * f + k;
-      }
-    }
+    crossed[nCrossed++] = LowestBit(bits);
   }
   const auto crossingT = [&](int f, int k) {
     const int s = (topology >> f) & 1;

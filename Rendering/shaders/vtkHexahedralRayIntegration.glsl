@@ -308,11 +308,12 @@ hrc_real hrcOpacity(hrc_real tau)
   return 1.0 - hrcExp(-tau);
 }
 
-// C'(h) E(h): what the quadrature integrates.
-hrc_vec3 hrcEmissionRemainder(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real h)
+// C'(h) E(h), what the quadrature integrates, over the colour slope:
+// f'(h) E(h). The quadrature sums it and scales the sum once.
+hrc_real hrcEmissionRemainder(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real h)
 {
   hrc_real df = hrcEvaluateCubicDerivative(fLocal, h);
-  return o.ColorSlope * (df * hrcOpacity(hrcOpticalDepth(fLocal, o, h)));
+  return df * hrcOpacity(hrcOpticalDepth(fLocal, o, h));
 }
 
 struct hrcSpanResult
@@ -329,12 +330,13 @@ hrcSpanResult hrcIntegrateSpanGauss(hrc_vec4 fLocal, hrcSpanOptics o, hrc_real l
   if (o.ColorSlope != hrc_vec3(0.0))
   {
     hrc_real halfLength = 0.5 * length;
+    hrc_real sum = 0.0;
     for (int j = 0; j < HRC_GAUSS_POINTS; ++j)
     {
-      remainder += hrcGaussWeights[j] *
+      sum += hrcGaussWeights[j] *
         hrcEmissionRemainder(fLocal, o, halfLength + halfLength * hrcGaussNodes[j]);
     }
-    remainder *= halfLength;
+    remainder = o.ColorSlope * (halfLength * sum);
   }
   hrcSpanResult r;
   r.OpticalDepth = hrcOpticalDepth(fLocal, o, length);

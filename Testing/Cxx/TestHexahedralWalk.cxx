@@ -305,7 +305,8 @@ void CompareVectorSides(const float* points, const int* c, const walk::Line<floa
   ++w.VectorCells;
   w.VectorTies += tie ? 1 : 0;
   w.VectorMismatches += std::memcmp(scalar.Side, simd.Side, sizeof(float) * walk::NumberOfEdges) != 0 ||
-      scalar.Positive != simd.Positive || scalar.Negative != simd.Negative
+      std::memcmp(scalar.U, simd.U, sizeof(scalar.U)) != 0 || scalar.Positive != simd.Positive ||
+      scalar.Negative != simd.Negative
     ? 1
     : 0;
 }
