@@ -87,11 +87,24 @@ public:
     this->Nodes.clear();
     this->Order.resize(count);
     std::vector<dvec3> centres(count);
+    double size = 0.0; // the largest coordinate (the points are shifted to the mesh's centre)
     for (int i = 0; i < count; ++i)
     {
       this->Order[i] = i;
       centres[i] = (this->Point(i, 0) + this->Point(i, 1) + this->Point(i, 2)) / 3.0;
+      for (int k = 0; k < 3; ++k)
+      {
+        const dvec3 p = glm::abs(this->Point(i, k));
+        size = std::max(size, std::max(p.x, std::max(p.y, p.z)));
+      }
     }
+    // The triangle test places the points across the line in the stored
+    // precision (p - anchor, then sheared): its line is off the exact one by
+    // a few roundings of offsets up to twice the size, so that it can claim
+    // a triangle whose box the exact line misses by as much (a line through
+    // an edge of an axis-aligned face, whose box is flat, in single
+    // precision). The boxes are padded by more than that.
+    this->RoundingPad = 32.0 * std::numeric_limits<Real>::epsilon() * size;
     if (count > 0)
     {
       this->Nodes.reserve(2 * count / LeafSize + 2);
@@ -192,9 +205,11 @@ private:
       }
     }
     // Padded by 1e-9 of its largest extent (not of each: a box of one flat
-    // face would have none across it), for the rounding of the slab tests.
+    // face would have none across it), for the rounding of the slab tests,
+    // and by RoundingPad, for the triangle test's.
     const dvec3 extents = high - low;
-    const dvec3 pad(1e-9 * std::max(extents.x, std::max(extents.y, extents.z)) + 1e-300);
+    const dvec3 pad(
+      1e-9 * std::max(extents.x, std::max(extents.y, extents.z)) + this->RoundingPad + 1e-300);
     this->Nodes[index].Low = low - pad;
     this->Nodes[index].High = high + pad;
     if (end - begin <= LeafSize)
@@ -255,6 +270,7 @@ private:
   const Mesh::CellOf<Real>* Cells = nullptr;
   std::vector<Node> Nodes;
   std::vector<int> Order;
+  double RoundingPad = 0.0; // added to every box's padding (Build)
 };
 
 // What one ray did.

@@ -562,5 +562,29 @@ def test_boundary_hierarchy_boxes_hold_the_line_of_the_triangle_test():
         assert np.abs(single - exact).max() <= 64 * 2.0 ** -24 * (1 + cells)
 
 
+
+def test_boundary_boxes_hold_the_rounding_of_the_triangle_test():
+    """The triangle test places the points across the line in the stored
+    precision, so in single precision its line is off the exact one by a few
+    float roundings of the offsets, far more than the boxes' padding of 1e-9
+    of their extent. Where the ray passes within that rounding of an edge of
+    an axis-aligned boundary face, whose box is flat, the test can claim the
+    triangle on one side while the exact line misses its box and the
+    triangle on the other side is not claimed: the ray missed the mesh. This
+    ray of the 22^3 lattice (the speed-against-error report's view, pixel
+    (42, 96) at 256 x 256) entered it in double precision and missed it in
+    single until the boxes were padded by that rounding too."""
+    grid = shared_data.load("lattice22")
+    volume = scenes.data_volume(grid)
+    origin = (0.7814563292220105, -0.36828940852438097, 0.755290517497332)
+    direction = (-0.6893305307747295, 0.5479972035914645, -0.4738380358284514)
+    results = single_and_double_ray(grid, volume, origin, direction, 1.780910357396939)
+    (single, cells_single, entries_single), (exact, cells, entries) = results[False], results[True]
+    print(f"single: {cells_single} cells, {entries_single} entries; double: {cells}, {entries}")
+    assert entries_single == entries == 1, "the ray enters the mesh once"
+    assert exact[3] > 0.5
+    assert np.abs(single - exact).max() <= 64 * 2.0 ** -24 * (1 + cells)
+
+
 if __name__ == "__main__":
     sys.exit(main())
