@@ -279,6 +279,7 @@ struct RayStatistics
   int Cells = 0;
   int Spans = 0;
   int Skipped = 0; // cells crossed without integrating
+  int WithinPiece = 0; // segments integrated by IntegrateWithinPiece
   int Entries = 0;
   bool Truncated = false;
   std::vector<int>* Path = nullptr; // the cells visited, if wanted
@@ -315,6 +316,10 @@ public:
   const SurfaceShading* Shading = nullptr; // iso-surfaces, or none
   const unsigned char* Invisible = nullptr; // per cell: crossed without integrating, or none
   bool Volume = true;                      // integrate the emission
+  // Segments strictly inside one piece of the transfer function take
+  // IntegrateWithinPiece; HEXRAYCAST_NO_PIECE_SHORTCUT in the environment
+  // sends them through SplitSegment too, so that a test can compare the two.
+  bool PieceShortcut = true;
   bool CellData = false; // the field is constant in each cell (vtkHexahedralMesh::GetCellData)
   int Projection = 0;    // +1, -1: maximum or minimum intensity projection instead of the integral
   const float* PointGradients = nullptr; // smooth surface normals: 3 per point, or none
@@ -841,8 +846,10 @@ private:
     const double jump = f.x - track.Value; // at the entry face, where the track is known
     static const std::vector<double> noSurfaces;
     const std::vector<double>& surfaces = this->Shading ? this->Shading->Iso.Value : noSurfaces;
-    if (this->Volume && surfaces.empty() && this->IntegrateWithinPiece(f, length, integrate, acc, stats))
+    if (this->Volume && surfaces.empty() && this->PieceShortcut &&
+      this->IntegrateWithinPiece(f, length, integrate, acc, stats))
     {
+      ++stats.WithinPiece;
       return;
     }
     SplitSegment(f, length, this->Volume ? this->Table : nullptr, surfaces, track, breaks);
@@ -1009,6 +1016,8 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Table = &this->Table;
     w.Pieces = this->Pieces.data();
     w.Volume = this->Volume;
+    static const bool pieceShortcut = std::getenv("HEXRAYCAST_NO_PIECE_SHORTCUT") == nullptr;
+    w.PieceShortcut = pieceShortcut;
     w.CellData = this->Mesh->GetCellData();
     w.Projection = this->Projection;
     w.PointGradients = this->SmoothNormals ? this->Mesh->GetPointGradients() : nullptr;
@@ -1384,6 +1393,7 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   cellsPerRay->Fill(0);
   output->GetPointData()->AddArray(cellsPerRay);
   this->NumberOfTruncatedRays = this->NumberOfCellSteps = this->NumberOfSkippedCells = 0;
+  this->NumberOfSegmentsWithinPiece = 0;
   if (!this->PrepareScene(volume))
   {
     return;
@@ -1401,7 +1411,7 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   vtkMatrix4x4* projection = camera->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0);
   double ndcToWorld[16];
   vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
-  std::atomic<vtkIdType> truncated(0), steps(0), skipped(0);
+  std::atomic<vtkIdType> truncated(0), steps(0), skipped(0), withinPiece(0);
   double* pixels = rgba->GetPointer(0);
   int* cellCounts = cellsPerRay->GetPointer(0);
   // Square tiles of rays, in parallel: neighbouring rays cross the same
@@ -1412,7 +1422,7 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   in.WithWalker(this, [&](const auto& walker) {
   vtkHexahedralThreads::For(0, static_cast<vtkIdType>(tilesX) * tilesY, [&](vtkIdType tileBegin, vtkIdType tileEnd) {
     std::vector<SegmentBreak> breaks;
-    vtkIdType rowTruncated = 0, rowSteps = 0, rowSkipped = 0;
+    vtkIdType rowTruncated = 0, rowSteps = 0, rowSkipped = 0, rowWithinPiece = 0;
     for (vtkIdType k = tileBegin; k < tileEnd; ++k)
     {
       const int x0 = static_cast<int>(k % tilesX) * tile, y0 = static_cast<int>(k / tilesX) * tile;
@@ -1464,17 +1474,20 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
         rowTruncated += stats.Truncated ? 1 : 0;
         rowSteps += stats.Cells;
         rowSkipped += stats.Skipped;
+        rowWithinPiece += stats.WithinPiece;
       }
     }
     truncated += rowTruncated;
     steps += rowSteps;
     skipped += rowSkipped;
+    withinPiece += rowWithinPiece;
   });
     return 0;
   });
   this->NumberOfTruncatedRays = truncated;
   this->NumberOfCellSteps = steps;
   this->NumberOfSkippedCells = skipped;
+  this->NumberOfSegmentsWithinPiece = withinPiece;
   if (this->NumberOfTruncatedRays)
   {
     vtkWarningMacro(<< this->NumberOfTruncatedRays << " rays stopped at MaximumStepsPerRay ("
@@ -1627,5 +1640,6 @@ void vtkHexahedralReferenceMapper::PrintSelf(ostream& os, vtkIndent indent)
   os << indent << "NumberOfTruncatedRays: " << this->NumberOfTruncatedRays << "\n";
   os << indent << "NumberOfCellSteps: " << this->NumberOfCellSteps << "\n";
   os << indent << "NumberOfSkippedCells: " << this->NumberOfSkippedCells << "\n";
+  os << indent << "NumberOfSegmentsWithinPiece: " << this->NumberOfSegmentsWithinPiece << "\n";
   os << indent << "NumberOfCellClassifications: " << this->NumberOfCellClassifications << "\n";
 }

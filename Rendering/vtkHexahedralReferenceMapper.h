@@ -230,6 +230,12 @@ public:
   vtkGetMacro(NumberOfSkippedCells, vtkIdType);
   ///@}
 
+  /// Segments of the last RenderImage or Render whose field stays strictly
+  /// inside one piece of the transfer function, integrated without its
+  /// node search (volume without iso-surfaces; the same spans and optics,
+  /// to the bit, as the search gives).
+  vtkGetMacro(NumberOfSegmentsWithinPiece, vtkIdType);
+
   void Render(vtkRenderer* renderer, vtkVolume* volume) override;
   void ReleaseGraphicsResources(vtkWindow* window) override;
 
@@ -249,6 +255,7 @@ protected:
   vtkIdType NumberOfTruncatedRays = 0;
   vtkIdType NumberOfCellSteps = 0;
   vtkIdType NumberOfSkippedCells = 0;
+  vtkIdType NumberOfSegmentsWithinPiece = 0;
   int NumberOfCellClassifications = 0;
 
 private:

@@ -139,3 +139,71 @@ def test_early_termination_stops_the_ray():
     mapper.IntegrateRay(volume, (-1.0, 0.37, 0.61), (1.0, 0.0, 0.0), 0.0, 100.0, rgba)
     assert mapper.GetLastRayNumberOfCells() == 4
     assert rgba[3] == pytest.approx(1.0 - math.exp(-20.0), abs=1e-12)
+
+
+# Renders the shared meshes with the reference mapper (both precisions, both
+# field models) and saves the images and how many segments took the
+# within-piece integration: run in a process of its own, since the switch
+# HEXRAYCAST_NO_PIECE_SHORTCUT is read once a process.
+PIECE_SHORTCUT_SCRIPT = """
+import sys
+import numpy as np
+import hexraycast
+import shared_data
+from hexraycast import scenes
+from hexraycast.numpy_support import image_to_rgba
+from vtkmodules.vtkCommonDataModel import vtkImageData
+images, counts = {}, {}
+for name in ("bluntfin", "comb", "structgrid", "can"):
+    grid = shared_data.load(name)
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    volume = scenes.data_volume(grid)
+    for double in (False, True):
+        for isoparametric in (False, True):
+            mapper = hexraycast.vtkHexahedralReferenceMapper()
+            mapper.SetInputData(grid)
+            mapper.SetNumberOfGaussPoints(2)
+            mapper.SetUseDoublePrecision(double)
+            if isoparametric:
+                mapper.SetFieldModelToIsoparametric()
+            image = vtkImageData()
+            mapper.RenderImage(volume, camera, 48, 48, image)
+            key = f"{name}-{int(double)}-{int(isoparametric)}"
+            images[key] = image_to_rgba(image)
+            counts[key] = mapper.GetNumberOfSegmentsWithinPiece()
+np.savez(sys.argv[1], counts=np.array([counts[k] for k in sorted(counts)]),
+         **{k: images[k] for k in sorted(images)})
+"""
+
+
+def test_segments_within_one_piece_integrate_as_the_node_search_does(tmp_path):
+    """IntegrateWithinPiece, taken where a segment's field stays strictly
+    inside one piece of the transfer function, gives the spans and optics
+    that SplitSegment's node search and PieceIndex would: the same images,
+    bit for bit, as with HEXRAYCAST_NO_PIECE_SHORTCUT, which sends every
+    segment through the search."""
+    import os
+    import subprocess
+    import sys
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    script = tmp_path / "render.py"
+    script.write_text(PIECE_SHORTCUT_SCRIPT)
+    results = {}
+    for shortcut in (True, False):
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join([here, env.get("PYTHONPATH", "")])
+        env.pop("HEXRAYCAST_NO_PIECE_SHORTCUT", None)
+        if not shortcut:
+            env["HEXRAYCAST_NO_PIECE_SHORTCUT"] = "1"
+        out = tmp_path / f"images-{int(shortcut)}.npz"
+        subprocess.run([sys.executable, str(script), str(out)], env=env, check=True)
+        results[shortcut] = np.load(out)
+    with_shortcut, without = results[True], results[False]
+    # Most segments of these scenes stay inside one piece: the comparison
+    # covers the shortcut, and the switch turns it off.
+    assert (with_shortcut["counts"] > 100).all(), with_shortcut["counts"]
+    assert (without["counts"] == 0).all(), without["counts"]
+    for key in with_shortcut.files:
+        if key != "counts":
+            assert np.array_equal(with_shortcut[key], without[key]), key
