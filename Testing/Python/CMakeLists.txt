@@ -52,10 +52,24 @@ set_tests_properties(HexRayCast.Python.SpeedErrorReportSmoke PROPERTIES
 
 # The installed package and CMake package, as a user gets them after the
 # README's setup: a clean environment, nothing set by hand. They test the
-# install, not the build tree: plain add_test, label `installed`.
+# install, not the build tree: plain add_test, label `installed`. Where the
+# interpreter does not search the prefix's site folder by itself (Debian's
+# searches /usr/local's and /usr's, not others), the check is given it on
+# PYTHONPATH, as its user would set it.
+set(installed_site "${CMAKE_INSTALL_PREFIX}/${HEXRAYCAST_PYTHON_SITE}")
+execute_process(
+  COMMAND env -i "${Python3_EXECUTABLE}" -c
+    "import os, site, sys; print(os.path.normpath(sys.argv[1]) in [os.path.normpath(p) for p in site.getsitepackages()])"
+    "${installed_site}"
+  OUTPUT_VARIABLE installed_site_searched
+  OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(installed_environment)
+if (NOT installed_site_searched STREQUAL "True")
+  set(installed_environment "PYTHONPATH=${installed_site}")
+endif ()
 add_test(NAME HexRayCast.Installed.PythonImport
-  COMMAND env -i "${Python3_EXECUTABLE}" "${CMAKE_CURRENT_SOURCE_DIR}/check_installed.py"
-          "${CMAKE_INSTALL_PREFIX}")
+  COMMAND env -i ${installed_environment} "${Python3_EXECUTABLE}"
+          "${CMAKE_CURRENT_SOURCE_DIR}/check_installed.py" "${CMAKE_INSTALL_PREFIX}")
 add_test(NAME HexRayCast.Installed.CxxExample
   COMMAND "${CMAKE_COMMAND}"
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR}/Examples/Cxx
