@@ -164,8 +164,7 @@ for name in ("bluntfin", "comb", "structgrid", "can"):
             mapper.SetInputData(grid)
             mapper.SetNumberOfGaussPoints(2)
             mapper.SetUseDoublePrecision(double)
-            if isoparametric:
-                mapper.SetFieldModelToIsoparametric()
+            mapper.SetFieldModel(mapper.ISOPARAMETRIC_FIELD if isoparametric else mapper.FITTED_FIELD)
             image = vtkImageData()
             mapper.RenderImage(volume, camera, 48, 48, image)
             key = f"{name}-{int(double)}-{int(isoparametric)}"

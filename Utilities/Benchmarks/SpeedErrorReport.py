@@ -780,9 +780,10 @@ def fmt(x, digits=3):
 
 
 def config_table(rows):
-    lines = ["| configuration | first frame s | median frame s (frames) | RGB RMSE | RGB max | alpha RMSE "
+    lines = ["| configuration | first frame s | median frame s (frames) | ns per cell step per core "
+             "| RGB RMSE | RGB max | alpha RMSE "
              "| RGB RMSE, 8-bit window | B/cell | peak RSS MiB | notes |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(rows, key=lambda r: (METHOD_ORDER.index(r["method"]), r["key"])):
         notes = []
         if r.get("tets"):
@@ -795,7 +796,9 @@ def config_table(rows):
             notes.append(f"{r['truncated']} truncated rays")
         b = r.get("bytes_per_cell")
         bytes_text = f"{b:.1f} ({r['bytes_note']})" if b is not None else r.get("bytes_note", "-")
+        steps = r.get("ns_per_step")  # CPU path only: its cell steps are counted
         lines.append(f"| {r['label']} | {fmt(r['first'])} | {fmt(r['median'])} ({r['frames']}) | "
+                     f"{f'{steps:.0f}' if steps else '-'} | "
                      f"{fmt(r['rmse'])} | {fmt(r['max'])} | {fmt(r['alpha_rmse'])} | "
                      f"{fmt(r.get('rmse_8bit'))} | {bytes_text} | {r['peak_rss_mib']:.0f} | "
                      f"{'; '.join(notes)} |")
@@ -1036,7 +1039,11 @@ def machine_lines(args, renderer, load_start, load_end, wall):
         paraview = "unknown"
     commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip()
-    dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no"],
+    # The report's own files (written before this header) do not count.
+    output = os.path.relpath(os.path.abspath(args.output), ROOT)
+    inside = not output.startswith("..") and not os.path.isabs(output)
+    dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no", "--", "."]
+                           + ([f":(exclude){output}"] if inside else []),
                            capture_output=True, text=True).stdout.strip()
     return [
         f"- Machine: {platform.node()}, {cpu}, {os.cpu_count()} CPU cores, no GPU: OpenGL is "
