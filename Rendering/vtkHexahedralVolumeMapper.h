@@ -149,11 +149,12 @@ public:
 
   ///@{
   /**
-   * A ray stops once its opacity reaches this (default 0.9999; 1 never
+   * A ray stops once its opacity reaches this (default 0.99999; 1 never
    * stops). The colour a stopped ray misses is at most 1 - this value: at
    * VTK's customary 0.99 that is up to 1e-2 on opaque pixels (an RGB RMSE
    * of 2.4e-3 on SampleStructGrid), at 0.9999 1e-4 (2e-6 there, for 20 %
-   * more cell steps).
+   * more cell steps, but 1.3e-5 on the opaque box lattices), at 0.99999
+   * 1e-5 (the lattices within 3.7e-6, for 3 % more steps than at 0.9999).
    */
   vtkSetClampMacro(EarlyTerminationOpacity, double, 0.0, 1.0);
   vtkGetMacro(EarlyTerminationOpacity, double);
@@ -315,7 +316,7 @@ protected:
   void EndFrame(vtkIdType rays, vtkIdType cellSteps, vtkIdType skippedCells);
 
   int NumberOfGaussPoints = 3;
-  double EarlyTerminationOpacity = 0.9999;
+  double EarlyTerminationOpacity = 0.99999;
   int MaximumStepsPerRay = 10000;
   int VectorMode = MAGNITUDE;
   int VectorComponent = 0;

@@ -112,7 +112,7 @@
 
       <DoubleVectorProperty name="EarlyTerminationOpacity"
                             command="SetEarlyTerminationOpacity"
-                            default_values="0.9999"
+                            default_values="0.99999"
                             number_of_elements="1"
                             panel_visibility="advanced">
         <DoubleRangeDomain name="range" min="0" max="1" />

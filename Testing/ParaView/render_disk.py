@@ -112,7 +112,7 @@ def main():
     parser.add_argument("--shade", action="store_true")
     parser.add_argument("--normals", type=int, default=1, help="surface normals: 1 smooth, 0 exact")
     parser.add_argument("--field", type=int, default=0, help="field model: 0 fitted, 1 isoparametric")
-    parser.add_argument("--early-termination", type=float, default=0.9999)
+    parser.add_argument("--early-termination", type=float, default=0.99999)
     parser.add_argument("--render-mode", type=int, default=0, help="0 default, 1 CPU, 2 GPU")
     args = parser.parse_args()
 

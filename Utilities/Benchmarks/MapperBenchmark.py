@@ -124,8 +124,8 @@ def main():
                         help="also fp64 rows (UseDoublePrecision) at the same Gauss points")
     parser.add_argument("--distances", type=float, nargs="*", default=[1.0],
                         help="image sample distances (level of detail) of this mapper's rows")
-    parser.add_argument("--stop", type=float, nargs="*", default=[0.9999],
-                        help="early termination opacities (default: the mapper's, 0.9999)")
+    parser.add_argument("--stop", type=float, nargs="*", default=[0.99999],
+                        help="early termination opacities (default: the mapper's, 0.99999)")
     parser.add_argument("--no-peers", action="store_true")
     parser.add_argument("--no-zsweep", action="store_true", help="leave out the Z-sweep peer (slow)")
     parser.add_argument("--lod", action="store_true")
@@ -186,7 +186,7 @@ def main():
                         else (float("nan"), float("nan")))
         used = path_name(mapper)
         label = f"this mapper, {mode} ({used}), {'fp64' if double else 'fp32'}, {n} Gauss points"
-        if stop != 0.9999:
+        if stop != 0.99999:
             label += f", early termination {stop:g}"
         if distance != 1.0:
             label += f", image sample distance {distance:g}"
