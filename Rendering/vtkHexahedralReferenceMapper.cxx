@@ -559,16 +559,18 @@ private:
   }
 
   // The fitted field's gradient in `cell` at the frame point q, in data
-  // coordinates (the frame's matrix transposed times the frame's gradient).
+  // coordinates: the frame's matrix transposed times the frame's gradient
+  // (GLM takes the elements column by column, so its columns are the
+  // frame's rows).
   dvec3 FittedGradient(int cell, const dvec3& q) const
   {
     const Mesh::CellOf<Real>& c = this->Arrays.Cells[cell];
     double coefficients[8];
     std::copy(c.Coefficients, c.Coefficients + 8, coefficients);
-    const glm::dmat3 toLocal = glm::transpose(glm::dmat3(c.ToLocal[0][0], c.ToLocal[0][1],
-      c.ToLocal[0][2], c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0],
-      c.ToLocal[2][1], c.ToLocal[2][2]));
-    return glm::transpose(toLocal) * TrilinearGradient(coefficients, q);
+    const glm::dmat3 toLocalTransposed(c.ToLocal[0][0], c.ToLocal[0][1], c.ToLocal[0][2],
+      c.ToLocal[1][0], c.ToLocal[1][1], c.ToLocal[1][2], c.ToLocal[2][0], c.ToLocal[2][1],
+      c.ToLocal[2][2]);
+    return toLocalTransposed * TrilinearGradient(coefficients, q);
   }
 
   // A vector in the frame of cell c (its ToLocal rows times v, summed as

@@ -112,7 +112,8 @@ def main():
     parser.add_argument("--shade", action="store_true")
     parser.add_argument("--normals", type=int, default=1, help="surface normals: 1 smooth, 0 exact")
     parser.add_argument("--field", type=int, default=0, help="field model: 0 fitted, 1 isoparametric")
-    parser.add_argument("--early-termination", type=float, default=0.99999)
+    parser.add_argument("--early-termination", type=float, default=None,
+                        help="the representation's EarlyTerminationOpacity (default: its own)")
     parser.add_argument("--render-mode", type=int, default=0, help="0 default, 1 CPU, 2 GPU")
     args = parser.parse_args()
 
@@ -173,7 +174,8 @@ def main():
     display.HexahedralShade = 1 if args.shade else 0
     display.HexahedralSurfaceNormals = args.normals
     display.HexahedralFieldModel = args.field
-    display.EarlyTerminationOpacity = args.early_termination
+    if args.early_termination is not None:
+        display.EarlyTerminationOpacity = args.early_termination
     display.HexahedralRenderMode = args.render_mode
 
     # The representation gives the actor its mapper at the first render, and

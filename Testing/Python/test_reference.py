@@ -206,3 +206,29 @@ def test_segments_within_one_piece_integrate_as_the_node_search_does(tmp_path):
     for key in with_shortcut.files:
         if key != "counts":
             assert np.array_equal(with_shortcut[key], without[key]), key
+
+
+def test_default_early_termination_misses_at_most_1e_5():
+    """A ray stopped at opacity a has at most 1 - a of its colour left to
+    miss (the rest is behind a transmittance of 1 - a, and each channel of
+    what it would add is at most 1). The default stop, 0.99999, keeps that
+    within the 1e-5 the project aims at; on the opaque 22^3 lattice it stops
+    rays, so the bound is what the comparison tests."""
+    grid = shared_data.load("lattice22")
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+    volume = scenes.data_volume(grid)
+    images, steps = {}, {}
+    for stop in (None, 1.0):
+        mapper = hexraycast.vtkHexahedralReferenceMapper()
+        mapper.SetInputData(grid)
+        mapper.SetNumberOfGaussPoints(2)
+        if stop is not None:
+            mapper.SetEarlyTerminationOpacity(stop)
+        default = hexraycast.vtkHexahedralReferenceMapper().GetEarlyTerminationOpacity()
+        image = vtkImageData()
+        mapper.RenderImage(volume, camera, 64, 64, image)
+        images[stop], steps[stop] = image_to_rgba(image), mapper.GetNumberOfCellSteps()
+    assert 1.0 - default <= 1e-5
+    assert steps[None] < steps[1.0], "the default stop ends some rays early here"
+    # The bound, and the double-precision rounding of the two compositions.
+    assert np.abs(images[None][..., :3] - images[1.0][..., :3]).max() <= (1.0 - default) + 1e-12

@@ -47,7 +47,7 @@ from vtkmodules.vtkRenderingVolumeOpenGL2 import vtkOpenGLGPUVolumeRayCastMapper
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
-from report import path_name, print_and_write, ray_cast_mapper, resample_to_image  # noqa: E402
+from report import CREATED_STOP, path_name, print_and_write, ray_cast_mapper, resample_to_image  # noqa: E402
 
 
 def window_rgb(window, size):
@@ -124,8 +124,8 @@ def main():
                         help="also fp64 rows (UseDoublePrecision) at the same Gauss points")
     parser.add_argument("--distances", type=float, nargs="*", default=[1.0],
                         help="image sample distances (level of detail) of this mapper's rows")
-    parser.add_argument("--stop", type=float, nargs="*", default=[0.99999],
-                        help="early termination opacities (default: the mapper's, 0.99999)")
+    parser.add_argument("--stop", type=float, nargs="*", default=[CREATED_STOP],
+                        help="early termination opacities (default: the mapper's)")
     parser.add_argument("--no-peers", action="store_true")
     parser.add_argument("--no-zsweep", action="store_true", help="leave out the Z-sweep peer (slow)")
     parser.add_argument("--lod", action="store_true")
@@ -186,7 +186,7 @@ def main():
                         else (float("nan"), float("nan")))
         used = path_name(mapper)
         label = f"this mapper, {mode} ({used}), {'fp64' if double else 'fp32'}, {n} Gauss points"
-        if stop != 0.99999:
+        if stop != CREATED_STOP:
             label += f", early termination {stop:g}"
         if distance != 1.0:
             label += f", image sample distance {distance:g}"

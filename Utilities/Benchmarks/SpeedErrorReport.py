@@ -54,7 +54,7 @@ import time
 import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
-from report import path_name, ray_cast_mapper, resample_to_image  # noqa: E402
+from report import CREATED_STOP, path_name, ray_cast_mapper, resample_to_image  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -542,13 +542,13 @@ def gpu_configs(smoke, reduced=False):
     configs += [[f"gpu-{'fp64' if d else 'fp32'}-local-3-et0.99", 3, d, "local", 0.99]
                 for d in ((False,) if smoke else (False, True))]
     # What a user gets (the default render mode) and the CPU path forced, as
-    # the mapper is created (its default early termination, 0.99999).
-    configs += [[f"{mode}-fp32-local-{n}", n, False, "local", 0.99999, mode]
+    # the mapper is created (its default early termination).
+    configs += [[f"{mode}-fp32-local-{n}", n, False, "local", CREATED_STOP, mode]
                 for mode in ("default", "cpu") for n in ((2,) if smoke else (2, 3))]
     # Level of detail, as VTK's ray-cast mappers offer it: one ray every
     # 2 or 4 pixels, the image stretched over the window (the equal-error
     # view may take it where the peer's error permits).
-    configs += [[f"default-fp32-local-2-lod{d}", 2, False, "local", 0.99999, "default", d]
+    configs += [[f"default-fp32-local-2-lod{d}", 2, False, "local", CREATED_STOP, "default", d]
                 for d in ((2,) if smoke else (2, 4))]
     groups = {}
     for c in configs:  # one subprocess per precision, frame and path (they differ only in the shader)
@@ -1243,7 +1243,7 @@ def method_text(args):
         "- Early termination is off (opacity 1.0) for this mapper and the CPU reference, as in the exact "
         "image, so that their error is the integration's; VTK's customary stop at 0.99 is measured as "
         "its own configuration (`-et0.99`), a speed setting, and the mapper as created (`default-`, "
-        "`cpu-`: its default 0.99999). The peers have no such setting here.",
+        f"`cpu-`: its default {CREATED_STOP:g}). The peers have no such setting here.",
         "- Level of detail: the mapper as created with 2 Gauss points and an image sample distance of "
         + ("2 (`-lod2`: one ray every 2 pixels" if args.smoke else
            "2 and 4 (`-lod2`, `-lod4`: one ray every 2 or 4 pixels") + ", the image stretched over the window, "

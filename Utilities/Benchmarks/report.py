@@ -12,6 +12,10 @@ RENDER_MODES = {"default": hexraycast.vtkHexahedralRayCastMapper.DefaultRenderMo
                 "cpu": hexraycast.vtkHexahedralRayCastMapper.CPURenderMode,
                 "gpu": hexraycast.vtkHexahedralRayCastMapper.GPURenderMode}
 
+# The early termination of the mapper as created (its own default, read
+# from it: the benchmarks' "as created" rows follow it).
+CREATED_STOP = hexraycast.vtkHexahedralRayCastMapper().GetEarlyTerminationOpacity()
+
 
 def ray_cast_mapper(grid, mode, gauss_points=None, double=False, stop=None):
     """A vtkHexahedralRayCastMapper of `grid` on the path `mode` (a key of
