@@ -108,11 +108,13 @@ public:
     if (count > 0)
     {
       this->Nodes.reserve(2 * count / LeafSize + 2);
-      this->BuildNode(0, count, centres);
+      this->BuildNode(0, count, centres, 0);
     }
   }
 
-  /// The nearest triangle with tLow <= t <= tHigh that `accept(triangle, t, entering)` takes.
+  /// The nearest triangle with tLow <= t <= tHigh that `accept(triangle, t,
+  /// entering)` takes; of two at the same t, the lower index, so that the
+  /// order of the search does not matter.
   template <class Accept>
   Hit FirstHit(const WalkLine<Real>& line, double tLow, double tHigh, Accept&& accept) const
   {
@@ -121,52 +123,61 @@ public:
     {
       return best;
     }
-    double bestT = tHigh;
     // The boxes are tested against the line the triangles are (in the
     // stored precision, t from its anchor), not the ray: in single precision
     // the two differ by more than the boxes' padding, and a box the ray
     // missed could hold the triangle the line crosses.
     const dvec3 origin(line.Line.Anchor[0], line.Line.Anchor[1], line.Line.Anchor[2]);
-    const dvec3 direction(line.Line.Direction[0], line.Line.Direction[1], line.Line.Direction[2]);
-    const dvec3 inverse = 1.0 / direction;
-    int stack[128];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0)
+    const dvec3 inverse = 1.0 /
+      dvec3(line.Line.Direction[0], line.Line.Direction[1], line.Line.Direction[2]);
+    const double lineLow = tLow - line.AnchorT;
+    double bestT = tHigh; // the best hit's t, once there is one
+    double lineHigh = bestT - line.AnchorT;
+    const auto enters = [&](int node, double& tNear) {
+      return HitsBox(this->Nodes[node], origin, inverse, lineLow, lineHigh, tNear);
+    };
+    // Depth first, the nearer child first; the farther one waits with the
+    // t where the line enters its box, which the best hit may pass by then.
+    struct Pending
     {
-      const Node& node = this->Nodes[stack[--top]];
-      if (!HitsBox(node, origin, inverse, tLow - line.AnchorT, bestT - line.AnchorT))
+      int Node;
+      double T;
+    };
+    Pending pending[64]; // more than the tree's depth (AreaSplitDepth + log2 of < 2^31 triangles)
+    int top = 0;
+    double tNear;
+    int node = enters(0, tNear) ? 0 : -1;
+    while (node >= 0)
+    {
+      const Node& n = this->Nodes[node];
+      node = -1;
+      if (n.Count > 0)
       {
-        continue;
-      }
-      if (node.Count > 0)
-      {
-        for (int k = node.First; k < node.First + node.Count; ++k)
+        for (int k = n.First; k < n.First + n.Count; ++k)
         {
-          const int tri = this->Order[k];
-          Real lineT;
-          bool entering;
-          if (!this->Intersect(tri, line.Line, lineT, entering))
-          {
-            continue;
-          }
-          const double t = line.RayT(lineT);
-          if (t >= tLow && t <= bestT && accept(tri, t, entering))
-          {
-            bestT = t;
-            best.Triangle = tri;
-            best.T = t;
-            best.LineT = lineT;
-            best.Entering = entering;
-          }
+          this->TestTriangle(this->Order[k], line, tLow, accept, best, bestT);
+        }
+        lineHigh = bestT - line.AnchorT;
+      }
+      else
+      {
+        double tLeft, tRight;
+        const bool left = enters(n.First, tLeft), right = enters(n.Right, tRight);
+        if (left && right)
+        {
+          const bool leftFirst = tLeft <= tRight;
+          pending[top++] = { leftFirst ? n.Right : n.First, leftFirst ? tRight : tLeft };
+          node = leftFirst ? n.First : n.Right;
+        }
+        else if (left || right)
+        {
+          node = left ? n.First : n.Right;
         }
       }
-      else if (top + 2 <= 128)
+      while (node < 0 && top > 0)
       {
-        // The nearer child first, so that bestT prunes the farther one.
-        const bool leftFirst = direction[node.Axis] >= 0.0;
-        stack[top++] = leftFirst ? node.Right : node.First;
-        stack[top++] = leftFirst ? node.First : node.Right;
+        --top;
+        node = pending[top].T <= lineHigh ? pending[top].Node : -1;
       }
     }
     return best;
@@ -176,13 +187,16 @@ public:
 
 private:
   static constexpr int LeafSize = 2;
+  // Splits by area above this depth, in halves below it: the tree is at
+  // most AreaSplitDepth + log2(count) deep, less than FirstHit's stack.
+  static constexpr int AreaSplitDepth = 32;
+  static constexpr int AreaBins = 12;
   struct Node
   {
     dvec3 Low, High;
     int First; // left child (inner node) or first triangle in Order (leaf)
     int Right; // right child of an inner node
     int Count; // triangles in a leaf, 0 for an inner node
-    int Axis;  // of an inner node: its children split along it, the left one lower
   };
 
   dvec3 Point(int tri, int k) const
@@ -191,7 +205,7 @@ private:
     return dvec3(p[0], p[1], p[2]);
   }
 
-  int BuildNode(int begin, int end, const std::vector<dvec3>& centres)
+  int BuildNode(int begin, int end, const std::vector<dvec3>& centres, int depth)
   {
     const int index = static_cast<int>(this->Nodes.size());
     this->Nodes.push_back(Node());
@@ -216,29 +230,120 @@ private:
     {
       this->Nodes[index].First = begin;
       this->Nodes[index].Count = end - begin;
-      this->Nodes[index].Axis = 0;
       return index;
     }
+    const int middle = depth < AreaSplitDepth ? this->SplitByArea(begin, end, centres) : -1;
+    const int split = middle > begin && middle < end ? middle : this->SplitInHalves(begin, end, centres, extents);
+    const int left = this->BuildNode(begin, split, centres, depth + 1);
+    const int right = this->BuildNode(split, end, centres, depth + 1);
+    this->Nodes[index].First = left;
+    this->Nodes[index].Right = right;
+    this->Nodes[index].Count = 0;
+    return index;
+  }
+
+  // Halves by the centres along the box's longest axis.
+  int SplitInHalves(int begin, int end, const std::vector<dvec3>& centres, const dvec3& extents)
+  {
     const int axis = extents.x > extents.y ? (extents.x > extents.z ? 0 : 2)
                                            : (extents.y > extents.z ? 1 : 2);
     const int middle = (begin + end) / 2;
     std::nth_element(this->Order.begin() + begin, this->Order.begin() + middle,
       this->Order.begin() + end,
       [&](int a, int b) { return centres[a][axis] < centres[b][axis]; });
-    const int left = this->BuildNode(begin, middle, centres);
-    const int right = this->BuildNode(middle, end, centres);
-    this->Nodes[index].First = left;
-    this->Nodes[index].Right = right;
-    this->Nodes[index].Count = 0;
-    this->Nodes[index].Axis = axis;
-    return index;
+    return middle;
+  }
+
+  // The split of the surface area heuristic (the expected cost of a line
+  // through the box: each side's triangles times its box's area), over
+  // AreaBins bins of the centres along each axis; the triangles reordered
+  // so that the first side comes first. Returns where the second side
+  // starts, or -1 if no bin boundary separates the centres.
+  int SplitByArea(int begin, int end, const std::vector<dvec3>& centres)
+  {
+    dvec3 low(std::numeric_limits<double>::max()), high(std::numeric_limits<double>::lowest());
+    for (int k = begin; k < end; ++k)
+    {
+      low = glm::min(low, centres[this->Order[k]]);
+      high = glm::max(high, centres[this->Order[k]]);
+    }
+    struct Bin
+    {
+      int Count = 0;
+      dvec3 Low = dvec3(std::numeric_limits<double>::max());
+      dvec3 High = dvec3(std::numeric_limits<double>::lowest());
+      void Add(const Bin& b)
+      {
+        this->Count += b.Count;
+        this->Low = glm::min(this->Low, b.Low);
+        this->High = glm::max(this->High, b.High);
+      }
+      double Cost() const
+      {
+        const dvec3 e = this->High - this->Low;
+        return this->Count == 0 ? 0.0 : this->Count * (e.x * e.y + e.y * e.z + e.z * e.x);
+      }
+    };
+    double bestCost = std::numeric_limits<double>::infinity();
+    int bestAxis = -1, bestBin = 0;
+    const auto binOf = [&](int tri, int axis) {
+      const double scale = AreaBins / (high[axis] - low[axis]);
+      return std::min(AreaBins - 1, static_cast<int>((centres[tri][axis] - low[axis]) * scale));
+    };
+    for (int axis = 0; axis < 3; ++axis)
+    {
+      if (!(high[axis] > low[axis]))
+      {
+        continue;
+      }
+      Bin bins[AreaBins];
+      for (int k = begin; k < end; ++k)
+      {
+        const int tri = this->Order[k];
+        Bin& b = bins[binOf(tri, axis)];
+        ++b.Count;
+        for (int v = 0; v < 3; ++v)
+        {
+          b.Low = glm::min(b.Low, this->Point(tri, v));
+          b.High = glm::max(b.High, this->Point(tri, v));
+        }
+      }
+      // The cost of the second side from each bin on, then of the first side up to it.
+      double after[AreaBins];
+      Bin second;
+      for (int i = AreaBins - 1; i > 0; --i)
+      {
+        second.Add(bins[i]);
+        after[i] = second.Cost();
+      }
+      Bin first;
+      for (int i = 1; i < AreaBins; ++i)
+      {
+        first.Add(bins[i - 1]);
+        const double cost = first.Cost() + after[i];
+        if (first.Count > 0 && first.Count < end - begin && cost < bestCost)
+        {
+          bestCost = cost;
+          bestAxis = axis;
+          bestBin = i;
+        }
+      }
+    }
+    if (bestAxis < 0)
+    {
+      return -1;
+    }
+    const auto second = std::partition(this->Order.begin() + begin, this->Order.begin() + end,
+      [&](int tri) { return binOf(tri, bestAxis) < bestBin; });
+    return static_cast<int>(second - this->Order.begin());
   }
 
   // Whether the line origin + t / inverse meets the box for some t in [tLow,
-  // tHigh], by slabs: an axis the line runs along (inverse infinite) gives
-  // infinite t outside the slab, and NaN on its planes, which the
-  // comparisons ignore.
-  static bool HitsBox(const Node& node, const dvec3& origin, const dvec3& inverse, double tLow, double tHigh)
+  // tHigh], by slabs, and the least such t: an axis the line runs along
+  // (inverse infinite) gives infinite t outside the slab, and NaN on its
+  // planes, which the comparisons ignore.
+  static bool HitsBox(const Node& node, const dvec3& origin, const dvec3& inverse, double tLow,
+    double tHigh, double& tNear)
   {
     for (int a = 0; a < 3; ++a)
     {
@@ -247,7 +352,31 @@ private:
       tLow = std::max(tLow, std::min(t0, t1));
       tHigh = std::min(tHigh, std::max(t0, t1));
     }
+    tNear = tLow;
     return tLow <= tHigh;
+  }
+
+  // Triangle `tri` against the best hit so far (at bestT, or none).
+  template <class Accept>
+  void TestTriangle(int tri, const WalkLine<Real>& line, double tLow, Accept& accept, Hit& best,
+    double& bestT) const
+  {
+    Real lineT;
+    bool entering;
+    if (!this->Intersect(tri, line.Line, lineT, entering))
+    {
+      return;
+    }
+    const double t = line.RayT(lineT);
+    const bool nearer = t < bestT || (t == bestT && (best.Triangle < 0 || tri < best.Triangle));
+    if (t >= tLow && nearer && accept(tri, t, entering))
+    {
+      best.Triangle = tri;
+      best.T = t;
+      best.LineT = lineT;
+      best.Entering = entering;
+      bestT = t;
+    }
   }
 
   // The watertight test of vtkHexahedralWalk, with the same side products
@@ -256,9 +385,8 @@ private:
   bool Intersect(int tri, const vtkHexahedralWalk::Line<Real>& line, Real& t, bool& entering) const
   {
     const Mesh::BoundaryTriangleOf<Real>& b = this->Triangles[tri];
-    int way;
-    const int crossing = vtkHexahedralWalk::TriangleCrossing(
-      b.Points[0], b.Points[1], b.Points[2], b.PointIds, line, t, way);
+    const int crossing =
+      vtkHexahedralWalk::TriangleHit(b.Points[0], b.Points[1], b.Points[2], b.PointIds, line, t);
     const int cell = b.Cell;
     const int outward =
       ((this->Cells[cell].Topology >> Mesh::InvertedBit) & 1) != 0 ? -1 : 1;

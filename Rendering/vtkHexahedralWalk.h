@@ -810,6 +810,39 @@ int TriangleCrossing(const Real* p0, const Real* p1, const Real* p2, const Id id
   return sign[0];
 }
 
+/**
+ * TriangleCrossing where only a crossing matters (the boundary hierarchy's
+ * leaves): the same result and t where the line crosses, but it stops at
+ * the first side whose sign differs, and leaves t alone on a miss.
+ */
+template <typename Real, typename Id>
+inline int TriangleHit(const Real* p0, const Real* p1, const Real* p2, const Id ids[3],
+  const Line<Real>& line, Real& t)
+{
+  PointOffset<Real> a, b, c;
+  OffsetPoint(p0, line, a);
+  OffsetPoint(p1, line, b);
+  OffsetPoint(p2, line, c);
+  int sign[3];
+  const Real ab = EdgeSide(ids[0], ids[1], a, b, sign[0]);
+  if (sign[0] == 0)
+  {
+    return 0;
+  }
+  const Real bc = EdgeSide(ids[1], ids[2], b, c, sign[1]);
+  if (sign[1] != sign[0])
+  {
+    return 0;
+  }
+  const Real ca = EdgeSide(ids[2], ids[0], c, a, sign[2]);
+  if (sign[2] != sign[0])
+  {
+    return 0;
+  }
+  t = (ab + bc) + ca != 0 ? CrossingT(a, b, c, ab, bc, ca, line) : Real(0);
+  return sign[0];
+}
+
 /// The constants above, and CellCrossing's edges and triangles written out
 /// from the tables with constant indices, as GLSL for shaders/vtkHexahedralWalk.glsl.
 std::string TablesGLSL();
