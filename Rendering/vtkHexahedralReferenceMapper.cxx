@@ -28,7 +28,7 @@
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
-#include <atomic>
+#include <mutex>
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -1505,6 +1505,133 @@ vtkDoubleArray* AddRayArray(vtkImageData* output, const char* name, int componen
   output->GetPointData()->AddArray(a);
   return a;
 }
+
+// RenderRays' image: a tuple a ray in each array. RGBA (the scalars) and
+// Cells always; the first iso-surface's depth, normal, slope and gradient
+// with surfaces; the projected value and its depth with a projection.
+struct RayImage
+{
+  double* Pixels = nullptr;
+  int* Cells = nullptr;
+  vtkDoubleArray* SurfaceDepth = nullptr;
+  vtkDoubleArray* SurfaceNormal = nullptr;
+  vtkDoubleArray* SurfaceSlope = nullptr;
+  vtkDoubleArray* SurfaceGradient = nullptr;
+  vtkDoubleArray* ProjectedScalar = nullptr;
+  vtkDoubleArray* ProjectedDepth = nullptr;
+
+  RayImage(vtkImageData* output, int width, int height)
+  {
+    const vtkIdType n = static_cast<vtkIdType>(width) * height;
+    output->SetDimensions(width, height, 1);
+    output->GetPointData()->Initialize();
+    vtkDoubleArray* rgba = AddRayArray(output, "RGBA", 4, n);
+    rgba->Fill(0.0);
+    output->GetPointData()->SetScalars(rgba);
+    this->Pixels = rgba->GetPointer(0);
+    vtkNew<vtkIntArray> cells;
+    cells->SetName("Cells");
+    cells->SetNumberOfTuples(n);
+    cells->Fill(0);
+    output->GetPointData()->AddArray(cells);
+    this->Cells = cells->GetPointer(0);
+  }
+
+  void AddSurfaceArrays(vtkImageData* output, vtkIdType n)
+  {
+    this->SurfaceDepth = AddRayArray(output, "SurfaceDepth", 1, n);
+    this->SurfaceNormal = AddRayArray(output, "SurfaceNormal", 3, n);
+    this->SurfaceSlope = AddRayArray(output, "SurfaceSlope", 1, n);
+    this->SurfaceGradient = AddRayArray(output, "SurfaceGradient", 1, n);
+  }
+
+  void AddProjectionArrays(vtkImageData* output, vtkIdType n)
+  {
+    this->ProjectedScalar = AddRayArray(output, "ProjectedScalar", 1, n);
+    this->ProjectedDepth = AddRayArray(output, "ProjectedDepth", 1, n);
+  }
+
+  void Store(vtkIdType id, const RayAccumulator& acc, const RayStatistics& stats)
+  {
+    double* pixel = this->Pixels + 4 * id;
+    pixel[0] = acc.Color.r;
+    pixel[1] = acc.Color.g;
+    pixel[2] = acc.Color.b;
+    pixel[3] = acc.Alpha();
+    this->Cells[id] = stats.Cells;
+    if (this->SurfaceDepth)
+    {
+      this->SurfaceDepth->SetValue(id, stats.SurfaceT);
+      this->SurfaceSlope->SetValue(id, stats.SurfaceSlope);
+      this->SurfaceGradient->SetValue(id, stats.SurfaceGradient);
+      this->SurfaceNormal->SetTypedTuple(id, &stats.SurfaceNormal.x);
+    }
+    if (this->ProjectedScalar)
+    {
+      this->ProjectedScalar->SetValue(id, stats.ProjectedValue);
+      this->ProjectedDepth->SetValue(id, stats.ProjectedT);
+    }
+  }
+};
+
+// The counts RenderRays reports, summed by each thread over its rays and
+// then added up.
+struct RayTotals
+{
+  vtkIdType Truncated = 0, Steps = 0, Skipped = 0, WithinPiece = 0;
+
+  void Add(const RayStatistics& stats)
+  {
+    this->Truncated += stats.Truncated ? 1 : 0;
+    this->Steps += stats.Cells;
+    this->Skipped += stats.Skipped;
+    this->WithinPiece += stats.WithinPiece;
+  }
+};
+
+// The ray of pixel (x, y): from its centre on the near plane to the far
+// plane, or to the opaque geometry's depth (`depth`, if given, where it is
+// nearer), through ndcToWorld (the inverse of the camera's world-to-NDC
+// matrix). Returns the length of `direction` (origin to end).
+double PixelRay(const double ndcToWorld[16], int x, int y, int width, int height,
+  const float* depth, double origin[3], double direction[3])
+{
+  const vtkIdType id = static_cast<vtkIdType>(y) * width + x;
+  double nearPoint[4] = { 2.0 * (x + 0.5) / width - 1.0, 2.0 * (y + 0.5) / height - 1.0, -1.0,
+    1.0 };
+  double farPoint[4] = { nearPoint[0], nearPoint[1], 1.0, 1.0 };
+  // Opaque geometry in front of the far plane ends the ray there.
+  if (depth && depth[id] < 1.0f)
+  {
+    farPoint[2] = 2.0 * depth[id] - 1.0;
+  }
+  vtkMatrix4x4::MultiplyPoint(ndcToWorld, nearPoint, nearPoint);
+  vtkMatrix4x4::MultiplyPoint(ndcToWorld, farPoint, farPoint);
+  for (int i = 0; i < 3; ++i)
+  {
+    origin[i] = nearPoint[i] / nearPoint[3];
+    direction[i] = farPoint[i] / farPoint[3] - origin[i];
+  }
+  return std::sqrt(
+    direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2]);
+}
+
+// f(x0, y0, x1, y1) for square tiles of the image, in parallel: neighbouring
+// rays cross the same cells, which then stay in the core's cache.
+template <class F>
+void ForEachTile(int width, int height, F&& f)
+{
+  const int tile = 16;
+  const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
+  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(tilesX) * tilesY,
+    [&](vtkIdType begin, vtkIdType end) {
+      for (vtkIdType k = begin; k < end; ++k)
+      {
+        const int x0 = static_cast<int>(k % tilesX) * tile, y0 = static_cast<int>(k / tilesX) * tile;
+        f(x0, y0, std::min(x0 + tile, width), std::min(y0 + tile, height));
+      }
+    });
+}
 }
 
 //------------------------------------------------------------------------------
@@ -1512,112 +1639,58 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   int height, double aspect, const float* depth, vtkImageData* output)
 {
   const vtkIdType n = static_cast<vtkIdType>(width) * height;
-  output->SetDimensions(width, height, 1);
-  output->GetPointData()->Initialize();
-  vtkDoubleArray* rgba = AddRayArray(output, "RGBA", 4, n);
-  rgba->Fill(0.0);
-  output->GetPointData()->SetScalars(rgba);
-  vtkNew<vtkIntArray> cellsPerRay;
-  cellsPerRay->SetName("Cells");
-  cellsPerRay->SetNumberOfTuples(n);
-  cellsPerRay->Fill(0);
-  output->GetPointData()->AddArray(cellsPerRay);
+  RayImage image(output, width, height);
   this->NumberOfTruncatedRays = this->NumberOfCellSteps = this->NumberOfSkippedCells = 0;
   this->NumberOfSegmentsWithinPiece = 0;
   if (!this->PrepareScene(volume))
   {
     return;
   }
-  const bool surfaces = this->Internals->Surfaces;
-  vtkDoubleArray* surfaceDepth = surfaces ? AddRayArray(output, "SurfaceDepth", 1, n) : nullptr;
-  vtkDoubleArray* surfaceNormal = surfaces ? AddRayArray(output, "SurfaceNormal", 3, n) : nullptr;
-  vtkDoubleArray* surfaceSlope = surfaces ? AddRayArray(output, "SurfaceSlope", 1, n) : nullptr;
-  vtkDoubleArray* surfaceGradient = surfaces ? AddRayArray(output, "SurfaceGradient", 1, n) : nullptr;
-  const bool projects = this->Internals->Projection != 0;
-  vtkDoubleArray* projectedScalar = projects ? AddRayArray(output, "ProjectedScalar", 1, n) : nullptr;
-  vtkDoubleArray* projectedDepth = projects ? AddRayArray(output, "ProjectedDepth", 1, n) : nullptr;
+  const vtkInternals& in = *this->Internals;
+  if (in.Surfaces)
+  {
+    image.AddSurfaceArrays(output, n);
+  }
+  if (in.Projection != 0)
+  {
+    image.AddProjectionArrays(output, n);
+  }
   // Pixel centres between the near and far planes, through the inverse of
   // the camera's world-to-NDC matrix.
   vtkMatrix4x4* projection = camera->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0);
   double ndcToWorld[16];
   vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
-  std::atomic<vtkIdType> truncated(0), steps(0), skipped(0), withinPiece(0);
-  double* pixels = rgba->GetPointer(0);
-  int* cellCounts = cellsPerRay->GetPointer(0);
-  // Square tiles of rays, in parallel: neighbouring rays cross the same
-  // cells, which then stay in the core's cache.
-  const int tile = 16;
-  const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
-  const vtkInternals& in = *this->Internals;
+  RayTotals totals;
+  std::mutex totalsMutex;
   in.WithWalker(this, [&](const auto& walker) {
-  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(tilesX) * tilesY, [&](vtkIdType tileBegin, vtkIdType tileEnd) {
-    std::vector<SegmentBreak> breaks;
-    vtkIdType rowTruncated = 0, rowSteps = 0, rowSkipped = 0, rowWithinPiece = 0;
-    for (vtkIdType k = tileBegin; k < tileEnd; ++k)
-    {
-      const int x0 = static_cast<int>(k % tilesX) * tile, y0 = static_cast<int>(k / tilesX) * tile;
-      for (int y = y0; y < std::min(y0 + tile, height); ++y)
-      for (int x = x0; x < std::min(x0 + tile, width); ++x)
+    ForEachTile(width, height, [&](int x0, int y0, int x1, int y1) {
+      std::vector<SegmentBreak> breaks;
+      RayTotals tileTotals;
+      for (int y = y0; y < y1; ++y)
       {
-        const vtkIdType id = static_cast<vtkIdType>(y) * width + x;
-        double nearPoint[4] = { 2.0 * (x + 0.5) / width - 1.0, 2.0 * (y + 0.5) / height - 1.0,
-          -1.0, 1.0 };
-        double farPoint[4] = { nearPoint[0], nearPoint[1], 1.0, 1.0 };
-        // Opaque geometry in front of the far plane ends the ray there.
-        const bool stopped = depth && depth[id] < 1.0f;
-        if (stopped)
+        for (int x = x0; x < x1; ++x)
         {
-          farPoint[2] = 2.0 * depth[id] - 1.0;
+          double origin[3], direction[3];
+          const double length = PixelRay(ndcToWorld, x, y, width, height, depth, origin, direction);
+          RayStatistics stats;
+          const RayAccumulator acc =
+            in.Trace(this, walker, in.MakeRay(origin, direction), 0.0, length, stats, breaks);
+          image.Store(static_cast<vtkIdType>(y) * width + x, acc, stats);
+          tileTotals.Add(stats);
         }
-        vtkMatrix4x4::MultiplyPoint(ndcToWorld, nearPoint, nearPoint);
-        vtkMatrix4x4::MultiplyPoint(ndcToWorld, farPoint, farPoint);
-        double direction[3];
-        for (int i = 0; i < 3; ++i)
-        {
-          nearPoint[i] /= nearPoint[3];
-          farPoint[i] /= farPoint[3];
-          direction[i] = farPoint[i] - nearPoint[i];
-        }
-        const double length = std::sqrt(direction[0] * direction[0] +
-          direction[1] * direction[1] + direction[2] * direction[2]);
-        RayStatistics stats;
-        const RayAccumulator acc =
-          in.Trace(this, walker, in.MakeRay(nearPoint, direction), 0.0, length, stats, breaks);
-        double* pixel = pixels + 4 * id;
-        pixel[0] = acc.Color.r;
-        pixel[1] = acc.Color.g;
-        pixel[2] = acc.Color.b;
-        pixel[3] = acc.Alpha();
-        cellCounts[id] = stats.Cells;
-        if (surfaces)
-        {
-          surfaceDepth->SetValue(id, stats.SurfaceT);
-          surfaceSlope->SetValue(id, stats.SurfaceSlope);
-          surfaceGradient->SetValue(id, stats.SurfaceGradient);
-          surfaceNormal->SetTypedTuple(id, &stats.SurfaceNormal.x);
-        }
-        if (projects)
-        {
-          projectedScalar->SetValue(id, stats.ProjectedValue);
-          projectedDepth->SetValue(id, stats.ProjectedT);
-        }
-        rowTruncated += stats.Truncated ? 1 : 0;
-        rowSteps += stats.Cells;
-        rowSkipped += stats.Skipped;
-        rowWithinPiece += stats.WithinPiece;
       }
-    }
-    truncated += rowTruncated;
-    steps += rowSteps;
-    skipped += rowSkipped;
-    withinPiece += rowWithinPiece;
-  });
+      const std::lock_guard<std::mutex> lock(totalsMutex);
+      totals.Truncated += tileTotals.Truncated;
+      totals.Steps += tileTotals.Steps;
+      totals.Skipped += tileTotals.Skipped;
+      totals.WithinPiece += tileTotals.WithinPiece;
+    });
     return 0;
   });
-  this->NumberOfTruncatedRays = truncated;
-  this->NumberOfCellSteps = steps;
-  this->NumberOfSkippedCells = skipped;
-  this->NumberOfSegmentsWithinPiece = withinPiece;
+  this->NumberOfTruncatedRays = totals.Truncated;
+  this->NumberOfCellSteps = totals.Steps;
+  this->NumberOfSkippedCells = totals.Skipped;
+  this->NumberOfSegmentsWithinPiece = totals.WithinPiece;
   if (this->NumberOfTruncatedRays)
   {
     vtkWarningMacro(<< this->NumberOfTruncatedRays << " rays stopped at MaximumStepsPerRay ("
