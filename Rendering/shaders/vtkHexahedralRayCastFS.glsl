@@ -473,6 +473,141 @@ bool hrcPassInvisibleCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_rea
 }
 #endif
 
+#ifndef HRC_ENTRY_PASS
+void hrcResetTrack(inout hrcIsoTrack track)
+{
+  track.Value = 0.0;
+  track.Band = -1.0;
+  track.Surface = -1;
+  track.Near = false;
+}
+
+// A ray's walk through the mesh in one pass, from main's entry on.
+struct hrcWalk
+{
+  int Cell;
+  hrc_real T; // on the line, from its anchor
+  int Step;
+  int Stalled; // zero-length steps in a row
+  hrcRayAccumulator Acc;
+  hrcIsoTrack Track;
+  vec4 ExitRecord;
+};
+
+// Walks from w.Cell, entered at w.T, integrating each cell, until the ray
+// is done (opaque, at the scene's depth, at the step bound, or with no
+// way out of a cell: false, w.ExitRecord says which) or leaves the mesh
+// through triangle leftTriangle of w.Cell's boundary face leftFace (true).
+bool hrcWalkCells(inout hrcWalk w, hrcRay ray, hrcLine line, hrc_real anchorT, hrc_real tScene,
+  out int leftFace, out int leftTriangle)
+{
+  leftFace = 0;
+  leftTriangle = 0;
+  int ids[8], topology;
+  for (; w.Step < maximumSteps; ++w.Step)
+  {
+    HRC_LOOP_TICK
+#ifdef HRC_LOOP_BUDGET
+    if (hrcLoopCount > HRC_LOOP_BUDGET)
+    {
+      return false; // exitRecord: truncated
+    }
+#endif
+    hrcCellTopology(w.Cell, ids, topology);
+    hrcCrossing exit = hrcExitCrossing(ids, topology, line, w.T, w.Stalled);
+    if (exit.Face < 0)
+    {
+      w.ExitRecord = hrcExitRecord(w.T, w.Cell); // no way out within rounding: leave the mesh here
+      return false;
+    }
+    hrc_real t0 = anchorT + w.T, tExit = anchorT + exit.T;
+    hrc_real tEnd = min(tExit, tScene);
+#ifdef HRC_PROJECTION
+    if (tEnd > t0)
+    {
+      hrcProjectCell(w.Cell, ids, ray, t0, tEnd);
+    }
+#else
+#ifdef HRC_SKIP_INVISIBLE
+    if (tEnd > t0 && !hrcPassInvisibleCell(w.Cell, ids, ray, t0, tEnd, w.Track))
+#else
+    if (tEnd > t0)
+#endif
+    {
+      hrcIntegrateCell(w.Cell, ids, ray, t0, tEnd, w.Acc, w.Track);
+    }
+#endif
+    if (w.Acc.Opacity >= stopOpacity || tExit >= tScene)
+    {
+      w.ExitRecord = vec4(3.0e38); // done: nothing behind counts
+      return false;
+    }
+    int next = hrcCellNeighbor(w.Cell, exit.Face);
+#ifdef HRC_CELL_DATA
+    hrcEntryNormal = hrcFaceNormal(ids, topology, exit.Face, exit.Triangle);
+#endif
+    w.T = exit.T;
+    if (next < 0)
+    {
+      leftFace = exit.Face;
+      leftTriangle = exit.Triangle;
+      return true;
+    }
+    w.Cell = next;
+  }
+  return false;
+}
+
+// Whether the line, having left `cell` at t through triangle `triangle` of
+// its boundary face `face`, enters it again at once through the face's
+// other triangle, and where (tBack). Through a boundary face folded along
+// its diagonal, seen edge-on, rasterisation misses that entry where its
+// sliver is thinner than the sub-pixel grid, so the walk looks for it here
+// (the C++ walk's boundary search finds the same triangle). Outside the
+// walk's loop, which stays as small.
+bool hrcReentersFoldedFace(int cell, int face, int triangle, hrcLine line, hrc_real t,
+  out hrc_real tBack)
+{
+  int ids[8], topology;
+  hrcCellTopology(cell, ids, topology);
+  ivec3 other = hrcFaceTriangle(ids, topology, face, 1 - triangle);
+  hrcPointOffset a = hrcOffsetPoint(hrcMeshPoint(other.x), line);
+  hrcPointOffset b = hrcOffsetPoint(hrcMeshPoint(other.y), line);
+  hrcPointOffset c = hrcOffsetPoint(hrcMeshPoint(other.z), line);
+  int sa, sb, sc;
+  hrc_real ab = hrcEdgeSide(other.x, other.y, a, b, sa);
+  hrc_real bc = hrcEdgeSide(other.y, other.z, b, c, sb);
+  hrc_real ca = hrcEdgeSide(other.z, other.x, c, a, sc);
+  // Entering, strictly inside: on its edges (a ray through the diagonal
+  // of a flat face) the ties give both triangles the crossing, one
+  // leaving and one entering, at one point.
+  hrc_real entering = ((topology >> HRC_INVERTED_BIT) & 1) != 0 ? 1.0 : -1.0;
+  tBack = hrcCrossingT(a, b, c, ab, bc, ca, line);
+  return entering * ab > 0.0 && entering * bc > 0.0 && entering * ca > 0.0 && tBack > t;
+}
+
+// The walk pass's outputs: the ray's colour and opacity, its exit record,
+// its projection, and its first iso-surface crossing.
+void hrcWriteRay(hrcRayAccumulator acc, vec4 exitRecord)
+{
+  gl_FragData[0] = vec4(vec3(acc.Color), float(acc.Opacity));
+  gl_FragData[1] = exitRecord;
+#ifdef HRC_PROJECTION
+  hrcWriteProjection();
+#endif
+#ifdef HRC_CAPTURE_SURFACES
+  // Blended front to back like the colour: a pass keeps an earlier pass's
+  // crossing and adds its own only where there was none.
+  float hit = hrcFirstSurfaceT >= 0.0 ? 1.0 : 0.0;
+  gl_FragData[2] = vec4(hit * hrcFirstSurfaceNormal, hit);
+  // t as the sum of two floats, to keep the double precision variant's.
+  float tHigh = float(hrcFirstSurfaceT);
+  float tLow = float(hrcFirstSurfaceT - hrc_real(tHigh));
+  gl_FragData[3] = vec4(hit * tHigh, hit * tLow, 0.0, hit);
+#endif
+}
+#endif
+
 void main()
 {
   hrc_vec2 ndc = hrc_vec2(gl_FragCoord.xy) / hrc_vec2(viewportSize) * 2.0 - 1.0;
@@ -543,139 +678,44 @@ void main()
     cell = hrcLocateBackwards(cell, line, t, tLine);
     if (cell < 0)
     {
-      gl_FragData[0] = vec4(0.0);
-      gl_FragData[1] = hrcExitRecord(tLine, -1);
-#ifdef HRC_PROJECTION
-      hrcWriteProjection();
-#endif
-#ifdef HRC_CAPTURE_SURFACES
-      gl_FragData[2] = vec4(0.0);
-      gl_FragData[3] = vec4(0.0);
-#endif
+      hrcRayAccumulator none;
+      none.Color = hrc_vec3(0.0);
+      none.Opacity = 0.0;
+      hrcWriteRay(none, hrcExitRecord(tLine, -1));
       return;
     }
   }
-  hrcRayAccumulator acc;
-  acc.Color = hrc_vec3(0.0);
-  acc.Opacity = 0.0;
-  vec4 exitRecord = HRC_TRUNCATED_EXIT; // kept if the ray reaches the step bound
-  int stalled = 0;     // zero-length steps in a row
-  hrcIsoTrack track;   // the field is not continuous from one entry to the next
-  track.Value = 0.0;
-  track.Band = -1.0;
-  track.Surface = -1;
-  track.Near = false;
-  int step = 0;
+  hrcWalk w;
+  w.Cell = cell;
+  w.T = t;
+  w.Step = 0;
+  w.Stalled = 0;
+  w.Acc.Color = hrc_vec3(0.0);
+  w.Acc.Opacity = 0.0;
+  w.ExitRecord = HRC_TRUNCATED_EXIT; // kept if the ray reaches the step bound
+  hrcResetTrack(w.Track); // the field is not continuous from one entry to the next
   for (bool walking = true; walking;)
   {
     HRC_LOOP_TICK
     walking = false;
-    bool left = false; // the mesh, through a boundary face's triangle:
-    int leftFace = 0, leftTriangle = 0;
-    for (; step < maximumSteps; ++step)
+    int leftFace, leftTriangle;
+    if (hrcWalkCells(w, ray, line, anchorT, tScene, leftFace, leftTriangle))
     {
-      HRC_LOOP_TICK
-#ifdef HRC_LOOP_BUDGET
-      if (hrcLoopCount > HRC_LOOP_BUDGET)
+      hrc_real tBack;
+      walking = hrcReentersFoldedFace(w.Cell, leftFace, leftTriangle, line, w.T, tBack);
+      if (walking)
       {
-        break; // exitRecord: truncated
-      }
-#endif
-      hrcCellTopology(cell, ids, topology);
-      hrcCrossing exit = hrcExitCrossing(ids, topology, line, t, stalled);
-      if (exit.Face < 0)
-      {
-        exitRecord = hrcExitRecord(t, cell); // no way out within rounding: leave the mesh here
-        break;
-      }
-      hrc_real t0 = anchorT + t, tExit = anchorT + exit.T;
-      hrc_real tEnd = min(tExit, tScene);
-#ifdef HRC_PROJECTION
-      if (tEnd > t0)
-      {
-        hrcProjectCell(cell, ids, ray, t0, tEnd);
-      }
-#else
-#ifdef HRC_SKIP_INVISIBLE
-      if (tEnd > t0 && !hrcPassInvisibleCell(cell, ids, ray, t0, tEnd, track))
-#else
-      if (tEnd > t0)
-#endif
-      {
-        hrcIntegrateCell(cell, ids, ray, t0, tEnd, acc, track);
-      }
-#endif
-      if (acc.Opacity >= stopOpacity || tExit >= tScene)
-      {
-        exitRecord = vec4(3.0e38); // done: nothing behind counts
-        break;
-      }
-      int next = hrcCellNeighbor(cell, exit.Face);
-#ifdef HRC_CELL_DATA
-      hrcEntryNormal = hrcFaceNormal(ids, topology, exit.Face, exit.Triangle);
-#endif
-      t = exit.T;
-      if (next < 0)
-      {
-        left = true;
-        leftFace = exit.Face;
-        leftTriangle = exit.Triangle;
-        break;
-      }
-      cell = next;
-    }
-    if (left)
-    {
-      // Through a boundary face folded along its diagonal, seen edge-on,
-      // the line can enter the cell again at once through the face's other
-      // triangle: rasterisation misses that entry where its sliver is
-      // thinner than the sub-pixel grid, so the walk looks for it here (the
-      // C++ walk's boundary search finds the same triangle). Outside the
-      // walk's loop, which stays as small.
-      ivec3 other = hrcFaceTriangle(ids, topology, leftFace, 1 - leftTriangle);
-      hrcPointOffset a = hrcOffsetPoint(hrcMeshPoint(other.x), line);
-      hrcPointOffset b = hrcOffsetPoint(hrcMeshPoint(other.y), line);
-      hrcPointOffset c = hrcOffsetPoint(hrcMeshPoint(other.z), line);
-      int sa, sb, sc;
-      hrc_real ab = hrcEdgeSide(other.x, other.y, a, b, sa);
-      hrc_real bc = hrcEdgeSide(other.y, other.z, b, c, sb);
-      hrc_real ca = hrcEdgeSide(other.z, other.x, c, a, sc);
-      // Entering, strictly inside: on its edges (a ray through the diagonal
-      // of a flat face) the ties give both triangles the crossing, one
-      // leaving and one entering, at one point.
-      hrc_real entering = ((topology >> HRC_INVERTED_BIT) & 1) != 0 ? 1.0 : -1.0;
-      hrc_real tBack = hrcCrossingT(a, b, c, ab, bc, ca, line);
-      if (entering * ab > 0.0 && entering * bc > 0.0 && entering * ca > 0.0 && tBack > t)
-      {
-        t = tBack;
-        stalled = 0;
-        track.Value = 0.0; // a new entry, as in the next pass
-        track.Band = -1.0;
-        track.Surface = -1;
-        track.Near = false;
-        ++step;
-        walking = true;
+        w.T = tBack;
+        w.Stalled = 0;
+        hrcResetTrack(w.Track); // a new entry, as in the next pass
+        ++w.Step;
       }
       else
       {
-        exitRecord = hrcExitRecord(t, cell); // a later pass looks for a re-entry
+        w.ExitRecord = hrcExitRecord(w.T, w.Cell); // a later pass looks for a re-entry
       }
     }
   }
-  gl_FragData[0] = vec4(vec3(acc.Color), float(acc.Opacity));
-  gl_FragData[1] = exitRecord;
-#ifdef HRC_PROJECTION
-  hrcWriteProjection();
-#endif
-#ifdef HRC_CAPTURE_SURFACES
-  // Blended front to back like the colour: a pass keeps an earlier pass's
-  // crossing and adds its own only where there was none.
-  float hit = hrcFirstSurfaceT >= 0.0 ? 1.0 : 0.0;
-  gl_FragData[2] = vec4(hit * hrcFirstSurfaceNormal, hit);
-  // t as the sum of two floats, to keep the double precision variant's.
-  float tHigh = float(hrcFirstSurfaceT);
-  float tLow = float(hrcFirstSurfaceT - hrc_real(tHigh));
-  gl_FragData[3] = vec4(hit * tHigh, hit * tLow, 0.0, hit);
-#endif
+  hrcWriteRay(w.Acc, w.ExitRecord);
 #endif
 }
