@@ -619,6 +619,80 @@ bool hrcIntegrateWithinPiece(hrc_vec4 f, hrc_real ends[4], int nEnds, hrc_real s
 }
 #endif
 
+// The spans of the monotone piece [s0, s1] of f (f0, f1 at its ends) up to
+// each node crossing and iso-surface crossing inside it, in order, from
+// spanStart on (hrcIntegrateSegment); each surface is composited where it
+// is crossed. True once the opacity reaches stopOpacity.
+bool hrcIntegrateMonotonePiece(hrc_vec4 f, hrc_real length, hrc_real s0, hrc_real s1,
+  hrc_real f0, hrc_real f1, hrc_real band, hrc_real stopOpacity, inout hrc_real spanStart,
+  inout hrcRayAccumulator acc, inout hrcIsoTrack track)
+{
+  bool rising = f1 >= f0;
+#ifdef HRC_SURFACES_ONLY
+  int first = 0, nNodes = 0;
+#else
+  int first = hrcUpperBound(min(f0, f1));
+  int nNodes = max(hrcLowerBound(max(f0, f1)) - first, 0);
+#endif
+#ifdef HRC_ISOSURFACES
+  // Iso values strictly inside; those within the band of an end are
+  // reached there instead.
+  int isoFirst = hrcIsoUpperBound(min(f0, f1));
+  int nIso = max(hrcIsoLowerBound(max(f0, f1)) - isoFirst, 0);
+#else
+  int isoFirst = 0, nIso = 0;
+#endif
+  int i = 0, j = 0;
+  while (i < nNodes || j < nIso)
+  {
+    HRC_LOOP_TICK
+    int node = rising ? first + i : first + nNodes - 1 - i;
+    int surface = rising ? isoFirst + j : isoFirst + nIso - 1 - j;
+    bool takeNode = j >= nIso;
+    hrc_real value = 0.0;
+#ifdef HRC_ISOSURFACES
+    if (!takeNode)
+    {
+      value = hrcIsoValue(surface);
+      if (abs(value - f0) <= track.Band || abs(value - f1) <= band)
+      {
+        ++j;
+        continue;
+      }
+      if (i < nNodes)
+      {
+        hrc_real nodeValue = hrcNodeScalar(node);
+        takeNode = rising ? nodeValue <= value : nodeValue >= value;
+      }
+    }
+#endif
+    i += takeNode ? 1 : 0;
+    j += takeNode ? 0 : 1;
+#ifdef HRC_ISOSURFACES
+    if (!takeNode && !hrcCountCrossing(track, surface))
+    {
+      continue;
+    }
+#endif
+    value = takeNode ? hrcNodeScalar(node) : value;
+    hrc_real s = hrcFindCrossing(f, value, s0, s1, f0, f1);
+    s = min(max(s, max(s0, spanStart)), s1);
+    hrcIntegrateSpan(f, length, spanStart, s, acc);
+    spanStart = s;
+#ifdef HRC_ISOSURFACES
+    if (!takeNode)
+    {
+      hrcSurfaceHit(surface, s, acc);
+    }
+#endif
+    if (acc.Opacity >= stopOpacity)
+    {
+      return true;
+    }
+  }
+  return false;
+}
+
 // The segment [0, length] of one cell: split at the extrema of f into
 // monotone pieces, and at every node crossing (and iso-surface crossing)
 // inside them, in order; each span between crossings and extrema is
@@ -643,8 +717,9 @@ void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
   }
 #endif
   hrc_real spanStart = 0.0;
+  hrc_real band = 0.0; // iso values within it of an end are reached there
 #ifdef HRC_ISOSURFACES
-  hrc_real band = hrcIsoBand(f, length);
+  band = hrcIsoBand(f, length);
   hrc_real fStart = hrcEvaluateCubic(f, 0.0);
   if (hrcArriveAt(f, length, track, fStart, band, 0.0, true, stopOpacity, spanStart, acc))
   {
@@ -656,68 +731,9 @@ void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
     HRC_LOOP_TICK
     hrc_real s0 = ends[piece], s1 = ends[piece + 1];
     hrc_real f0 = hrcEvaluateCubic(f, s0), f1 = hrcEvaluateCubic(f, s1);
-    bool rising = f1 >= f0;
-#ifdef HRC_SURFACES_ONLY
-    int first = 0, nNodes = 0;
-#else
-    int first = hrcUpperBound(min(f0, f1));
-    int nNodes = max(hrcLowerBound(max(f0, f1)) - first, 0);
-#endif
-#ifdef HRC_ISOSURFACES
-    // Iso values strictly inside; those within the band of an end are
-    // reached there instead.
-    int isoFirst = hrcIsoUpperBound(min(f0, f1));
-    int nIso = max(hrcIsoLowerBound(max(f0, f1)) - isoFirst, 0);
-#else
-    int isoFirst = 0, nIso = 0;
-#endif
-    int i = 0, j = 0;
-    while (i < nNodes || j < nIso)
+    if (hrcIntegrateMonotonePiece(f, length, s0, s1, f0, f1, band, stopOpacity, spanStart, acc, track))
     {
-      HRC_LOOP_TICK
-      int node = rising ? first + i : first + nNodes - 1 - i;
-      int surface = rising ? isoFirst + j : isoFirst + nIso - 1 - j;
-      bool takeNode = j >= nIso;
-      hrc_real value = 0.0;
-#ifdef HRC_ISOSURFACES
-      if (!takeNode)
-      {
-        value = hrcIsoValue(surface);
-        if (abs(value - f0) <= track.Band || abs(value - f1) <= band)
-        {
-          ++j;
-          continue;
-        }
-        if (i < nNodes)
-        {
-          hrc_real nodeValue = hrcNodeScalar(node);
-          takeNode = rising ? nodeValue <= value : nodeValue >= value;
-        }
-      }
-#endif
-      i += takeNode ? 1 : 0;
-      j += takeNode ? 0 : 1;
-#ifdef HRC_ISOSURFACES
-      if (!takeNode && !hrcCountCrossing(track, surface))
-      {
-        continue;
-      }
-#endif
-      value = takeNode ? hrcNodeScalar(node) : value;
-      hrc_real s = hrcFindCrossing(f, value, s0, s1, f0, f1);
-      s = min(max(s, max(s0, spanStart)), s1);
-      hrcIntegrateSpan(f, length, spanStart, s, acc);
-      spanStart = s;
-#ifdef HRC_ISOSURFACES
-      if (!takeNode)
-      {
-        hrcSurfaceHit(surface, s, acc);
-      }
-#endif
-      if (acc.Opacity >= stopOpacity)
-      {
-        return;
-      }
+      return;
     }
 #ifdef HRC_ISOSURFACES
     if (hrcArriveAt(f, length, track, f1, band, s1, false, stopOpacity, spanStart, acc))
