@@ -633,6 +633,68 @@ inline void CellEdgeSides(
   ComputeEdgeSides(points, ids, topology, line, sides);
 }
 
+/// t where the line meets the plane of triangle k of local face f of a cell
+/// whose edge sides are `sides` (CellEdgeSides).
+template <typename Real>
+inline Real CellTriangleT(
+  const EdgeSides<Real>& sides, int topology, int f, int k, const Line<Real>& line)
+{
+  const Real* side = sides.Side;
+  const int s = (topology >> f) & 1;
+  const int* edge = Triangles.Edge[f][s][k];
+  const int* sense = Triangles.Sense[f][s][k];
+  const int* vertex = Triangles.Vertex[f][s][k];
+  return CrossingT(OffsetOf(sides, vertex[0]), OffsetOf(sides, vertex[1]),
+    OffsetOf(sides, vertex[2]), sense[0] * side[edge[0]], sense[1] * side[edge[1]],
+    sense[2] * side[edge[2]], line);
+}
+
+/**
+ * CellCrossing's answer where the line crosses none of the cell's triangles
+ * the way asked (`wanted`: the sign its forward edges' sides would have):
+ * it passes by the cell within rounding (or rasterisation started it in the
+ * cell next to its own). The triangle it misses by the least, the least of
+ * its edges' sides the wrong way, over triangles with no collapsed edge, in
+ * `nearMiss` (Face, Triangle, and T at NearMissT).
+ */
+template <typename Real>
+void NearMissCrossing(const EdgeSides<Real>& sides, int topology, int wanted,
+  const Line<Real>& line, Real tFrom, bool leaving, Crossing<Real>& nearMiss)
+{
+  const Real* side = sides.Side;
+  Real nearMissGap = 0;
+  for (int f = 0; f < 6; ++f)
+  {
+    const int s = (topology >> f) & 1;
+    for (int k = 0; k < 2; ++k)
+    {
+      const int* edge = Triangles.Edge[f][s][k];
+      const int* sense = Triangles.Sense[f][s][k];
+      const unsigned edges = Masks.Forward[f][s][k] | Masks.Backward[f][s][k];
+      if (((sides.Positive | sides.Negative) & edges) != edges)
+      {
+        continue; // a collapsed edge, or one along the ray
+      }
+      const Real gap = -std::min(std::min(wanted * sense[0] * side[edge[0]],
+                                   wanted * sense[1] * side[edge[1]]),
+        wanted * sense[2] * side[edge[2]]);
+      if (nearMiss.Face < 0 || gap < nearMissGap)
+      {
+        nearMiss.Face = f;
+        nearMiss.Triangle = k;
+        nearMissGap = gap;
+      }
+    }
+  }
+  PointOffset<Real> offsets[8];
+  for (int v = 0; v < 8; ++v)
+  {
+    offsets[v] = OffsetOf(sides, v);
+  }
+  nearMiss.T = NearMissT(
+    offsets, CellTriangleT(sides, topology, nearMiss.Face, nearMiss.Triangle, line), tFrom, leaving);
+}
+
 /**
  * The triangle of a cell (its packed point indices `ids` into `points`, and
  * its vtkHexahedralMesh::CellOf::Topology) that the line crosses outwards
@@ -650,9 +712,7 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   // collapsed, or along the ray).
   EdgeSides<Real> sides;
   CellEdgeSides(points, ids, topology, line, sides);
-  const Real* side = sides.Side;
   const unsigned positive = sides.Positive, negative = sides.Negative;
-  const auto offset = [&](int v) { return OffsetOf(sides, v); };
   const bool inverted = ((topology >> vtkHexahedralMesh::InvertedBit) & 1) != 0;
   const int wanted = (inverted ? -1 : 1) * (leaving ? 1 : -1);
   // The triangles crossed the way asked, by their edges' signs alone: those
@@ -665,21 +725,13 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   {
     crossed[nCrossed++] = LowestBit(bits);
   }
-  const auto crossingT = [&](int f, int k) {
-    const int s = (topology >> f) & 1;
-    const int* edge = Triangles.Edge[f][s][k];
-    const int* sense = Triangles.Sense[f][s][k];
-    const int* vertex = Triangles.Vertex[f][s][k];
-    return CrossingT(offset(vertex[0]), offset(vertex[1]), offset(vertex[2]),
-      sense[0] * side[edge[0]], sense[1] * side[edge[1]], sense[2] * side[edge[2]], line);
-  };
   // The nearest crossing the way asked and the nearest the other way round
   // (as indices into crossed and t; -1: none).
   int best = -1, other = -1;
   Real t[12];
   for (int i = 0; i < nCrossed; ++i)
   {
-    t[i] = crossingT(crossed[i] / 2, crossed[i] % 2);
+    t[i] = CellTriangleT(sides, topology, crossed[i] / 2, crossed[i] % 2, line);
     const bool inOrder = leaving ? (ahead ? t[i] > tFrom : t[i] >= tFrom) : t[i] <= tFrom;
     const int kept = inOrder ? best : other;
     if (kept < 0 || (leaving == inOrder ? t[i] < t[kept] : t[i] > t[kept]))
@@ -711,41 +763,8 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   {
     return result;
   }
-  // The line crosses none of the cell's triangles the way asked: it passes by the
-  // cell within rounding (or rasterisation started it in the cell next to
-  // its own). Take the triangle it misses by the least: the least of its
-  // edges' sides the wrong way, over triangles with no collapsed edge.
-  Crossing<Real>& nearMiss = result;
-  Real nearMissGap = 0;
-  for (int f = 0; f < 6; ++f)
-  {
-    const int s = (topology >> f) & 1;
-    for (int k = 0; k < 2; ++k)
-    {
-      const int* edge = Triangles.Edge[f][s][k];
-      const int* sense = Triangles.Sense[f][s][k];
-      const unsigned edges = Masks.Forward[f][s][k] | Masks.Backward[f][s][k];
-      if (((positive | negative) & edges) != edges)
-      {
-        continue; // a collapsed edge, or one along the ray
-      }
-      const Real gap = -std::min(std::min(wanted * sense[0] * side[edge[0]],
-                                   wanted * sense[1] * side[edge[1]]),
-        wanted * sense[2] * side[edge[2]]);
-      if (nearMiss.Face < 0 || gap < nearMissGap)
-      {
-        nearMiss.Face = f;
-        nearMiss.Triangle = k;
-        nearMissGap = gap;
-      }
-    }
-  }
-  PointOffset<Real> offsets[8];
-  for (int v = 0; v < 8; ++v)
-  {
-    offsets[v] = offset(v);
-  }
-  nearMiss.T = NearMissT(offsets, crossingT(nearMiss.Face, nearMiss.Triangle), tFrom, leaving);
+  // The line crosses none of the cell's triangles the way asked.
+  NearMissCrossing(sides, topology, wanted, line, tFrom, leaving, result);
   return result;
 }
 
