@@ -365,13 +365,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->InvisibleParts = partsKey;
   }
 
-  // The two programs for the current options; rebuilt only when they change.
-  bool ReadyPrograms(vtkHexahedralRayCastMapper* self, const BlendParts& parts,
-    bool capture)
+  // The #defines of the features the frame uses: the shaders' variant, so
+  // that each is built only with the code it needs.
+  std::string VariantDefines(const BlendParts& parts, bool capture) const
   {
-    const int maximumGaussPoints = 8; // the shader's rules
-    const int n = std::min(self->GetNumberOfGaussPoints(), maximumGaussPoints);
-    const bool fp64 = self->GetUseDoublePrecision();
     std::string variant;
     if (this->InvisibleCount > 0)
     {
@@ -405,6 +402,45 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       // eighth of that.
       variant += "#define HRC_LOOP_BUDGET 8000\n";
     }
+    return variant;
+  }
+
+  // The ray-cast fragment shader of one pass, its tags replaced: the
+  // extensions, the declarations (precision, constants, variant, pass), the
+  // integration kernels, the mesh's accessors with the walk, and the
+  // isoparametric field. False if a tag is missing.
+  static bool ReplaceShaderValues(
+    std::string& fs, const std::string& declarations, bool fp64Extension, bool entryPass)
+  {
+    // The extension must directly follow the #version line.
+    bool ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Extensions",
+      std::string(fp64Extension ? "#extension GL_ARB_gpu_shader_fp64 : enable\n" : "") +
+        "#extension GL_ARB_gpu_shader5 : enable");
+    ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Dec",
+           declarations + (entryPass ? "#define HRC_ENTRY_PASS\n" : "")) &&
+      ok;
+    ok = vtkShaderProgram::Substitute(
+           fs, "//VTK::HexRayCast::Kernels", vtkHexahedralRayIntegrationGLSL) &&
+      ok;
+    ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Walk",
+           vtkHexahedralMeshBuffers::GetShaderDeclarations() + vtkHexahedralWalk::TablesGLSL() +
+             vtkHexahedralWalkGLSL) &&
+      ok;
+    ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Isoparametric",
+           vtkHexahedralIsoparametric::ConstantsGLSL() + vtkHexahedralIsoparametricGLSL) &&
+      ok;
+    return ok;
+  }
+
+  // The entry and integration passes' programs for the frame's variant,
+  // built only when it changes.
+  bool ReadyPrograms(vtkHexahedralRayCastMapper* self, const BlendParts& parts,
+    bool capture)
+  {
+    const int maximumGaussPoints = 8; // the shader's rules
+    const int n = std::min(self->GetNumberOfGaussPoints(), maximumGaussPoints);
+    const bool fp64 = self->GetUseDoublePrecision();
+    const std::string variant = this->VariantDefines(parts, capture);
     const std::string key = std::to_string(n) + (fp64 ? "d" : "f") + variant;
     if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)
     {
@@ -422,25 +458,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     for (int entry = 0; entry < 2; ++entry)
     {
       std::string fs = vtkHexahedralRayCastFS;
-      // The extension must directly follow the #version line.
-      bool ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Extensions",
-        std::string(fp64 || exactSides ? "#extension GL_ARB_gpu_shader_fp64 : enable\n" : "") +
-          "#extension GL_ARB_gpu_shader5 : enable");
-      ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Dec",
-             declarations + (entry ? "#define HRC_ENTRY_PASS\n" : "")) &&
-        ok;
-      ok = vtkShaderProgram::Substitute(
-             fs, "//VTK::HexRayCast::Kernels", vtkHexahedralRayIntegrationGLSL) &&
-        ok;
-      ok = vtkShaderProgram::Substitute(fs, "//VTK::HexRayCast::Walk",
-             vtkHexahedralMeshBuffers::GetShaderDeclarations() + vtkHexahedralWalk::TablesGLSL() +
-               vtkHexahedralWalkGLSL) &&
-        ok;
-      ok = vtkShaderProgram::Substitute(
-             fs, "//VTK::HexRayCast::Isoparametric",
-             vtkHexahedralIsoparametric::ConstantsGLSL() + vtkHexahedralIsoparametricGLSL) &&
-        ok;
-      if (!ok)
+      if (!ReplaceShaderValues(fs, declarations, fp64 || exactSides, entry != 0))
       {
         vtkErrorWithObjectMacro(self, << "The ray-cast shader lacks one of its tags.");
         return false;
