@@ -301,6 +301,33 @@ def test_default_render_mode_on_this_machine(serial):
     assert serial["record"]["render_mode"] == (1 if software else 2)
 
 
+# The representation's properties that ParaView sets otherwise than the
+# VTK mapper's defaults, on purpose: interactive renders at a lower
+# resolution (Documentation/RenderModes.md).
+PARAVIEW_DEFAULTS = {"SetAutoAdjustSampleDistances": 1.0}
+
+
+def test_property_defaults_are_the_mappers():
+    """ParaView's XML states each property's default itself. Those of the
+    mapper's options must be the mapper's own (its class owns them), but for
+    the differences ParaView chooses (PARAVIEW_DEFAULTS)."""
+    import xml.etree.ElementTree as ElementTree
+
+    xml = os.path.join(HERE, "..", "..", "Module", "Representation",
+                       "HexahedralVolumeRepresentation.xml")
+    mapper = hexraycast.vtkHexahedralRayCastMapper()
+    checked = []
+    for element in ElementTree.parse(xml).getroot().iter():
+        command, default = element.get("command", ""), element.get("default_values")
+        getter = "Get" + command[3:]
+        if not command.startswith("Set") or default is None or not hasattr(mapper, getter):
+            continue
+        expected = PARAVIEW_DEFAULTS.get(command, float(getattr(mapper, getter)()))
+        assert float(default) == expected, (command, default, expected)
+        checked.append(command)
+    assert len(checked) >= 10, checked  # the mapper's options, not the volume property's
+
+
 def test_gauss_points_property():
     stem = os.path.join(OUTPUT, "paraview_gauss")
     run([PVBATCH, SCRIPT, "--data-dir", DATA_DIR, "--plugin", PLUGIN, "--gauss", "6",
