@@ -1269,93 +1269,92 @@ void vtkHexahedralMesh::ReadPoints(PackState& s)
 }
 
 //------------------------------------------------------------------------------
-// Packing: the cells that pack, in hexahedron order, and the bad ones counted;
-// false if none packs.
-bool vtkHexahedralMesh::GatherCells(PackState& s)
+// GatherCells's parts.
+namespace
 {
-  vtkInternals& in = *this->Internals;
-  vtkUnstructuredGrid* grid = s.Grid;
-  const bool cellData = s.CellData;
-  const vtkIdType nPoints = s.NumberOfPoints;
-  const vtkIdType nInputCells = s.NumberOfInputCells;
-  const auto& points = s.Points;
-  const auto& values = s.Values;
-  // Gather the cells we can pack, with their point ids in hexahedron order:
-  // each input cell's verdict and ids in parallel, then the counts and the
-  // first offenders in input order, then the packable cells' ids (kept as
-  // they are when every cell packs).
-  enum Verdict : unsigned char
+// An input cell's verdict: whether it packs or why it is skipped, and its flags.
+enum Verdict : unsigned char
+{
+  Packable = 0,
+  OtherType,
+  BadIds,
+  BadPoints,
+  BadScalars,
+  VerdictBits = 7,
+  CornersOnly = 8, // flags, on a packable cell
+  Repeated = 16
+};
+
+// A cell's 8 point ids in hexahedron order (VoxelToHex, WedgeToHex, ...),
+// how many it lists (0: a type not rendered) and how many are its corners.
+vtkIdType HexahedronIds(vtkUnstructuredGrid* grid, vtkCellArray* connectivity, vtkIdType cellId,
+  vtkIdList* scratch, std::array<vtkIdType, 8>& ids, vtkIdType& corners)
+{
+  vtkIdType npts = 0;
+  const vtkIdType* pts = nullptr;
+  connectivity->GetCellAtId(cellId, npts, pts, scratch);
+  const int* toHex = nullptr;
+  switch (grid->GetCellType(cellId))
   {
-    Packable = 0,
-    OtherType,
-    BadIds,
-    BadPoints,
-    BadScalars,
-    VerdictBits = 7,
-    CornersOnly = 8, // flags, on a packable cell
-    Repeated = 16
-  };
+    case VTK_VOXEL:
+      toHex = VoxelToHex;
+      corners = 8;
+      break;
+    case VTK_HEXAHEDRON: // VTK lists a higher-order cell's corners first
+    case VTK_QUADRATIC_HEXAHEDRON:
+    case VTK_TRIQUADRATIC_HEXAHEDRON:
+    case VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON:
+      corners = 8;
+      break;
+    case VTK_WEDGE:
+    case VTK_QUADRATIC_WEDGE:
+    case VTK_QUADRATIC_LINEAR_WEDGE:
+    case VTK_BIQUADRATIC_QUADRATIC_WEDGE:
+      toHex = WedgeToHex;
+      corners = 6;
+      break;
+    case VTK_PYRAMID:
+    case VTK_QUADRATIC_PYRAMID:
+    case VTK_TRIQUADRATIC_PYRAMID:
+      toHex = PyramidToHex;
+      corners = 5;
+      break;
+    case VTK_TETRA:
+    case VTK_QUADRATIC_TETRA:
+      toHex = TetraToHex;
+      corners = 4;
+      break;
+    default:
+      return 0;
+  }
+  if (npts < corners)
+  {
+    return 0;
+  }
+  for (int i = 0; i < 8; ++i)
+  {
+    ids[i] = pts[toHex ? toHex[i] : i];
+  }
+  return npts;
+}
+
+// Each input cell's verdict and point ids in hexahedron order (HexahedronIds),
+// in parallel: `points` and `values` as ReadPoints reads them, `verdicts` and
+// `inputIds` one per input cell.
+void JudgeInputCells(vtkUnstructuredGrid* grid, const Filled<dvec3>& points,
+  const Filled<double>& values, bool cellData, Filled<unsigned char>& verdicts,
+  Filled<std::array<vtkIdType, 8>>& inputIds)
+{
+  const vtkIdType nPoints = static_cast<vtkIdType>(points.size());
+  const vtkIdType nInputCells = static_cast<vtkIdType>(verdicts.size());
   vtkCellArray* connectivity = grid->GetCells();
-  // A cell's 8 point ids in hexahedron order (VoxelToHex, WedgeToHex, ...),
-  // how many it lists (0: a type not rendered) and how many are its corners.
-  const auto hexahedronIds = [&](vtkIdType cellId, vtkIdList* scratch, std::array<vtkIdType, 8>& ids,
-                               vtkIdType& corners) {
-    vtkIdType npts = 0;
-    const vtkIdType* pts = nullptr;
-    connectivity->GetCellAtId(cellId, npts, pts, scratch);
-    const int* toHex = nullptr;
-    switch (grid->GetCellType(cellId))
-    {
-      case VTK_VOXEL:
-        toHex = VoxelToHex;
-        corners = 8;
-        break;
-      case VTK_HEXAHEDRON: // VTK lists a higher-order cell's corners first
-      case VTK_QUADRATIC_HEXAHEDRON:
-      case VTK_TRIQUADRATIC_HEXAHEDRON:
-      case VTK_BIQUADRATIC_QUADRATIC_HEXAHEDRON:
-        corners = 8;
-        break;
-      case VTK_WEDGE:
-      case VTK_QUADRATIC_WEDGE:
-      case VTK_QUADRATIC_LINEAR_WEDGE:
-      case VTK_BIQUADRATIC_QUADRATIC_WEDGE:
-        toHex = WedgeToHex;
-        corners = 6;
-        break;
-      case VTK_PYRAMID:
-      case VTK_QUADRATIC_PYRAMID:
-      case VTK_TRIQUADRATIC_PYRAMID:
-        toHex = PyramidToHex;
-        corners = 5;
-        break;
-      case VTK_TETRA:
-      case VTK_QUADRATIC_TETRA:
-        toHex = TetraToHex;
-        corners = 4;
-        break;
-      default:
-        return vtkIdType(0);
-    }
-    if (npts < corners)
-    {
-      return vtkIdType(0);
-    }
-    for (int i = 0; i < 8; ++i)
-    {
-      ids[i] = pts[toHex ? toHex[i] : i];
-    }
-    return npts;
-  };
-  Filled<unsigned char> verdicts(nInputCells);
-  Filled<std::array<vtkIdType, 8>> inputIds(nInputCells);
   vtkHexahedralThreads::For(0, nInputCells, [&](vtkIdType begin, vtkIdType end) {
     vtkNew<vtkIdList> scratch;
     for (vtkIdType cellId = begin; cellId < end; ++cellId)
     {
       std::array<vtkIdType, 8>& ids = inputIds[cellId];
       vtkIdType corners = 0;
-      const vtkIdType listed = hexahedronIds(cellId, scratch, ids, corners);
+      const vtkIdType listed = HexahedronIds(grid, connectivity, cellId, scratch, ids, corners);
       unsigned char verdict = listed == 0 ? OtherType : Packable;
       for (int i = 0; i < 8 && verdict == Packable; ++i)
       {
@@ -1368,7 +1367,8 @@ bool vtkHexahedralMesh::GatherCells(PackState& s)
       for (int i = 0; i < 8 && verdict == Packable; ++i)
       {
         const dvec3& p = points[ids[i]];
-        verdict = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) ? Packable : BadPoints;
+        verdict =
+          std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) ? Packable : BadPoints;
       }
       for (int i = 0; i < (cellData ? 1 : 8) && verdict == Packable; ++i)
       {
@@ -1379,10 +1379,47 @@ bool vtkHexahedralMesh::GatherCells(PackState& s)
       verdicts[cellId] = verdict;
     }
   });
-  Offenders otherTypes, badIds, badPoints, badScalars, repeated, cornersOnly;
-  Offenders* offenders[] = { nullptr, &otherTypes, &badIds, &badPoints, &badScalars };
-  in.InputCellIds.reserve(std::count_if(verdicts.begin(), verdicts.end(),
+}
+
+// The input cells skipped, by verdict, and the packable ones flagged: the
+// first of each kind and how many.
+struct BadCells
+{
+  Offenders OtherTypes, OutOfRangeIds, NonFinitePoints, NonFiniteScalars; // skipped
+  Offenders RepeatedIds, HigherOrder;                                     // packed
+
+  vtkIdType Skipped() const
+  {
+    return this->OtherTypes.Count + this->OutOfRangeIds.Count + this->NonFinitePoints.Count +
+      this->NonFiniteScalars.Count;
+  }
+
+  void Warn(vtkObject* self) const
+  {
+    this->OtherTypes.Warn(
+      self, "are not hexahedra, voxels, wedges, pyramids or tetrahedra and are skipped");
+    this->HigherOrder.Warn(self,
+      "list more points than their corners (higher order); they are rendered as linear cells "
+      "through their corners");
+    this->OutOfRangeIds.Warn(self, "have point ids out of range and are skipped");
+    this->NonFinitePoints.Warn(self, "have non-finite point coordinates and are skipped");
+    this->NonFiniteScalars.Warn(self, "have NaN or infinite scalars and are skipped");
+    this->RepeatedIds.Warn(self,
+      "have repeated point ids that do not make a wedge, a pyramid or a tetrahedron; they are "
+      "fitted by least squares and their faces with fewer than 3 points bound nothing");
+  }
+};
+
+// The counts and the first offenders in input order, from the input cells'
+// verdicts; the packable cells' input ids into `packable`.
+BadCells CountBadCells(const Filled<unsigned char>& verdicts, std::vector<vtkIdType>& packable)
+{
+  BadCells bad;
+  Offenders* offenders[] = { nullptr, &bad.OtherTypes, &bad.OutOfRangeIds, &bad.NonFinitePoints,
+    &bad.NonFiniteScalars };
+  packable.reserve(std::count_if(verdicts.begin(), verdicts.end(),
     [](unsigned char verdict) { return (verdict & VerdictBits) == Packable; }));
+  const vtkIdType nInputCells = static_cast<vtkIdType>(verdicts.size());
   for (vtkIdType cellId = 0; cellId < nInputCells; ++cellId)
   {
     const unsigned char verdict = verdicts[cellId];
@@ -1392,50 +1429,67 @@ bool vtkHexahedralMesh::GatherCells(PackState& s)
     }
     if (verdict & CornersOnly)
     {
-      cornersOnly.Add(cellId);
+      bad.HigherOrder.Add(cellId);
     }
     if ((verdict & VerdictBits) == Packable)
     {
       if (verdict & Repeated)
       {
-        repeated.Add(cellId);
+        bad.RepeatedIds.Add(cellId);
       }
-      in.InputCellIds.push_back(cellId);
+      packable.push_back(cellId);
     }
   }
-  auto& cellPoints = s.CellPoints;
-  if (in.InputCellIds.size() == inputIds.size())
+  return bad;
+}
+
+// The point ids of the packable cells (`packable`: their input ids) into
+// `cellPoints`, from those of every input cell (`inputIds`, then freed): all
+// of them, as they are, when every cell packs.
+void TakePackableCellPoints(Filled<std::array<vtkIdType, 8>>& inputIds,
+  const std::vector<vtkIdType>& packable, Filled<std::array<vtkIdType, 8>>& cellPoints)
+{
+  if (packable.size() == inputIds.size())
   {
     cellPoints.swap(inputIds); // every cell packs
   }
   else
   {
-    cellPoints.resize(in.InputCellIds.size());
-    vtkHexahedralThreads::For(0, static_cast<vtkIdType>(cellPoints.size()), [&](vtkIdType begin, vtkIdType end) {
+    cellPoints.resize(packable.size());
+    const vtkIdType nCells = static_cast<vtkIdType>(cellPoints.size());
+    vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType c = begin; c < end; ++c)
       {
-        cellPoints[c] = inputIds[in.InputCellIds[c]];
+        cellPoints[c] = inputIds[packable[c]];
       }
     });
   }
   inputIds = Filled<std::array<vtkIdType, 8>>();
-  this->NumberOfSkippedCells = otherTypes.Count + badIds.Count + badPoints.Count + badScalars.Count;
-  otherTypes.Warn(
-    this, "are not hexahedra, voxels, wedges, pyramids or tetrahedra and are skipped");
-  cornersOnly.Warn(this,
-    "list more points than their corners (higher order); they are rendered as linear cells "
-    "through their corners");
-  badIds.Warn(this, "have point ids out of range and are skipped");
-  badPoints.Warn(this, "have non-finite point coordinates and are skipped");
-  badScalars.Warn(this, "have NaN or infinite scalars and are skipped");
-  repeated.Warn(this,
-    "have repeated point ids that do not make a wedge, a pyramid or a tetrahedron; they are "
-    "fitted by least squares and their faces with fewer than 3 points bound nothing");
-  const vtkIdType nCells = s.NumberOfCells = static_cast<vtkIdType>(cellPoints.size());
+}
+}
+
+//------------------------------------------------------------------------------
+// Packing: the cells that pack, in hexahedron order, and the bad ones counted;
+// false if none packs.
+bool vtkHexahedralMesh::GatherCells(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  // Gather the cells we can pack, with their point ids in hexahedron order:
+  // each input cell's verdict and ids in parallel, then the counts and the
+  // first offenders in input order, then the packable cells' ids (kept as
+  // they are when every cell packs).
+  Filled<unsigned char> verdicts(s.NumberOfInputCells);
+  Filled<std::array<vtkIdType, 8>> inputIds(s.NumberOfInputCells);
+  JudgeInputCells(s.Grid, s.Points, s.Values, s.CellData, verdicts, inputIds);
+  const BadCells bad = CountBadCells(verdicts, in.InputCellIds);
+  TakePackableCellPoints(inputIds, in.InputCellIds, s.CellPoints);
+  this->NumberOfSkippedCells = bad.Skipped();
+  bad.Warn(this);
+  const vtkIdType nCells = s.NumberOfCells = static_cast<vtkIdType>(s.CellPoints.size());
   if (nCells == 0)
   {
     vtkErrorMacro(<< "The grid has no cells that can be rendered ("
-                  << grid->GetNumberOfCells() << " cells, " << this->NumberOfSkippedCells
+                  << s.Grid->GetNumberOfCells() << " cells, " << this->NumberOfSkippedCells
                   << " skipped).");
     in.Clear();
     this->ReportProgress(1.0);
@@ -1507,18 +1561,163 @@ void vtkHexahedralMesh::NumberPoints(PackState& s)
 }
 
 //------------------------------------------------------------------------------
+// FitCells's parts.
+namespace
+{
+// What a cell's fit depends on besides its own points and values.
+struct FitOptions
+{
+  bool GlobalFrame;     // fit in global x, y, z (GLOBAL_FRAME)
+  bool SinglePrecision; // the frame of the points rounded to float
+  bool CellData;        // one value, the cell's own
+  dvec3 Shift;          // the packing's (the global frame's origin is -Shift)
+};
+
+// Sets a cell's packed point ids from its input ids `ids`, and the bits of
+// the splits of its faces (clear before), which follow from those ids.
+template <typename Real>
+void SetCellPoints(vtkHexahedralMesh::CellOf<Real>& cell, const std::array<vtkIdType, 8>& ids,
+  const std::vector<int>& packedPoint)
+{
+  for (int lf = 0; lf < 6; ++lf)
+  {
+    cell.Topology |= FaceTriangles(ids, HexFaces[lf]) == DiagonalSplit[1] ? 1 << lf : 0;
+  }
+  for (int i = 0; i < 8; ++i)
+  {
+    cell.PointIds[i] = packedPoint[ids[i]];
+  }
+}
+
+// A cell's frame from its vertices p, in the frame and precision of
+// `options`; returns its flag: 1 flat, 2 inverted, else 0.
+unsigned char CellFrame(const dvec3 p[8], const FitOptions& options, dvec3& origin, dmat3& toLocal)
+{
+  // Flat or inverted by the double frame; the frame of the stored points
+  // in their precision (what the GPU computes again), fitted to in double.
+  double det = 0.0, singleDet = 0.0;
+  const bool flat = !FrameOf<double>(p, origin, toLocal, det);
+  if (options.GlobalFrame)
+  {
+    origin = -options.Shift;
+    toLocal = dmat3(1.0);
+  }
+  else if (options.SinglePrecision)
+  {
+    FrameOf<float>(p, origin, toLocal, singleDet);
+  }
+  return flat ? 1 : (det < 0.0 ? 2 : 0);
+}
+
+// The coefficients c of the field through a cell's values f, from its
+// vertices in its frame q, their trilinear rows m, its point ids `ids` and
+// whether it is flat (CellFrame); false where its vertices do not determine
+// a trilinear field.
+bool FitCoefficients(const dvec3 q[8], const double m[8][8], const double f[8],
+  const std::array<vtkIdType, 8>& ids, bool flat, const FitOptions& options, double c[8])
+{
+  const bool globalFrame = options.GlobalFrame;
+  // A wedge, a pyramid or a tetrahedron fits only the terms its corners
+  // determine (FitTerms); its other coefficients stay 0.
+  const unsigned terms = globalFrame ? 0xFF : FitTerms(ids);
+  double fit[8][8], rhs[8];
+  int corner[8];
+  if (terms != 0)
+  {
+    FitSystem(q, terms, fit, corner);
+    for (int i = 0; i < 8; ++i)
+    {
+      rhs[i] = corner[i] >= 0 ? f[corner[i]] : 0.0;
+    }
+  }
+  bool determined = true;
+  std::fill(c, c + 8, 0.0);
+  if (options.CellData)
+  {
+    c[0] = f[0]; // the cell's own value, in every frame
+  }
+  else if (flat && !globalFrame)
+  {
+    // No volume, no interior: the ray only passes through. Keep the mean.
+    c[0] = std::accumulate(f, f + 8, 0.0) / 8.0;
+  }
+  else if (terms != 0 && !globalFrame && SolveMatrix8(fit, MatrixNorm1(fit), rhs, c))
+  {
+    for (int k = 0; k < 8; ++k)
+    {
+      c[k] = (terms >> k) & 1 ? c[k] : 0.0;
+    }
+  }
+  else
+  {
+    // Coincident vertices (or the global frame's often singular
+    // system): the minimum-norm least-squares fit, as the original
+    // method did.
+    double inverse[8][8];
+    if (!PseudoInvertMatrix8(m, inverse) && !globalFrame)
+    {
+      determined = false;
+    }
+    for (int i = 0; i < 8; ++i)
+    {
+      for (int j = 0; j < 8; ++j)
+      {
+        c[i] += inverse[i][j] * f[j];
+      }
+    }
+  }
+  return determined;
+}
+
+// Fits one cell of vertices p, values f and point ids `ids`: its frame,
+// topology bits, packed point ids and coefficients, and the bounds on its
+// field in `range`. Returns its flag: 1 zero volume, 2 negative Jacobian,
+// 3 vertices that do not determine a trilinear field, else 0.
+unsigned char FitCell(const dvec3 p[8], const double f[8], const std::array<vtkIdType, 8>& ids,
+  const std::vector<int>& packedPoint, const FitOptions& options, vtkHexahedralMesh::Cell& cell,
+  float range[2])
+{
+  std::fill(cell.Neighbors, cell.Neighbors + 6, -1); // MatchFaces sets them
+  dvec3 origin(0.0);
+  dmat3 toLocal(1.0);
+  unsigned char flag = CellFrame(p, options, origin, toLocal);
+  const bool flat = flag == 1;
+  cell.Topology = flag == 2 ? 1 << vtkHexahedralMesh::InvertedBit : 0;
+  cell.Topology |= !options.CellData && !flat && NeedsIsoparametric(p, FitTerms(ids))
+    ? 1 << vtkHexahedralMesh::IsoparametricBit
+    : 0;
+  SetCellPoints(cell, ids, packedPoint);
+  for (int i = 0; i < 3; ++i)
+  {
+    cell.Origin[i] = origin[i];
+    for (int j = 0; j < 3; ++j)
+    {
+      cell.ToLocal[i][j] = toLocal[j][i]; // GLM is column-major
+    }
+  }
+
+  double m[8][8];
+  dvec3 q[8]; // the vertices in the frame
+  for (int i = 0; i < 8; ++i)
+  {
+    q[i] = toLocal * (p[i] - origin);
+    TrilinearRow(q[i], m[i]);
+  }
+  if (!FitCoefficients(q, m, f, ids, flat, options, cell.Coefficients))
+  {
+    flag = 3;
+  }
+  BoundCellField(cell.Coefficients, q, range);
+  return flag;
+}
+}
+
+//------------------------------------------------------------------------------
 // Packing: each cell's frame, topology bits and fitted coefficients.
 void vtkHexahedralMesh::FitCells(PackState& s)
 {
   vtkInternals& in = *this->Internals;
-  const bool cellData = s.CellData;
   const vtkIdType nCells = s.NumberOfCells;
-  const auto& points = s.Points;
-  const auto& values = s.Values;
-  const auto& cellPoints = s.CellPoints;
-  const auto& packedPoint = s.PackedPoint;
-  const dvec3 shift = s.ShiftVector;
-  const double* range = s.Range;
   // Per cell: frame and coefficients, computed in double and stored in the
   // precision asked for.
   if (this->UseDoublePrecision)
@@ -1535,110 +1734,20 @@ void vtkHexahedralMesh::FitCells(PackState& s)
   const bool globalFrame = this->CoefficientFrame == GLOBAL_FRAME;
   in.GlobalFrame = globalFrame;
   const bool singlePrecision = !this->UseDoublePrecision;
+  const FitOptions options = { globalFrame, singlePrecision, s.CellData, s.ShiftVector };
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
     {
-      const std::array<vtkIdType, 8>& ids = cellPoints[c];
+      const std::array<vtkIdType, 8>& ids = s.CellPoints[c];
       dvec3 p[8];
       double f[8];
       for (int i = 0; i < 8; ++i)
       {
-        p[i] = points[ids[i]];
-        f[i] = values[cellData ? in.InputCellIds[c] : ids[i]];
+        p[i] = s.Points[ids[i]];
+        f[i] = s.Values[s.CellData ? in.InputCellIds[c] : ids[i]];
       }
       Cell cell;
-      std::fill(cell.Neighbors, cell.Neighbors + 6, -1); // matched below
-      // Flat or inverted by the double frame; the frame of the stored points
-      // in their precision (what the GPU computes again), fitted to in double.
-      dvec3 origin(0.0);
-      dmat3 toLocal(1.0);
-      double det = 0.0, singleDet = 0.0;
-      const bool flat = !FrameOf<double>(p, origin, toLocal, det);
-      if (globalFrame)
-      {
-        origin = -shift;
-        toLocal = dmat3(1.0);
-      }
-      else if (singlePrecision)
-      {
-        FrameOf<float>(p, origin, toLocal, singleDet);
-      }
-      cellFlags[c] = flat ? 1 : (det < 0.0 ? 2 : 0);
-      cell.Topology = cellFlags[c] == 2 ? 1 << InvertedBit : 0;
-      cell.Topology |= !cellData && !flat && NeedsIsoparametric(p, FitTerms(ids)) ? 1 << IsoparametricBit : 0;
-      for (int lf = 0; lf < 6; ++lf)
-      {
-        cell.Topology |= FaceTriangles(ids, HexFaces[lf]) == DiagonalSplit[1] ? 1 << lf : 0;
-      }
-      for (int i = 0; i < 8; ++i)
-      {
-        cell.PointIds[i] = packedPoint[ids[i]];
-      }
-      for (int i = 0; i < 3; ++i)
-      {
-        cell.Origin[i] = origin[i];
-        for (int j = 0; j < 3; ++j)
-        {
-          cell.ToLocal[i][j] = toLocal[j][i]; // GLM is column-major
-        }
-      }
-
-      double m[8][8];
-      dvec3 q[8]; // the vertices in the frame
-      for (int i = 0; i < 8; ++i)
-      {
-        q[i] = toLocal * (p[i] - origin);
-        TrilinearRow(q[i], m[i]);
-      }
-      // A wedge, a pyramid or a tetrahedron fits only the terms its corners
-      // determine (FitTerms); its other coefficients stay 0.
-      const unsigned terms = globalFrame ? 0xFF : FitTerms(ids);
-      double fit[8][8], rhs[8];
-      int corner[8];
-      if (terms != 0)
-      {
-        FitSystem(q, terms, fit, corner);
-        for (int i = 0; i < 8; ++i)
-        {
-          rhs[i] = corner[i] >= 0 ? f[corner[i]] : 0.0;
-        }
-      }
-      std::fill(cell.Coefficients, cell.Coefficients + 8, 0.0);
-      if (cellData)
-      {
-        cell.Coefficients[0] = f[0]; // the cell's own value, in every frame
-      }
-      else if (flat && !globalFrame)
-      {
-        // No volume, no interior: the ray only passes through. Keep the mean.
-        cell.Coefficients[0] = std::accumulate(f, f + 8, 0.0) / 8.0;
-      }
-      else if (terms != 0 && !globalFrame && SolveMatrix8(fit, MatrixNorm1(fit), rhs, cell.Coefficients))
-      {
-        for (int k = 0; k < 8; ++k)
-        {
-          cell.Coefficients[k] = (terms >> k) & 1 ? cell.Coefficients[k] : 0.0;
-        }
-      }
-      else
-      {
-        // Coincident vertices (or the global frame's often singular
-        // system): the minimum-norm least-squares fit, as the original
-        // method did.
-        double inverse[8][8];
-        if (!PseudoInvertMatrix8(m, inverse) && !globalFrame)
-        {
-          cellFlags[c] = 3;
-        }
-        for (int i = 0; i < 8; ++i)
-        {
-          for (int j = 0; j < 8; ++j)
-          {
-            cell.Coefficients[i] += inverse[i][j] * f[j];
-          }
-        }
-      }
-      BoundCellField(cell.Coefficients, q, &in.CellRanges[2 * c]);
+      cellFlags[c] = FitCell(p, f, ids, s.PackedPoint, options, cell, &in.CellRanges[2 * c]);
       if (singlePrecision)
       {
         RoundCell(cell, in.Single.Cells[c]);
@@ -1649,6 +1758,18 @@ void vtkHexahedralMesh::FitCells(PackState& s)
       }
     }
   });
+  this->ScalarRange[0] = s.Range[0];
+  this->ScalarRange[1] = s.Range[1];
+  this->CountFlaggedCells(cellFlags.data(), nCells);
+  this->ReportProgress(0.5);
+}
+
+//------------------------------------------------------------------------------
+// FitCells: the flat, inverted and underdetermined cells (by `cellFlags`, one
+// per packed cell) and the isoparametric ones counted, the first three reported.
+void vtkHexahedralMesh::CountFlaggedCells(const unsigned char* cellFlags, vtkIdType nCells)
+{
+  vtkInternals& in = *this->Internals;
   Offenders flat, inverted, underdetermined;
   for (vtkIdType c = 0; c < nCells; ++c)
   {
@@ -1665,8 +1786,6 @@ void vtkHexahedralMesh::FitCells(PackState& s)
       underdetermined.Add(in.InputCellIds[c]);
     }
   }
-  this->ScalarRange[0] = range[0];
-  this->ScalarRange[1] = range[1];
   this->NumberOfDegenerateCells = flat.Count;
   this->NumberOfInvertedCells = inverted.Count;
   this->NumberOfUnderdeterminedCells = underdetermined.Count;
@@ -1685,42 +1804,49 @@ void vtkHexahedralMesh::FitCells(PackState& s)
     "least squares");
   inverted.Warn(this,
     "have a negative Jacobian (inverted vertex order); they are rendered as their geometry is");
-  this->ReportProgress(0.5);
 }
 
 //------------------------------------------------------------------------------
-// Packing: the faces matched between cells (at coincident points too), the
-// neighbours set.
-void vtkHexahedralMesh::MatchFaces(PackState& s)
+// MatchFaces's and BuildBoundary's parts.
+namespace
 {
-  vtkInternals& in = *this->Internals;
-  const vtkIdType nPoints = s.NumberOfPoints;
-  const vtkIdType nCells = s.NumberOfCells;
-  auto& cellPoints = s.CellPoints;
-  const auto& packedPoint = s.PackedPoint;
-  const bool singlePrecision = !this->UseDoublePrecision;
-  // Faces: bucket the 6n face instances by their lowest point (a counting
-  // sort, O(n)), then match equal sorted keys inside each small bucket. The
-  // keys hold packed point indices, which keep the input ids' order in half
-  // the memory (6n < 2^31: checked above).
-  const vtkIdType nInstances = 6 * nCells;
-  const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
-  Filled<FaceKey> keys(nInstances);
-  std::vector<int> bucketStart(nPacked + 1, 0);
+// The key (MakeFaceKey) of face `corners` of the cell with point ids `ids`,
+// in packed point indices.
+FaceKey FaceKeyOf(
+  const std::array<vtkIdType, 8>& ids, const int corners[4], const std::vector<int>& packedPoint)
+{
+  FaceKey key;
+  for (int k = 0; k < 4; ++k)
+  {
+    key[k] = packedPoint[ids[corners[k]]];
+  }
+  MakeFaceKey(key);
+  return key;
+}
+
+// The keys of the 6 faces of each cell (face instance 6 c + lf), in parallel.
+void MakeFaceKeys(const Filled<std::array<vtkIdType, 8>>& cellPoints,
+  const std::vector<int>& packedPoint, Filled<FaceKey>& keys)
+{
+  const vtkIdType nCells = static_cast<vtkIdType>(cellPoints.size());
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType c = begin; c < end; ++c)
     {
       for (int lf = 0; lf < 6; ++lf)
       {
-        FaceKey& key = keys[6 * c + lf];
-        for (int k = 0; k < 4; ++k)
-        {
-          key[k] = packedPoint[cellPoints[c][HexFaces[lf][k]]];
-        }
-        MakeFaceKey(key);
+        keys[6 * c + lf] = FaceKeyOf(cellPoints[c], HexFaces[lf], packedPoint);
       }
     }
   });
+}
+
+// The face instances bucketed by their lowest point (a counting sort):
+// bucket p of the result runs from bucketStart[p] to bucketStart[p + 1]
+// (bucketStart zeroed, one more than the packed points).
+Filled<int> BucketByLowestPoint(const Filled<FaceKey>& keys, std::vector<int>& bucketStart)
+{
+  const vtkIdType nInstances = static_cast<vtkIdType>(keys.size());
+  const vtkIdType nPacked = static_cast<vtkIdType>(bucketStart.size()) - 1;
   for (const FaceKey& key : keys)
   {
     ++bucketStart[key[0] + 1];
@@ -1737,9 +1863,15 @@ void vtkHexahedralMesh::MatchFaces(PackState& s)
       bucketed[fill[keys[i][0]]++] = static_cast<int>(i);
     }
   }
-  // partner[i]: the instance sharing face i, -1 if none; -2 if more than two share it.
-  auto& partner = s.Partner;
-  partner.assign(nInstances, -1);
+  return bucketed;
+}
+
+// The face instances that share a face paired (PairFaceInstances) inside
+// each bucket (BucketByLowestPoint), sorted there by key, in parallel.
+void PairFacesInBuckets(const Filled<FaceKey>& keys, const std::vector<int>& bucketStart,
+  Filled<int>& bucketed, std::vector<int>& partner)
+{
+  const vtkIdType nPacked = static_cast<vtkIdType>(bucketStart.size()) - 1;
   vtkHexahedralThreads::For(0, nPacked, [&](vtkIdType begin, vtkIdType end) {
     for (vtkIdType p = begin; p < end; ++p)
     {
@@ -1750,56 +1882,201 @@ void vtkHexahedralMesh::MatchFaces(PackState& s)
         [&](int k) -> const FaceKey& { return keys[first[k]]; }, partner);
     }
   });
+}
+
+// The cells that use a merged point use the one it is taken as (`canonical`,
+// MatchFacesAtCoincidentPoints), so that both cells of a face between blocks
+// split and cross it alike: their ids in `cellPoints`, and in `cells` their
+// packed point ids and split bits, where they changed.
+template <class Cells>
+void UseMergedPoints(Cells& cells, Filled<std::array<vtkIdType, 8>>& cellPoints,
+  const std::vector<int>& packedPoint, const std::vector<int>& canonical, vtkIdType nPacked)
+{
+  const vtkIdType nPoints = static_cast<vtkIdType>(packedPoint.size());
+  const vtkIdType nCells = static_cast<vtkIdType>(cellPoints.size());
+  std::vector<vtkIdType> inputOf(nPacked);
+  for (vtkIdType id = 0; id < nPoints; ++id)
+  {
+    if (packedPoint[id] >= 0)
+    {
+      inputOf[packedPoint[id]] = id;
+    }
+  }
+  vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+    for (vtkIdType c = begin; c < end; ++c)
+    {
+      std::array<vtkIdType, 8>& ids = cellPoints[c];
+      bool changed = false;
+      for (vtkIdType& id : ids)
+      {
+        const int taken = canonical[packedPoint[id]];
+        changed |= taken != packedPoint[id];
+        id = inputOf[taken];
+      }
+      if (changed)
+      {
+        auto& cell = cells[c];
+        cell.Topology &=
+          (1 << vtkHexahedralMesh::InvertedBit) | (1 << vtkHexahedralMesh::IsoparametricBit);
+        SetCellPoints(cell, ids, packedPoint);
+      }
+    }
+  });
+}
+
+// The number of faces: the face instances, less those with fewer than 3
+// points, a face shared by two cells counted once.
+vtkIdType CountFaces(const Filled<FaceKey>& keys, const std::vector<int>& partner)
+{
+  const vtkIdType nPaired =
+    std::count_if(partner.begin(), partner.end(), [](int o) { return o >= 0; });
+  // Faces with fewer than 3 points (a wedge's, a pyramid's or a tetrahedron's
+  // collapsed ones) are no faces.
+  const vtkIdType nCollapsed =
+    std::count_if(keys.begin(), keys.end(), [](const FaceKey& key) { return IsCollapsed(key); });
+  return static_cast<vtkIdType>(keys.size()) - nCollapsed - nPaired / 2;
+}
+
+// The unpartnered face instances (`partner` < 0), in order.
+std::vector<int> UnpartneredFaces(const std::vector<int>& partner)
+{
+  std::vector<int> faces;
+  const vtkIdType nInstances = static_cast<vtkIdType>(partner.size());
+  for (vtkIdType fi = 0; fi < nInstances; ++fi)
+  {
+    if (partner[fi] < 0)
+    {
+      faces.push_back(static_cast<int>(fi));
+    }
+  }
+  return faces;
+}
+
+// The 4 triples of the points of a boundary face (its key, `quad`, less one
+// point), each naming face instance `fi` if the face can match another by
+// them (`matchable`), else -1.
+void PointTriplesOf(const FaceKey& quad, int fi, bool matchable, PartialKey triples[4])
+{
+  for (int skip = 0; skip < 4; ++skip)
+  {
+    PartialKey& triple = triples[skip];
+    for (int k = 0, n = 0; k < 4; ++k)
+    {
+      triple.Points[n] = k != skip ? quad[k] : triple.Points[n];
+      n += k != skip ? 1 : 0;
+    }
+    // A triangle has one triple: its points (the key without its repeat).
+    triple.Face = matchable && (!IsTriangle(quad) || skip == 3) ? fi : -1;
+  }
+}
+
+// The 2 triangles of face `corners` of the cell `cell` with point ids `ids`,
+// and whether each has an area.
+void TrianglesOf(const Filled<dvec3>& points, const std::array<vtkIdType, 8>& ids,
+  const int corners[4], const std::vector<int>& packedPoint, int cell,
+  vtkHexahedralMesh::BoundaryTriangle triangles[2], unsigned char hasArea[2])
+{
+  const int(*tri)[3] = FaceTriangles(ids, corners);
+  for (int t = 0; t < 2; ++t)
+  {
+    const dvec3& a = points[ids[corners[tri[t][0]]]];
+    const dvec3 normal =
+      glm::cross(points[ids[corners[tri[t][1]]]] - a, points[ids[corners[tri[t][2]]]] - a);
+    hasArea[t] = normal.x != 0.0 || normal.y != 0.0 || normal.z != 0.0;
+    vtkHexahedralMesh::BoundaryTriangle& triangle = triangles[t];
+    for (int k = 0; k < 3; ++k)
+    {
+      triangle.PointIds[k] = packedPoint[ids[corners[tri[t][k]]]];
+      const dvec3& p = points[ids[corners[tri[t][k]]]];
+      triangle.Points[k][0] = p.x;
+      triangle.Points[k][1] = p.y;
+      triangle.Points[k][2] = p.z;
+    }
+    triangle.Cell = cell;
+  }
+}
+
+// The triangles with an area appended to `boundary`, their points marked in
+// `onBoundary`.
+void KeepTrianglesWithArea(const std::vector<vtkHexahedralMesh::BoundaryTriangle>& triangles,
+  const std::vector<unsigned char>& hasArea,
+  std::vector<vtkHexahedralMesh::BoundaryTriangle>& boundary,
+  std::vector<unsigned char>& onBoundary)
+{
+  for (size_t t = 0; t < triangles.size(); ++t)
+  {
+    if (hasArea[t]) // a triangle with no area bounds nothing
+    {
+      boundary.push_back(triangles[t]);
+      for (int id : triangles[t].PointIds)
+      {
+        onBoundary[id] = 1;
+      }
+    }
+  }
+}
+
+// The number of boundary faces that share three of their points with another
+// face: the triples (PointTriplesOf) that name a face, sorted, and the faces
+// of each run of equal triples marked (one mark per face instance).
+vtkIdType CountPartiallyMatchedFaces(std::vector<PartialKey>& triples, vtkIdType nInstances)
+{
+  triples.erase(
+    std::remove_if(triples.begin(), triples.end(), [](const PartialKey& k) { return k.Face < 0; }),
+    triples.end());
+  std::sort(triples.begin(), triples.end());
+  std::vector<unsigned char> partial(nInstances, 0); // per face instance
+  for (size_t run = 0; run < triples.size();)
+  {
+    size_t runEnd = run + 1;
+    while (runEnd < triples.size() && triples[runEnd].Points == triples[run].Points)
+    {
+      ++runEnd;
+    }
+    for (size_t i = run; runEnd - run > 1 && i < runEnd; ++i)
+    {
+      partial[triples[i].Face] = 1; // a face's own 4 triples differ: these are 2 or more faces
+    }
+    run = runEnd;
+  }
+  return std::count(partial.begin(), partial.end(), 1);
+}
+}
+
+//------------------------------------------------------------------------------
+// Packing: the faces matched between cells (at coincident points too), the
+// neighbours set.
+void vtkHexahedralMesh::MatchFaces(PackState& s)
+{
+  vtkInternals& in = *this->Internals;
+  const vtkIdType nCells = s.NumberOfCells;
+  const bool singlePrecision = !this->UseDoublePrecision;
+  // Faces: bucket the 6n face instances by their lowest point (a counting
+  // sort, O(n)), then match equal sorted keys inside each small bucket. The
+  // keys hold packed point indices, which keep the input ids' order in half
+  // the memory (6n < 2^31: checked above).
+  const vtkIdType nInstances = 6 * nCells;
+  const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
+  Filled<FaceKey> keys(nInstances);
+  std::vector<int> bucketStart(nPacked + 1, 0);
+  MakeFaceKeys(s.CellPoints, s.PackedPoint, keys);
+  Filled<int> bucketed = BucketByLowestPoint(keys, bucketStart);
+  // partner[i]: the instance sharing face i, -1 if none; -2 if more than two share it.
+  auto& partner = s.Partner;
+  partner.assign(nInstances, -1);
+  PairFacesInBuckets(keys, bucketStart, bucketed, partner);
   std::vector<int> canonical;
   this->NumberOfMergedPoints =
     MatchFacesAtCoincidentPoints(in.Double.Points, keys.data(), nInstances, partner, canonical);
   if (this->NumberOfMergedPoints)
   {
-    // The cells that use a merged point use the one it is taken as, so that
-    // both cells of a face between blocks split and cross it alike.
-    std::vector<vtkIdType> inputOf(nPacked);
-    for (vtkIdType id = 0; id < nPoints; ++id)
-    {
-      if (packedPoint[id] >= 0)
-      {
-        inputOf[packedPoint[id]] = id;
-      }
-    }
-    const auto retopologize = [&](auto& cells) {
-      vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
-        for (vtkIdType c = begin; c < end; ++c)
-        {
-          std::array<vtkIdType, 8>& ids = cellPoints[c];
-          bool changed = false;
-          for (vtkIdType& id : ids)
-          {
-            const int taken = canonical[packedPoint[id]];
-            changed |= taken != packedPoint[id];
-            id = inputOf[taken];
-          }
-          if (changed)
-          {
-            auto& cell = cells[c];
-            cell.Topology &= (1 << InvertedBit) | (1 << IsoparametricBit);
-            for (int lf = 0; lf < 6; ++lf)
-            {
-              cell.Topology |= FaceTriangles(ids, HexFaces[lf]) == DiagonalSplit[1] ? 1 << lf : 0;
-            }
-            for (int i = 0; i < 8; ++i)
-            {
-              cell.PointIds[i] = packedPoint[ids[i]];
-            }
-          }
-        }
-      });
-    };
     if (singlePrecision)
     {
-      retopologize(in.Single.Cells);
+      UseMergedPoints(in.Single.Cells, s.CellPoints, s.PackedPoint, canonical, nPacked);
     }
     else
     {
-      retopologize(in.Double.Cells);
+      UseMergedPoints(in.Double.Cells, s.CellPoints, s.PackedPoint, canonical, nPacked);
     }
     vtkWarningMacro(<< this->NumberOfMergedPoints << " points of boundary faces sit at the "
                     << "position of another (blocks appended without merging their points); "
@@ -1818,13 +2095,8 @@ void vtkHexahedralMesh::MatchFaces(PackState& s)
       }
     }
   });
-  const vtkIdType nPaired = std::count_if(partner.begin(), partner.end(), [](int o) { return o >= 0; });
   this->NumberOfNonManifoldFaces = std::count(partner.begin(), partner.end(), -2);
-  // Faces with fewer than 3 points (a wedge's, a pyramid's or a tetrahedron's
-  // collapsed ones) are no faces.
-  const vtkIdType nCollapsed =
-    std::count_if(keys.begin(), keys.end(), [](const FaceKey& key) { return IsCollapsed(key); });
-  in.NumberOfFaces = nInstances - nCollapsed - nPaired / 2;
+  in.NumberOfFaces = CountFaces(keys, partner);
   if (this->NumberOfNonManifoldFaces)
   {
     vtkWarningMacro(<< this->NumberOfNonManifoldFaces << " faces are shared by more than two "
@@ -1841,25 +2113,14 @@ void vtkHexahedralMesh::MatchFaces(PackState& s)
 void vtkHexahedralMesh::BuildBoundary(PackState& s)
 {
   vtkInternals& in = *this->Internals;
-  const vtkIdType nCells = s.NumberOfCells;
-  const auto& points = s.Points;
-  const auto& cellPoints = s.CellPoints;
-  const auto& packedPoint = s.PackedPoint;
   const auto& partner = s.Partner;
-  const vtkIdType nInstances = 6 * nCells;
+  const vtkIdType nInstances = 6 * s.NumberOfCells;
   const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
   // Boundary triangles, and boundary faces that share three points with
   // another: the unpartnered face instances in order, their triangles in
   // parallel, then the triples of their points sorted to find the faces
   // that share one.
-  std::vector<int> boundaryFaces;
-  for (vtkIdType fi = 0; fi < nInstances; ++fi)
-  {
-    if (partner[fi] < 0)
-    {
-      boundaryFaces.push_back(static_cast<int>(fi));
-    }
-  }
+  const std::vector<int> boundaryFaces = UnpartneredFaces(partner);
   const vtkIdType nBoundaryFaces = static_cast<vtkIdType>(boundaryFaces.size());
   std::vector<BoundaryTriangle> triangles(2 * nBoundaryFaces);
   std::vector<unsigned char> hasArea(2 * nBoundaryFaces, 0);
@@ -1869,77 +2130,18 @@ void vtkHexahedralMesh::BuildBoundary(PackState& s)
     {
       const int fi = boundaryFaces[b];
       const int cell = fi / 6;
-      const std::array<vtkIdType, 8>& ids = cellPoints[cell];
+      const std::array<vtkIdType, 8>& ids = s.CellPoints[cell];
       const int* corners = HexFaces[fi % 6];
-      FaceKey quad;
-      for (int k = 0; k < 4; ++k)
-      {
-        quad[k] = packedPoint[ids[corners[k]]];
-      }
-      MakeFaceKey(quad);
+      const FaceKey quad = FaceKeyOf(ids, corners, s.PackedPoint);
       const bool matchable = !IsCollapsed(quad) && partner[fi] != -2;
-      for (int skip = 0; skip < 4; ++skip)
-      {
-        PartialKey& triple = triples[4 * b + skip];
-        for (int k = 0, n = 0; k < 4; ++k)
-        {
-          triple.Points[n] = k != skip ? quad[k] : triple.Points[n];
-          n += k != skip ? 1 : 0;
-        }
-        // A triangle has one triple: its points (the key without its repeat).
-        triple.Face = matchable && (!IsTriangle(quad) || skip == 3) ? fi : -1;
-      }
-      const int(*tri)[3] = FaceTriangles(ids, corners);
-      for (int t = 0; t < 2; ++t)
-      {
-        const dvec3& a = points[ids[corners[tri[t][0]]]];
-        const dvec3 normal = glm::cross(
-          points[ids[corners[tri[t][1]]]] - a, points[ids[corners[tri[t][2]]]] - a);
-        hasArea[2 * b + t] = normal.x != 0.0 || normal.y != 0.0 || normal.z != 0.0;
-        BoundaryTriangle& triangle = triangles[2 * b + t];
-        for (int k = 0; k < 3; ++k)
-        {
-          triangle.PointIds[k] = packedPoint[ids[corners[tri[t][k]]]];
-          const dvec3& p = points[ids[corners[tri[t][k]]]];
-          triangle.Points[k][0] = p.x;
-          triangle.Points[k][1] = p.y;
-          triangle.Points[k][2] = p.z;
-        }
-        triangle.Cell = cell;
-      }
+      PointTriplesOf(quad, fi, matchable, &triples[4 * b]);
+      TrianglesOf(s.Points, ids, corners, s.PackedPoint, cell, &triangles[2 * b], &hasArea[2 * b]);
     }
   });
   std::vector<unsigned char> onBoundary(nPacked, 0);
-  for (vtkIdType t = 0; t < 2 * nBoundaryFaces; ++t)
-  {
-    if (hasArea[t]) // a triangle with no area bounds nothing
-    {
-      in.Double.Boundary.push_back(triangles[t]);
-      for (int id : triangles[t].PointIds)
-      {
-        onBoundary[id] = 1;
-      }
-    }
-  }
+  KeepTrianglesWithArea(triangles, hasArea, in.Double.Boundary, onBoundary);
   triangles.clear();
-  triples.erase(std::remove_if(triples.begin(), triples.end(), [](const PartialKey& k) { return k.Face < 0; }),
-    triples.end());
-  std::sort(triples.begin(), triples.end());
-  std::vector<unsigned char> partial(nInstances, 0); // per face instance
-  for (size_t run = 0; run < triples.size();)
-  {
-    size_t runEnd = run + 1;
-    while (runEnd < triples.size() && triples[runEnd].Points == triples[run].Points)
-    {
-      ++runEnd;
-    }
-    for (size_t i = run; runEnd - run > 1 && i < runEnd; ++i)
-    {
-      partial[triples[i].Face] = 1; // a face's own 4 triples differ: these are 2 or more faces
-    }
-    run = runEnd;
-  }
-  this->NumberOfPartiallyMatchedFaces = std::count(partial.begin(), partial.end(), 1);
+  this->NumberOfPartiallyMatchedFaces = CountPartiallyMatchedFaces(triples, nInstances);
   this->NumberOfBoundaryPoints = std::count(onBoundary.begin(), onBoundary.end(), 1);
   if (this->NumberOfPartiallyMatchedFaces)
   {

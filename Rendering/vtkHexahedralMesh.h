@@ -363,6 +363,8 @@ private:
   void MatchFaces(PackState& s);
   void BuildBoundary(PackState& s);
   ///@}
+  /// FitCells's count and report of the cells its flags (one a cell) mark.
+  void CountFlaggedCells(const unsigned char* cellFlags, vtkIdType nCells);
   void ReportProgress(double progress);
 
   struct vtkInternals;
