@@ -1193,7 +1193,6 @@ void vtkHexahedralMesh::Pack(
 // Packing: the points and scalars read once, shifted to the bounds' centre.
 void vtkHexahedralMesh::ReadPoints(PackState& s)
 {
-  vtkInternals& in = *this->Internals;
   vtkUnstructuredGrid* grid = s.Grid;
   const bool cellData = s.CellData;
   const vtkIdType nPoints = s.NumberOfPoints;
@@ -1962,8 +1961,10 @@ void PointTriplesOf(const FaceKey& quad, int fi, bool matchable, PartialKey trip
     PartialKey& triple = triples[skip];
     for (int k = 0, n = 0; k < 4; ++k)
     {
-      triple.Points[n] = k != skip ? quad[k] : triple.Points[n];
-      n += k != skip ? 1 : 0;
+      if (k != skip)
+      {
+        triple.Points[n++] = quad[k];
+      }
     }
     // A triangle has one triple: its points (the key without its repeat).
     triple.Face = matchable && (!IsTriangle(quad) || skip == 3) ? fi : -1;
