@@ -185,6 +185,19 @@ public:
 
   size_t Bytes() const { return this->Nodes.size() * sizeof(Node) + this->Order.size() * sizeof(int); }
 
+  /// The box of every boundary triangle, padded as the search's boxes
+  /// (shifted data coordinates); false if there is none.
+  bool Box(dvec3& low, dvec3& high) const
+  {
+    if (this->Nodes.empty())
+    {
+      return false;
+    }
+    low = this->Nodes[0].Low;
+    high = this->Nodes[0].High;
+    return true;
+  }
+
 private:
   static constexpr int LeafSize = 2;
   // Splits by area above this depth, in halves below it: the tree is at
@@ -1616,6 +1629,46 @@ double PixelRay(const double ndcToWorld[16], int x, int y, int width, int height
     direction[0] * direction[0] + direction[1] * direction[1] + direction[2] * direction[2]);
 }
 
+// The pixels whose rays can meet the box low-high (data coordinates, the
+// volume's matrix dataToWorld, the camera's world-to-NDC matrix
+// worldToNdc): x0 <= x < x1, y0 <= y < y1, the box's corners projected and
+// widened by a pixel. The whole image where a corner is not in front of the
+// camera.
+void PixelRange(const dvec3& low, const dvec3& high, vtkMatrix4x4* dataToWorld,
+  vtkMatrix4x4* worldToNdc, int width, int height, int range[4])
+{
+  range[0] = range[1] = 0;
+  range[2] = width;
+  range[3] = height;
+  double ndcLow[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::max() };
+  double ndcHigh[2] = { std::numeric_limits<double>::lowest(), std::numeric_limits<double>::lowest() };
+  for (int corner = 0; corner < 8; ++corner)
+  {
+    double p[4] = { corner & 1 ? high.x : low.x, corner & 2 ? high.y : low.y,
+      corner & 4 ? high.z : low.z, 1.0 };
+    dataToWorld->MultiplyPoint(p, p);
+    worldToNdc->MultiplyPoint(p, p);
+    if (!(p[3] > 0.0))
+    {
+      return;
+    }
+    for (int i = 0; i < 2; ++i)
+    {
+      ndcLow[i] = std::min(ndcLow[i], p[i] / p[3]);
+      ndcHigh[i] = std::max(ndcHigh[i], p[i] / p[3]);
+    }
+  }
+  // Pixel x's centre is at NDC 2 (x + 1/2) / width - 1.
+  const int size[2] = { width, height };
+  for (int i = 0; i < 2; ++i)
+  {
+    const double first = std::floor((ndcLow[i] + 1.0) / 2.0 * size[i] - 0.5) - 1.0;
+    const double last = std::ceil((ndcHigh[i] + 1.0) / 2.0 * size[i] - 0.5) + 1.0;
+    range[i] = static_cast<int>(std::max(0.0, std::min(first, static_cast<double>(size[i]))));
+    range[2 + i] = static_cast<int>(std::max(0.0, std::min(last + 1.0, static_cast<double>(size[i]))));
+  }
+}
+
 // f(x0, y0, x1, y1) for square tiles of the image, in parallel: neighbouring
 // rays cross the same cells, which then stay in the core's cache.
 template <class F>
@@ -1660,6 +1713,19 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   vtkMatrix4x4* projection = camera->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0);
   double ndcToWorld[16];
   vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
+  // Rays outside the mesh's box on the screen meet nothing: they are not
+  // cast, and keep what a ray that meets nothing gives.
+  int inside[4] = { 0, 0, width, height };
+  in.WithWalker(this, [&](const auto& walker) {
+    dvec3 low, high;
+    if (walker.Boundary->Box(low, high))
+    {
+      const double* shift = in.Mesh->GetShift();
+      const dvec3 toData(shift[0], shift[1], shift[2]);
+      PixelRange(low + toData, high + toData, volume->GetMatrix(), projection, width, height, inside);
+    }
+    return 0;
+  });
   RayTotals totals;
   std::mutex totalsMutex;
   in.WithWalker(this, [&](const auto& walker) {
@@ -1670,11 +1736,15 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
       {
         for (int x = x0; x < x1; ++x)
         {
-          double origin[3], direction[3];
-          const double length = PixelRay(ndcToWorld, x, y, width, height, depth, origin, direction);
           RayStatistics stats;
-          const RayAccumulator acc =
-            in.Trace(this, walker, in.MakeRay(origin, direction), 0.0, length, stats, breaks);
+          RayAccumulator acc;
+          if (x >= inside[0] && x < inside[2] && y >= inside[1] && y < inside[3])
+          {
+            double origin[3], direction[3];
+            const double length =
+              PixelRay(ndcToWorld, x, y, width, height, depth, origin, direction);
+            acc = in.Trace(this, walker, in.MakeRay(origin, direction), 0.0, length, stats, breaks);
+          }
           image.Store(static_cast<vtkIdType>(y) * width + x, acc, stats);
           tileTotals.Add(stats);
         }

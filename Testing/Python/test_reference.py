@@ -94,6 +94,47 @@ def test_image_of_default_scene():
     assert mapper.GetNumberOfTruncatedRays() == 0
 
 
+@pytest.mark.parametrize("double", [False, True])
+def test_image_rays_are_the_single_rays(double):
+    """RenderImage casts only the rays that can meet the mesh's box on the
+    screen; each pixel must still be what IntegrateRay gives for its ray
+    (the same walk and integral, from the pixel's centre on the near plane
+    to the far plane), bit for bit, those it does not cast included: a
+    moved, turned volume seen at an angle, the mesh in part of the image."""
+    from vtkmodules.vtkCommonMath import vtkMatrix4x4
+
+    grid = shared_data.load("notch")
+    volume = scenes.data_volume(grid)
+    volume.SetOrientation(10.0, 35.0, -20.0)
+    volume.SetPosition(0.3 * grid.GetLength(), 0.0, 0.0)
+    mapper = hexraycast.vtkHexahedralReferenceMapper()
+    mapper.SetInputData(grid)
+    mapper.SetUseDoublePrecision(double)
+    volume.SetMapper(mapper)
+    camera = scenes.make_camera(volume.GetBounds(), 40.0, 25.0, 1.2)
+    width, height = 40, 32
+    image = vtkImageData()
+    mapper.RenderImage(volume, camera, width, height, image)
+    rgba = image_to_rgba(image)
+    covered = rgba[..., 3] > 0.0
+    assert 0.05 < covered.mean() < 0.7, covered.mean()
+    ndc_to_world = vtkMatrix4x4()
+    vtkMatrix4x4.Invert(camera.GetCompositeProjectionTransformMatrix(width / height, -1.0, 1.0),
+                        ndc_to_world)
+    ray = [0.0] * 4
+    for y in range(height):
+        for x in range(width):
+            ndc = (2.0 * (x + 0.5) / width - 1.0, 2.0 * (y + 0.5) / height - 1.0)
+            near = ndc_to_world.MultiplyPoint((ndc[0], ndc[1], -1.0, 1.0))
+            far = ndc_to_world.MultiplyPoint((ndc[0], ndc[1], 1.0, 1.0))
+            origin = [near[i] / near[3] for i in range(3)]
+            direction = [far[i] / far[3] - origin[i] for i in range(3)]
+            length = math.sqrt(direction[0] * direction[0] + direction[1] * direction[1] +
+                               direction[2] * direction[2])
+            mapper.IntegrateRay(volume, origin, direction, 0.0, length, ray)
+            assert list(rgba[y, x]) == ray, (x, y, list(rgba[y, x]), ray)
+
+
 def test_pack_once_per_data_change():
     grid, volume, camera = scenes.default_scene()
     mapper = hexraycast.vtkHexahedralReferenceMapper()
