@@ -185,17 +185,16 @@ public:
 
   size_t Bytes() const { return this->Nodes.size() * sizeof(Node) + this->Order.size() * sizeof(int); }
 
-  /// The box of every boundary triangle, padded as the search's boxes
-  /// (shifted data coordinates); false if there is none.
-  bool Box(dvec3& low, dvec3& high) const
+  /// f(low, high) for the boxes of the nodes at `depth` (and of the leaves
+  /// above it), which hold every boundary triangle between them (shifted
+  /// data coordinates, padded as the search's boxes).
+  template <class F>
+  void ForEachBox(int depth, F&& f) const
   {
-    if (this->Nodes.empty())
+    if (!this->Nodes.empty())
     {
-      return false;
+      this->VisitBoxes(0, depth, f);
     }
-    low = this->Nodes[0].Low;
-    high = this->Nodes[0].High;
-    return true;
   }
 
 private:
@@ -211,6 +210,19 @@ private:
     int Right; // right child of an inner node
     int Count; // triangles in a leaf, 0 for an inner node
   };
+
+  template <class F>
+  void VisitBoxes(int node, int depth, F& f) const
+  {
+    const Node& n = this->Nodes[node];
+    if (depth == 0 || n.Count > 0)
+    {
+      f(n.Low, n.High);
+      return;
+    }
+    this->VisitBoxes(n.First, depth - 1, f);
+    this->VisitBoxes(n.Right, depth - 1, f);
+  }
 
   dvec3 Point(int tri, int k) const
   {
@@ -1631,15 +1643,12 @@ double PixelRay(const double ndcToWorld[16], int x, int y, int width, int height
 
 // The pixels whose rays can meet the box low-high (data coordinates, the
 // volume's matrix dataToWorld, the camera's world-to-NDC matrix
-// worldToNdc): x0 <= x < x1, y0 <= y < y1, the box's corners projected and
-// widened by a pixel. The whole image where a corner is not in front of the
-// camera.
-void PixelRange(const dvec3& low, const dvec3& high, vtkMatrix4x4* dataToWorld,
+// worldToNdc): x0 <= x < x1, y0 <= y < y1 in `range`, the box's corners
+// projected and widened by a pixel. False if a corner is not in front of
+// the camera (then any pixel's ray may).
+bool PixelRange(const dvec3& low, const dvec3& high, vtkMatrix4x4* dataToWorld,
   vtkMatrix4x4* worldToNdc, int width, int height, int range[4])
 {
-  range[0] = range[1] = 0;
-  range[2] = width;
-  range[3] = height;
   double ndcLow[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::max() };
   double ndcHigh[2] = { std::numeric_limits<double>::lowest(), std::numeric_limits<double>::lowest() };
   for (int corner = 0; corner < 8; ++corner)
@@ -1650,7 +1659,7 @@ void PixelRange(const dvec3& low, const dvec3& high, vtkMatrix4x4* dataToWorld,
     worldToNdc->MultiplyPoint(p, p);
     if (!(p[3] > 0.0))
     {
-      return;
+      return false;
     }
     for (int i = 0; i < 2; ++i)
     {
@@ -1667,7 +1676,53 @@ void PixelRange(const dvec3& low, const dvec3& high, vtkMatrix4x4* dataToWorld,
     range[i] = static_cast<int>(std::max(0.0, std::min(first, static_cast<double>(size[i]))));
     range[2 + i] = static_cast<int>(std::max(0.0, std::min(last + 1.0, static_cast<double>(size[i]))));
   }
+  return true;
 }
+
+// The pixels whose rays can meet the mesh, in blocks of 4 x 4: those that
+// the screen rectangles (PixelRange) of the boundary hierarchy's boxes at
+// one depth touch, or all of them where a box is not in front of the camera.
+class ScreenCoverage
+{
+public:
+  ScreenCoverage(int width, int height)
+    : Columns((width + 3) / 4)
+    , Blocks(static_cast<size_t>(Columns) * ((height + 3) / 4), 0)
+  {
+  }
+
+  template <class Boundary>
+  void AddBoundary(const Boundary& boundary, const double shift[3], vtkMatrix4x4* dataToWorld,
+    vtkMatrix4x4* worldToNdc, int width, int height)
+  {
+    const dvec3 toData(shift[0], shift[1], shift[2]);
+    bool all = false;
+    boundary.ForEachBox(BoxDepth, [&](const dvec3& low, const dvec3& high) {
+      int range[4];
+      if (all || !PixelRange(low + toData, high + toData, dataToWorld, worldToNdc, width, height, range))
+      {
+        all = true;
+        return;
+      }
+      for (int by = range[1] / 4; by < (range[3] + 3) / 4; ++by)
+      {
+        std::fill_n(this->Blocks.begin() + by * this->Columns + range[0] / 4,
+          (range[2] + 3) / 4 - range[0] / 4, static_cast<unsigned char>(1));
+      }
+    });
+    if (all)
+    {
+      std::fill(this->Blocks.begin(), this->Blocks.end(), static_cast<unsigned char>(1));
+    }
+  }
+
+  bool Covers(int x, int y) const { return this->Blocks[(y / 4) * this->Columns + x / 4] != 0; }
+
+private:
+  static constexpr int BoxDepth = 10; // up to 1,024 boxes
+  int Columns;
+  std::vector<unsigned char> Blocks;
+};
 
 // f(x0, y0, x1, y1) for square tiles of the image, in parallel: neighbouring
 // rays cross the same cells, which then stay in the core's cache.
@@ -1713,17 +1768,12 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   vtkMatrix4x4* projection = camera->GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0);
   double ndcToWorld[16];
   vtkMatrix4x4::Invert(*projection->Element, ndcToWorld);
-  // Rays outside the mesh's box on the screen meet nothing: they are not
-  // cast, and keep what a ray that meets nothing gives.
-  int inside[4] = { 0, 0, width, height };
+  // Rays that miss every box of the boundary on the screen meet nothing:
+  // they are not cast, and keep what a ray that meets nothing gives.
+  ScreenCoverage coverage(width, height);
   in.WithWalker(this, [&](const auto& walker) {
-    dvec3 low, high;
-    if (walker.Boundary->Box(low, high))
-    {
-      const double* shift = in.Mesh->GetShift();
-      const dvec3 toData(shift[0], shift[1], shift[2]);
-      PixelRange(low + toData, high + toData, volume->GetMatrix(), projection, width, height, inside);
-    }
+    coverage.AddBoundary(
+      *walker.Boundary, in.Mesh->GetShift(), volume->GetMatrix(), projection, width, height);
     return 0;
   });
   RayTotals totals;
@@ -1738,7 +1788,7 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
         {
           RayStatistics stats;
           RayAccumulator acc;
-          if (x >= inside[0] && x < inside[2] && y >= inside[1] && y < inside[3])
+          if (coverage.Covers(x, y))
           {
             double origin[3], direction[3];
             const double length =
