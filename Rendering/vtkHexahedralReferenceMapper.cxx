@@ -4,6 +4,7 @@
 #include "vtkCamera.h"
 #include "vtkDataArray.h"
 #include "vtkDoubleArray.h"
+#include "vtkFloatArray.h"
 #include "vtkHexahedralImageComposite.h"
 #include "vtkHexahedralIsoparametric.h"
 #include "vtkHexahedralMesh.h"
@@ -1893,11 +1894,26 @@ void vtkHexahedralReferenceMapper::CaptureFloatRays()
   this->FloatImage->SetDimensions(image->GetDimensions());
   vtkPointData* rays = image->GetPointData();
   vtkPointData* captured = this->FloatImage->GetPointData();
-  // A copy of the rays' array `name`, of the type (VTK_FLOAT, VTK_DOUBLE)
-  // the OpenGL path keeps it in.
+  // A copy of the rays' array `name` (double, RenderRays), of the type
+  // (VTK_FLOAT, VTK_DOUBLE) the OpenGL path keeps it in: converted value by
+  // value on its raw memory (DeepCopy across types goes tuple by tuple, which
+  // took half as long as the CPU path's rays on the crushed can at 512^2).
   const auto capture = [rays, captured](const char* name, int type) {
+    vtkDoubleArray* source = vtkDoubleArray::SafeDownCast(rays->GetArray(name));
     auto array = vtkSmartPointer<vtkDataArray>::Take(vtkDataArray::CreateDataArray(type));
-    array->DeepCopy(rays->GetArray(name));
+    if (type == VTK_FLOAT)
+    {
+      const double* values = source->GetPointer(0);
+      const vtkIdType n = source->GetNumberOfValues();
+      vtkFloatArray* copy = vtkFloatArray::SafeDownCast(array);
+      copy->SetNumberOfComponents(source->GetNumberOfComponents());
+      copy->SetNumberOfTuples(source->GetNumberOfTuples());
+      std::copy(values, values + n, copy->GetPointer(0));
+    }
+    else
+    {
+      array->DeepCopy(source);
+    }
     array->SetName(name);
     captured->AddArray(array);
   };
