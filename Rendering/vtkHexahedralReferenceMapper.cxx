@@ -1726,13 +1726,15 @@ private:
 };
 
 // f(x0, y0, x1, y1) for square tiles of the image, in parallel: neighbouring
-// rays cross the same cells, which then stay in the core's cache.
+// rays cross the same cells, which then stay in the core's cache. Each tile
+// is a task of its own: the tiles' costs differ by far (the mesh covers part
+// of the image), and the backend's 4 tasks a thread left a thread idle.
 template <class F>
 void ForEachTile(int width, int height, F&& f)
 {
   const int tile = 16;
   const int tilesX = (width + tile - 1) / tile, tilesY = (height + tile - 1) / tile;
-  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(tilesX) * tilesY,
+  vtkHexahedralThreads::For(0, static_cast<vtkIdType>(tilesX) * tilesY, 1,
     [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType k = begin; k < end; ++k)
       {

@@ -21,17 +21,26 @@
 
 #include <cstdlib>
 #include <string>
+#include <utility>
 
 namespace vtkHexahedralThreads
 {
 /// vtkSMPTools::For(begin, end, functor), on threads (see the file's documentation).
+/// The same with `grain` items a task (vtkSMPTools::For's grain; 0: the
+/// backend's choice, which on STDThread is 4 tasks a thread).
 template <class Functor>
-void For(vtkIdType begin, vtkIdType end, Functor&& functor)
+void For(vtkIdType begin, vtkIdType end, vtkIdType grain, Functor&& functor)
 {
   const std::string backend = vtkSMPTools::GetBackend() ? vtkSMPTools::GetBackend() : "";
   const bool chosen = std::getenv("VTK_SMP_BACKEND_IN_USE") != nullptr;
   const vtkSMPTools::Config config(chosen || backend != "Sequential" ? backend : "STDThread");
-  vtkSMPTools::LocalScope(config, [&]() { vtkSMPTools::For(begin, end, functor); });
+  vtkSMPTools::LocalScope(config, [&]() { vtkSMPTools::For(begin, end, grain, functor); });
+}
+
+template <class Functor>
+void For(vtkIdType begin, vtkIdType end, Functor&& functor)
+{
+  For(begin, end, 0, std::forward<Functor>(functor));
 }
 }
 
