@@ -29,9 +29,9 @@
 #include "vtkVolume.h"
 #include "vtkVolumeProperty.h"
 
-#include <mutex>
 #include <cmath>
 #include <cstdlib>
+#include <mutex>
 #include <string>
 #include <tuple>
 #include <type_traits>
@@ -259,7 +259,8 @@ private:
       return index;
     }
     const int middle = depth < AreaSplitDepth ? this->SplitByArea(begin, end, centres) : -1;
-    const int split = middle > begin && middle < end ? middle : this->SplitInHalves(begin, end, centres, extents);
+    const int split =
+      middle > begin && middle < end ? middle : this->SplitInHalves(begin, end, centres, extents);
     const int left = this->BuildNode(begin, split, centres, depth + 1);
     const int right = this->BuildNode(split, end, centres, depth + 1);
     this->Nodes[index].First = left;
@@ -1613,6 +1614,14 @@ struct RayTotals
     this->Skipped += stats.Skipped;
     this->WithinPiece += stats.WithinPiece;
   }
+
+  void Add(const RayTotals& other)
+  {
+    this->Truncated += other.Truncated;
+    this->Steps += other.Steps;
+    this->Skipped += other.Skipped;
+    this->WithinPiece += other.WithinPiece;
+  }
 };
 
 // The ray of pixel (x, y): from its centre on the near plane to the far
@@ -1651,7 +1660,8 @@ bool PixelRange(const dvec3& low, const dvec3& high, vtkMatrix4x4* dataToWorld,
   vtkMatrix4x4* worldToNdc, int width, int height, int range[4])
 {
   double ndcLow[2] = { std::numeric_limits<double>::max(), std::numeric_limits<double>::max() };
-  double ndcHigh[2] = { std::numeric_limits<double>::lowest(), std::numeric_limits<double>::lowest() };
+  double ndcHigh[2] = { std::numeric_limits<double>::lowest(),
+    std::numeric_limits<double>::lowest() };
   for (int corner = 0; corner < 8; ++corner)
   {
     double p[4] = { corner & 1 ? high.x : low.x, corner & 2 ? high.y : low.y,
@@ -1674,8 +1684,9 @@ bool PixelRange(const dvec3& low, const dvec3& high, vtkMatrix4x4* dataToWorld,
   {
     const double first = std::floor((ndcLow[i] + 1.0) / 2.0 * size[i] - 0.5) - 1.0;
     const double last = std::ceil((ndcHigh[i] + 1.0) / 2.0 * size[i] - 0.5) + 1.0;
-    range[i] = static_cast<int>(std::max(0.0, std::min(first, static_cast<double>(size[i]))));
-    range[2 + i] = static_cast<int>(std::max(0.0, std::min(last + 1.0, static_cast<double>(size[i]))));
+    const double end = static_cast<double>(size[i]);
+    range[i] = static_cast<int>(std::max(0.0, std::min(first, end)));
+    range[2 + i] = static_cast<int>(std::max(0.0, std::min(last + 1.0, end)));
   }
   return true;
 }
@@ -1700,7 +1711,8 @@ public:
     bool all = false;
     boundary.ForEachBox(BoxDepth, [&](const dvec3& low, const dvec3& high) {
       int range[4];
-      if (all || !PixelRange(low + toData, high + toData, dataToWorld, worldToNdc, width, height, range))
+      if (all ||
+        !PixelRange(low + toData, high + toData, dataToWorld, worldToNdc, width, height, range))
       {
         all = true;
         return;
@@ -1738,7 +1750,8 @@ void ForEachTile(int width, int height, F&& f)
     [&](vtkIdType begin, vtkIdType end) {
       for (vtkIdType k = begin; k < end; ++k)
       {
-        const int x0 = static_cast<int>(k % tilesX) * tile, y0 = static_cast<int>(k / tilesX) * tile;
+        const int x0 = static_cast<int>(k % tilesX) * tile;
+        const int y0 = static_cast<int>(k / tilesX) * tile;
         f(x0, y0, std::min(x0 + tile, width), std::min(y0 + tile, height));
       }
     });
@@ -1774,14 +1787,11 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
   // Rays that miss every box of the boundary on the screen meet nothing:
   // they are not cast, and keep what a ray that meets nothing gives.
   ScreenCoverage coverage(width, height);
-  in.WithWalker(this, [&](const auto& walker) {
-    coverage.AddBoundary(
-      *walker.Boundary, in.Mesh->GetShift(), volume->GetMatrix(), projection, width, height);
-    return 0;
-  });
   RayTotals totals;
   std::mutex totalsMutex;
   in.WithWalker(this, [&](const auto& walker) {
+    coverage.AddBoundary(
+      *walker.Boundary, in.Mesh->GetShift(), volume->GetMatrix(), projection, width, height);
     ForEachTile(width, height, [&](int x0, int y0, int x1, int y1) {
       std::vector<SegmentBreak> breaks;
       RayTotals tileTotals;
@@ -1803,10 +1813,7 @@ void vtkHexahedralReferenceMapper::RenderRays(vtkVolume* volume, vtkCamera* came
         }
       }
       const std::lock_guard<std::mutex> lock(totalsMutex);
-      totals.Truncated += tileTotals.Truncated;
-      totals.Steps += tileTotals.Steps;
-      totals.Skipped += tileTotals.Skipped;
-      totals.WithinPiece += tileTotals.WithinPiece;
+      totals.Add(tileTotals);
     });
     return 0;
   });
@@ -1898,8 +1905,8 @@ void vtkHexahedralReferenceMapper::CaptureFloatRays()
   vtkPointData* captured = this->FloatImage->GetPointData();
   // A copy of the rays' array `name` (double, RenderRays), of the type
   // (VTK_FLOAT, VTK_DOUBLE) the OpenGL path keeps it in: converted value by
-  // value on its raw memory (DeepCopy across types goes tuple by tuple, which
-  // took half as long as the CPU path's rays on the crushed can at 512^2).
+  // value on its raw memory (DeepCopy across types goes tuple by tuple: 50 ms
+  // a frame at 512^2).
   const auto capture = [rays, captured](const char* name, int type) {
     vtkDoubleArray* source = vtkDoubleArray::SafeDownCast(rays->GetArray(name));
     auto array = vtkSmartPointer<vtkDataArray>::Take(vtkDataArray::CreateDataArray(type));

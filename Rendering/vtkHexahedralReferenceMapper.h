@@ -149,7 +149,9 @@ public:
   /**
    * Render the image seen by `camera` at width x height pixels into `output`:
    * a double point array "RGBA" (premultiplied colour, alpha), one ray through
-   * each pixel centre, and an int array "Cells" (cells each ray visited).
+   * each pixel centre, and an int array "Cells" (cells each ray visited);
+   * a ray whose pixel no screen rectangle of the boundary's boxes touches
+   * is not cast, and gives what a ray that meets nothing gives.
    * The camera's clipping range bounds the rays. Pixels are computed in
    * parallel with vtkSMPTools, on its STDThread backend where the default
    * is Sequential (as in Debian's VTK) and VTK_SMP_BACKEND_IN_USE names none.

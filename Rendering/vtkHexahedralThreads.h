@@ -25,9 +25,9 @@
 
 namespace vtkHexahedralThreads
 {
-/// vtkSMPTools::For(begin, end, functor), on threads (see the file's documentation).
-/// The same with `grain` items a task (vtkSMPTools::For's grain; 0: the
-/// backend's choice, which on STDThread is 4 tasks a thread).
+/// vtkSMPTools::For(begin, end, grain, functor), on threads (see the file's
+/// documentation): `grain` items a task, or 0 for the backend's choice
+/// (on STDThread, 4 tasks a thread).
 template <class Functor>
 void For(vtkIdType begin, vtkIdType end, vtkIdType grain, Functor&& functor)
 {
@@ -37,6 +37,7 @@ void For(vtkIdType begin, vtkIdType end, vtkIdType grain, Functor&& functor)
   vtkSMPTools::LocalScope(config, [&]() { vtkSMPTools::For(begin, end, grain, functor); });
 }
 
+/// The same with the backend's grain.
 template <class Functor>
 void For(vtkIdType begin, vtkIdType end, Functor&& functor)
 {

@@ -691,8 +691,8 @@ void NearMissCrossing(const EdgeSides<Real>& sides, int topology, int wanted,
   {
     offsets[v] = OffsetOf(sides, v);
   }
-  nearMiss.T = NearMissT(
-    offsets, CellTriangleT(sides, topology, nearMiss.Face, nearMiss.Triangle, line), tFrom, leaving);
+  const Real t = CellTriangleT(sides, topology, nearMiss.Face, nearMiss.Triangle, line);
+  nearMiss.T = NearMissT(offsets, t, tFrom, leaving);
 }
 
 /**

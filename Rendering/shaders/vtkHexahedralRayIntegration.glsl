@@ -731,7 +731,8 @@ void hrcIntegrateSegment(hrc_vec4 f, hrc_real length, hrc_real stopOpacity,
     HRC_LOOP_TICK
     hrc_real s0 = ends[piece], s1 = ends[piece + 1];
     hrc_real f0 = hrcEvaluateCubic(f, s0), f1 = hrcEvaluateCubic(f, s1);
-    if (hrcIntegrateMonotonePiece(f, length, s0, s1, f0, f1, band, stopOpacity, spanStart, acc, track))
+    if (hrcIntegrateMonotonePiece(
+          f, length, s0, s1, f0, f1, band, stopOpacity, spanStart, acc, track))
     {
       return;
     }
