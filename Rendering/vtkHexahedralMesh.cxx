@@ -24,6 +24,7 @@
 #include <memory>
 #include <mutex>
 #include <numeric>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -169,6 +170,35 @@ struct UninitializedAllocator : std::allocator<T>
 // An array every element of which the packing writes before it reads it.
 template <class T>
 using Filled = std::vector<T, UninitializedAllocator<T>>;
+
+// The key (MakeFaceKey) of face `corners` of the cell with point ids `ids`,
+// in packed point indices.
+FaceKey FaceKeyOf(
+  const std::array<vtkIdType, 8>& ids, const int corners[4], const std::vector<int>& packedPoint)
+{
+  FaceKey key;
+  for (int k = 0; k < 4; ++k)
+  {
+    key[k] = packedPoint[ids[corners[k]]];
+  }
+  MakeFaceKey(key);
+  return key;
+}
+
+// The keys of the face instances (instance 6 c + lf: local face lf of cell
+// c), made from the cells' point ids where they are needed rather than
+// stored, where 6 keys a cell would take 96 bytes.
+struct FaceKeys
+{
+  const Filled<std::array<vtkIdType, 8>>& CellPoints;
+  const std::vector<int>& PackedPoint;
+
+  FaceKey operator()(vtkIdType fi) const
+  {
+    return FaceKeyOf(this->CellPoints[fi / 6], HexFaces[fi % 6], this->PackedPoint);
+  }
+  vtkIdType Size() const { return 6 * static_cast<vtkIdType>(this->CellPoints.size()); }
+};
 
 // Three sorted points of a boundary face (packed indices), and the face
 // instance (-1: not matched); ordered by the points.
@@ -673,30 +703,42 @@ void PairFaceInstances(const int* instances, int count, KeyAt&& keyAt, std::vect
   }
 }
 
-// Faces between blocks appended without merging their points (as
-// vtkAppendFilter does by default) are two unmatched faces at one position,
-// and a ray would leave the mesh between them. The points of unmatched faces
-// that sit at bit-identical positions (`positions`, 3 per packed point) are
-// taken as one, the lowest-numbered, and those faces are matched again
-// (PairFaceInstances, as the first matching); the points of the faces so
-// matched are merged.
-// `canonical` (packed point to the point it is taken as) is filled only if
-// some were; returns how many.
-vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, const FaceKey* keys,
-  vtkIdType nInstances, std::vector<int>& partner, std::vector<int>& canonical)
+// MatchFacesAtCoincidentPoints's parts.
+
+// The unmatched face instances with 3 points or more (`unmatched`, in
+// order) and their points (`points`, in increasing order).
+void UnmatchedFaces(const FaceKeys& keys, vtkIdType nPacked, const std::vector<int>& partner,
+  std::vector<int>& unmatched, std::vector<int>& points)
 {
-  std::vector<int> points; // of unmatched faces
-  std::vector<int> unmatched;
+  std::vector<unsigned char> onUnmatched(nPacked, 0);
+  const vtkIdType nInstances = keys.Size();
   for (vtkIdType fi = 0; fi < nInstances; ++fi)
   {
-    if (partner[fi] == -1 && !IsCollapsed(keys[fi]))
+    const FaceKey key = partner[fi] == -1 ? keys(fi) : FaceKey{ 0, 0, 0, 0 };
+    if (partner[fi] == -1 && !IsCollapsed(key))
     {
       unmatched.push_back(static_cast<int>(fi));
-      points.insert(points.end(), keys[fi].begin(), keys[fi].end());
+      for (int p : key)
+      {
+        onUnmatched[p] = 1;
+      }
     }
   }
-  std::sort(points.begin(), points.end());
-  points.erase(std::unique(points.begin(), points.end()), points.end());
+  for (vtkIdType p = 0; p < nPacked; ++p)
+  {
+    if (onUnmatched[p])
+    {
+      points.push_back(static_cast<int>(p));
+    }
+  }
+}
+
+// Each of `points` that sits at the bit-identical position of a lower one
+// taken as the lowest of them in `canonical` (packed point to the point it
+// is taken as; filled only if some are); returns how many.
+vtkIdType TakeCoincidentPoints(
+  const std::vector<double>& positions, std::vector<int>& points, std::vector<int>& canonical)
+{
   const auto position = [&](int p) {
     return std::array<double, 3>{ positions[3 * p], positions[3 * p + 1], positions[3 * p + 2] };
   };
@@ -705,7 +747,7 @@ vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, con
     const auto pa = position(a), pb = position(b);
     return pa != pb ? pa < pb : a < b;
   });
-  vtkIdType merged = 0;
+  vtkIdType taken = 0;
   for (size_t run = 0; run < points.size();)
   {
     size_t runEnd = run + 1;
@@ -721,18 +763,22 @@ vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, con
     for (size_t i = run + 1; i < runEnd; ++i)
     {
       canonical[points[i]] = points[run];
-      ++merged;
+      ++taken;
     }
     run = runEnd;
   }
-  if (merged == 0)
-  {
-    return 0;
-  }
+  return taken;
+}
+
+// The unmatched faces matched again (PairFaceInstances) by their keys with
+// each point taken as its canonical one.
+void PairWithCanonicalPoints(const FaceKeys& keys, const std::vector<int>& unmatched,
+  const std::vector<int>& canonical, std::vector<int>& partner)
+{
   std::vector<std::pair<FaceKey, int>> rekeyed;
   for (int fi : unmatched)
   {
-    FaceKey key = keys[fi];
+    FaceKey key = keys(fi);
     for (int& p : key)
     {
       p = canonical[p];
@@ -748,17 +794,23 @@ vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, con
   }
   PairFaceInstances(instances.data(), static_cast<int>(instances.size()),
     [&](int k) -> const FaceKey& { return rekeyed[k].first; }, partner);
-  // Only the points of faces matched now are taken as another: the others
-  // (coincident points of a collapsed pole, say) stay as they are.
+}
+
+// Only the points of faces matched now are taken as another: the others
+// (coincident points of a collapsed pole, say) stay themselves in
+// `canonical`, which is cleared if none is left; returns how many are.
+vtkIdType KeepMatchedPoints(const FaceKeys& keys, const std::vector<int>& unmatched,
+  const std::vector<int>& partner, std::vector<int>& canonical)
+{
   std::vector<unsigned char> matched(canonical.size(), 0);
   for (int fi : unmatched)
   {
-    for (int p : keys[fi])
+    for (int p : keys(fi))
     {
       matched[p] |= partner[fi] >= 0 ? 1 : 0;
     }
   }
-  merged = 0;
+  vtkIdType merged = 0;
   for (size_t p = 0; p < canonical.size(); ++p)
   {
     canonical[p] = matched[p] ? canonical[p] : static_cast<int>(p);
@@ -769,6 +821,28 @@ vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, con
     canonical.clear();
   }
   return merged;
+}
+
+// Faces between blocks appended without merging their points (as
+// vtkAppendFilter does by default) are two unmatched faces at one position,
+// and a ray would leave the mesh between them. The points of unmatched faces
+// that sit at bit-identical positions (`positions`, 3 per packed point) are
+// taken as one, the lowest-numbered, and those faces are matched again
+// (PairFaceInstances, as the first matching); the points of the faces so
+// matched are merged.
+// `canonical` (packed point to the point it is taken as) is filled only if
+// some were; returns how many.
+vtkIdType MatchFacesAtCoincidentPoints(const std::vector<double>& positions, const FaceKeys& keys,
+  std::vector<int>& partner, std::vector<int>& canonical)
+{
+  std::vector<int> unmatched, points;
+  UnmatchedFaces(keys, static_cast<vtkIdType>(positions.size() / 3), partner, unmatched, points);
+  if (TakeCoincidentPoints(positions, points, canonical) == 0)
+  {
+    return 0;
+  }
+  PairWithCanonicalPoints(keys, unmatched, canonical, partner);
+  return KeepMatchedPoints(keys, unmatched, partner, canonical);
 }
 
 // The 1-norm condition number of a packed cell's fitting system, from its
@@ -1609,25 +1683,27 @@ unsigned char CellFrame(const dvec3 p[8], const FitOptions& options, dvec3& orig
 }
 
 // The coefficients c of the field through a cell's values f, from its
-// vertices in its frame q, their trilinear rows m, its point ids `ids` and
-// whether it is flat (CellFrame); false where its vertices do not determine
-// a trilinear field.
+// vertices in its frame q, their trilinear rows m, the terms its point ids
+// determine (`cellTerms`, FitTerms) and whether it is flat (CellFrame);
+// false where its vertices do not determine a trilinear field.
 bool FitCoefficients(const dvec3 q[8], const double m[8][8], const double f[8],
-  const std::array<vtkIdType, 8>& ids, bool flat, const FitOptions& options, double c[8])
+  unsigned cellTerms, bool flat, const FitOptions& options, double c[8])
 {
   const bool globalFrame = options.GlobalFrame;
   // A wedge, a pyramid or a tetrahedron fits only the terms its corners
-  // determine (FitTerms); its other coefficients stay 0.
-  const unsigned terms = globalFrame ? 0xFF : FitTerms(ids);
+  // determine; its other coefficients stay 0.
+  const unsigned terms = globalFrame ? 0xFF : cellTerms;
+  // A hexahedron's system is its rows m.
   double fit[8][8], rhs[8];
-  int corner[8];
-  if (terms != 0)
+  int corner[8] = { 0, 1, 2, 3, 4, 5, 6, 7 };
+  if (terms != 0 && terms != 0xFF)
   {
     FitSystem(q, terms, fit, corner);
-    for (int i = 0; i < 8; ++i)
-    {
-      rhs[i] = corner[i] >= 0 ? f[corner[i]] : 0.0;
-    }
+  }
+  const double(*system)[8] = terms == 0xFF ? m : fit;
+  for (int i = 0; terms != 0 && i < 8; ++i)
+  {
+    rhs[i] = corner[i] >= 0 ? f[corner[i]] : 0.0;
   }
   bool determined = true;
   std::fill(c, c + 8, 0.0);
@@ -1640,7 +1716,7 @@ bool FitCoefficients(const dvec3 q[8], const double m[8][8], const double f[8],
     // No volume, no interior: the ray only passes through. Keep the mean.
     c[0] = std::accumulate(f, f + 8, 0.0) / 8.0;
   }
-  else if (terms != 0 && !globalFrame && SolveMatrix8(fit, MatrixNorm1(fit), rhs, c))
+  else if (terms != 0 && !globalFrame && SolveMatrix8(system, MatrixNorm1(system), rhs, c))
   {
     for (int k = 0; k < 8; ++k)
     {
@@ -1682,7 +1758,8 @@ unsigned char FitCell(const dvec3 p[8], const double f[8], const std::array<vtkI
   unsigned char flag = CellFrame(p, options, origin, toLocal);
   const bool flat = flag == 1;
   cell.Topology = flag == 2 ? 1 << vtkHexahedralMesh::InvertedBit : 0;
-  cell.Topology |= !options.CellData && !flat && NeedsIsoparametric(p, FitTerms(ids))
+  const unsigned terms = FitTerms(ids);
+  cell.Topology |= !options.CellData && !flat && NeedsIsoparametric(p, terms)
     ? 1 << vtkHexahedralMesh::IsoparametricBit
     : 0;
   SetCellPoints(cell, ids, packedPoint);
@@ -1702,7 +1779,7 @@ unsigned char FitCell(const dvec3 p[8], const double f[8], const std::array<vtkI
     q[i] = toLocal * (p[i] - origin);
     TrilinearRow(q[i], m[i]);
   }
-  if (!FitCoefficients(q, m, f, ids, flat, options, cell.Coefficients))
+  if (!FitCoefficients(q, m, f, terms, flat, options, cell.Coefficients))
   {
     flag = 3;
   }
@@ -1809,76 +1886,101 @@ void vtkHexahedralMesh::CountFlaggedCells(const unsigned char* cellFlags, vtkIdT
 // MatchFaces's and BuildBoundary's parts.
 namespace
 {
-// The key (MakeFaceKey) of face `corners` of the cell with point ids `ids`,
-// in packed point indices.
-FaceKey FaceKeyOf(
-  const std::array<vtkIdType, 8>& ids, const int corners[4], const std::vector<int>& packedPoint)
+// Each face instance's lowest point (its key's first), in parallel; returns
+// how many instances have fewer than 3 points (no faces: a wedge's, a
+// pyramid's or a tetrahedron's collapsed ones).
+vtkIdType LowestPointsOfFaces(const FaceKeys& keys, Filled<int>& lowest)
 {
-  FaceKey key;
-  for (int k = 0; k < 4; ++k)
-  {
-    key[k] = packedPoint[ids[corners[k]]];
-  }
-  MakeFaceKey(key);
-  return key;
-}
-
-// The keys of the 6 faces of each cell (face instance 6 c + lf), in parallel.
-void MakeFaceKeys(const Filled<std::array<vtkIdType, 8>>& cellPoints,
-  const std::vector<int>& packedPoint, Filled<FaceKey>& keys)
-{
-  const vtkIdType nCells = static_cast<vtkIdType>(cellPoints.size());
+  std::atomic<vtkIdType> collapsed(0);
+  const vtkIdType nCells = static_cast<vtkIdType>(keys.CellPoints.size());
   vtkHexahedralThreads::For(0, nCells, [&](vtkIdType begin, vtkIdType end) {
+    vtkIdType n = 0;
     for (vtkIdType c = begin; c < end; ++c)
     {
       for (int lf = 0; lf < 6; ++lf)
       {
-        keys[6 * c + lf] = FaceKeyOf(cellPoints[c], HexFaces[lf], packedPoint);
+        const FaceKey key = FaceKeyOf(keys.CellPoints[c], HexFaces[lf], keys.PackedPoint);
+        lowest[6 * c + lf] = key[0];
+        n += IsCollapsed(key) ? 1 : 0;
       }
     }
+    collapsed += n;
   });
+  return collapsed;
 }
 
 // The face instances bucketed by their lowest point (a counting sort):
 // bucket p of the result runs from bucketStart[p] to bucketStart[p + 1]
-// (bucketStart zeroed, one more than the packed points).
-Filled<int> BucketByLowestPoint(const Filled<FaceKey>& keys, std::vector<int>& bucketStart)
+// (one more than the packed points), its instances in increasing order. In
+// parallel over contiguous chunks of the instances: each chunk counts its
+// instances in each bucket, and they follow the earlier chunks' there, so
+// the result is the serial sort's whatever the number of chunks.
+Filled<int> BucketByLowestPoint(const Filled<int>& lowest, std::vector<int>& bucketStart)
 {
-  const vtkIdType nInstances = static_cast<vtkIdType>(keys.size());
+  const vtkIdType nInstances = static_cast<vtkIdType>(lowest.size());
   const vtkIdType nPacked = static_cast<vtkIdType>(bucketStart.size()) - 1;
-  for (const FaceKey& key : keys)
-  {
-    ++bucketStart[key[0] + 1];
-  }
+  const vtkIdType nChunks = std::min<vtkIdType>(std::max(1u, std::thread::hardware_concurrency()), 4);
+  const vtkIdType chunkSize = (nInstances + nChunks - 1) / nChunks;
+  // next[k * nPacked + p]: chunk k's count in bucket p, then its next slot
+  // there (at most 4 chunks: about 2/3 of the instances' count).
+  std::vector<int> next(nChunks * nPacked, 0);
+  const auto forEachChunk = [&](auto&& perInstance) {
+    vtkHexahedralThreads::For(0, nChunks, 1, [&](vtkIdType begin, vtkIdType end) {
+      for (vtkIdType k = begin; k < end; ++k)
+      {
+        int* slots = next.data() + k * nPacked;
+        for (vtkIdType i = k * chunkSize; i < std::min(nInstances, (k + 1) * chunkSize); ++i)
+        {
+          perInstance(slots[lowest[i]], static_cast<int>(i));
+        }
+      }
+    });
+  };
+  forEachChunk([](int& count, int) { ++count; });
+  int start = 0;
   for (vtkIdType p = 0; p < nPacked; ++p)
   {
-    bucketStart[p + 1] += bucketStart[p];
-  }
-  Filled<int> bucketed(nInstances);
-  {
-    std::vector<int> fill(bucketStart.begin(), bucketStart.end() - 1);
-    for (vtkIdType i = 0; i < nInstances; ++i)
+    bucketStart[p] = start;
+    for (vtkIdType k = 0; k < nChunks; ++k)
     {
-      bucketed[fill[keys[i][0]]++] = static_cast<int>(i);
+      const int count = next[k * nPacked + p];
+      next[k * nPacked + p] = start;
+      start += count;
     }
   }
+  bucketStart[nPacked] = start;
+  Filled<int> bucketed(nInstances);
+  forEachChunk([&bucketed](int& slot, int i) { bucketed[slot++] = i; });
   return bucketed;
 }
 
 // The face instances that share a face paired (PairFaceInstances) inside
 // each bucket (BucketByLowestPoint), sorted there by key, in parallel.
-void PairFacesInBuckets(const Filled<FaceKey>& keys, const std::vector<int>& bucketStart,
+void PairFacesInBuckets(const FaceKeys& keys, const std::vector<int>& bucketStart,
   Filled<int>& bucketed, std::vector<int>& partner)
 {
   const vtkIdType nPacked = static_cast<vtkIdType>(bucketStart.size()) - 1;
   vtkHexahedralThreads::For(0, nPacked, [&](vtkIdType begin, vtkIdType end) {
+    std::vector<std::pair<FaceKey, int>> bucket; // its keys and instances
     for (vtkIdType p = begin; p < end; ++p)
     {
       int* first = bucketed.data() + bucketStart[p];
-      int* last = bucketed.data() + bucketStart[p + 1];
-      std::sort(first, last, [&](int a, int b) { return keys[a] < keys[b]; });
-      PairFaceInstances(first, static_cast<int>(last - first),
-        [&](int k) -> const FaceKey& { return keys[first[k]]; }, partner);
+      const int count = bucketStart[p + 1] - bucketStart[p];
+      bucket.clear();
+      for (int k = 0; k < count; ++k)
+      {
+        bucket.emplace_back(keys(first[k]), first[k]);
+      }
+      std::sort(bucket.begin(), bucket.end(),
+        [](const std::pair<FaceKey, int>& a, const std::pair<FaceKey, int>& b) {
+          return a.first < b.first;
+        });
+      for (int k = 0; k < count; ++k)
+      {
+        first[k] = bucket[k].second;
+      }
+      PairFaceInstances(
+        first, count, [&](int k) -> const FaceKey& { return bucket[k].first; }, partner);
     }
   });
 }
@@ -1923,17 +2025,30 @@ void UseMergedPoints(Cells& cells, Filled<std::array<vtkIdType, 8>>& cellPoints,
   });
 }
 
-// The number of faces: the face instances, less those with fewer than 3
-// points, a face shared by two cells counted once.
-vtkIdType CountFaces(const Filled<FaceKey>& keys, const std::vector<int>& partner)
+// What the matching found, counted in parallel: the number of faces (the
+// face instances, less the `nCollapsed` with fewer than 3 points, a face
+// shared by two cells counted once), and the face instances shared by more
+// than two cells.
+struct FaceCounts
 {
-  const vtkIdType nPaired =
-    std::count_if(partner.begin(), partner.end(), [](int o) { return o >= 0; });
-  // Faces with fewer than 3 points (a wedge's, a pyramid's or a tetrahedron's
-  // collapsed ones) are no faces.
-  const vtkIdType nCollapsed =
-    std::count_if(keys.begin(), keys.end(), [](const FaceKey& key) { return IsCollapsed(key); });
-  return static_cast<vtkIdType>(keys.size()) - nCollapsed - nPaired / 2;
+  vtkIdType Faces;
+  vtkIdType NonManifold;
+};
+FaceCounts CountFaces(vtkIdType nCollapsed, const std::vector<int>& partner)
+{
+  std::atomic<vtkIdType> paired(0), nonManifold(0);
+  const vtkIdType nInstances = static_cast<vtkIdType>(partner.size());
+  vtkHexahedralThreads::For(0, nInstances, [&](vtkIdType begin, vtkIdType end) {
+    vtkIdType p = 0, m = 0;
+    for (vtkIdType i = begin; i < end; ++i)
+    {
+      p += partner[i] >= 0 ? 1 : 0;
+      m += partner[i] == -2 ? 1 : 0;
+    }
+    paired += p;
+    nonManifold += m;
+  });
+  return { nInstances - nCollapsed - paired / 2, nonManifold };
 }
 
 // The unpartnered face instances (`partner` < 0), in order.
@@ -2058,17 +2173,24 @@ void vtkHexahedralMesh::MatchFaces(PackState& s)
   // the memory (6n < 2^31: checked above).
   const vtkIdType nInstances = 6 * nCells;
   const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
-  Filled<FaceKey> keys(nInstances);
-  std::vector<int> bucketStart(nPacked + 1, 0);
-  MakeFaceKeys(s.CellPoints, s.PackedPoint, keys);
-  Filled<int> bucketed = BucketByLowestPoint(keys, bucketStart);
+  const FaceKeys keys{ s.CellPoints, s.PackedPoint };
+  std::vector<int> bucketStart(nPacked + 1);
+  Filled<int> bucketed;
+  vtkIdType nCollapsed;
+  {
+    Filled<int> lowest(nInstances);
+    nCollapsed = LowestPointsOfFaces(keys, lowest);
+    bucketed = BucketByLowestPoint(lowest, bucketStart);
+  }
   // partner[i]: the instance sharing face i, -1 if none; -2 if more than two share it.
   auto& partner = s.Partner;
   partner.assign(nInstances, -1);
   PairFacesInBuckets(keys, bucketStart, bucketed, partner);
+  bucketed = Filled<int>();
   std::vector<int> canonical;
   this->NumberOfMergedPoints =
-    MatchFacesAtCoincidentPoints(in.Double.Points, keys.data(), nInstances, partner, canonical);
+    MatchFacesAtCoincidentPoints(in.Double.Points, keys, partner, canonical);
+  const FaceCounts counts = CountFaces(nCollapsed, partner); // of the faces as the input has them
   if (this->NumberOfMergedPoints)
   {
     if (singlePrecision)
@@ -2096,15 +2218,13 @@ void vtkHexahedralMesh::MatchFaces(PackState& s)
       }
     }
   });
-  this->NumberOfNonManifoldFaces = std::count(partner.begin(), partner.end(), -2);
-  in.NumberOfFaces = CountFaces(keys, partner);
+  this->NumberOfNonManifoldFaces = counts.NonManifold;
+  in.NumberOfFaces = counts.Faces;
   if (this->NumberOfNonManifoldFaces)
   {
     vtkWarningMacro(<< this->NumberOfNonManifoldFaces << " faces are shared by more than two "
                     << "cells and are treated as boundary.");
   }
-  keys.clear();
-  bucketed.clear();
   this->ReportProgress(0.8);
 }
 
@@ -2141,7 +2261,7 @@ void vtkHexahedralMesh::BuildBoundary(PackState& s)
   });
   std::vector<unsigned char> onBoundary(nPacked, 0);
   KeepTrianglesWithArea(triangles, hasArea, in.Double.Boundary, onBoundary);
-  triangles.clear();
+  triangles = std::vector<BoundaryTriangle>(); // freed before the triples are sorted
   this->NumberOfPartiallyMatchedFaces = CountPartiallyMatchedFaces(triples, nInstances);
   this->NumberOfBoundaryPoints = std::count(onBoundary.begin(), onBoundary.end(), 1);
   if (this->NumberOfPartiallyMatchedFaces)
