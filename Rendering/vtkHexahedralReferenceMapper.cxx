@@ -796,87 +796,124 @@ private:
     slope = f.y;
   }
 
-  // The isoparametric field along the ray in `cell` (`iso`) over [t0, t1]
-  // as cubics: VTK's interpolation in the cell, or in the neighbour across
-  // the face whose bilinear patch the point is beyond.
-  void IsoparametricPieces(int cell, const vtkHexahedralIsoparametric::Cell& iso, const Ray& ray,
-    double t0, double t1, std::vector<vtkHexahedralIsoparametric::Piece>& pieces) const
+  // The isoparametric field along a ray in one cell, sampled where
+  // IsoparametricPieces fits its cubics: VTK's interpolation in the cell, or
+  // in the neighbour across the face whose bilinear patch the point is
+  // beyond. Each Newton inversion starts from the last parametric point
+  // found in the same cell.
+  class IsoparametricSampler
   {
-    using vtkHexahedralIsoparametric::Locate;
-    dvec3 u(0.5), v(0.5); // the last parametric points in the cell and in its neighbour
-    vtkHexahedralIsoparametric::ParametricTrack here, there;
-    int neighbor = -1;
-    vtkHexahedralIsoparametric::Cell across;
-    const auto acrossFrom = [&](int other) {
-      if (other != neighbor)
-      {
-        neighbor = other;
-        across = this->IsoparametricCell(other);
-        there = vtkHexahedralIsoparametric::ParametricTrack();
-      }
-    };
+  public:
+    IsoparametricSampler(const RayWalker& walker, int cell, const vtkHexahedralIsoparametric::Cell& iso,
+      const Ray& ray)
+      : Walker(walker)
+      , CellId(cell)
+      , Iso(iso)
+      , R(ray)
+    {
+    }
+
     // The face whose patch the part of the segment being made lies beyond
     // (between a kink and the segment's end), or -1.
-    int partBeyond = -1;
-    // Where Newton's method does not converge (near a wedge's collapsed
-    // edge, a pyramid's apex), the cell's fitted field, which is exact at
-    // its vertices.
-    const auto field = [&](double t) {
-      const dvec3 x = ray.Origin + t * ray.Direction;
+    int PartBeyond = -1;
+
+    // The field and its slope at t. Where Newton's method does not converge
+    // (near a wedge's collapsed edge, a pyramid's apex), the cell's fitted
+    // field, which is exact at its vertices.
+    vtkHexahedralIsoparametric::Sample operator()(double t)
+    {
+      using vtkHexahedralIsoparametric::FaceBeyond;
+      using vtkHexahedralIsoparametric::Locate;
+      const dvec3 x = this->R.Origin + t * this->R.Direction;
       vtkHexahedralIsoparametric::Sample sample;
-      const int beyondOther = partBeyond >= 0 ? this->Arrays.Cells[cell].Neighbors[partBeyond] : -1;
-      if (beyondOther >= 0 && this->IsIsoparametric(beyondOther))
+      const int beyondOther = this->PartBeyond >= 0 ? this->NeighborAcross(this->PartBeyond) : -1;
+      if (beyondOther >= 0 && this->Walker.IsIsoparametric(beyondOther))
       {
         // Beyond the patch: the neighbour's field where it holds the point.
-        acrossFrom(beyondOther);
-        if (Locate(across, x, t, there, v) && vtkHexahedralIsoparametric::FaceBeyond(v) < 0)
+        this->AcrossFrom(beyondOther);
+        if (Locate(this->Across, x, t, this->There, this->V) && FaceBeyond(this->V) < 0)
         {
-          across.Sample(v, ray.Direction, sample.Value, sample.Slope);
+          this->Across.Sample(this->V, this->R.Direction, sample.Value, sample.Slope);
           return sample;
         }
       }
-      if (!Locate(iso, x, t, here, u))
+      if (!Locate(this->Iso, x, t, this->Here, this->U))
       {
-        this->FittedSample(cell, x, ray.Direction, sample.Value, sample.Slope);
+        this->Walker.FittedSample(this->CellId, x, this->R.Direction, sample.Value, sample.Slope);
         return sample;
       }
-      const int face = vtkHexahedralIsoparametric::FaceBeyond(u);
-      const int other = face >= 0 ? this->Arrays.Cells[cell].Neighbors[face] : -1;
+      const int face = FaceBeyond(this->U);
+      const int other = face >= 0 ? this->NeighborAcross(face) : -1;
       if (other < 0)
       {
-        iso.Sample(u, ray.Direction, sample.Value, sample.Slope);
+        this->Iso.Sample(this->U, this->R.Direction, sample.Value, sample.Slope);
       }
-      else if (!this->IsIsoparametric(other))
+      else if (!this->Walker.IsIsoparametric(other))
       {
-        this->FittedSample(other, x, ray.Direction, sample.Value, sample.Slope); // VTK's field there too
+        // VTK's field there too
+        this->Walker.FittedSample(other, x, this->R.Direction, sample.Value, sample.Slope);
       }
       else
       {
-        acrossFrom(other);
+        this->AcrossFrom(other);
         // The neighbour's field where it holds the point; else this cell's,
         // extended (a point beyond two faces, near an edge).
         const bool inside =
-          Locate(across, x, t, there, v) && vtkHexahedralIsoparametric::FaceBeyond(v) < 0;
-        (inside ? across : iso).Sample(inside ? v : u, ray.Direction, sample.Value, sample.Slope);
+          Locate(this->Across, x, t, this->There, this->V) && FaceBeyond(this->V) < 0;
+        (inside ? this->Across : this->Iso)
+          .Sample(inside ? this->V : this->U, this->R.Direction, sample.Value, sample.Slope);
       }
       return sample;
-    };
-    // Where the ray is beyond a face's bilinear patch near the segment's
-    // ends (a sliver between the patch and its triangles), the field has a
-    // kink where it crosses the patch: the pieces are made on either side.
-    const auto faceBeyondAt = [&](double t) {
-      Locate(iso, ray.Origin + t * ray.Direction, t, here, u);
-      const int face = vtkHexahedralIsoparametric::FaceBeyond(u);
-      return face >= 0 && this->Arrays.Cells[cell].Neighbors[face] >= 0 ? face : -1;
-    };
-    double cuts[2] = { t0, t1 };
-    int kinkFace[2] = { -1, -1 }; // the face whose patch the ray crosses at each cut, if any
+    }
+
+    // The face with a neighbour whose patch the ray is beyond at t, or -1.
+    int FaceBeyondAt(double t)
+    {
+      vtkHexahedralIsoparametric::Locate(
+        this->Iso, this->R.Origin + t * this->R.Direction, t, this->Here, this->U);
+      const int face = vtkHexahedralIsoparametric::FaceBeyond(this->U);
+      return face >= 0 && this->NeighborAcross(face) >= 0 ? face : -1;
+    }
+
+  private:
+    int NeighborAcross(int face) const { return this->Walker.Arrays.Cells[this->CellId].Neighbors[face]; }
+
+    void AcrossFrom(int other)
+    {
+      if (other != this->Neighbor)
+      {
+        this->Neighbor = other;
+        this->Across = this->Walker.IsoparametricCell(other);
+        this->There = vtkHexahedralIsoparametric::ParametricTrack();
+      }
+    }
+
+    const RayWalker& Walker;
+    const int CellId;
+    const vtkHexahedralIsoparametric::Cell& Iso;
+    const Ray& R;
+    dvec3 U = dvec3(0.5), V = dvec3(0.5); // the last parametric points in the cell and in its neighbour
+    vtkHexahedralIsoparametric::ParametricTrack Here, There;
+    int Neighbor = -1;
+    vtkHexahedralIsoparametric::Cell Across;
+  };
+
+  // Where the ray is beyond a face's bilinear patch near the segment's ends
+  // (a sliver between the patch and its triangles), the field has a kink
+  // where it crosses the patch: each end's cut (its t where there is none)
+  // and the face crossed there (-1 where none).
+  static void FindKinks(IsoparametricSampler& field, const vtkHexahedralIsoparametric::Cell& iso,
+    const Ray& ray, double t0, double t1, double cuts[2], int kinkFace[2])
+  {
+    cuts[0] = t0;
+    cuts[1] = t1;
+    kinkFace[0] = kinkFace[1] = -1;
     const double inset = 1e-9 * (t1 - t0);
     for (int end = 0; end < 2; ++end)
     {
       const double tEnd = end == 0 ? t0 + inset : t1 - inset;
       const double tOther = end == 0 ? t1 - inset : t0 + inset;
-      const int face = faceBeyondAt(tEnd);
+      const int face = field.FaceBeyondAt(tEnd);
       // No crossing: not beyond the patch, or beyond it all along.
       if (face >= 0 &&
         vtkHexahedralIsoparametric::PatchCrossing(iso, face, ray.Origin, ray.Direction, tEnd, tOther, cuts[end]))
@@ -884,6 +921,18 @@ private:
         kinkFace[end] = face;
       }
     }
+  }
+
+  // The isoparametric field along the ray in `cell` (`iso`) over [t0, t1]
+  // as cubics (IsoparametricSampler), made on either side of the kinks
+  // (FindKinks).
+  void IsoparametricPieces(int cell, const vtkHexahedralIsoparametric::Cell& iso, const Ray& ray,
+    double t0, double t1, std::vector<vtkHexahedralIsoparametric::Piece>& pieces) const
+  {
+    IsoparametricSampler field(*this, cell, iso, ray);
+    double cuts[2];
+    int kinkFace[2]; // the face whose patch the ray crosses at each cut, if any
+    FindKinks(field, iso, ray, t0, t1, cuts, kinkFace);
     pieces.clear();
     std::vector<vtkHexahedralIsoparametric::Piece> part;
     // A region shorter than 1e-6 of the segment (a kink within rounding of
@@ -899,7 +948,7 @@ private:
       {
         // The parts between an end and its kink lie beyond the kink's face.
         const bool ordered = cuts[0] <= cuts[1];
-        partBeyond = ordered && k == 0 && bounds[1] == cuts[0]
+        field.PartBeyond = ordered && k == 0 && bounds[1] == cuts[0]
           ? kinkFace[0]
           : (ordered && k == 2 && bounds[2] == cuts[1] ? kinkFace[1] : -1);
         vtkHexahedralIsoparametric::MakePieces(field, bounds[k], bounds[k + 1], this->FieldTolerance, part);

@@ -75,9 +75,9 @@
  * the rays are cast in parallel with vtkSMPTools over 16 x 16 tiles of the image, one
  * every ImageSampleDistance pixels (level of detail, see
  * vtkHexahedralVolumeMapper); they stop at the depth of the opaque geometry
- * already drawn, and the image is blended over the scene through VTK's
- * ray-cast image display helper, as VTK's own ray-cast mappers do (8 bits per
- * channel, resampled bilinearly by up to half a pixel). CaptureFloatImage
+ * already drawn, and the image (in float, one texel a ray) is blended over
+ * the scene, premultiplied, as the GPU path blends its own
+ * (vtkHexahedralImageComposite). CaptureFloatImage
  * keeps the rays' own values. A cell whose field range
  * (vtkHexahedralMesh::GetCellScalarRanges) the transfer function maps to zero
  * extinction, and that holds no iso-surface value shown, is crossed without
