@@ -714,14 +714,15 @@ void UnmatchedFaces(const FaceKeys& keys, vtkIdType nPacked, const std::vector<i
   const vtkIdType nInstances = keys.Size();
   for (vtkIdType fi = 0; fi < nInstances; ++fi)
   {
-    const FaceKey key = partner[fi] == -1 ? keys(fi) : FaceKey{ 0, 0, 0, 0 };
-    if (partner[fi] == -1 && !IsCollapsed(key))
+    const FaceKey key = partner[fi] == -1 ? keys(fi) : FaceKey{ 0, 0, 0, 0 }; // matched: skipped
+    if (IsCollapsed(key))
     {
-      unmatched.push_back(static_cast<int>(fi));
-      for (int p : key)
-      {
-        onUnmatched[p] = 1;
-      }
+      continue;
+    }
+    unmatched.push_back(static_cast<int>(fi));
+    for (int p : key)
+    {
+      onUnmatched[p] = 1;
     }
   }
   for (vtkIdType p = 0; p < nPacked; ++p)
@@ -1693,7 +1694,8 @@ bool FitCoefficients(const dvec3 q[8], const double m[8][8], const double f[8],
   // A wedge, a pyramid or a tetrahedron fits only the terms its corners
   // determine; its other coefficients stay 0.
   const unsigned terms = globalFrame ? 0xFF : cellTerms;
-  // A hexahedron's system is its rows m.
+  // A hexahedron's system is its rows m, one a corner; another cell's is
+  // FitSystem's.
   double fit[8][8], rhs[8];
   int corner[8] = { 0, 1, 2, 3, 4, 5, 6, 7 };
   if (terms != 0 && terms != 0xFF)
@@ -1701,7 +1703,7 @@ bool FitCoefficients(const dvec3 q[8], const double m[8][8], const double f[8],
     FitSystem(q, terms, fit, corner);
   }
   const double(*system)[8] = terms == 0xFF ? m : fit;
-  for (int i = 0; terms != 0 && i < 8; ++i)
+  for (int i = 0; i < 8; ++i)
   {
     rhs[i] = corner[i] >= 0 ? f[corner[i]] : 0.0;
   }
@@ -2168,9 +2170,9 @@ void vtkHexahedralMesh::MatchFaces(PackState& s)
   const vtkIdType nCells = s.NumberOfCells;
   const bool singlePrecision = !this->UseDoublePrecision;
   // Faces: bucket the 6n face instances by their lowest point (a counting
-  // sort, O(n)), then match equal sorted keys inside each small bucket. The
-  // keys hold packed point indices, which keep the input ids' order in half
-  // the memory (6n < 2^31: checked above).
+  // sort, O(n)), then match equal sorted keys inside each small bucket, the
+  // keys made there (FaceKeys). The keys hold packed point indices, which
+  // keep the input ids' order in half the memory (6n < 2^31: checked above).
   const vtkIdType nInstances = 6 * nCells;
   const vtkIdType nPacked = static_cast<vtkIdType>(in.Double.Points.size() / 3);
   const FaceKeys keys{ s.CellPoints, s.PackedPoint };

@@ -866,6 +866,34 @@ private:
       return sample;
     }
 
+    // Where the ray is beyond a face's bilinear patch near the segment's
+    // ends (a sliver between the patch and its triangles), the field has a
+    // kink where it crosses the patch: each end's cut (its t where there is
+    // none) and the face crossed there (-1 where none).
+    void FindKinks(double t0, double t1, double cuts[2], int kinkFace[2])
+    {
+      cuts[0] = t0;
+      cuts[1] = t1;
+      kinkFace[0] = kinkFace[1] = -1;
+      const double inset = 1e-9 * (t1 - t0);
+      for (int end = 0; end < 2; ++end)
+      {
+        const double tEnd = end == 0 ? t0 + inset : t1 - inset;
+        const double tOther = end == 0 ? t1 - inset : t0 + inset;
+        const int face = this->FaceBeyondAt(tEnd);
+        // No crossing: not beyond the patch, or beyond it all along.
+        if (face >= 0 &&
+          vtkHexahedralIsoparametric::PatchCrossing(
+            this->Iso, face, this->R.Origin, this->R.Direction, tEnd, tOther, cuts[end]))
+        {
+          kinkFace[end] = face;
+        }
+      }
+    }
+
+  private:
+    int NeighborAcross(int face) const { return this->Walker.Arrays.Cells[this->CellId].Neighbors[face]; }
+
     // The face with a neighbour whose patch the ray is beyond at t, or -1.
     int FaceBeyondAt(double t)
     {
@@ -874,9 +902,6 @@ private:
       const int face = vtkHexahedralIsoparametric::FaceBeyond(this->U);
       return face >= 0 && this->NeighborAcross(face) >= 0 ? face : -1;
     }
-
-  private:
-    int NeighborAcross(int face) const { return this->Walker.Arrays.Cells[this->CellId].Neighbors[face]; }
 
     void AcrossFrom(int other)
     {
@@ -898,41 +923,16 @@ private:
     vtkHexahedralIsoparametric::Cell Across;
   };
 
-  // Where the ray is beyond a face's bilinear patch near the segment's ends
-  // (a sliver between the patch and its triangles), the field has a kink
-  // where it crosses the patch: each end's cut (its t where there is none)
-  // and the face crossed there (-1 where none).
-  static void FindKinks(IsoparametricSampler& field, const vtkHexahedralIsoparametric::Cell& iso,
-    const Ray& ray, double t0, double t1, double cuts[2], int kinkFace[2])
-  {
-    cuts[0] = t0;
-    cuts[1] = t1;
-    kinkFace[0] = kinkFace[1] = -1;
-    const double inset = 1e-9 * (t1 - t0);
-    for (int end = 0; end < 2; ++end)
-    {
-      const double tEnd = end == 0 ? t0 + inset : t1 - inset;
-      const double tOther = end == 0 ? t1 - inset : t0 + inset;
-      const int face = field.FaceBeyondAt(tEnd);
-      // No crossing: not beyond the patch, or beyond it all along.
-      if (face >= 0 &&
-        vtkHexahedralIsoparametric::PatchCrossing(iso, face, ray.Origin, ray.Direction, tEnd, tOther, cuts[end]))
-      {
-        kinkFace[end] = face;
-      }
-    }
-  }
-
   // The isoparametric field along the ray in `cell` (`iso`) over [t0, t1]
   // as cubics (IsoparametricSampler), made on either side of the kinks
-  // (FindKinks).
+  // (IsoparametricSampler::FindKinks).
   void IsoparametricPieces(int cell, const vtkHexahedralIsoparametric::Cell& iso, const Ray& ray,
     double t0, double t1, std::vector<vtkHexahedralIsoparametric::Piece>& pieces) const
   {
     IsoparametricSampler field(*this, cell, iso, ray);
     double cuts[2];
     int kinkFace[2]; // the face whose patch the ray crosses at each cut, if any
-    FindKinks(field, iso, ray, t0, t1, cuts, kinkFace);
+    field.FindKinks(t0, t1, cuts, kinkFace);
     pieces.clear();
     std::vector<vtkHexahedralIsoparametric::Piece> part;
     // A region shorter than 1e-6 of the segment (a kink within rounding of
