@@ -184,6 +184,98 @@ public:
     return best;
   }
 
+  /// The hits ahead of a ray (AllHits), read in order by the walk's
+  /// searches for its next entry.
+  struct HitsAhead
+  {
+    std::vector<Hit> Hits;
+    double From = 0.0; // AllHits's tLow
+    size_t Next = 0;   // the hits before it are behind the ray
+    bool Valid = false;
+
+    void Collect(const BoundaryHierarchy& boundary, const WalkLine<Real>& line, double tLow, double tHigh)
+    {
+      boundary.AllHits(line, tLow, tHigh, this->Hits);
+      this->From = tLow;
+      this->Next = 0;
+      this->Valid = true;
+    }
+
+    /// FirstHit's answer from tFrom (no earlier than From) with the walk's
+    /// accept: the nearest hit that enters the mesh, after tFrom or at it
+    /// into another cell than lastCell.
+    Hit NextEntry(const Mesh::BoundaryTriangleOf<Real>* triangles, double tFrom, int lastCell)
+    {
+      while (this->Next < this->Hits.size() && this->Hits[this->Next].T < tFrom)
+      {
+        ++this->Next;
+      }
+      for (size_t k = this->Next; k < this->Hits.size(); ++k)
+      {
+        const Hit& h = this->Hits[k];
+        if (h.Entering && (h.T > tFrom || triangles[h.Triangle].Cell != lastCell))
+        {
+          return h;
+        }
+      }
+      return Hit();
+    }
+  };
+
+  /// Every triangle the line crosses, entering or leaving, with tLow <= t
+  /// <= tHigh, in `hits`, in order of t and of equal t by index: FirstHit's
+  /// answer to any accept and any later tLow is the first of them it takes.
+  void AllHits(const WalkLine<Real>& line, double tLow, double tHigh, std::vector<Hit>& hits) const
+  {
+    hits.clear();
+    if (this->Nodes.empty())
+    {
+      return;
+    }
+    const dvec3 origin(line.Line.Anchor[0], line.Line.Anchor[1], line.Line.Anchor[2]);
+    const dvec3 inverse = 1.0 /
+      dvec3(line.Line.Direction[0], line.Line.Direction[1], line.Line.Direction[2]);
+    const double lineLow = tLow - line.AnchorT, lineHigh = tHigh - line.AnchorT;
+    int pending[64]; // as FirstHit's
+    int top = 0;
+    double tNear;
+    if (HitsBox(this->Nodes[0], origin, inverse, lineLow, lineHigh, tNear))
+    {
+      pending[top++] = 0;
+    }
+    while (top > 0)
+    {
+      const Node& n = this->Nodes[pending[--top]];
+      if (n.Count == 0)
+      {
+        for (const int child : { n.First, n.Right })
+        {
+          if (HitsBox(this->Nodes[child], origin, inverse, lineLow, lineHigh, tNear))
+          {
+            pending[top++] = child;
+          }
+        }
+        continue;
+      }
+      for (int k = n.First; k < n.First + n.Count; ++k)
+      {
+        Hit hit;
+        hit.Triangle = this->Order[k];
+        if (this->Intersect(hit.Triangle, line.Line, hit.LineT, hit.Entering))
+        {
+          hit.T = line.RayT(hit.LineT);
+          if (hit.T >= tLow && hit.T <= tHigh)
+          {
+            hits.push_back(hit);
+          }
+        }
+      }
+    }
+    std::sort(hits.begin(), hits.end(), [](const Hit& a, const Hit& b) {
+      return a.T < b.T || (a.T == b.T && a.Triangle < b.Triangle);
+    });
+  }
+
   size_t Bytes() const { return this->Nodes.size() * sizeof(Node) + this->Order.size() * sizeof(int); }
 
   /// f(low, high) for the boxes of the nodes at `depth` (and of the leaves
@@ -499,6 +591,8 @@ public:
     int steps = 0;
     int lastCell = -1;
     bool first = true;
+    thread_local typename BoundaryHierarchy<Real>::HitsAhead ahead;
+    ahead.Valid = false;
     while (t < tMax)
     {
       if (++steps > this->MaximumSteps)
@@ -507,17 +601,25 @@ public:
         break;
       }
       // The next boundary triangle. The first search also takes an exiting
-      // one: then the ray starts inside the mesh.
+      // one: then the ray starts inside the mesh. The later ones read the
+      // hits ahead, all found in one traversal at the first of them, instead
+      // of one search for each entry, with the same answers (the crushed
+      // can's rays enter several times: their searches took half its frame).
       const double tFrom = t;
-      const typename BoundaryHierarchy<Real>::Hit hit = this->Boundary->FirstHit(line, tFrom, tMax,
-        [&](int tri, double tHit, bool entering) {
-          if (first)
-          {
-            return true;
-          }
-          const int cell = triangles[tri].Cell;
-          return entering && (tHit > tFrom || cell != lastCell);
-        });
+      typename BoundaryHierarchy<Real>::Hit hit;
+      if (first)
+      {
+        hit = this->Boundary->FirstHit(
+          line, tFrom, tMax, [](int, double, bool) { return true; });
+      }
+      else
+      {
+        if (!ahead.Valid || tFrom < ahead.From)
+        {
+          ahead.Collect(*this->Boundary, line, tFrom, tMax);
+        }
+        hit = ahead.NextEntry(triangles, tFrom, lastCell);
+      }
       if (hit.Triangle < 0)
       {
         break;
