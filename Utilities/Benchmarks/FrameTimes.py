@@ -5,7 +5,7 @@ two builds against each other in turn (each build's library first on
 LD_LIBRARY_PATH) and to profile (perf record).
 
     VTK_SMP_MAX_THREADS=1 /usr/bin/python3 Utilities/Benchmarks/FrameTimes.py \\
-        [--mesh bluntfin] [--size 256] [--frames 15]
+        [--mesh bluntfin] [--size 256] [--frames 15] [--transparent]
 
 Needs an X display (or Xvfb). The camera and transfer function are
 MapperBenchmark.py's; 2 Gauss points.
@@ -18,6 +18,7 @@ import sys
 
 import hexraycast
 from hexraycast import scenes
+from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
 from vtkmodules.vtkRenderingCore import vtkVolume
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
@@ -30,6 +31,9 @@ def main():
     parser.add_argument("--mesh", default="bluntfin", help="a shared mesh (shared_data.load)")
     parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--frames", type=int, default=15)
+    parser.add_argument("--transparent", action="store_true",
+                        help="no extinction anywhere: every cell is crossed without integrating, so "
+                             "the frame is the walk's and the boundary searches' cost alone")
     args = parser.parse_args()
     grid = shared_data.load(args.mesh)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
@@ -39,6 +43,12 @@ def main():
     mapper.SetNumberOfGaussPoints(2)
     volume = vtkVolume()
     volume.SetProperty(scenes.data_volume(grid).GetProperty())
+    if args.transparent:
+        low, high = grid.GetPointData().GetScalars().GetRange()
+        opacity = vtkPiecewiseFunction()
+        opacity.AddPoint(low, 0.0)
+        opacity.AddPoint(high, 0.0)
+        volume.GetProperty().SetScalarOpacity(opacity)
     volume.SetMapper(mapper)
     renderer.AddVolume(volume)
     window.Render()  # packing, uploads, shaders
@@ -46,7 +56,7 @@ def main():
     steps = mapper.GetLastNumberOfCellSteps()
     threads = int(os.environ.get("VTK_SMP_MAX_THREADS", os.cpu_count()))
     path = path_name(mapper)
-    line = (f"{args.mesh} {args.size}^2, {path} path: fastest {min(times):.4f} s, "
+    line = (f"{args.mesh} {args.size}^2{', transparent' if args.transparent else ''}, {path} path: fastest {min(times):.4f} s, "
             f"median {statistics.median(times):.4f} s of {args.frames}")
     if steps:
         line += (f"; {steps} cell steps, {statistics.median(times) * threads / steps * 1e9:.0f} ns "
