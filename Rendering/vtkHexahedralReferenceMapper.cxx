@@ -933,13 +933,13 @@ private:
       {
         // Beyond the patch: the neighbour's field where it holds the point.
         this->AcrossFrom(beyondOther);
-        if (Locate(this->Across, x, t, this->There, this->V) && FaceBeyond(this->V) < 0)
+        if (Locate(this->Across, x, this->R.Direction, t, this->There, this->V) && FaceBeyond(this->V) < 0)
         {
           this->Across.Sample(this->V, this->R.Direction, sample.Value, sample.Slope);
           return sample;
         }
       }
-      if (!Locate(this->Iso, x, t, this->Here, this->U))
+      if (!Locate(this->Iso, x, this->R.Direction, t, this->Here, this->U))
       {
         this->Walker.FittedSample(this->CellId, x, this->R.Direction, sample.Value, sample.Slope);
         return sample;
@@ -961,7 +961,7 @@ private:
         // The neighbour's field where it holds the point; else this cell's,
         // extended (a point beyond two faces, near an edge).
         const bool inside =
-          Locate(this->Across, x, t, this->There, this->V) && FaceBeyond(this->V) < 0;
+          Locate(this->Across, x, this->R.Direction, t, this->There, this->V) && FaceBeyond(this->V) < 0;
         (inside ? this->Across : this->Iso)
           .Sample(inside ? this->V : this->U, this->R.Direction, sample.Value, sample.Slope);
       }
@@ -999,8 +999,8 @@ private:
     // The face with a neighbour whose patch the ray is beyond at t, or -1.
     int FaceBeyondAt(double t)
     {
-      vtkHexahedralIsoparametric::Locate(
-        this->Iso, this->R.Origin + t * this->R.Direction, t, this->Here, this->U);
+      vtkHexahedralIsoparametric::Locate(this->Iso, this->R.Origin + t * this->R.Direction,
+        this->R.Direction, t, this->Here, this->U);
       const int face = vtkHexahedralIsoparametric::FaceBeyond(this->U);
       return face >= 0 && this->NeighborAcross(face) >= 0 ? face : -1;
     }

@@ -102,11 +102,14 @@ bool hrcIsoConverged(hrc_real size, hrc_real previous, hrc_real tolerance)
 }
 
 // The parametric point of x, by Newton's method from u (updated); whether
-// it converged. Each step at most half the cube, the point kept within
-// [-0.5, Upper]; on a collapsed edge or apex (a singular map) a step back
-// towards the centre.
-bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
+// it converged; and there, how fast the point moves along `direction`
+// (du/dt, with the last step's Jacobian). Each step at most half the cube,
+// the point kept within [-0.5, Upper]; on a collapsed edge or apex (a
+// singular map) a step back towards the centre
+// (vtkHexahedralIsoparametric::Cell::InvertAlong).
+bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_vec3 u, out hrc_vec3 tangent)
 {
+  tangent = hrc_vec3(0.0);
   hrc_vec3 target = x - c.Origin;
   hrc_real previous = 0.0; // the last step's size
   for (int iteration = 0; iteration < 32; ++iteration)
@@ -127,6 +130,8 @@ bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
     u = clamp(u + step, hrc_vec3(-0.5), c.Upper);
     if (hrcIsoConverged(size, previous, HRC_ISO_NEWTON))
     {
+      tangent = hrc_vec3(dot(inverse.Rows[0], direction), dot(inverse.Rows[1], direction),
+                  dot(inverse.Rows[2], direction)) * (1.0 / inverse.Det);
       return true;
     }
     previous = size;
@@ -134,38 +139,59 @@ bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
   return false;
 }
 
-// The parametric points found along a ray in one cell, where the next
-// inversion starts: on the line through the last two, else at the last,
-// else at the centre (vtkHexahedralIsoparametric::Track).
+// The parametric point of x, by Newton's method from u (updated); whether
+// it converged (vtkHexahedralIsoparametric::Cell::Invert).
+bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
+{
+  hrc_vec3 tangent;
+  return hrcIsoInvertAlong(c, x, hrc_vec3(0.0), u, tangent);
+}
+
+// The parametric points found along a ray in one cell and their rates
+// along it, where the next inversion starts: on the cubic Hermite through
+// the last two, else on the line from the last along its rate, else at the
+// centre (vtkHexahedralIsoparametric::ParametricTrack).
 struct hrcParametricTrack
 {
   hrc_real T[2];
   hrc_vec3 U[2];
+  hrc_vec3 Slope[2]; // du/dt
   int Count;
 };
 
 hrcParametricTrack hrcNewParametricTrack()
 {
-  return hrcParametricTrack(hrc_real[2](0.0, 0.0), hrc_vec3[2](hrc_vec3(0.5), hrc_vec3(0.5)), 0);
+  return hrcParametricTrack(hrc_real[2](0.0, 0.0), hrc_vec3[2](hrc_vec3(0.5), hrc_vec3(0.5)),
+    hrc_vec3[2](hrc_vec3(0.0), hrc_vec3(0.0)), 0);
 }
 
 // Where Newton's method starts for the ray's point t, within [-0.5, upper].
 hrc_vec3 hrcParametricTrackStart(hrcParametricTrack track, hrc_real t, hrc_vec3 upper)
 {
-  if (track.Count < 2 || track.T[1] == track.T[0])
+  if (track.Count == 0)
   {
     return track.U[1];
   }
-  hrc_real along = (t - track.T[1]) / (track.T[1] - track.T[0]);
-  return clamp(track.U[1] + along * (track.U[1] - track.U[0]), hrc_vec3(-0.5), upper);
+  if (track.Count < 2 || track.T[1] == track.T[0])
+  {
+    return clamp(track.U[1] + (t - track.T[1]) * track.Slope[1], hrc_vec3(-0.5), upper);
+  }
+  hrc_real h = track.T[1] - track.T[0], a = (t - track.T[0]) / h;
+  hrc_real h00 = (2.0 * a - 3.0) * a * a + 1.0, h10 = ((a - 2.0) * a + 1.0) * a;
+  hrc_real h01 = (3.0 - 2.0 * a) * a * a, h11 = (a - 1.0) * a * a;
+  return clamp(h00 * track.U[0] + (h10 * h) * track.Slope[0] + h01 * track.U[1] +
+      (h11 * h) * track.Slope[1],
+    hrc_vec3(-0.5), upper);
 }
 
-void hrcParametricTrackAdd(inout hrcParametricTrack track, hrc_real t, hrc_vec3 u)
+void hrcParametricTrackAdd(inout hrcParametricTrack track, hrc_real t, hrc_vec3 u, hrc_vec3 slope)
 {
   track.T[0] = track.T[1];
   track.U[0] = track.U[1];
+  track.Slope[0] = track.Slope[1];
   track.T[1] = t;
   track.U[1] = u;
+  track.Slope[1] = slope;
   track.Count = min(track.Count + 1, 2);
 }
 
@@ -173,18 +199,20 @@ void hrcParametricTrackAdd(inout hrcParametricTrack track, hrc_real t, hrc_vec3 
 // from the track's start, and where it does not converge, from the centre.
 // Whether it converged; the point found is added to the track
 // (vtkHexahedralIsoparametric::Locate).
-bool hrcIsoLocate(hrcIsoCell c, hrc_vec3 x, hrc_real t, inout hrcParametricTrack track, out hrc_vec3 u)
+bool hrcIsoLocate(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, hrc_real t,
+  inout hrcParametricTrack track, out hrc_vec3 u)
 {
+  hrc_vec3 slope;
   u = hrcParametricTrackStart(track, t, c.Upper);
-  if (!hrcIsoInvert(c, x, u))
+  if (!hrcIsoInvertAlong(c, x, direction, u, slope))
   {
     u = hrc_vec3(0.5);
-    if (!hrcIsoInvert(c, x, u))
+    if (!hrcIsoInvertAlong(c, x, direction, u, slope))
     {
       return false;
     }
   }
-  hrcParametricTrackAdd(track, t, u);
+  hrcParametricTrackAdd(track, t, u, slope);
   return true;
 }
 
@@ -346,12 +374,12 @@ hrc_vec2 hrcIsoField(hrc_real t)
   {
     // Beyond the patch: the neighbour's field where it holds the point.
     hrcIsoAcrossFrom(beyondOther);
-    if (hrcIsoLocate(hrcIsoAcross, x, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0)
+    if (hrcIsoLocate(hrcIsoAcross, x, hrcIsoDirection, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0)
     {
       return hrcIsoSample(hrcIsoAcross, hrcIsoV, hrcIsoDirection);
     }
   }
-  if (!hrcIsoLocate(hrcIsoThis, x, t, hrcIsoHere, hrcIsoU))
+  if (!hrcIsoLocate(hrcIsoThis, x, hrcIsoDirection, t, hrcIsoHere, hrcIsoU))
   {
     return hrcFittedSample(hrcIsoCellId, x, hrcIsoDirection);
   }
@@ -369,7 +397,7 @@ hrc_vec2 hrcIsoField(hrc_real t)
   // The neighbour's field where it holds the point; else this cell's,
   // extended (a point beyond two faces, near an edge).
   bool inside =
-    hrcIsoLocate(hrcIsoAcross, x, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0;
+    hrcIsoLocate(hrcIsoAcross, x, hrcIsoDirection, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0;
   return inside ? hrcIsoSample(hrcIsoAcross, hrcIsoV, hrcIsoDirection)
                 : hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
 }
@@ -377,7 +405,7 @@ hrc_vec2 hrcIsoField(hrc_real t)
 // The face whose patch the ray's point t is beyond, if a cell lies across it; else -1.
 int hrcIsoFaceBeyondAt(hrc_real t)
 {
-  hrcIsoLocate(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, t, hrcIsoHere, hrcIsoU);
+  hrcIsoLocate(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoDirection, t, hrcIsoHere, hrcIsoU);
   int face = hrcFaceBeyond(hrcIsoU);
   return face >= 0 && hrcCellNeighbor(hrcIsoCellId, face) >= 0 ? face : -1;
 }

@@ -6,7 +6,11 @@
 // edges or top collapsed as the packing lays those cells out, 100 away from
 // the origin), a random parametric point u* inside each (within [0.1, 0.9]
 // along each direction, away from a pyramid's apex) and its position x: the
-// shader's hrcIsoInvert from the centre against Cell::Invert, then
+// shader's hrcIsoInvertAlong from the centre against Cell::InvertAlong
+// (the parametric point, and its rate along the direction: TangentBound
+// derives that bound), the track's Hermite start from the shader's point
+// and rate (hrcParametricTrackStart against ParametricTrack::Start, within
+// the rounding of its terms), then
 // hrcIsoSample (the value and the slope along a random direction) at its u
 // against Cell::Sample at the C++'s, and hrcFaceBeyond against FaceBeyond
 // at a point up to 0.3 outside the cube. Both sides get the inputs as the
@@ -78,8 +82,9 @@ namespace
 // cubic, length, the field's value and slope at its middle, the tolerance
 constexpr int CaseSize = 24 + 8 + 3 + 3 + 3 + 3 + 4 + 1 + 2 + 1;
 // converged, u, value, slope, face beyond, each face's patch crossing
-// (found, t), whether the piece holds the field
-constexpr int ResultSize = 7 + 12 + 1;
+// (found, t), whether the piece holds the field, the tangent du/dt, the
+// track's start
+constexpr int ResultSize = 7 + 12 + 1 + 3 + 3;
 const char* KindNames[3] = { "hexahedra", "wedges", "pyramids" };
 
 // What vtkHexahedralIsoparametric.glsl reads from the mesh and the kernels
@@ -134,7 +139,8 @@ void main()
   }
   cell.Upper = hrcCaseVector(c, 32);
   hrc_vec3 u = hrc_vec3(0.5);
-  bool converged = hrcIsoInvert(cell, hrcCaseVector(c, 35), u);
+  hrc_vec3 tangent;
+  bool converged = hrcIsoInvertAlong(cell, hrcCaseVector(c, 35), hrcCaseVector(c, 38), u, tangent);
   hrc_vec2 field = hrcIsoSample(cell, u, hrcCaseVector(c, 38));
   int r = )" + std::to_string(ResultSize) + R"( * id;
   results[r] = converged ? 1.0 : 0.0;
@@ -154,6 +160,19 @@ void main()
   hrc_vec4 piece = hrc_vec4(cases[c + 44], cases[c + 45], cases[c + 46], cases[c + 47]);
   bool holds = hrcIsoHoldsField(piece, cases[c + 48], hrc_vec2(cases[c + 49], cases[c + 50]), cases[c + 51]);
   results[r + 19] = holds ? 1.0 : 0.0;
+  results[r + 20] = tangent.x;
+  results[r + 21] = tangent.y;
+  results[r + 22] = tangent.z;
+  // The track through this point and one a quarter of the cube on, with
+  // the tangent and 7/8 of it (exact in float: the shader's literals are
+  // float), its start half a step past the second.
+  hrcParametricTrack track = hrcNewParametricTrack();
+  hrcParametricTrackAdd(track, 0.0, u, tangent);
+  hrcParametricTrackAdd(track, 0.25, u + hrc_vec3(0.25), 0.875 * tangent);
+  hrc_vec3 start = hrcParametricTrackStart(track, 0.375, hrc_vec3(1.5));
+  results[r + 23] = start.x;
+  results[r + 24] = start.y;
+  results[r + 25] = start.z;
 }
 )";
 }
@@ -257,6 +276,63 @@ double ConditionAt(const iso::Cell& cell, const dvec3& u)
   const double det = glm::determinant(jacobian);
   return std::abs(det) > 0.0 ? norm(jacobian) * norm(glm::inverse(jacobian))
                              : std::numeric_limits<double>::infinity();
+}
+
+// The bound on the two sides' tangents du/dt = J^-1 d (InvertAlong), from
+// the C++ side's u and tangent t. Each side takes J where its last step
+// started, within that step of its own u: below tol, or (the steps
+// contracting by q < 1/2, size q < tol (1 - q)) below sqrt(tol p) after a
+// step of p, taken here as at most 2 (the unclamped steps in these cells,
+// from the centre to a point inside the cube); the two u differ by at most
+// boundU. J's columns move by at most G = |e| + |f| + |g| + 4 |h| per unit
+// of that distance (e, f, g, h the map's rs, rt, st and rst coefficients,
+// the parametric point within 1.5 of 0, a distance within 1), so |J^-1 d|
+// moves by |J^-1|_F sqrt(3) G times it, to first order (twice that here),
+// plus the shader's rounding, `rounding` |t|.
+double TangentBound(const iso::Cell& cell, const dvec3& u, const dvec3& tangent, double tol,
+  double boundU, double rounding)
+{
+  const dvec3* p = cell.Points;
+  const double e = glm::length(p[0] - p[1] + p[2] - p[3]);
+  const double f = glm::length(p[0] - p[1] - p[4] + p[5]);
+  const double g = glm::length(p[0] - p[3] - p[4] + p[7]);
+  const double h = glm::length(-p[0] + p[1] - p[2] + p[3] + p[4] - p[5] + p[6] - p[7]);
+  dvec3 columns[3];
+  cell.Map(u, columns);
+  const glm::dmat3 inverse = glm::inverse(glm::dmat3(columns[0], columns[1], columns[2]));
+  double frobenius = 0.0;
+  for (int i = 0; i < 3; ++i)
+  {
+    frobenius += glm::dot(inverse[i], inverse[i]);
+  }
+  const double step = std::min(0.5, std::sqrt(2.0 * tol)); // each side's, tol the larger
+  const double moved = 2.0 * step + boundU;
+  const double t = glm::length(tangent);
+  return 2.0 * std::sqrt(frobenius) * std::sqrt(3.0) * (e + f + g + 4.0 * h) * moved * t +
+    rounding * t + std::numeric_limits<double>::min();
+}
+
+// The shader's hrcParametricTrackStart against ParametricTrack::Start on
+// the same track (its point u and tangent t, then u + 1/4 and 7/8 t a
+// quarter on, the start half a step past): the same cubic Hermite, so
+// within the rounding of its four terms, `rounding` (m e) of their sum of
+// magnitudes each (and of u + 1/4); as a share of that bound.
+double CompareTrackStart(const dvec3& u, const dvec3& t, const dvec3& startGLSL, double rounding)
+{
+  iso::ParametricTrack track;
+  track.Add(0.0, u, t);
+  track.Add(0.25, u + dvec3(0.25), 0.875 * t);
+  const dvec3 start = track.Start(0.375, dvec3(1.5));
+  // The basis at a = 1.5 (t = 0.375 on [0, 0.25]): h00 1, h10 0.375, h01 0, h11 1.125.
+  const dvec3 terms = glm::abs(u) + (0.375 * 0.25) * glm::abs(t) + glm::abs(u + dvec3(0.25)) +
+    (1.125 * 0.25 * 0.875) * glm::abs(t);
+  double worst = 0.0;
+  for (int k = 0; k < 3; ++k)
+  {
+    const double bound = rounding * (terms[k] + 1.0) + std::numeric_limits<double>::min();
+    worst = std::max(worst, std::abs(startGLSL[k] - start[k]) / bound);
+  }
+  return worst;
 }
 
 // The rounding of hrcIsoPatchCrossing, to first order, in a precision of
@@ -489,6 +565,7 @@ int RunPrecision(int count)
     int holdsTies = 0, holdsMismatches = 0, holdsTrue = 0;
     PatchTwins patches;
     double worstU = 0.0, worstValue = 0.0, worstSlope = 0.0; // as shares of their bounds
+    double worstTangent = 0.0, worstStart = 0.0;
     for (int k = 0; k < count; ++k)
     {
       const Case& c = cases[k];
@@ -498,8 +575,8 @@ int RunPrecision(int count)
       }
       ++cells;
       const Real* r = results.data() + static_cast<size_t>(ResultSize) * k;
-      dvec3 u(0.5);
-      const bool converged = c.Cell.Invert(c.X, u);
+      dvec3 u(0.5), tangent;
+      const bool converged = c.Cell.InvertAlong(c.X, c.Direction, u, tangent);
       cppUnconverged += converged ? 0 : 1;
       ComparePatchCrossings(c, r, e, patches);
       const bool holds = iso::HoldsField(c.Piece, c.Length, c.Middle, c.Tolerance);
@@ -549,15 +626,21 @@ int RunPrecision(int count)
       worstU = std::max(worstU, du / boundU);
       worstValue = std::max(worstValue, std::abs(r[4] - value) / boundValue);
       worstSlope = std::max(worstSlope, std::abs(r[5] - slope) / boundSlope);
+      const dvec3 tangentGLSL(r[20], r[21], r[22]);
+      worstTangent = std::max(worstTangent,
+        glm::length(tangentGLSL - tangent) / TangentBound(c.Cell, u, tangent, tol, boundU, m * e * kappa));
+      worstStart = std::max(worstStart, CompareTrackStart(uGLSL, tangentGLSL, dvec3(r[23], r[24], r[25]), m * e));
     }
     const bool ok = cells > 0 && unconverged == 0 && faceMismatches == 0 && worstU <= 1.0 &&
-      worstValue <= 1.0 && worstSlope <= 1.0 && cppUnconverged < cells / 100 + 1 &&
+      worstValue <= 1.0 && worstSlope <= 1.0 && worstTangent <= 1.0 && worstStart <= 1.0 &&
+      cppUnconverged < cells / 100 + 1 &&
       patches.Mismatches == 0 && patches.Worst <= 1.0 && patches.Ties <= patches.Compared / 100 &&
       holdsMismatches == 0 && holdsTrue > cells / 10 && holdsTrue < cells - cells / 10;
     failed += ok ? 0 : 1;
     std::cout << "| " << KindNames[kind] << " | " << name << " | " << cells << " | "
               << cppUnconverged << " | " << unconverged << " | " << worstU << " | " << worstValue
-              << " | " << worstSlope << " | " << faceMismatches << " (" << ties << " ties) | "
+              << " | " << worstSlope << " | " << worstTangent << " | " << worstStart << " | "
+              << faceMismatches << " (" << ties << " ties) | "
               << patches.Compared << " / " << patches.Mismatches << " (" << patches.Ties << " ties) / "
               << patches.Worst << " | " << holdsTrue << " / " << holdsMismatches << " (" << holdsTies
               << " ties) | " << (ok ? "ok" : "FAILED") << " |" << std::endl;
@@ -623,7 +706,8 @@ int TestHexahedralIsoparametric(int argc, char* argv[])
   const int count = argc > 1 ? std::max(3, std::atoi(argv[1])) : 3000;
   return hexraycast_osmesa::RunMain("isoparametric", [&] {
     std::cout << "| cells | precision | cases | C++ not converged | GLSL not converged where C++ "
-                 "did | worst u / bound | worst value / bound | worst slope / bound | face beyond "
+                 "did | worst u / bound | worst value / bound | worst slope / bound | worst tangent / "
+                 "bound | worst track start / bound | face beyond "
                  "differs | patch crossings: faces / differ / worst t / bound | holds field: true / "
                  "differ | |"
               << std::endl;
