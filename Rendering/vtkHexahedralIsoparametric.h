@@ -237,10 +237,8 @@ private:
  * The parametric points found along a ray in one cell and how fast each
  * moves along the ray (du/dt), where the next inversion starts: on the
  * cubic Hermite through the last two, else on the line from the last along
- * its rate, else at the centre. The line through the last two points that
- * this replaced started Newton's method further off: 3.3 steps an
- * inversion on the lattice jittered by a quarter of a cell, 2.6 on the
- * combustor; 2.6 and 2.0 from the Hermite.
+ * its rate, else at the centre: closer than the line through the last two
+ * points, by the curvature of the point's path (FieldModels.md).
  */
 struct ParametricTrack
 {
