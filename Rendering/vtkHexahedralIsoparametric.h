@@ -233,6 +233,26 @@ private:
   }
 };
 
+/// A value and its derivative along the ray.
+struct Sample
+{
+  double Value, Slope;
+};
+
+/// The cubic in s = t - a with the values and slopes of `fa` at a and `fb`
+/// at b (cubic Hermite).
+inline Cubic Hermite(const Sample& fa, const Sample& fb, double h)
+{
+  if (!(h > 0.0))
+  {
+    return Cubic(fa.Value, 0.0, 0.0, 0.0);
+  }
+  const double d = (fb.Value - fa.Value) / h;
+  const double c2 = (3.0 * d - 2.0 * fa.Slope - fb.Slope) / h;
+  const double c3 = (fa.Slope + fb.Slope - 2.0 * d) / (h * h);
+  return Cubic(fa.Value, fa.Slope, c2, c3);
+}
+
 /**
  * The parametric points found along a ray in one cell and how fast each
  * moves along the ray (du/dt), where the next inversion starts: on the
@@ -258,12 +278,16 @@ struct ParametricTrack
     {
       return glm::clamp(this->U[1] + (t - this->T[1]) * this->Slope[1], dvec3(-0.5), upper);
     }
-    const double h = this->T[1] - this->T[0], a = (t - this->T[0]) / h;
-    const double h00 = (2.0 * a - 3.0) * a * a + 1.0, h10 = ((a - 2.0) * a + 1.0) * a;
-    const double h01 = (3.0 - 2.0 * a) * a * a, h11 = (a - 1.0) * a * a;
-    return glm::clamp(h00 * this->U[0] + (h10 * h) * this->Slope[0] + h01 * this->U[1] +
-        (h11 * h) * this->Slope[1],
-      dvec3(-0.5), upper);
+    // Each coordinate's Hermite, from the earlier of the two points.
+    const int a = this->T[0] < this->T[1] ? 0 : 1, b = 1 - a;
+    dvec3 start;
+    for (int k = 0; k < 3; ++k)
+    {
+      const Cubic p = Hermite(Sample{ this->U[a][k], this->Slope[a][k] },
+        Sample{ this->U[b][k], this->Slope[b][k] }, this->T[b] - this->T[a]);
+      start[k] = vtkHexahedralRayIntegration::EvaluateCubic(p, t - this->T[a]);
+    }
+    return glm::clamp(start, dvec3(-0.5), upper);
   }
 
   void Add(double t, const dvec3& u, const dvec3& slope)
@@ -456,26 +480,6 @@ inline bool PatchCrossing(const Cell& c, int face, const dvec3& o, const dvec3& 
     }
   }
   return found;
-}
-
-/// A value and its derivative along the ray.
-struct Sample
-{
-  double Value, Slope;
-};
-
-/// The cubic in s = t - a with the values and slopes of `fa` at a and `fb`
-/// at b (cubic Hermite).
-inline Cubic Hermite(const Sample& fa, const Sample& fb, double h)
-{
-  if (!(h > 0.0))
-  {
-    return Cubic(fa.Value, 0.0, 0.0, 0.0);
-  }
-  const double d = (fb.Value - fa.Value) / h;
-  const double c2 = (3.0 * d - 2.0 * fa.Slope - fb.Slope) / h;
-  const double c3 = (fa.Slope + fb.Slope - 2.0 * d) / (h * h);
-  return Cubic(fa.Value, fa.Slope, c2, c3);
 }
 
 /**

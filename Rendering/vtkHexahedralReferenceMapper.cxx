@@ -124,13 +124,8 @@ public:
     {
       return best;
     }
-    // The boxes are tested against the line the triangles are (in the
-    // stored precision, t from its anchor), not the ray: in single precision
-    // the two differ by more than the boxes' padding, and a box the ray
-    // missed could hold the triangle the line crosses.
-    const dvec3 origin(line.Line.Anchor[0], line.Line.Anchor[1], line.Line.Anchor[2]);
-    const dvec3 inverse = 1.0 /
-      dvec3(line.Line.Direction[0], line.Line.Direction[1], line.Line.Direction[2]);
+    dvec3 origin, inverse;
+    SlabLine(line, origin, inverse);
     const double lineLow = tLow - line.AnchorT;
     double bestT = tHigh; // the best hit's t, once there is one
     double lineHigh = bestT - line.AnchorT;
@@ -232,9 +227,8 @@ public:
     {
       return;
     }
-    const dvec3 origin(line.Line.Anchor[0], line.Line.Anchor[1], line.Line.Anchor[2]);
-    const dvec3 inverse = 1.0 /
-      dvec3(line.Line.Direction[0], line.Line.Direction[1], line.Line.Direction[2]);
+    dvec3 origin, inverse;
+    SlabLine(line, origin, inverse);
     const double lineLow = tLow - line.AnchorT, lineHigh = tHigh - line.AnchorT;
     int pending[64]; // as FirstHit's
     int top = 0;
@@ -260,14 +254,9 @@ public:
       for (int k = n.First; k < n.First + n.Count; ++k)
       {
         Hit hit;
-        hit.Triangle = this->Order[k];
-        if (this->Intersect(hit.Triangle, line.Line, hit.LineT, hit.Entering))
+        if (this->HitOf(this->Order[k], line, hit) && hit.T >= tLow && hit.T <= tHigh)
         {
-          hit.T = line.RayT(hit.LineT);
-          if (hit.T >= tLow && hit.T <= tHigh)
-          {
-            hits.push_back(hit);
-          }
+          hits.push_back(hit);
         }
       }
     }
@@ -480,22 +469,41 @@ private:
   void TestTriangle(int tri, const WalkLine<Real>& line, double tLow, Accept& accept, Hit& best,
     double& bestT) const
   {
-    Real lineT;
-    bool entering;
-    if (!this->Intersect(tri, line.Line, lineT, entering))
+    Hit hit;
+    if (!this->HitOf(tri, line, hit))
     {
       return;
     }
-    const double t = line.RayT(lineT);
-    const bool nearer = t < bestT || (t == bestT && (best.Triangle < 0 || tri < best.Triangle));
-    if (t >= tLow && nearer && accept(tri, t, entering))
+    const bool nearer =
+      hit.T < bestT || (hit.T == bestT && (best.Triangle < 0 || tri < best.Triangle));
+    if (hit.T >= tLow && nearer && accept(tri, hit.T, hit.Entering))
     {
-      best.Triangle = tri;
-      best.T = t;
-      best.LineT = lineT;
-      best.Entering = entering;
-      bestT = t;
+      best = hit;
+      bestT = hit.T;
     }
+  }
+
+  // Where the line crosses triangle `tri`, if it does.
+  bool HitOf(int tri, const WalkLine<Real>& line, Hit& hit) const
+  {
+    hit.Triangle = tri;
+    if (!this->Intersect(tri, line.Line, hit.LineT, hit.Entering))
+    {
+      return false;
+    }
+    hit.T = line.RayT(hit.LineT);
+    return true;
+  }
+
+  // The line as the slab tests read it. The boxes are tested against the
+  // line the triangles are (in the stored precision, t from its anchor),
+  // not the ray: in single precision the two differ by more than the
+  // boxes' padding, and a box the ray missed could hold the triangle the
+  // line crosses.
+  static void SlabLine(const WalkLine<Real>& line, dvec3& origin, dvec3& inverse)
+  {
+    origin = dvec3(line.Line.Anchor[0], line.Line.Anchor[1], line.Line.Anchor[2]);
+    inverse = 1.0 / dvec3(line.Line.Direction[0], line.Line.Direction[1], line.Line.Direction[2]);
   }
 
   // The watertight test of vtkHexahedralWalk, with the same side products

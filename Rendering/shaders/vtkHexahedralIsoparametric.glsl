@@ -147,6 +147,19 @@ bool hrcIsoInvert(hrcIsoCell c, hrc_vec3 x, inout hrc_vec3 u)
   return hrcIsoInvertAlong(c, x, hrc_vec3(0.0), u, tangent);
 }
 
+// The cubic in s = t - a with value and slope fa at a and fb at b = a + h.
+hrc_vec4 hrcHermite(hrc_vec2 fa, hrc_vec2 fb, hrc_real h)
+{
+  if (!(h > 0.0))
+  {
+    return hrc_vec4(fa.x, 0.0, 0.0, 0.0);
+  }
+  hrc_real d = (fb.x - fa.x) / h;
+  hrc_real c2 = (3.0 * d - 2.0 * fa.y - fb.y) / h;
+  hrc_real c3 = (fa.y + fb.y - 2.0 * d) / (h * h);
+  return hrc_vec4(fa.x, fa.y, c2, c3);
+}
+
 // The parametric points found along a ray in one cell and their rates
 // along it, where the next inversion starts: on the cubic Hermite through
 // the last two, else on the line from the last along its rate, else at the
@@ -176,12 +189,16 @@ hrc_vec3 hrcParametricTrackStart(hrcParametricTrack track, hrc_real t, hrc_vec3 
   {
     return clamp(track.U[1] + (t - track.T[1]) * track.Slope[1], hrc_vec3(-0.5), upper);
   }
-  hrc_real h = track.T[1] - track.T[0], a = (t - track.T[0]) / h;
-  hrc_real h00 = (2.0 * a - 3.0) * a * a + 1.0, h10 = ((a - 2.0) * a + 1.0) * a;
-  hrc_real h01 = (3.0 - 2.0 * a) * a * a, h11 = (a - 1.0) * a * a;
-  return clamp(h00 * track.U[0] + (h10 * h) * track.Slope[0] + h01 * track.U[1] +
-      (h11 * h) * track.Slope[1],
-    hrc_vec3(-0.5), upper);
+  // Each coordinate's Hermite, from the earlier of the two points.
+  int a = track.T[0] < track.T[1] ? 0 : 1, b = 1 - a;
+  hrc_vec3 start;
+  for (int k = 0; k < 3; ++k)
+  {
+    hrc_vec4 p = hrcHermite(hrc_vec2(track.U[a][k], track.Slope[a][k]),
+      hrc_vec2(track.U[b][k], track.Slope[b][k]), track.T[b] - track.T[a]);
+    start[k] = hrcEvaluateCubic(p, t - track.T[a]);
+  }
+  return clamp(start, hrc_vec3(-0.5), upper);
 }
 
 void hrcParametricTrackAdd(inout hrcParametricTrack track, hrc_real t, hrc_vec3 u, hrc_vec3 slope)
@@ -263,19 +280,6 @@ int hrcFaceBeyond(hrc_vec3 u)
   }
   HRC_ISO_BEYOND(0) HRC_ISO_BEYOND(1) HRC_ISO_BEYOND(2)
   return face;
-}
-
-// The cubic in s = t - a with value and slope fa at a and fb at b = a + h.
-hrc_vec4 hrcHermite(hrc_vec2 fa, hrc_vec2 fb, hrc_real h)
-{
-  if (!(h > 0.0))
-  {
-    return hrc_vec4(fa.x, 0.0, 0.0, 0.0);
-  }
-  hrc_real d = (fb.x - fa.x) / h;
-  hrc_real c2 = (3.0 * d - 2.0 * fa.y - fb.y) / h;
-  hrc_real c3 = (fa.y + fb.y - 2.0 * d) / (h * h);
-  return hrc_vec4(fa.x, fa.y, c2, c3);
 }
 
 // A cell's fitted field: its points, frame (local = Rows * (x - Origin))

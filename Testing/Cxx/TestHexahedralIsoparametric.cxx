@@ -314,22 +314,25 @@ double TangentBound(const iso::Cell& cell, const dvec3& u, const dvec3& tangent,
 
 // The shader's hrcParametricTrackStart against ParametricTrack::Start on
 // the same track (its point u and tangent t, then u + 1/4 and 7/8 t a
-// quarter on, the start half a step past): the same cubic Hermite, so
-// within the rounding of its four terms, `rounding` (m e) of their sum of
-// magnitudes each (and of u + 1/4); as a share of that bound.
+// quarter on, the start half a step past): each coordinate's Hermite
+// (d = (u1 - u0) / h, then c2 and c3) evaluated at s = 3/8, so within
+// `rounding` (m e) of the magnitudes its operations add up, each, (and of
+// u + 1/4); as a share of that bound.
 double CompareTrackStart(const dvec3& u, const dvec3& t, const dvec3& startGLSL, double rounding)
 {
+  const double h = 0.25, s = 0.375;
   iso::ParametricTrack track;
   track.Add(0.0, u, t);
-  track.Add(0.25, u + dvec3(0.25), 0.875 * t);
-  const dvec3 start = track.Start(0.375, dvec3(1.5));
-  // The basis at a = 1.5 (t = 0.375 on [0, 0.25]): h00 1, h10 0.375, h01 0, h11 1.125.
-  const dvec3 terms = glm::abs(u) + (0.375 * 0.25) * glm::abs(t) + glm::abs(u + dvec3(0.25)) +
-    (1.125 * 0.25 * 0.875) * glm::abs(t);
+  track.Add(h, u + dvec3(h), 0.875 * t);
+  const dvec3 start = track.Start(s, dvec3(1.5));
   double worst = 0.0;
   for (int k = 0; k < 3; ++k)
   {
-    const double bound = rounding * (terms[k] + 1.0) + std::numeric_limits<double>::min();
+    const double u0 = std::abs(u[k]), u1 = std::abs(u[k] + h), s0 = std::abs(t[k]),
+                 s1 = 0.875 * s0, d = (u0 + u1) / h;
+    const double magnitude = u0 + s0 * s + (3.0 * d + 2.0 * s0 + s1) / h * s * s +
+      (s0 + s1 + 2.0 * d) / (h * h) * s * s * s;
+    const double bound = rounding * (magnitude + 1.0) + std::numeric_limits<double>::min();
     worst = std::max(worst, std::abs(startGLSL[k] - start[k]) / bound);
   }
   return worst;
