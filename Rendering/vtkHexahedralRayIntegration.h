@@ -125,6 +125,22 @@ inline dvec3 TrilinearGradient(const double coef[8], const dvec3& q)
 }
 
 /**
+ * Whether f'(s) = C + B s + A s^2 surely keeps the sign of C over [0,
+ * length]: |B| length + |A| length^2 bounds how far it moves from C there,
+ * and a margin of 64 square roots of epsilon of that (2^-20) covers the
+ * roots' rounding, which reaches about a square root of epsilon where the two
+ * roots nearly meet, so that CubicExtrema finds none inside either way. Most
+ * cells' fields are monotone along the ray; they skip the square root and
+ * the divisions. The twin of hrcMonotoneOver.
+ */
+inline bool MonotoneOver(double A, double B, double C, double length)
+{
+  constexpr double margin = 0x1p-20; // 64 sqrt(2^-52)
+  const double reach = (std::abs(B) + std::abs(A) * length) * length;
+  return std::abs(C) > reach + reach * margin;
+}
+
+/**
  * Roots of f'(s) strictly inside (0, length), sorted; returns how many (0..2).
  * Uses the cancellation-free form of the quadratic formula, so a tiny leading
  * coefficient gives one huge root (discarded) and one accurate one.
@@ -133,6 +149,10 @@ inline int CubicExtrema(const Cubic& c, double length, double roots[2])
 {
   const double A = 3.0 * c.w, B = 2.0 * c.z, C = c.y;
   int n = 0;
+  if (MonotoneOver(A, B, C, length))
+  {
+    return 0;
+  }
   auto keep = [&](double r) {
     if (r > 0.0 && r < length && std::isfinite(r))
     {

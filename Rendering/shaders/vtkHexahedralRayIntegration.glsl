@@ -66,6 +66,16 @@ hrc_vec3 hrcTrilinearGradient(hrc_vec4 k0, hrc_vec4 k1, hrc_vec3 q)
     k0.w + k1.y * q.y + k1.z * q.x + k1.w * q.x * q.y);
 }
 
+// Whether f'(s) = C + B s + A s^2 surely keeps the sign of C over [0,
+// length], with a margin of 64 square roots of epsilon for the roots'
+// rounding (MonotoneOver): then hrcCubicExtrema finds no root inside.
+bool hrcMonotoneOver(hrc_real A, hrc_real B, hrc_real C, hrc_real length)
+{
+  hrc_real margin = 64.0 * sqrt(HRC_EPSILON);
+  hrc_real reach = (abs(B) + abs(A) * length) * length;
+  return abs(C) > reach + reach * margin;
+}
+
 // Roots of f'(s) strictly inside (0, length), sorted; returns how many.
 int hrcCubicExtrema(hrc_vec4 c, hrc_real length, out hrc_real roots[2])
 {
@@ -75,6 +85,10 @@ int hrcCubicExtrema(hrc_vec4 c, hrc_real length, out hrc_real roots[2])
   roots[1] = length;
   hrc_real candidates[2];
   int nCandidates = 0;
+  if (hrcMonotoneOver(A, B, C, length))
+  {
+    return 0;
+  }
   if (A == 0.0)
   {
     if (B != 0.0)

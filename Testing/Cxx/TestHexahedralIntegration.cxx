@@ -74,6 +74,28 @@ void TestCubicExtremaAndCrossings()
   // Linear: no extremum.
   HRC_CHECK(hri::CubicExtrema(hri::Cubic(1.0, 2.0, 0.0, 0.0), 3.0, roots) == 0, "linear");
 
+  // The shortcut for a monotone field: taken where f' stays away from 0,
+  // never where f' has a root in [0, length], however near an end (down to
+  // 1e-6 of the length, where the cubic's own rounding cannot move it out).
+  HRC_CHECK(hri::MonotoneOver(0.3, 0.2, 1.0, 1.0), "f' = 1 + 0.2 s + 0.3 s^2 is monotone on [0, 1]");
+  HRC_CHECK(!hri::MonotoneOver(0.3, 0.2, 1.0, 2.0), "but not surely on [0, 2]");
+  vtkNew<vtkMinimalStandardRandomSequence> roots1;
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i)
+  {
+    const double length = 0.01 + 2.0 * roots1->GetNextValue();
+    const double end = std::pow(10.0, -6.0 * roots1->GetNextValue()); // 1e-6 to 1
+    const double r1 = length * (roots1->GetNextValue() < 0.5 ? end : 1.0 - end);
+    const double r2 = 6.0 * roots1->GetNextValue() - 3.0;
+    const double a = (roots1->GetNextValue() < 0.5 ? -1.0 : 1.0) * (0.1 + roots1->GetNextValue());
+    // f' = a (s - r1) (s - r2) = 3 w s^2 + 2 z s + y
+    const hri::Cubic c(0.0, a * r1 * r2, -0.5 * a * (r1 + r2), a / 3.0);
+    HRC_CHECK(!hri::MonotoneOver(3.0 * c.w, 2.0 * c.z, c.y, length),
+      "f' with a root at " << r1 << " in [0, " << length << "] taken as monotone");
+    inside += hri::CubicExtrema(c, length, roots) > 0;
+  }
+  HRC_CHECK(inside > 19000, "extrema found inside for " << inside << " of 20000");
+
   // Crossings of random monotone cubics, against the value.
   vtkNew<vtkMinimalStandardRandomSequence> random;
   double worst = 0.0;
