@@ -79,15 +79,15 @@ void TestCubicExtremaAndCrossings()
   // 1e-6 of the length, where the cubic's own rounding cannot move it out).
   HRC_CHECK(hri::MonotoneOver(0.3, 0.2, 1.0, 1.0), "f' = 1 + 0.2 s + 0.3 s^2 is monotone on [0, 1]");
   HRC_CHECK(!hri::MonotoneOver(0.3, 0.2, 1.0, 2.0), "but not surely on [0, 2]");
-  vtkNew<vtkMinimalStandardRandomSequence> roots1;
+  vtkNew<vtkMinimalStandardRandomSequence> draws;
   int inside = 0;
   for (int i = 0; i < 20000; ++i)
   {
-    const double length = 0.01 + 2.0 * roots1->GetNextValue();
-    const double end = std::pow(10.0, -6.0 * roots1->GetNextValue()); // 1e-6 to 1
-    const double r1 = length * (roots1->GetNextValue() < 0.5 ? end : 1.0 - end);
-    const double r2 = 6.0 * roots1->GetNextValue() - 3.0;
-    const double a = (roots1->GetNextValue() < 0.5 ? -1.0 : 1.0) * (0.1 + roots1->GetNextValue());
+    const double length = 0.01 + 2.0 * draws->GetNextValue();
+    const double end = std::pow(10.0, -6.0 * draws->GetNextValue()); // 1e-6 to 1
+    const double r1 = length * (draws->GetNextValue() < 0.5 ? end : 1.0 - end);
+    const double r2 = 6.0 * draws->GetNextValue() - 3.0;
+    const double a = (draws->GetNextValue() < 0.5 ? -1.0 : 1.0) * (0.1 + draws->GetNextValue());
     // f' = a (s - r1) (s - r2) = 3 w s^2 + 2 z s + y
     const hri::Cubic c(0.0, a * r1 * r2, -0.5 * a * (r1 + r2), a / 3.0);
     HRC_CHECK(!hri::MonotoneOver(3.0 * c.w, 2.0 * c.z, c.y, length),

@@ -4,7 +4,13 @@ per cell, depth-peeling passes, and how far its float image is from the CPU
 path's.
 
     /usr/bin/python3 Utilities/Benchmarks/GPUPathBenchmark.py [--size 256] \\
-        [--meshes bluntfin comb structgrid can] [--frames 2] [--double]
+        [--meshes bluntfin comb structgrid can] [--frames 2] [--double] \\
+        [--transparent] [--passes N]
+
+--transparent sets no extinction anywhere (as FrameTimes.py's): every cell
+is then crossed without integrating, on both paths, and the frame is the
+walk's and the passes' cost alone. --passes bounds the GPU path's
+depth-peeling passes (SetMaximumNumberOfPasses), to time the first ones.
 
 The GPU path counts no cell steps; the CPU path walks the same cells for the
 same rays (the walk is a twin, TestHexahedralWalk), so its count of the same
@@ -23,19 +29,28 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
 
-def measure(name, size, frames, double):
+def measure(name, size, frames, double, transparent, passes):
     import numpy as np
     from hexraycast import scenes
     from hexraycast.numpy_support import image_to_rgba
     from report import ray_cast_mapper
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
 
     grid = shared_data.load(name)
     volume = scenes.data_volume(grid)
+    if transparent:
+        low, high = grid.GetPointData().GetScalars().GetRange()
+        opacity = vtkPiecewiseFunction()
+        opacity.AddPoint(low, 0.0)
+        opacity.AddPoint(high, 0.0)
+        volume.GetProperty().SetScalarOpacity(opacity)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     window, renderer = scenes.offscreen_window(volume, camera, size, size)
     out = {}
     for mode in ("gpu", "cpu"):
         mapper = ray_cast_mapper(grid, mode, 2, double)
+        if passes and mode == "gpu":
+            mapper.SetMaximumNumberOfPasses(passes)
         volume.SetMapper(mapper)
         times = [scenes.timed_render(window) for _ in range(frames + 1)]
         out[mode] = dict(time=statistics.median(times[1:]),
@@ -57,20 +72,26 @@ def main():
     parser.add_argument("--meshes", nargs="*", default=["bluntfin", "comb", "structgrid", "can"])
     parser.add_argument("--frames", type=int, default=2)
     parser.add_argument("--double", action="store_true")
+    parser.add_argument("--transparent", action="store_true",
+                        help="no extinction anywhere: the walk's and the passes' cost alone")
+    parser.add_argument("--passes", type=int, default=0,
+                        help="at most this many depth-peeling passes on the GPU path (0: the mapper's)")
     parser.add_argument("--one", help=argparse.SUPPRESS)  # the per-mesh subprocess
     args = parser.parse_args()
     if args.one:
-        measure(args.one, args.size, args.frames, args.double)
+        measure(args.one, args.size, args.frames, args.double, args.transparent, args.passes)
         return
     print(f"GPU path forced, {'fp64' if args.double else 'fp32'}, 2 Gauss points, "
-          f"{os.cpu_count()} cores")
+          f"{os.cpu_count()} cores{', transparent' if args.transparent else ''}"
+          f"{f', at most {args.passes} passes' if args.passes else ''}")
     print()
     print("| mesh | size | GPU s (median) | GPU ns/step/core | cell steps (CPU path) | passes "
           "| GPU B/cell | CPU path s | max abs GPU - CPU | pixels over 1e-3 |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for name in args.meshes:
         command = [sys.executable, __file__, "--one", name, "--size", str(args.size),
-                   "--frames", str(args.frames)] + (["--double"] if args.double else [])
+                   "--frames", str(args.frames), "--passes", str(args.passes)]
+        command += (["--double"] if args.double else []) + (["--transparent"] if args.transparent else [])
         subprocess.run(command, check=True, stderr=subprocess.DEVNULL)
 
 
