@@ -75,6 +75,24 @@ inline std::string ConstantsGLSL()
   return out.str();
 }
 
+/**
+ * The largest last Newton step after which the field's slope at the point
+ * found is taken from that step's Jacobian (SampleOnTrack, below), for a
+ * field tolerance of `toleranceFraction` of the scalar range. The slope is
+ * then off by at most about s L of itself, s the step and L = ||J^-1||
+ * ||dJ/du|| the cell's departure from a parallelepiped; the Hermite pieces'
+ * ends are off by at most 4/27 h of the slope's error, which over a piece
+ * of variation h |f'| within the range is s L (4/27) of the range: a tenth of
+ * the tolerance takes a tenth of it where L is about 1, and HoldsField's
+ * check (by the value, found exactly) halves the piece where it is more.
+ * The GLSL takes at least its own Newton tolerance, to which its point is
+ * found anyway.
+ */
+inline double SettledStep(double toleranceFraction)
+{
+  return 0.1 * toleranceFraction;
+}
+
 using vtkHexahedralRayIntegration::Cubic;
 using vtkHexahedralRayIntegration::dvec3;
 
@@ -150,6 +168,15 @@ struct Cell
   /// Jacobian: within that step's size of the point's).
   bool InvertAlong(const dvec3& x, const dvec3& direction, dvec3& u, dvec3& tangent) const
   {
+    double lastStep;
+    return this->InvertAlong(x, direction, u, tangent, lastStep);
+  }
+
+  /// The same, and the size of the last step taken (`lastStep`): the
+  /// tangent's Jacobian is that far from the point's.
+  bool InvertAlong(
+    const dvec3& x, const dvec3& direction, dvec3& u, dvec3& tangent, double& lastStep) const
+  {
     double previous = 0.0; // the last step's size
     for (int iteration = 0; iteration < 32; ++iteration)
     {
@@ -171,6 +198,7 @@ struct Cell
       if (Converged(size, previous, NewtonTolerance))
       {
         tangent = inverse.Times(direction);
+        lastStep = size;
         return true;
       }
       previous = size;
@@ -211,6 +239,16 @@ struct Cell
     double parametric[3];
     value = Trilinear(this->Values, u, parametric);
     slope = glm::dot(this->GradientOf(u, dvec3(parametric[0], parametric[1], parametric[2])), direction);
+  }
+
+  /// The interpolated value at u and its derivative along the ray, from
+  /// the parametric point's rate du/dt there (`tangent`): the parametric
+  /// gradient times it (the chain rule; no Jacobian to invert).
+  void SampleAlong(const dvec3& u, const dvec3& tangent, double& value, double& slope) const
+  {
+    double parametric[3];
+    value = Trilinear(this->Values, u, parametric);
+    slope = (parametric[0] * tangent.x + parametric[1] * tangent.y) + parametric[2] * tangent.z;
   }
 
   /// The interpolated field's gradient in space at parametric point u.
@@ -266,6 +304,10 @@ struct ParametricTrack
   dvec3 U[2] = { dvec3(0.5), dvec3(0.5) };
   dvec3 Slope[2] = { dvec3(0.0), dvec3(0.0) }; // du/dt
   int Count = 0;
+  /// The last point's last Newton step was at most Locate's `settledStep`:
+  /// its rate (from the Jacobian before that step) gives the field's slope
+  /// there (SampleOnTrack, below).
+  bool Settled = false;
 
   /// Where Newton's method starts for the ray's point t, within [-0.5, upper].
   dvec3 Start(double t, const dvec3& upper) const
@@ -290,8 +332,9 @@ struct ParametricTrack
     return glm::clamp(start, dvec3(-0.5), upper);
   }
 
-  void Add(double t, const dvec3& u, const dvec3& slope)
+  void Add(double t, const dvec3& u, const dvec3& slope, bool settled)
   {
+    this->Settled = settled;
     this->T[0] = this->T[1];
     this->U[0] = this->U[1];
     this->Slope[0] = this->Slope[1];
@@ -305,23 +348,44 @@ struct ParametricTrack
 /**
  * The parametric point u in c of the ray's point x at t: Newton's method
  * from the track's start, and where it does not converge, from the centre.
- * Whether it converged; the point found is added to the track.
+ * Whether it converged; the point found is added to the track, settled
+ * where the last step was at most `settledStep` (SettledStep).
  */
 inline bool Locate(const Cell& c, const dvec3& x, const dvec3& direction, double t,
-  ParametricTrack& track, dvec3& u)
+  ParametricTrack& track, dvec3& u, double settledStep)
 {
   dvec3 slope;
+  double lastStep;
   u = track.Start(t, c.Upper);
-  if (!c.InvertAlong(x, direction, u, slope))
+  if (!c.InvertAlong(x, direction, u, slope, lastStep))
   {
     u = dvec3(0.5);
-    if (!c.InvertAlong(x, direction, u, slope))
+    if (!c.InvertAlong(x, direction, u, slope, lastStep))
     {
       return false;
     }
   }
-  track.Add(t, u, slope);
+  track.Add(t, u, slope, lastStep <= settledStep);
   return true;
+}
+
+/**
+ * The field's value and slope along the ray at the track's last point u
+ * (Locate's): where that point settled, the parametric gradient times its
+ * rate du/dt, whose Jacobian is within the last step of u's (SettledStep
+ * bounds what that costs); else from the Jacobian at u (Cell::Sample).
+ */
+inline void SampleOnTrack(const Cell& c, const dvec3& u, const ParametricTrack& track,
+  const dvec3& direction, double& value, double& slope)
+{
+  if (track.Settled)
+  {
+    c.SampleAlong(u, track.Slope[1], value, slope);
+  }
+  else
+  {
+    c.Sample(u, direction, value, slope);
+  }
 }
 
 /// A piece of a cell's segment, [T0, T1] along the ray, and the cubic in
@@ -502,29 +566,33 @@ inline bool HoldsField(const Cubic& p, double h, const Sample& middle, double to
 
 /**
  * `field(t)` (a Sample) over [t0, t1] as pieces whose cubics are within
- * `tolerance` of it, in order: the cubic Hermite of the ends' values and
- * slopes, checked at the piece's middle (HoldsField); halved where it is
- * off, at most 12 times (4,096 pieces), the middle becoming the halves' end.
+ * `tolerance` of it, in order, appended to `pieces`: the cubic Hermite of
+ * the ends' values and slopes, checked at the piece's middle (HoldsField);
+ * halved where it is off, at most 12 times (4,096 pieces), the middle
+ * becoming the halves' end. Depth first, so at most 13 intervals wait at
+ * once (the GLSL's stack, hrcIsoMakePieces).
  */
 template <class Field>
 void MakePieces(Field& field, double t0, double t1, double tolerance, std::vector<Piece>& pieces)
 {
-  pieces.clear();
   struct Interval
   {
     double A, B;
     Sample FA, FB; // at A and B
     int Depth;
   };
-  std::vector<Interval> stack{ { t0, t1, field(t0), field(t1), 0 } };
-  // Depth first, the nearer half last pushed: pieces come out in order.
-  while (!stack.empty())
+  constexpr int MaximumDepth = 12;
+  Interval stack[MaximumDepth + 1];
+  int top = 0;
+  const Sample f0 = field(t0);
+  stack[top++] = { t0, t1, f0, field(t1), 0 };
+  // The nearer half last pushed: pieces come out in order.
+  while (top > 0)
   {
-    const Interval in = stack.back();
-    stack.pop_back();
+    const Interval in = stack[--top];
     const double h = in.B - in.A;
     const Cubic p = Hermite(in.FA, in.FB, h);
-    if (!(h > 1e-9 * (t1 - t0)) || in.Depth >= 12)
+    if (!(h > 1e-9 * (t1 - t0)) || in.Depth >= MaximumDepth)
     {
       pieces.push_back({ in.A, in.B, p });
       continue;
@@ -536,8 +604,8 @@ void MakePieces(Field& field, double t0, double t1, double tolerance, std::vecto
       pieces.push_back({ in.A, in.B, p });
       continue;
     }
-    stack.push_back({ mid, in.B, fm, in.FB, in.Depth + 1 });
-    stack.push_back({ in.A, mid, in.FA, fm, in.Depth + 1 });
+    stack[top++] = { mid, in.B, fm, in.FB, in.Depth + 1 };
+    stack[top++] = { in.A, mid, in.FA, fm, in.Depth + 1 };
   }
 }
 } // namespace vtkHexahedralIsoparametric

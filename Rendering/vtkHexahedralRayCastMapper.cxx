@@ -196,6 +196,7 @@ struct PassUniforms
   float StopOpacity;     // 2: never stop
   int MaximumSteps;
   float FieldTolerance; // the isoparametric pieces', in scalar units
+  float SettledStep;    // vtkHexahedralIsoparametric::SettledStep of it
   float UnitDistance;   // the scalar opacity unit distance (projections)
 };
 
@@ -898,6 +899,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     if (u.Parts.Isoparametric)
     {
       program->SetUniformf("fieldTolerance", u.FieldTolerance);
+      program->SetUniformf("isoSettledStep", u.SettledStep);
     }
     if (u.Parts.Projection != 0)
     {
@@ -1367,6 +1369,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
     { static_cast<float>(rayWidth), static_cast<float>(rayHeight) },
     this->EarlyTerminationOpacity >= 1.0 ? 2.0f : static_cast<float>(this->EarlyTerminationOpacity),
     this->MaximumStepsPerRay, static_cast<float>(this->GetFieldToleranceInScalarUnits(false)),
+    static_cast<float>(vtkHexahedralIsoparametric::SettledStep(this->GetFieldToleranceFraction(false))),
     static_cast<float>(std::max(property->GetScalarOpacityUnitDistance(0), 1e-300)) };
 
   SavedState saved(window->GetState()); // until the frame is drawn over the scene

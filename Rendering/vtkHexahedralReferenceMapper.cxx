@@ -582,6 +582,7 @@ public:
   // from the fitted field, held by cubics within FieldTolerance (scalar units).
   bool Isoparametric = false;
   double FieldTolerance = 0.0;
+  double SettledStep = 0.0; // vtkHexahedralIsoparametric::SettledStep of the tolerance
   // Per cell, how far VTK's interpolation is from the fitted field
   // (vtkHexahedralMesh::GetCellModelDifferences): the fitted cubic is kept
   // where that is within half the tolerance.
@@ -941,13 +942,14 @@ private:
       {
         // Beyond the patch: the neighbour's field where it holds the point.
         this->AcrossFrom(beyondOther);
-        if (Locate(this->Across, x, this->R.Direction, t, this->There, this->V) && FaceBeyond(this->V) < 0)
+        if (Locate(this->Across, x, this->R.Direction, t, this->There, this->V, this->Walker.SettledStep) && FaceBeyond(this->V) < 0)
         {
-          this->Across.Sample(this->V, this->R.Direction, sample.Value, sample.Slope);
+          vtkHexahedralIsoparametric::SampleOnTrack(
+            this->Across, this->V, this->There, this->R.Direction, sample.Value, sample.Slope);
           return sample;
         }
       }
-      if (!Locate(this->Iso, x, this->R.Direction, t, this->Here, this->U))
+      if (!Locate(this->Iso, x, this->R.Direction, t, this->Here, this->U, this->Walker.SettledStep))
       {
         this->Walker.FittedSample(this->CellId, x, this->R.Direction, sample.Value, sample.Slope);
         return sample;
@@ -956,7 +958,8 @@ private:
       const int other = face >= 0 ? this->NeighborAcross(face) : -1;
       if (other < 0)
       {
-        this->Iso.Sample(this->U, this->R.Direction, sample.Value, sample.Slope);
+        vtkHexahedralIsoparametric::SampleOnTrack(
+          this->Iso, this->U, this->Here, this->R.Direction, sample.Value, sample.Slope);
       }
       else if (!this->Walker.IsIsoparametric(other))
       {
@@ -969,9 +972,10 @@ private:
         // The neighbour's field where it holds the point; else this cell's,
         // extended (a point beyond two faces, near an edge).
         const bool inside =
-          Locate(this->Across, x, this->R.Direction, t, this->There, this->V) && FaceBeyond(this->V) < 0;
-        (inside ? this->Across : this->Iso)
-          .Sample(inside ? this->V : this->U, this->R.Direction, sample.Value, sample.Slope);
+          Locate(this->Across, x, this->R.Direction, t, this->There, this->V, this->Walker.SettledStep) && FaceBeyond(this->V) < 0;
+        vtkHexahedralIsoparametric::SampleOnTrack(inside ? this->Across : this->Iso,
+          inside ? this->V : this->U, inside ? this->There : this->Here, this->R.Direction,
+          sample.Value, sample.Slope);
       }
       return sample;
     }
@@ -1008,7 +1012,7 @@ private:
     int FaceBeyondAt(double t)
     {
       vtkHexahedralIsoparametric::Locate(this->Iso, this->R.Origin + t * this->R.Direction,
-        this->R.Direction, t, this->Here, this->U);
+        this->R.Direction, t, this->Here, this->U, this->Walker.SettledStep);
       const int face = vtkHexahedralIsoparametric::FaceBeyond(this->U);
       return face >= 0 && this->NeighborAcross(face) >= 0 ? face : -1;
     }
@@ -1044,7 +1048,6 @@ private:
     int kinkFace[2]; // the face whose patch the ray crosses at each cut, if any
     field.FindKinks(t0, t1, cuts, kinkFace);
     pieces.clear();
-    std::vector<vtkHexahedralIsoparametric::Piece> part;
     // A region shorter than 1e-6 of the segment (a kink within rounding of
     // an end) is left to its neighbour: its cubics would be ill-conditioned.
     const double shortest = 1e-6 * (t1 - t0);
@@ -1061,8 +1064,7 @@ private:
         field.PartBeyond = ordered && k == 0 && bounds[1] == cuts[0]
           ? kinkFace[0]
           : (ordered && k == 2 && bounds[2] == cuts[1] ? kinkFace[1] : -1);
-        vtkHexahedralIsoparametric::MakePieces(field, bounds[k], bounds[k + 1], this->FieldTolerance, part);
-        pieces.insert(pieces.end(), part.begin(), part.end());
+        vtkHexahedralIsoparametric::MakePieces(field, bounds[k], bounds[k + 1], this->FieldTolerance, pieces);
       }
     }
   }
@@ -1340,7 +1342,9 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     w.Isoparametric = self->GetFieldModel() == ISOPARAMETRIC_FIELD && !w.CellData;
     if (w.Isoparametric)
     {
-      w.FieldTolerance = self->GetFieldToleranceInScalarUnits(self->GetIntegrationMode() == ADAPTIVE);
+      const bool groundTruth = self->GetIntegrationMode() == ADAPTIVE;
+      w.FieldTolerance = self->GetFieldToleranceInScalarUnits(groundTruth);
+      w.SettledStep = vtkHexahedralIsoparametric::SettledStep(self->GetFieldToleranceFraction(groundTruth));
       w.ModelDifferences = this->Mesh->GetCellModelDifferences();
       w.Isoparametric = w.ModelDifferences != nullptr;
     }

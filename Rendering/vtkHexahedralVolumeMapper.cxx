@@ -38,11 +38,17 @@ vtkHexahedralMesh* vtkHexahedralVolumeMapper::GetMesh()
 }
 
 //------------------------------------------------------------------------------
+double vtkHexahedralVolumeMapper::GetFieldToleranceFraction(bool groundTruth) const
+{
+  return groundTruth ? std::min(this->FieldTolerance, 1e-12) : this->FieldTolerance;
+}
+
+//------------------------------------------------------------------------------
 double vtkHexahedralVolumeMapper::GetFieldToleranceInScalarUnits(bool groundTruth)
 {
   const double* range = this->Mesh->GetScalarRange();
   const double span = range[1] > range[0] ? range[1] - range[0] : 1.0;
-  return (groundTruth ? std::min(this->FieldTolerance, 1e-12) : this->FieldTolerance) * span;
+  return this->GetFieldToleranceFraction(groundTruth) * span;
 }
 
 //------------------------------------------------------------------------------

@@ -302,8 +302,13 @@ protected:
   int GetProjection();
 
   /**
-   * FieldTolerance in the packed mesh's scalar units (a fraction of its
-   * range); for the adaptive ground truth (`groundTruth`) at most 1e-12 of it.
+   * FieldTolerance, a fraction of the scalar range; for the adaptive ground
+   * truth (`groundTruth`) at most 1e-12.
+   */
+  double GetFieldToleranceFraction(bool groundTruth) const;
+
+  /**
+   * GetFieldToleranceFraction in the packed mesh's scalar units.
    */
   double GetFieldToleranceInScalarUnits(bool groundTruth);
 

@@ -103,13 +103,15 @@ bool hrcIsoConverged(hrc_real size, hrc_real previous, hrc_real tolerance)
 
 // The parametric point of x, by Newton's method from u (updated); whether
 // it converged; and there, how fast the point moves along `direction`
-// (du/dt, with the last step's Jacobian). Each step at most half the cube,
+// (du/dt, with the last step's Jacobian) and the last step's size. Each step at most half the cube,
 // the point kept within [-0.5, Upper]; on a collapsed edge or apex (a
 // singular map) a step back towards the centre
 // (vtkHexahedralIsoparametric::Cell::InvertAlong).
-bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_vec3 u, out hrc_vec3 tangent)
+bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_vec3 u,
+  out hrc_vec3 tangent, out hrc_real lastStep)
 {
   tangent = hrc_vec3(0.0);
+  lastStep = 0.0;
   hrc_vec3 target = x - c.Origin;
   hrc_real previous = 0.0; // the last step's size
   for (int iteration = 0; iteration < 32; ++iteration)
@@ -132,11 +134,19 @@ bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_v
     {
       tangent = hrc_vec3(dot(inverse.Rows[0], direction), dot(inverse.Rows[1], direction),
                   dot(inverse.Rows[2], direction)) * (1.0 / inverse.Det);
+      lastStep = size;
       return true;
     }
     previous = size;
   }
   return false;
+}
+
+// The same, without the last step's size.
+bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_vec3 u, out hrc_vec3 tangent)
+{
+  hrc_real lastStep;
+  return hrcIsoInvertAlong(c, x, direction, u, tangent, lastStep);
 }
 
 // The parametric point of x, by Newton's method from u (updated); whether
@@ -170,12 +180,13 @@ struct hrcParametricTrack
   hrc_vec3 U[2];
   hrc_vec3 Slope[2]; // du/dt
   int Count;
+  bool Settled; // the last point's last Newton step was at most hrcIsoLocate's settledStep
 };
 
 hrcParametricTrack hrcNewParametricTrack()
 {
   return hrcParametricTrack(hrc_real[2](0.0, 0.0), hrc_vec3[2](hrc_vec3(0.5), hrc_vec3(0.5)),
-    hrc_vec3[2](hrc_vec3(0.0), hrc_vec3(0.0)), 0);
+    hrc_vec3[2](hrc_vec3(0.0), hrc_vec3(0.0)), 0, false);
 }
 
 // Where Newton's method starts for the ray's point t, within [-0.5, upper].
@@ -201,8 +212,10 @@ hrc_vec3 hrcParametricTrackStart(hrcParametricTrack track, hrc_real t, hrc_vec3 
   return clamp(start, hrc_vec3(-0.5), upper);
 }
 
-void hrcParametricTrackAdd(inout hrcParametricTrack track, hrc_real t, hrc_vec3 u, hrc_vec3 slope)
+void hrcParametricTrackAdd(
+  inout hrcParametricTrack track, hrc_real t, hrc_vec3 u, hrc_vec3 slope, bool settled)
 {
+  track.Settled = settled;
   track.T[0] = track.T[1];
   track.U[0] = track.U[1];
   track.Slope[0] = track.Slope[1];
@@ -214,22 +227,24 @@ void hrcParametricTrackAdd(inout hrcParametricTrack track, hrc_real t, hrc_vec3 
 
 // The parametric point u in c of the ray's point x at t: Newton's method
 // from the track's start, and where it does not converge, from the centre.
-// Whether it converged; the point found is added to the track
-// (vtkHexahedralIsoparametric::Locate).
+// Whether it converged; the point found is added to the track, settled
+// where the last step was at most `settledStep`, or within this precision's
+// Newton tolerance (vtkHexahedralIsoparametric::Locate).
 bool hrcIsoLocate(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, hrc_real t,
-  inout hrcParametricTrack track, out hrc_vec3 u)
+  inout hrcParametricTrack track, out hrc_vec3 u, hrc_real settledStep)
 {
   hrc_vec3 slope;
+  hrc_real lastStep;
   u = hrcParametricTrackStart(track, t, c.Upper);
-  if (!hrcIsoInvertAlong(c, x, direction, u, slope))
+  if (!hrcIsoInvertAlong(c, x, direction, u, slope, lastStep))
   {
     u = hrc_vec3(0.5);
-    if (!hrcIsoInvertAlong(c, x, direction, u, slope))
+    if (!hrcIsoInvertAlong(c, x, direction, u, slope, lastStep))
     {
       return false;
     }
   }
-  hrcParametricTrackAdd(track, t, u, slope);
+  hrcParametricTrackAdd(track, t, u, slope, lastStep <= max(settledStep, HRC_ISO_NEWTON));
   return true;
 }
 
@@ -259,6 +274,23 @@ hrc_vec2 hrcIsoSample(hrcIsoCell c, hrc_vec3 u, hrc_vec3 direction)
   hrc_vec3 parametric;
   hrc_real value = hrcIsoValue(c, u, parametric);
   return hrc_vec2(value, dot(hrcIsoGradientOf(c, u, parametric), direction));
+}
+
+// The interpolated value at u and its derivative along the ray, from the
+// parametric point's rate du/dt there: the parametric gradient times it
+// (vtkHexahedralIsoparametric::Cell::SampleAlong).
+hrc_vec2 hrcIsoSampleAlong(hrcIsoCell c, hrc_vec3 u, hrc_vec3 tangent)
+{
+  hrc_vec3 parametric;
+  hrc_real value = hrcIsoValue(c, u, parametric);
+  return hrc_vec2(value, (parametric.x * tangent.x + parametric.y * tangent.y) + parametric.z * tangent.z);
+}
+
+// The value and slope at the track's last point u: from its rate where it
+// settled, else from the Jacobian at u (vtkHexahedralIsoparametric::SampleOnTrack).
+hrc_vec2 hrcIsoSampleOnTrack(hrcIsoCell c, hrc_vec3 u, hrcParametricTrack track, hrc_vec3 direction)
+{
+  return track.Settled ? hrcIsoSampleAlong(c, u, track.Slope[1]) : hrcIsoSample(c, u, direction);
 }
 
 // -1 if parametric point u lies in the cell (within 1e-9), else the local
@@ -355,6 +387,7 @@ hrcParametricTrack hrcIsoThere;
 // (between a kink and the segment's end), or -1.
 int hrcIsoPartBeyond;
 hrc_vec3 hrcIsoOrigin, hrcIsoDirection; // the ray
+hrc_real hrcIsoSettledStep; // hrcIsoLocate's, for the segment's samples
 
 // The neighbour `other` as the one sampled across a face.
 void hrcIsoAcrossFrom(int other)
@@ -378,12 +411,13 @@ hrc_vec2 hrcIsoField(hrc_real t)
   {
     // Beyond the patch: the neighbour's field where it holds the point.
     hrcIsoAcrossFrom(beyondOther);
-    if (hrcIsoLocate(hrcIsoAcross, x, hrcIsoDirection, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0)
+    if (hrcIsoLocate(hrcIsoAcross, x, hrcIsoDirection, t, hrcIsoThere, hrcIsoV, hrcIsoSettledStep) &&
+      hrcFaceBeyond(hrcIsoV) < 0)
     {
-      return hrcIsoSample(hrcIsoAcross, hrcIsoV, hrcIsoDirection);
+      return hrcIsoSampleOnTrack(hrcIsoAcross, hrcIsoV, hrcIsoThere, hrcIsoDirection);
     }
   }
-  if (!hrcIsoLocate(hrcIsoThis, x, hrcIsoDirection, t, hrcIsoHere, hrcIsoU))
+  if (!hrcIsoLocate(hrcIsoThis, x, hrcIsoDirection, t, hrcIsoHere, hrcIsoU, hrcIsoSettledStep))
   {
     return hrcFittedSample(hrcIsoCellId, x, hrcIsoDirection);
   }
@@ -391,7 +425,7 @@ hrc_vec2 hrcIsoField(hrc_real t)
   int other = face >= 0 ? hrcCellNeighbor(hrcIsoCellId, face) : -1;
   if (other < 0)
   {
-    return hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
+    return hrcIsoSampleOnTrack(hrcIsoThis, hrcIsoU, hrcIsoHere, hrcIsoDirection);
   }
   if (!hrcCellIsoparametric(other))
   {
@@ -401,15 +435,17 @@ hrc_vec2 hrcIsoField(hrc_real t)
   // The neighbour's field where it holds the point; else this cell's,
   // extended (a point beyond two faces, near an edge).
   bool inside =
-    hrcIsoLocate(hrcIsoAcross, x, hrcIsoDirection, t, hrcIsoThere, hrcIsoV) && hrcFaceBeyond(hrcIsoV) < 0;
-  return inside ? hrcIsoSample(hrcIsoAcross, hrcIsoV, hrcIsoDirection)
-                : hrcIsoSample(hrcIsoThis, hrcIsoU, hrcIsoDirection);
+    hrcIsoLocate(hrcIsoAcross, x, hrcIsoDirection, t, hrcIsoThere, hrcIsoV, hrcIsoSettledStep) &&
+    hrcFaceBeyond(hrcIsoV) < 0;
+  return inside ? hrcIsoSampleOnTrack(hrcIsoAcross, hrcIsoV, hrcIsoThere, hrcIsoDirection)
+                : hrcIsoSampleOnTrack(hrcIsoThis, hrcIsoU, hrcIsoHere, hrcIsoDirection);
 }
 
 // The face whose patch the ray's point t is beyond, if a cell lies across it; else -1.
 int hrcIsoFaceBeyondAt(hrc_real t)
 {
-  hrcIsoLocate(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoDirection, t, hrcIsoHere, hrcIsoU);
+  hrcIsoLocate(
+    hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoDirection, t, hrcIsoHere, hrcIsoU, hrcIsoSettledStep);
   int face = hrcFaceBeyond(hrcIsoU);
   return face >= 0 && hrcCellNeighbor(hrcIsoCellId, face) >= 0 ? face : -1;
 }
@@ -611,10 +647,13 @@ bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
 // [t0, t1] as pieces (hrcIsoparametricPiece), within `tolerance` (scalar
 // units). Where the ray is beyond a face's bilinear patch near the segment's
 // ends, the field has a kink at the patch: the pieces are made on either
-// side of it. Returns whether the ray goes on.
+// side of it; a sample's slope comes from its Newton step's Jacobian where
+// that step was at most `settledStep` (vtkHexahedralIsoparametric::SettledStep).
+// Returns whether the ray goes on.
 bool hrcIsoparametricPieces(int cell, hrc_vec3 origin, hrc_vec3 direction, hrc_real t0,
-  hrc_real t1, hrc_real tolerance)
+  hrc_real t1, hrc_real tolerance, hrc_real settledStep)
 {
+  hrcIsoSettledStep = settledStep;
   hrcIsoCellId = cell;
   hrcIsoThis = hrcIsoparametricCell(cell);
   hrcIsoU = hrc_vec3(0.5);

@@ -119,6 +119,7 @@ hrc_real hrcIsoValue(int i)
 
 #ifdef HRC_ISOPARAMETRIC
 uniform float fieldTolerance; // the isoparametric pieces' tolerance, scalar units
+uniform float isoSettledStep; // vtkHexahedralIsoparametric::SettledStep of it
 //VTK::HexRayCast::Isoparametric
 // Whether the cell being integrated takes VTK's interpolation (hrcIsoThis),
 // for its surfaces' normals.
@@ -414,7 +415,8 @@ void hrcProjectCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1)
   {
     hrcPieceIds = ids;
     hrcPieceRay = ray;
-    hrcIsoparametricPieces(cell, ray.Origin, ray.Direction, t0, t1, hrc_real(fieldTolerance));
+    hrcIsoparametricPieces(cell, ray.Origin, ray.Direction, t0, t1, hrc_real(fieldTolerance),
+      hrc_real(isoSettledStep));
     return;
   }
 #endif
@@ -433,7 +435,8 @@ void hrcIntegrateCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1
     hrcPieceAcc = acc;
     hrcPieceTrack = track;
     hrcCellIsIsoparametric = true;
-    hrcIsoparametricPieces(cell, ray.Origin, ray.Direction, t0, t1, hrc_real(fieldTolerance));
+    hrcIsoparametricPieces(cell, ray.Origin, ray.Direction, t0, t1, hrc_real(fieldTolerance),
+      hrc_real(isoSettledStep));
     hrcCellIsIsoparametric = false;
     acc = hrcPieceAcc;
     track = hrcPieceTrack;

@@ -12,7 +12,9 @@
 // and rate (hrcParametricTrackStart against ParametricTrack::Start, within
 // the rounding of its terms), then
 // hrcIsoSample (the value and the slope along a random direction) at its u
-// against Cell::Sample at the C++'s, and hrcFaceBeyond against FaceBeyond
+// against Cell::Sample at the C++'s, hrcIsoSampleAlong (the slope from the
+// rate du/dt) against Cell::SampleAlong on each side's own u and rate
+// (SampleAlongBound), and hrcFaceBeyond against FaceBeyond
 // at a point up to 0.3 outside the cube. Both sides get the inputs as the
 // shader sees them (rounded to its precision), so they differ by the
 // shader's arithmetic and its Newton tolerance only.
@@ -83,8 +85,8 @@ namespace
 constexpr int CaseSize = 24 + 8 + 3 + 3 + 3 + 3 + 4 + 1 + 2 + 1;
 // converged, u, value, slope, face beyond, each face's patch crossing
 // (found, t), whether the piece holds the field, the tangent du/dt, the
-// track's start
-constexpr int ResultSize = 7 + 12 + 1 + 3 + 3;
+// track's start, the slope from the tangent
+constexpr int ResultSize = 7 + 12 + 1 + 3 + 3 + 1;
 const char* KindNames[3] = { "hexahedra", "wedges", "pyramids" };
 
 // What vtkHexahedralIsoparametric.glsl reads from the mesh and the kernels
@@ -167,12 +169,13 @@ void main()
   // the tangent and 7/8 of it (exact in float: the shader's literals are
   // float), its start half a step past the second.
   hrcParametricTrack track = hrcNewParametricTrack();
-  hrcParametricTrackAdd(track, 0.0, u, tangent);
-  hrcParametricTrackAdd(track, 0.25, u + hrc_vec3(0.25), 0.875 * tangent);
+  hrcParametricTrackAdd(track, 0.0, u, tangent, false);
+  hrcParametricTrackAdd(track, 0.25, u + hrc_vec3(0.25), 0.875 * tangent, false);
   hrc_vec3 start = hrcParametricTrackStart(track, 0.375, hrc_vec3(1.5));
   results[r + 23] = start.x;
   results[r + 24] = start.y;
   results[r + 25] = start.z;
+  results[r + 26] = hrcIsoSampleAlong(cell, u, tangent).y;
 }
 )";
 }
@@ -312,6 +315,34 @@ double TangentBound(const iso::Cell& cell, const dvec3& u, const dvec3& tangent,
     rounding * t + std::numeric_limits<double>::min();
 }
 
+// The bound on the two sides' slopes from their rates (SampleAlong: the
+// parametric gradient g at u times the tangent t), each side on its own u
+// and t: the tangents differ by at most `tangentBound` (TangentBound), the
+// points by `boundU`, along which g moves by at most sqrt(3) G per unit
+// (G = |e| + |f| + |g| + 4 |h| of the values' rs, rt, st and rst
+// coefficients, as TangentBound's of the points), so the slopes differ by
+// |g| tangentBound + sqrt(3) G boundU |t| to first order, plus the
+// shader's rounding of g (m e of the values' sum) times |t|_1.
+double SampleAlongBound(const iso::Cell& cell, const dvec3& u, const dvec3& tangent,
+  double tangentBound, double boundU, double rounding)
+{
+  const double* v = cell.Values;
+  const double e = std::abs(v[0] - v[1] + v[2] - v[3]);
+  const double f = std::abs(v[0] - v[1] - v[4] + v[5]);
+  const double g = std::abs(v[0] - v[3] - v[4] + v[7]);
+  const double h = std::abs(-v[0] + v[1] - v[2] + v[3] + v[4] - v[5] + v[6] - v[7]);
+  double derivative[3], sum = 0.0;
+  iso::Cell::Trilinear(cell.Values, u, derivative);
+  for (int k = 0; k < 8; ++k)
+  {
+    sum += std::abs(v[k]);
+  }
+  const double gradient = glm::length(dvec3(derivative[0], derivative[1], derivative[2]));
+  const double t1 = std::abs(tangent.x) + std::abs(tangent.y) + std::abs(tangent.z);
+  return gradient * tangentBound + std::sqrt(3.0) * (e + f + g + 4.0 * h) * boundU * glm::length(tangent) +
+    rounding * sum * t1 + std::numeric_limits<double>::min();
+}
+
 // The shader's hrcParametricTrackStart against ParametricTrack::Start on
 // the same track (its point u and tangent t, then u + 1/4 and 7/8 t a
 // quarter on, the start half a step past): each coordinate's Hermite
@@ -322,8 +353,8 @@ double CompareTrackStart(const dvec3& u, const dvec3& t, const dvec3& startGLSL,
 {
   const double h = 0.25, s = 0.375;
   iso::ParametricTrack track;
-  track.Add(0.0, u, t);
-  track.Add(h, u + dvec3(h), 0.875 * t);
+  track.Add(0.0, u, t, false);
+  track.Add(h, u + dvec3(h), 0.875 * t, false);
   const dvec3 start = track.Start(s, dvec3(1.5));
   double worst = 0.0;
   for (int k = 0; k < 3; ++k)
@@ -568,7 +599,7 @@ int RunPrecision(int count)
     int holdsTies = 0, holdsMismatches = 0, holdsTrue = 0;
     PatchTwins patches;
     double worstU = 0.0, worstValue = 0.0, worstSlope = 0.0; // as shares of their bounds
-    double worstTangent = 0.0, worstStart = 0.0;
+    double worstTangent = 0.0, worstStart = 0.0, worstAlong = 0.0;
     for (int k = 0; k < count; ++k)
     {
       const Case& c = cases[k];
@@ -630,19 +661,25 @@ int RunPrecision(int count)
       worstValue = std::max(worstValue, std::abs(r[4] - value) / boundValue);
       worstSlope = std::max(worstSlope, std::abs(r[5] - slope) / boundSlope);
       const dvec3 tangentGLSL(r[20], r[21], r[22]);
-      worstTangent = std::max(worstTangent,
-        glm::length(tangentGLSL - tangent) / TangentBound(c.Cell, u, tangent, tol, boundU, m * e * kappa));
+      const double tangentBound = TangentBound(c.Cell, u, tangent, tol, boundU, m * e * kappa);
+      worstTangent = std::max(worstTangent, glm::length(tangentGLSL - tangent) / tangentBound);
+      double alongValue, alongSlope;
+      c.Cell.SampleAlong(u, tangent, alongValue, alongSlope);
+      worstAlong = std::max(worstAlong,
+        std::abs(r[26] - alongSlope) / SampleAlongBound(c.Cell, u, tangent, tangentBound, boundU, m * e));
       worstStart = std::max(worstStart, CompareTrackStart(uGLSL, tangentGLSL, dvec3(r[23], r[24], r[25]), m * e));
     }
     const bool ok = cells > 0 && unconverged == 0 && faceMismatches == 0 && worstU <= 1.0 &&
       worstValue <= 1.0 && worstSlope <= 1.0 && worstTangent <= 1.0 && worstStart <= 1.0 &&
+      worstAlong <= 1.0 &&
       cppUnconverged < cells / 100 + 1 &&
       patches.Mismatches == 0 && patches.Worst <= 1.0 && patches.Ties <= patches.Compared / 100 &&
       holdsMismatches == 0 && holdsTrue > cells / 10 && holdsTrue < cells - cells / 10;
     failed += ok ? 0 : 1;
     std::cout << "| " << KindNames[kind] << " | " << name << " | " << cells << " | "
               << cppUnconverged << " | " << unconverged << " | " << worstU << " | " << worstValue
-              << " | " << worstSlope << " | " << worstTangent << " | " << worstStart << " | "
+              << " | " << worstSlope << " | " << worstTangent << " | " << worstAlong << " | "
+              << worstStart << " | "
               << faceMismatches << " (" << ties << " ties) | "
               << patches.Compared << " / " << patches.Mismatches << " (" << patches.Ties << " ties) / "
               << patches.Worst << " | " << holdsTrue << " / " << holdsMismatches << " (" << holdsTies
@@ -710,7 +747,7 @@ int TestHexahedralIsoparametric(int argc, char* argv[])
   return hexraycast_osmesa::RunMain("isoparametric", [&] {
     std::cout << "| cells | precision | cases | C++ not converged | GLSL not converged where C++ "
                  "did | worst u / bound | worst value / bound | worst slope / bound | worst tangent / "
-                 "bound | worst track start / bound | face beyond "
+                 "bound | worst slope from the tangent / bound | worst track start / bound | face beyond "
                  "differs | patch crossings: faces / differ / worst t / bound | holds field: true / "
                  "differ | |"
               << std::endl;

@@ -12,7 +12,8 @@ its folder goes first on LD_LIBRARY_PATH, and the Python package found is
 the one on PYTHONPATH (the wrapping loads the library by its soname).
 
     /usr/bin/python3 Utilities/Benchmarks/CompareBuilds.py BEFORE AFTER \\
-        [--mesh bluntfin] [--size 512] [--frames 5] [--rounds 4] [--transparent]
+        [--mesh bluntfin] [--size 512] [--frames 5] [--rounds 4] [--transparent] \\
+        [--isoparametric]
 
 Needs an X display (or Xvfb) and at least two cores.
 """
@@ -33,7 +34,8 @@ def start(build, core, args):
                LD_LIBRARY_PATH=os.pathsep.join(filter(None, [os.path.abspath(build),
                                                              os.environ.get("LD_LIBRARY_PATH")])))
     command = [sys.executable, FRAME_TIMES, "--mesh", args.mesh, "--size", str(args.size),
-               "--frames", str(args.frames)] + (["--transparent"] if args.transparent else [])
+               "--frames", str(args.frames)] + (["--transparent"] if args.transparent else []) + \
+        (["--isoparametric"] if args.isoparametric else [])
     return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                             text=True, preexec_fn=lambda: os.sched_setaffinity(0, {core}))
 
@@ -56,11 +58,13 @@ def main():
     parser.add_argument("--frames", type=int, default=5)
     parser.add_argument("--rounds", type=int, default=4)
     parser.add_argument("--transparent", action="store_true")
+    parser.add_argument("--isoparametric", action="store_true")
     args = parser.parse_args()
     cores = sorted(os.sched_getaffinity(0))
     if len(cores) < 2:
         sys.exit("needs two cores")
-    print(f"{args.mesh} {args.size}^2{', transparent' if args.transparent else ''}: median of "
+    options = (", transparent" if args.transparent else "") + (", isoparametric" if args.isoparametric else "")
+    print(f"{args.mesh} {args.size}^2{options}: median of "
           f"{args.frames} frames, one thread each, both builds at once\n")
     print("| round | before s | after s | after / before |")
     print("|---|---|---|---|")

@@ -5,10 +5,12 @@ two builds against each other in turn (each build's library first on
 LD_LIBRARY_PATH) and to profile (perf record).
 
     VTK_SMP_MAX_THREADS=1 /usr/bin/python3 Utilities/Benchmarks/FrameTimes.py \\
-        [--mesh bluntfin] [--size 256] [--frames 15] [--transparent]
+        [--mesh bluntfin] [--size 256] [--frames 15] [--transparent] [--isoparametric]
 
 Needs an X display (or Xvfb). The camera and transfer function are
-MapperBenchmark.py's; 2 Gauss points.
+MapperBenchmark.py's; 2 Gauss points. Besides the shared meshes, --mesh takes
+FieldModelBenchmark.py's lattices (lattice:0.25, mixed:0.25: 16^3, jittered
+by that fraction of a cell).
 """
 
 import argparse
@@ -24,6 +26,7 @@ import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
 from report import path_name  # noqa: E402
+from FieldModelBenchmark import load  # noqa: E402
 
 
 def main():
@@ -34,13 +37,17 @@ def main():
     parser.add_argument("--transparent", action="store_true",
                         help="no extinction anywhere: every cell is crossed without integrating, so "
                              "the frame is the walk's and the boundary searches' cost alone")
+    parser.add_argument("--isoparametric", action="store_true",
+                        help="the field VTK interpolates (SetFieldModelToIsoparametric)")
     args = parser.parse_args()
-    grid = shared_data.load(args.mesh)
+    grid, _ = load(args.mesh)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     window, renderer = scenes.offscreen_window(None, camera, args.size, args.size)
     mapper = hexraycast.vtkHexahedralRayCastMapper()
     mapper.SetInputData(grid)
     mapper.SetNumberOfGaussPoints(2)
+    if args.isoparametric:
+        mapper.SetFieldModelToIsoparametric()
     volume = vtkVolume()
     volume.SetProperty(scenes.data_volume(grid).GetProperty())
     if args.transparent:
@@ -56,7 +63,8 @@ def main():
     steps = mapper.GetLastNumberOfCellSteps()
     threads = int(os.environ.get("VTK_SMP_MAX_THREADS", os.cpu_count()))
     path = path_name(mapper)
-    line = (f"{args.mesh} {args.size}^2{', transparent' if args.transparent else ''}, {path} path: fastest {min(times):.4f} s, "
+    options = (", transparent" if args.transparent else "") + (", isoparametric" if args.isoparametric else "")
+    line = (f"{args.mesh} {args.size}^2{options}, {path} path: fastest {min(times):.4f} s, "
             f"median {statistics.median(times):.4f} s of {args.frames}")
     if steps:
         line += (f"; {steps} cell steps, {statistics.median(times) * threads / steps * 1e9:.0f} ns "
