@@ -20,7 +20,7 @@
  * | boundaryTriangles | RGBA32I: 3 point indices and the cell | boundary triangle |
  *
  * and, to rasterise the boundary, a float position per boundary point and 3
- * indices per boundary triangle in one index buffer that both passes draw.
+ * indices per boundary triangle in one index buffer that the entry pass draws.
  * The cell's frame is computed in the shader from its points
  * (hrcCellFrame, which calls hrcFrameOfPoints of vtkHexahedralCellFrame.glsl,
  * the twin of vtkHexahedralMesh::ComputeCellFrame, in whose

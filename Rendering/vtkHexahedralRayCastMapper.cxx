@@ -118,6 +118,10 @@ bool HasProjectionSupport()
 
 constexpr int MaximumLights = vtkHexahedralRayIntegration::MaximumShaderLights;
 
+// The entry pass's colour attachment (after the accumulation, the exits and
+// the captures, 0 to 3).
+constexpr unsigned int EntryTrianglesAttachment = 4;
+
 // A frame's pixel rays: shifted data to world to clip coordinates and back,
 // in double, and the rays' near points and spans to the far plane.
 struct RayFrame
@@ -257,19 +261,25 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   vtkVolumeProperty* UploadedProperty = nullptr;
   vtkMTimeType UploadedPropertyTime = 0;
 
-  vtkOpenGLHelper EntryPass, IntegrationPass;
+  // The entry pass draws the boundary triangles; the integration pass
+  // covers the targets (the same fragment shader, HRC_ENTRY_PASS or not).
+  vtkOpenGLHelper EntryPass;
+  vtkOpenGLQuadHelper* IntegrationPass = nullptr;
   std::string ShaderKey;
   vtkOpenGLQuadHelper* Composite = nullptr;
   vtkOpenGLQuadHelper* Truncated = nullptr;
 
   // Render targets: accumulated RGBA, the exits of the last two passes,
-  // the entry depth of a pass, and a copy of the scene's depth.
+  // the entry depth of a pass and the boundary triangle it kept, and a copy
+  // of the scene's depth.
   vtkNew<vtkOpenGLFramebufferObject> Framebuffer;
   vtkNew<vtkOpenGLFramebufferObject> SceneFramebuffer;
   vtkNew<vtkTextureObject> Accumulation;
   vtkNew<vtkTextureObject> Exits[2];
   vtkNew<vtkTextureObject> EntryDepth;
+  vtkNew<vtkTextureObject> EntryTriangles;
   vtkNew<vtkTextureObject> SceneDepth;
+  int DrawBuffers = 2; // the integration pass's, from the accumulation on
   // The first surface crossing of each ray, for CaptureFloatImage: its
   // normal and its t, each with a coverage flag in alpha.
   vtkNew<vtkTextureObject> SurfaceNormals;
@@ -443,7 +453,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     const bool fp64 = self->GetUseDoublePrecision();
     const std::string variant = this->VariantDefines(parts, capture);
     const std::string key = std::to_string(n) + (fp64 ? "d" : "f") + variant;
-    if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass.Program)
+    if (key == this->ShaderKey && this->EntryPass.Program && this->IntegrationPass &&
+      this->IntegrationPass->Program)
     {
       return true;
     }
@@ -464,16 +475,25 @@ struct vtkHexahedralRayCastMapper::vtkInternals
         vtkErrorWithObjectMacro(self, << "The ray-cast shader lacks one of its tags.");
         return false;
       }
-      vtkOpenGLHelper& pass = entry ? this->EntryPass : this->IntegrationPass;
-      pass.Program = this->Window->GetShaderCache()->ReadyShaderProgram(
-        vtkHexahedralBoundaryVS, fs.c_str(), "");
-      if (!pass.Program)
+      vtkShaderProgram* program = nullptr;
+      if (entry)
+      {
+        program = this->EntryPass.Program = this->Window->GetShaderCache()->ReadyShaderProgram(
+          vtkHexahedralBoundaryVS, fs.c_str(), "");
+        this->EntryPass.VAO->ShaderProgramChanged();
+        this->EntryPass.ShaderSourceTime.Modified();
+      }
+      else
+      {
+        delete this->IntegrationPass;
+        this->IntegrationPass = new vtkOpenGLQuadHelper(this->Window, nullptr, fs.c_str(), "");
+        program = this->IntegrationPass->Program;
+      }
+      if (!program)
       {
         vtkErrorWithObjectMacro(self, << "The ray-cast shader did not compile.");
         return false;
       }
-      pass.VAO->ShaderProgramChanged();
-      pass.ShaderSourceTime.Modified();
     }
     this->ShaderKey = key;
     ++self->NumberOfShaderBuilds;
@@ -500,6 +520,11 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->EntryDepth->SetContext(this->Window);
     this->EntryDepth->ReleaseGraphicsResources(this->Window);
     this->EntryDepth->AllocateDepth(width, height, vtkTextureObject::Float32);
+    this->EntryTriangles->SetContext(this->Window);
+    this->EntryTriangles->ReleaseGraphicsResources(this->Window);
+    this->EntryTriangles->SetMinificationFilter(vtkTextureObject::Nearest);
+    this->EntryTriangles->SetMagnificationFilter(vtkTextureObject::Nearest);
+    this->EntryTriangles->Allocate2D(width, height, 2, VTK_FLOAT); // hrcEntryTriangleRecord
     this->Framebuffer->SetContext(this->Window);
     this->Framebuffer->SaveCurrentBindingsAndBuffers();
     this->Framebuffer->Bind();
@@ -809,7 +834,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       this->ReadySurfaceTargets();
       this->Framebuffer->AddColorAttachment(2, this->SurfaceNormals);
       this->Framebuffer->AddColorAttachment(3, this->SurfaceDepths);
-      this->Framebuffer->ActivateDrawBuffers(4);
+      this->DrawBuffers = 4;
+      this->Framebuffer->ActivateDrawBuffers(this->DrawBuffers);
       const float none[4] = { 0.0f, 0.0f, 0.0f, 0.0f };
       glClearBufferfv(GL_COLOR, 2, none);
       glClearBufferfv(GL_COLOR, 3, none);
@@ -818,11 +844,13 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     {
       this->ReadyProjectionTargets();
       this->Framebuffer->AddColorAttachment(2, this->Projections[1]);
-      this->Framebuffer->ActivateDrawBuffers(3);
+      this->DrawBuffers = 3;
+      this->Framebuffer->ActivateDrawBuffers(this->DrawBuffers);
     }
     else
     {
-      this->Framebuffer->ActivateDrawBuffers(2);
+      this->DrawBuffers = 2;
+      this->Framebuffer->ActivateDrawBuffers(this->DrawBuffers);
     }
     state->vtkglViewport(0, 0, width, height);
     state->vtkglDisable(GL_CULL_FACE);
@@ -961,11 +989,18 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   }
 
   // Entry: the nearest boundary entry behind each ray's previous exit (in
-  // Exits[read]) into EntryDepth; returns how many fragments entered.
+  // Exits[read]) into EntryDepth, and its triangle into EntryTriangles (its
+  // only draw buffer, cleared to -1: none); returns how many fragments
+  // entered.
   GLuint RunEntryPass(const PassUniforms& u, int pass, int read)
   {
     vtkOpenGLState* state = this->Window->GetState();
-    state->vtkglColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    this->Framebuffer->AddColorAttachment(EntryTrianglesAttachment, this->EntryTriangles);
+    unsigned int entryBuffer = EntryTrianglesAttachment;
+    this->Framebuffer->ActivateDrawBuffers(&entryBuffer, 1);
+    state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    const float none[4] = { -1.0f, -1.0f, -1.0f, -1.0f };
+    glClearBufferfv(GL_COLOR, 0, none);
     state->vtkglEnable(GL_DEPTH_TEST);
     state->vtkglDepthMask(GL_TRUE);
     state->vtkglDepthFunc(GL_LESS);
@@ -982,14 +1017,18 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     const GLuint entering = this->CountSamples(false);
     this->Exits[read]->Deactivate();
     this->UnsetPassUniforms(u);
+    this->Framebuffer->RemoveColorAttachment(EntryTrianglesAttachment);
+    this->Framebuffer->ActivateDrawBuffers(this->DrawBuffers);
     return entering;
   }
 
   // Integration: walk from those entries; blend front to back into the
-  // accumulation, write the exits (not blended) for the next pass. The
-  // fragment shader writes its depth, so the depth test would come after
-  // it: instead each fragment compares its depth with the entries' (read
-  // from EntryDepth, detached) and only the one kept walks.
+  // accumulation, write the exits (not blended) for the next pass. It
+  // covers the targets and each pixel walks from the triangle in
+  // EntryTriangles: drawn over the boundary triangles instead, a block of
+  // pixels that the rasteriser shades together would hold only the pixels
+  // that entered through one triangle (llvmpipe: 8 pixels in its vectors;
+  // a GPU's warps, quads), and the others' lanes would wait.
   void RunIntegrationPass(const PassUniforms& u, int pass, int read)
   {
     vtkOpenGLState* state = this->Window->GetState();
@@ -1002,11 +1041,12 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     state->vtkglEnable(GL_BLEND);
     state->vtkglBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
     glDisablei(GL_BLEND, 1);
-    this->MeshBuffers->BindBoundary(this->IntegrationPass);
-    this->SetPassUniforms(this->IntegrationPass.Program, u);
-    this->IntegrationPass.Program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
-    this->EntryDepth->Activate();
-    this->IntegrationPass.Program->SetUniformi("entryDepth", this->EntryDepth->GetTextureUnit());
+    vtkShaderProgram* program = this->IntegrationPass->Program;
+    this->Window->GetShaderCache()->ReadyShaderProgram(program);
+    this->SetPassUniforms(program, u);
+    program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
+    this->EntryTriangles->Activate();
+    program->SetUniformi("entryTriangles", this->EntryTriangles->GetTextureUnit());
     if (u.Parts.Projection != 0)
     {
       // Each walking ray writes its extreme so far from the passes' before
@@ -1018,11 +1058,11 @@ struct vtkHexahedralRayCastMapper::vtkInternals
         GL_TEXTURE_2D, 0, 0, 0, 0, this->Size[0], this->Size[1], 1);
       this->Framebuffer->AddColorAttachment(2, after);
       before->Activate();
-      this->IntegrationPass.Program->SetUniformi("previousProjection", before->GetTextureUnit());
+      program->SetUniformi("previousProjection", before->GetTextureUnit());
       state->vtkglDisable(GL_BLEND);
     }
-    this->MeshBuffers->DrawBoundary(this->IntegrationPass);
-    this->EntryDepth->Deactivate();
+    this->IntegrationPass->Render();
+    this->EntryTriangles->Deactivate();
     if (u.Parts.Projection != 0)
     {
       this->Projections[read]->Deactivate();
@@ -1139,13 +1179,15 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->InvisiblePackCount = -1;
     this->ClassifiedCount = 0;
     this->EntryPass.ReleaseGraphicsResources(window);
-    this->IntegrationPass.ReleaseGraphicsResources(window);
+    delete this->IntegrationPass;
+    this->IntegrationPass = nullptr;
     delete this->Composite;
     this->Composite = nullptr;
     delete this->Truncated;
     this->Truncated = nullptr;
     for (vtkTextureObject* texture : { this->Accumulation.Get(), this->Exits[0].Get(),
-           this->Exits[1].Get(), this->EntryDepth.Get(), this->SceneDepth.Get(),
+           this->Exits[1].Get(), this->EntryDepth.Get(), this->EntryTriangles.Get(),
+           this->SceneDepth.Get(),
            this->SurfaceNormals.Get(), this->SurfaceDepths.Get(), this->Projections[0].Get(),
            this->Projections[1].Get() })
     {

@@ -1,8 +1,8 @@
 //VTK::System::Dec
 // SPDX-License-Identifier: BSD-3-Clause
 // The mesh's boundary triangles, in the packed mesh's shifted coordinates.
-// Both peeling passes draw them with this shader, so their depths agree
-// exactly and the second pass can test for equality.
+// Each peeling pass's entry pass draws them with this shader; its
+// integration pass covers the targets instead (vtkOpenGLQuadHelper).
 
 in vec3 vertexMC;
 uniform mat4 MCDCMatrix;

@@ -46,7 +46,10 @@ uniform HRC_REAL_SAMPLER nodeOptics;  // their colour and extinction
 uniform int nodeCount;
 uniform sampler2D sceneDepth;
 uniform sampler2D previousExits;
-uniform sampler2D entryDepth; // the entry pass's depth: which fragment walks
+#ifndef HRC_ENTRY_PASS
+uniform sampler2D entryTriangles; // the entry pass's kept boundary triangle: hrcEntryTriangle
+in vec2 texCoord;                 // vtkOpenGLQuadHelper's, at this pixel's centre
+#endif
 uniform int firstPass;
 uniform hrc_mat4 DCMCMatrix; // clip to shifted data coordinates
 // The pixel rays, affine in the pixel's (x, y) in NDC: their near-plane
@@ -611,8 +614,34 @@ void hrcWriteRay(hrcRayAccumulator acc, vec4 exitRecord)
 }
 #endif
 
+// The entry pass keeps, in each pixel its depth test kept a fragment of, the
+// boundary triangle's index, in two floats of 16 bits each (exact);
+// entryTriangles is cleared to -1 where none.
+vec4 hrcEntryTriangleRecord(int triangle)
+{
+  return vec4(float(triangle & 0xffff), float(triangle >> 16), 0.0, 0.0);
+}
+
+int hrcEntryTriangle(vec4 record)
+{
+  return record.r < 0.0 ? -1 : int(record.r) + (int(record.g) << 16);
+}
+
+// The entry pass draws the boundary triangles; the integration pass covers
+// the targets, so that a block of pixels shaded together walks together
+// whatever triangles its rays entered through.
 void main()
 {
+  ivec2 pixel = ivec2(gl_FragCoord.xy);
+#ifdef HRC_ENTRY_PASS
+  int triangle = gl_PrimitiveID;
+#else
+  int triangle = hrcEntryTriangle(texture(entryTriangles, texCoord)); // nearest: this pixel's
+  if (triangle < 0)
+  {
+    discard; // no entry this pass
+  }
+#endif
   hrc_vec2 ndc = hrc_vec2(gl_FragCoord.xy) / hrc_vec2(viewportSize) * 2.0 - 1.0;
   hrcRay ray = hrcPixelRay(ndc);
   hrc_real anchorT;
@@ -620,7 +649,7 @@ void main()
   // The boundary triangle rasterised here, and where the line meets it
   // (the line may miss it by a fraction of a pixel: rasterisation decides
   // coverage on a sub-pixel grid).
-  ivec4 corner = hrcBoundaryTriangle(gl_PrimitiveID);
+  ivec4 corner = hrcBoundaryTriangle(triangle);
   int cell = corner.w;
   int ids[8], topology;
   hrcCellTopology(cell, ids, topology);
@@ -642,19 +671,11 @@ void main()
   // depth loses its precision, and orders crossings wrongly, when near / far
   // is small). An exit at (nearly) the depth of an entry, as through a very
   // thin cell, must not win the depth test over it: exits are pushed back a
-  // little. Both passes compute the same depth.
+  // little. The integration pass walks from the triangle the test kept.
+#ifdef HRC_ENTRY_PASS
   float depth = clamp(float(tEntry / ray.Length), 0.0, 1.0);
   depth = startsInside ? min(depth + HRC_EXIT_DEPTH_BIAS, 1.0) : depth;
-  ivec2 pixel = ivec2(gl_FragCoord.xy);
-#ifdef HRC_ENTRY_PASS
   gl_FragDepth = depth;
-#else
-  // Only the fragment the entry pass's depth test kept walks; the others
-  // (every other boundary crossing of the ray) leave before walking.
-  if (depth != texelFetch(entryDepth, pixel, 0).r)
-  {
-    discard;
-  }
 #endif
   hrc_real tScene = hrcSceneT(ray, ndc, texelFetch(sceneDepth, pixel, 0).r);
 #ifdef HRC_ENTRY_PASS
@@ -663,7 +684,7 @@ void main()
   {
     discard;
   }
-  gl_FragData[0] = vec4(0.0);
+  gl_FragData[0] = hrcEntryTriangleRecord(triangle);
 #else
   // The walk's t is the line's (from its anchor); the ray's is anchorT more.
   hrc_real t = max(tLine, -anchorT);

@@ -7,6 +7,15 @@ longest ray ends would cost, against the sum of its rays' cells.
 A GPU (and llvmpipe, which shades blocks of pixels in vector registers)
 pays the group's longest walk for every lane; the CPU path pays each ray's
 own. A ratio near 1 says that neighbouring rays cross about as many cells.
+Each step of a group also runs every branch that one of its lanes takes: a
+second column counts, at each step of each group, how many different cells
+its walking lanes are in (the k-th cell of each lane's walk), averaged over
+the group's steps: 1 where all lanes walk the same cells in step. A third
+gives how many of a group's rays enter the mesh through one cell (the first
+of their walks), over the groups and their entry cells: a rasteriser shades
+a block of pixels from one triangle at a time, so a pass drawn over the
+boundary triangles would have at most that many lanes of a block walk
+together (less: a boundary cell has two triangles a face).
 
     /usr/bin/python3 Utilities/Benchmarks/RayDivergence.py [--mesh bluntfin] [--size 128]
 
@@ -23,6 +32,7 @@ import numpy as np
 
 import hexraycast
 from hexraycast import scenes
+from vtkmodules.vtkCommonCore import vtkIdList
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
 
@@ -30,7 +40,8 @@ GROUPS = [(2, 2), (4, 2), (4, 4), (8, 8)]
 
 
 def pixel_cells(grid, size):
-    """(cells crossed, boundary entries) of each pixel's ray, rows bottom up."""
+    """(cells crossed, boundary entries, the cells in order) of each pixel's
+    ray, rows bottom up."""
     volume = scenes.data_volume(grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     mapper = hexraycast.vtkHexahedralReferenceMapper()
@@ -47,6 +58,8 @@ def pixel_cells(grid, size):
     half = math.tan(math.radians(camera.GetViewAngle()) / 2.0)
     cells = np.zeros((size, size), dtype=int)
     entries = np.zeros((size, size), dtype=int)
+    walks = [[None] * size for _ in range(size)]
+    path = vtkIdList()
     rgba = [0.0] * 4
     for j in range(size):
         for i in range(size):
@@ -56,7 +69,9 @@ def pixel_cells(grid, size):
             mapper.IntegrateRay(volume, list(position), list(direction), 0.0, 1e30, rgba)
             cells[j, i] = mapper.GetLastRayNumberOfCells()
             entries[j, i] = mapper.GetLastRayNumberOfEntries()
-    return cells, entries
+            mapper.GetLastRayCells(path)
+            walks[j][i] = [path.GetId(k) for k in range(path.GetNumberOfIds())]
+    return cells, entries, walks
 
 
 def group_cost(cells, width, height):
@@ -70,19 +85,47 @@ def group_cost(cells, width, height):
     return (longest[walking] * width * height).sum() / total[walking].sum()
 
 
+def distinct_cells(walks, width, height):
+    """Over the steps of the groups (a step: the k-th cell of each walking
+    lane), the mean number of different cells the lanes are in."""
+    size = len(walks)
+    distinct, steps = 0, 0
+    for j0 in range(0, size // height * height, height):
+        for i0 in range(0, size // width * width, width):
+            lanes = [walks[j][i] for j in range(j0, j0 + height) for i in range(i0, i0 + width)]
+            for k in range(max(len(w) for w in lanes)):
+                distinct += len({w[k] for w in lanes if k < len(w)}) if any(k < len(w) for w in lanes) else 0
+                steps += 1
+    return distinct / max(steps, 1)
+
+
+def pixels_per_entry_cell(walks, width, height):
+    """Rays meeting the mesh over the (group, first cell) pairs among them."""
+    size = len(walks)
+    pairs, rays = 0, 0
+    for j0 in range(0, size // height * height, height):
+        for i0 in range(0, size // width * width, width):
+            first = [walks[j][i][0] for j in range(j0, j0 + height) for i in range(i0, i0 + width) if walks[j][i]]
+            pairs += len(set(first))
+            rays += len(first)
+    return rays / max(pairs, 1)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--mesh", default="bluntfin", help="a shared mesh (shared_data.load)")
     parser.add_argument("--size", type=int, default=128)
     args = parser.parse_args()
-    cells, entries = pixel_cells(shared_data.load(args.mesh), args.size)
+    cells, entries, walks = pixel_cells(shared_data.load(args.mesh), args.size)
     hit = cells > 0
     print(f"{args.mesh} {args.size}^2: {hit.sum()} rays meet the mesh, {cells[hit].mean():.1f} cells "
           f"and {entries[hit].mean():.3f} entries a ray")
-    print("| group | longest walk x pixels / cells walked |")
-    print("|---|---|")
+    print("| group | longest walk x pixels / cells walked | different cells a group step | "
+          "rays a group enters through one cell |")
+    print("|---|---|---|---|")
     for width, height in GROUPS:
-        print(f"| {width} x {height} | {group_cost(cells, width, height):.3f} |")
+        print(f"| {width} x {height} | {group_cost(cells, width, height):.3f} | "
+              f"{distinct_cells(walks, width, height):.2f} | {pixels_per_entry_cell(walks, width, height):.2f} |")
 
 
 if __name__ == "__main__":
