@@ -26,8 +26,9 @@
  *   per change of the grid or of the selected array; the transfer function
  *   as a table of its nodes once per change of the volume property; a camera
  *   change uploads nothing.
- * - Rays enter by rasterising the mesh's boundary triangles; each fragment
- *   knows its triangle and walks from cell to cell, leaving each through the
+ * - Rays enter by rasterising the mesh's boundary triangles, which keeps
+ *   each pixel's nearest entry triangle; a pass over the whole target then
+ *   walks every pixel's ray from its triangle from cell to cell, leaving each through the
  *   triangle its line crosses outwards (the watertight test of
  *   vtkHexahedralWalk.h, the same in C++ and GLSL, decided from the points
  *   the cells share), integrating each cell's cubic with

@@ -942,14 +942,17 @@ private:
       {
         // Beyond the patch: the neighbour's field where it holds the point.
         this->AcrossFrom(beyondOther);
-        if (Locate(this->Across, x, this->R.Direction, t, this->There, this->V, this->Walker.SettledStep) && FaceBeyond(this->V) < 0)
+        if (Locate(this->Across, x, this->R.Direction, t, this->There, this->V,
+              this->Walker.SettledStep) &&
+          FaceBeyond(this->V) < 0)
         {
           vtkHexahedralIsoparametric::SampleOnTrack(
             this->Across, this->V, this->There, this->R.Direction, sample.Value, sample.Slope);
           return sample;
         }
       }
-      if (!Locate(this->Iso, x, this->R.Direction, t, this->Here, this->U, this->Walker.SettledStep))
+      if (!Locate(
+            this->Iso, x, this->R.Direction, t, this->Here, this->U, this->Walker.SettledStep))
       {
         this->Walker.FittedSample(this->CellId, x, this->R.Direction, sample.Value, sample.Slope);
         return sample;
@@ -972,7 +975,9 @@ private:
         // The neighbour's field where it holds the point; else this cell's,
         // extended (a point beyond two faces, near an edge).
         const bool inside =
-          Locate(this->Across, x, this->R.Direction, t, this->There, this->V, this->Walker.SettledStep) && FaceBeyond(this->V) < 0;
+          Locate(this->Across, x, this->R.Direction, t, this->There, this->V,
+            this->Walker.SettledStep) &&
+          FaceBeyond(this->V) < 0;
         vtkHexahedralIsoparametric::SampleOnTrack(inside ? this->Across : this->Iso,
           inside ? this->V : this->U, inside ? this->There : this->Here, this->R.Direction,
           sample.Value, sample.Slope);
@@ -1344,7 +1349,8 @@ struct vtkHexahedralReferenceMapper::vtkInternals
     {
       const bool groundTruth = self->GetIntegrationMode() == ADAPTIVE;
       w.FieldTolerance = self->GetFieldToleranceInScalarUnits(groundTruth);
-      w.SettledStep = vtkHexahedralIsoparametric::SettledStep(self->GetFieldToleranceFraction(groundTruth));
+      w.SettledStep =
+        vtkHexahedralIsoparametric::SettledStep(self->GetFieldToleranceFraction(groundTruth));
       w.ModelDifferences = this->Mesh->GetCellModelDifferences();
       w.Isoparametric = w.ModelDifferences != nullptr;
     }

@@ -103,9 +103,9 @@ bool hrcIsoConverged(hrc_real size, hrc_real previous, hrc_real tolerance)
 
 // The parametric point of x, by Newton's method from u (updated); whether
 // it converged; and there, how fast the point moves along `direction`
-// (du/dt, with the last step's Jacobian) and the last step's size. Each step at most half the cube,
-// the point kept within [-0.5, Upper]; on a collapsed edge or apex (a
-// singular map) a step back towards the centre
+// (du/dt, with the last step's Jacobian) and the last step's size. Each
+// step at most half the cube, the point kept within [-0.5, Upper]; on a
+// collapsed edge or apex (a singular map) a step back towards the centre
 // (vtkHexahedralIsoparametric::Cell::InvertAlong).
 bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_vec3 u,
   out hrc_vec3 tangent, out hrc_real lastStep)
@@ -143,7 +143,8 @@ bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_v
 }
 
 // The same, without the last step's size.
-bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_vec3 u, out hrc_vec3 tangent)
+bool hrcIsoInvertAlong(
+  hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_vec3 u, out hrc_vec3 tangent)
 {
   hrc_real lastStep;
   return hrcIsoInvertAlong(c, x, direction, u, tangent, lastStep);
@@ -444,8 +445,8 @@ hrc_vec2 hrcIsoField(hrc_real t)
 // The face whose patch the ray's point t is beyond, if a cell lies across it; else -1.
 int hrcIsoFaceBeyondAt(hrc_real t)
 {
-  hrcIsoLocate(
-    hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoDirection, t, hrcIsoHere, hrcIsoU, hrcIsoSettledStep);
+  hrcIsoLocate(hrcIsoThis, hrcIsoOrigin + t * hrcIsoDirection, hrcIsoDirection, t, hrcIsoHere,
+    hrcIsoU, hrcIsoSettledStep);
   int face = hrcFaceBeyond(hrcIsoU);
   return face >= 0 && hrcCellNeighbor(hrcIsoCellId, face) >= 0 ? face : -1;
 }

@@ -208,6 +208,24 @@ def test_default_scene_needs_peeling():
     assert scene.mapper.GetLastNumberOfPasses() == 2
 
 
+@pytest.mark.parametrize("elevation", [60.0, -60.0])
+def test_entry_triangles_past_16_bits(elevation):
+    """The entry pass keeps each pixel's boundary triangle for the
+    integration pass as two 16-bit halves (hrcEntryTriangleRecord): a flat
+    lattice with more than 2^16 boundary triangles, its top and its bottom
+    face each in view, draws as the CPU path does. (With the upper half
+    dropped, the triangles past 2^16 start their rays in the wrong cells.)"""
+    source = hexraycast.vtkHexahedralLatticeSource()
+    source.SetDimensions(130, 130, 2)
+    source.Update()
+    grid = source.GetOutput()
+    camera = scenes.make_camera(grid.GetBounds(), 30.0, elevation, 1.0)
+    scene = Scene(grid, scenes.data_volume(grid), camera)
+    gpu = scene.render()
+    assert scene.mapper.GetMesh().GetNumberOfBoundaryTriangles() > 2 ** 16
+    check_against_reference(scene, gpu, f"flat lattice, elevation {elevation:g}")
+
+
 def test_turned_scaled_and_moved_volume():
     scene = moved_volume_scene()
     check_against_reference(scene, scene.render(), "turned volume")

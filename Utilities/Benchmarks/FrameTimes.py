@@ -24,14 +24,13 @@ from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
 from vtkmodules.vtkRenderingCore import vtkVolume
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
-import shared_data  # noqa: E402  (the sample meshes, with the tests)
 from report import path_name  # noqa: E402
-from FieldModelBenchmark import load  # noqa: E402
+from FieldModelBenchmark import load  # noqa: E402  (the sample meshes and the jittered lattices)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--mesh", default="bluntfin", help="a shared mesh (shared_data.load)")
+    parser.add_argument("--mesh", default="bluntfin", help="a shared mesh (shared_data.load) or lattice:J, mixed:J")
     parser.add_argument("--size", type=int, default=256)
     parser.add_argument("--frames", type=int, default=15)
     parser.add_argument("--transparent", action="store_true",

@@ -93,8 +93,8 @@ def distinct_cells(walks, width, height):
     for j0 in range(0, size // height * height, height):
         for i0 in range(0, size // width * width, width):
             lanes = [walks[j][i] for j in range(j0, j0 + height) for i in range(i0, i0 + width)]
-            for k in range(max(len(w) for w in lanes)):
-                distinct += len({w[k] for w in lanes if k < len(w)}) if any(k < len(w) for w in lanes) else 0
+            for k in range(max(len(w) for w in lanes)):  # the longest lane walks at each k
+                distinct += len({w[k] for w in lanes if k < len(w)})
                 steps += 1
     return distinct / max(steps, 1)
 
