@@ -1035,9 +1035,15 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     state->vtkglColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     const float nothing[4] = { 3.0e38f, 3.0e38f, 3.0e38f, 3.0e38f };
     glClearBufferfv(GL_COLOR, 1, nothing);
+    // Only where the entry pass kept an entry: the entry depth is below 1
+    // there and 1 (cleared) elsewhere, and the quad is drawn at depth 1. The
+    // test, made before shading (this pass writes no depth), passes over the
+    // pixels without one; a discard only masks a lane, and on llvmpipe a
+    // later pass with a few entering rays took 9 % of the first's time.
     state->vtkglDepthMask(GL_FALSE);
-    state->vtkglDisable(GL_DEPTH_TEST);
-    this->Framebuffer->RemoveDepthAttachment();
+    state->vtkglEnable(GL_DEPTH_TEST);
+    state->vtkglDepthFunc(GL_GREATER);
+    glDepthRange(1.0, 1.0);
     state->vtkglEnable(GL_BLEND);
     state->vtkglBlendFuncSeparate(GL_ONE_MINUS_DST_ALPHA, GL_ONE, GL_ONE_MINUS_DST_ALPHA, GL_ONE);
     glDisablei(GL_BLEND, 1);
@@ -1062,6 +1068,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       state->vtkglDisable(GL_BLEND);
     }
     this->IntegrationPass->Render();
+    glDepthRange(0.0, 1.0);
+    state->vtkglDisable(GL_DEPTH_TEST);
+    this->Framebuffer->RemoveDepthAttachment();
     this->EntryTriangles->Deactivate();
     if (u.Parts.Projection != 0)
     {

@@ -635,11 +635,20 @@ void main()
   ivec2 pixel = ivec2(gl_FragCoord.xy);
 #ifdef HRC_ENTRY_PASS
   int triangle = gl_PrimitiveID;
+  // After the first pass only a ray that left the mesh can enter again: one
+  // that is done (3e38: it had no entry, or it ended inside) or truncated
+  // is passed over before its crossing is computed (the test below would
+  // discard it too).
+  vec4 previous = texelFetch(previousExits, pixel, 0);
+  if (firstPass == 0 && (previous.a == -2.0 || previous.r >= 1.0e38))
+  {
+    discard;
+  }
 #else
   int triangle = hrcEntryTriangle(texture(entryTriangles, texCoord)); // nearest: this pixel's
   if (triangle < 0)
   {
-    discard; // no entry this pass
+    discard; // no entry this pass (the depth test has passed over these pixels)
   }
 #endif
   hrc_vec2 ndc = hrc_vec2(gl_FragCoord.xy) / hrc_vec2(viewportSize) * 2.0 - 1.0;
@@ -679,8 +688,7 @@ void main()
 #endif
   hrc_real tScene = hrcSceneT(ray, ndc, texelFetch(sceneDepth, pixel, 0).r);
 #ifdef HRC_ENTRY_PASS
-  vec4 previous = texelFetch(previousExits, pixel, 0);
-  if (tEntry >= tScene || (firstPass == 0 && (previous.a == -2.0 || !hrcEntersAfter(tLine, cell, crossed, previous))))
+  if (tEntry >= tScene || (firstPass == 0 && !hrcEntersAfter(tLine, cell, crossed, previous)))
   {
     discard;
   }
