@@ -290,6 +290,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   int Size[2] = { 0, 0 };
   int SceneDepthFormat = -1;
   GLuint Query = 0;
+  std::vector<float> ExitTs; // the first channel of an exits target, read back
 
   vtkImageData* FloatImage = nullptr; // the mapper's
 
@@ -992,7 +993,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   // Exits[read]) into EntryDepth, and its triangle into EntryTriangles (its
   // only draw buffer, cleared to -1: none); returns how many fragments
   // entered.
-  GLuint RunEntryPass(const PassUniforms& u, int pass, int read)
+  GLuint RunEntryPass(const PassUniforms& u, int pass, int read, const int box[4])
   {
     vtkOpenGLState* state = this->Window->GetState();
     this->Framebuffer->AddColorAttachment(EntryTrianglesAttachment, this->EntryTriangles);
@@ -1013,7 +1014,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     this->Exits[read]->Activate();
     this->EntryPass.Program->SetUniformi("previousExits", this->Exits[read]->GetTextureUnit());
     this->CountSamples(true);
+    state->vtkglEnable(GL_SCISSOR_TEST); // after the clears, which it would bound too
+    state->vtkglScissor(box[0], box[1], box[2], box[3]);
     this->MeshBuffers->DrawBoundary(this->EntryPass);
+    state->vtkglDisable(GL_SCISSOR_TEST);
     const GLuint entering = this->CountSamples(false);
     this->Exits[read]->Deactivate();
     this->UnsetPassUniforms(u);
@@ -1109,6 +1113,43 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     return truncated;
   }
 
+  // The smallest box (x, y, width, height) that holds the pixels whose rays
+  // can enter again after the pass that wrote Exits[read]: those that left
+  // the mesh, or stopped at the step bound (their exit's first channel is
+  // below 3e38, the mark of a ray that is done); false if there are none.
+  // The later entry passes draw only there: on llvmpipe an entry pass costs
+  // about the same wherever its fragments are discarded (10 ms at 256 x
+  // 256 on the combustor), and after the second pass a few rays are left.
+  bool FindReenteringBox(int read, int box[4])
+  {
+    const int width = this->Size[0], height = this->Size[1];
+    this->ExitTs.resize(static_cast<size_t>(width) * height);
+    this->Exits[read]->Activate();
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glGetTexImage(GL_TEXTURE_2D, 0, GL_RED, GL_FLOAT, this->ExitTs.data());
+    this->Exits[read]->Deactivate();
+    int low[2] = { width, height }, high[2] = { -1, -1 };
+    for (int y = 0; y < height; ++y)
+    {
+      const float* row = this->ExitTs.data() + static_cast<size_t>(y) * width;
+      for (int x = 0; x < width; ++x)
+      {
+        if (row[x] < 1.0e38f)
+        {
+          low[0] = std::min(low[0], x);
+          high[0] = std::max(high[0], x);
+          low[1] = std::min(low[1], y);
+          high[1] = y;
+        }
+      }
+    }
+    box[0] = low[0];
+    box[1] = low[1];
+    box[2] = high[0] - low[0] + 1;
+    box[3] = high[1] - low[1] + 1;
+    return high[1] >= 0;
+  }
+
   // The depth-peeling passes: each entry pass keeps the nearest boundary
   // entry behind each ray's previous exit, its integration pass walks from
   // there; until no ray enters again or MaximumNumberOfPasses. Returns
@@ -1119,9 +1160,14 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     for (int pass = 0; pass < self->MaximumNumberOfPasses; ++pass)
     {
       const int write = 1 - read;
+      int box[4] = { 0, 0, this->Size[0], this->Size[1] };
+      if (pass > 0 && !this->FindReenteringBox(read, box))
+      {
+        break;
+      }
       this->Framebuffer->AddColorAttachment(1, this->Exits[write]);
       this->Framebuffer->AddDepthAttachment(this->EntryDepth);
-      if (this->RunEntryPass(u, pass, read) == 0)
+      if (this->RunEntryPass(u, pass, read, box) == 0)
       {
         break;
       }
