@@ -411,8 +411,11 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       // llvmpipe's loop budget (vtkHexahedralRayCastFS.glsl): 65,535
       // iterations for the 8 pixels it shades together, whose loops run
       // while any of them is in one; a ray counts its own, so it stops at an
-      // eighth of that.
-      variant += "#define HRC_LOOP_BUDGET 8000\n";
+      // eighth of that. That count misses many of the loops' iterations
+      // (down a column of cells llvmpipe ends the walk after 500 to 600
+      // cells, before the count reaches its budget), so a pass also walks
+      // at most 256 cells of a ray, and the next pass goes on from there.
+      variant += "#define HRC_LOOP_BUDGET 8000\n#define HRC_PASS_CELLS 256\n";
     }
     return variant;
   }
@@ -1057,6 +1060,8 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     program->SetUniformi("firstPass", pass == 0 ? 1 : 0);
     this->EntryTriangles->Activate();
     program->SetUniformi("entryTriangles", this->EntryTriangles->GetTextureUnit());
+    this->Exits[read]->Activate(); // where the rays that go on stopped
+    program->SetUniformi("previousExits", this->Exits[read]->GetTextureUnit());
     if (u.Parts.Projection != 0)
     {
       // Each walking ray writes its extreme so far from the passes' before
@@ -1075,6 +1080,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     glDepthRange(0.0, 1.0);
     state->vtkglDisable(GL_DEPTH_TEST);
     this->Framebuffer->RemoveDepthAttachment();
+    this->Exits[read]->Deactivate();
     this->EntryTriangles->Deactivate();
     if (u.Parts.Projection != 0)
     {

@@ -42,8 +42,10 @@
  * - The volume's matrix is honoured; distances are world distances.
  *
  * Every loop in the shader is bounded: a ray that takes MaximumStepsPerRay
- * cell steps stops there, and the number of such rays is reported once per
- * frame as a warning.
+ * cell steps in one pass stops there, and the number of such rays is
+ * reported once per frame as a warning. On a software rasterizer, which ends
+ * a shader's loops after a fixed count (llvmpipe), a pass walks at most 256
+ * cells of a ray and the next pass goes on from there.
  *
  * The camera may be inside the mesh: a ray whose first boundary crossing is
  * an exit starts in the cell that holds its near-plane point, found by

@@ -613,6 +613,7 @@ bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
 #ifdef HRC_LOOP_BUDGET
     if (hrcLoopCount > HRC_LOOP_BUDGET)
     {
+      hrcLoopBudgetInsideCell = true;
       return false; // the walk ends the ray as truncated
     }
 #endif

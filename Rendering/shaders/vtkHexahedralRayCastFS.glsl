@@ -26,10 +26,14 @@
 // Every loop iteration is counted where the shader keeps the OpenGL
 // implementation's loop budget (HRC_LOOP_BUDGET, on llvmpipe: it ends the
 // loops of an invocation after 65,535 of their iterations together,
-// silently). A ray that reaches the budget stops there and is reported as
+// silently). There a pass also walks at most HRC_PASS_CELLS cells of a ray.
+// A ray that reaches either as it comes to a cell goes on from that cell in
+// the next pass (hrcResumeRecord); one that reaches the budget inside a cell
+// (the isoparametric field's loops) stops there and is reported as
 // truncated, as at the step bound. The shared kernels tick at HRC_LOOP_TICK.
 #ifdef HRC_LOOP_BUDGET
 int hrcLoopCount = 0;
+bool hrcLoopBudgetInsideCell = false; // a cell's own loop reached it: the ray stops
 #define HRC_LOOP_TICK ++hrcLoopCount;
 #else
 #define HRC_LOOP_TICK
@@ -284,6 +288,25 @@ vec4 hrcExitRecord(hrc_real lineT, int cell)
   return vec4(high, middle, float(rest - hrc_real(middle)), float(cell));
 }
 
+// A ray that reached the loop budget (HRC_LOOP_BUDGET) as it came to a cell
+// goes on from there in the next pass: its record holds the line's t there
+// and -3 - the cell, exact below 2^24 cells (above, the ray stops as
+// truncated). The next entry pass keeps it with the depth 0 and the entry
+// record HRC_RESUME_ENTRY.
+#define HRC_RESUMABLE_CELLS 16777213
+#define HRC_RESUME_ENTRY vec4(-2.0, 0.0, 0.0, 0.0) // r: -2 (a triangle's: >= 0, none: -1)
+vec4 hrcResumeRecord(hrc_real lineT, int cell)
+{
+  vec4 record = hrcExitRecord(lineT, cell);
+  record.a = -3.0 - float(cell);
+  return record;
+}
+
+bool hrcResumes(vec4 record)
+{
+  return record.a <= -3.0;
+}
+
 // (An entry at the exit's t counts only through a triangle the line
 // crosses, as the C++ walk's entries are: rasterisation also covers pixels
 // whose line misses the triangle by a fraction of a pixel.)
@@ -514,9 +537,15 @@ bool hrcWalkCells(inout hrcWalk w, hrcRay ray, hrcLine line, hrc_real anchorT, h
   {
     HRC_LOOP_TICK
 #ifdef HRC_LOOP_BUDGET
-    if (hrcLoopCount > HRC_LOOP_BUDGET)
+    if (hrcLoopCount > HRC_LOOP_BUDGET || w.Step >= HRC_PASS_CELLS)
     {
-      return false; // exitRecord: truncated
+      // Nothing of w.Cell is integrated yet: the next pass goes on here
+      // (unless the cell before was cut short).
+      if (!hrcLoopBudgetInsideCell && w.Cell < HRC_RESUMABLE_CELLS)
+      {
+        w.ExitRecord = hrcResumeRecord(w.T, w.Cell);
+      }
+      return false; // else exitRecord: truncated
     }
 #endif
     hrcCellTopology(w.Cell, ids, topology);
@@ -640,12 +669,20 @@ void main()
   // is passed over before its crossing is computed (the test below would
   // discard it too).
   vec4 previous = texelFetch(previousExits, pixel, 0);
+  if (firstPass == 0 && hrcResumes(previous))
+  {
+    gl_FragDepth = 0.0; // before any entry: the ray goes on from its cell
+    gl_FragData[0] = HRC_RESUME_ENTRY;
+    return;
+  }
   if (firstPass == 0 && (previous.a == -2.0 || previous.r >= 1.0e38))
   {
     discard;
   }
 #else
-  int triangle = hrcEntryTriangle(texture(entryTriangles, texCoord)); // nearest: this pixel's
+  vec4 entryRecord = texture(entryTriangles, texCoord); // nearest: this pixel's
+  bool resuming = entryRecord.r == HRC_RESUME_ENTRY.r;
+  int triangle = resuming ? 0 : hrcEntryTriangle(entryRecord);
   if (triangle < 0)
   {
     discard; // no entry this pass (the depth test has passed over these pixels)
@@ -670,6 +707,17 @@ void main()
   // A triangle the ray leaves through counts only in the first pass, where
   // it is the first crossing of a ray that starts inside the mesh.
   bool startsInside = way != -outward;
+#ifndef HRC_ENTRY_PASS
+  if (resuming)
+  {
+    // From the cell where the last pass stopped the ray, at its t there
+    // (the triangle above is only a stand-in).
+    vec4 stopped = texelFetch(previousExits, pixel, 0);
+    cell = int(-3.0 - stopped.a);
+    tLine = (hrc_real(stopped.r) + hrc_real(stopped.g)) + hrc_real(stopped.b);
+    startsInside = false;
+  }
+#endif
   if (startsInside && (firstPass == 0 || way == 0))
   {
     discard;

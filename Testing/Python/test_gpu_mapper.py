@@ -647,33 +647,33 @@ def test_discretized_colour_map_is_read_continuously():
 
 
 @pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
-def test_rays_over_the_loop_budget_stop_and_are_reported():
+def test_rays_over_the_loop_budget_go_on_in_the_next_pass():
     """Where OpenGL is a software rasterizer (llvmpipe ends the loops of a
-    shader invocation after 65,535 iterations, without a word), a ray that
-    needs more stops and is reported as truncated, whether llvmpipe ends the
-    walk's loop (the ray keeps its truncated exit record) or the shader's own
-    count of the ray's iterations (HRC_LOOP_BUDGET, 8,000) does first. Down a
-    4 x 4 x 300 column no ray stops and the image is the CPU path's within
-    the float32 bound; down a 4 x 4 x 600 column (about 500 cells is where
-    llvmpipe's loops end) every ray through the whole column stops and is
-    counted. Elsewhere there is no cap and no ray stops."""
+    shader invocation after 65,535 iterations, without a word: down a column
+    of cells, after 500 to 600 of them), a pass walks at most 256 cells of a
+    ray and the next pass goes on from the cell where it stopped. Down 4 x 4
+    columns of 300, 600 and 1,200 cells no ray stops, the image is the CPU
+    path's within the float32 bound in both precisions, and a software
+    rasterizer takes one pass for every 256 cells. Elsewhere there is no cap
+    and one pass."""
     from paths import assert_within_float32_bound, gpu_and_cpu_images
 
     window, _ = shared_data.shared_offscreen_window(16, 16)
-    for length in (300, 600):
+    for length, double in ((300, False), (600, False), (600, True), (1200, False)):
         grid, volume, camera = shared_data.column(length)
         camera.SetClippingRange(0.1, 4.0 * length)
 
         def configure(mapper):
             mapper.SetNumberOfGaussPoints(2)
             mapper.SetEarlyTerminationOpacity(1.0)
+            mapper.SetUseDoublePrecision(double)
         gpu_image, cpu_image, cells, gpu = gpu_and_cpu_images(grid, volume, camera, 16, 16, configure)
-        software = hexraycast.vtkHexahedralRayCastMapper.IsSoftwareRenderer(window)
+        software = hexraycast.vtkHexahedralRayCastMapper.IsSoftwareRenderer(window)  # once drawn in
         truncated = gpu.GetLastNumberOfTruncatedRays()
+        passes = gpu.GetLastNumberOfPasses()
         through = int((cells >= length).sum())  # CPU rays across every cell
-        print(f"{length} cells: {truncated} rays stopped, {through} cross the whole column")
-        if length == 300 or not software:
-            assert truncated == 0
-            assert_within_float32_bound(gpu_image, cpu_image, cells, f"column of {length}", 0.5)
-        else:
-            assert through > 0 and truncated >= through
+        print(f"{length} cells{' (fp64)' if double else ''}: {truncated} rays stopped, {passes} passes, "
+              f"{through} cross the whole column")
+        assert through > 0 and truncated == 0
+        assert passes == (-(-length // 256) if software else 1)
+        assert_within_float32_bound(gpu_image, cpu_image, cells, f"column of {length}", 0.5)

@@ -9,9 +9,9 @@ GL_MAX_TEXTURE_BUFFER_SIZE / 5 cells (26.8 million on Mesa's 134,217,728; 6
 texels and 22.4 million when the watertight-walk issue was filed). 300^3 is
 27 million cells, and so is 1000 x 1000 x 27, whose rays cross only its 27
 layers seen from the top (--top). Prints the sizes, times, the peak resident memory, and how far the GPU
-and CPU float images are apart. On llvmpipe, rays across more than about 500
-cells come out wrong on the GPU path: llvmpipe stops a shader invocation
-after 65,535 loop iterations (see the README's limits). Needs an X display
+and CPU float images are apart. On llvmpipe, which stops a shader invocation
+after 65,535 loop iterations, the GPU path walks at most 256 cells of a ray a
+pass (see the README's limits), so rays across 300^3 take passes. Needs an X display
 (or Xvfb) and, at 27 million cells, about 15 GB of memory.
 """
 

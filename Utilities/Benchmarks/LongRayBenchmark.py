@@ -6,9 +6,9 @@ N lattice column seen end on, for each N, in both precisions.
 
 Prints each precision's largest difference from the exact image (the
 reference mapper in double precision, 2 Gauss points like the GPU), its
-depth-peeling passes and truncated rays. On llvmpipe the GPU path stops rays
-past about 500 cells, reported as truncated (see the README's limits). Needs
-an X display (or Xvfb).
+depth-peeling passes and truncated rays. On llvmpipe a pass walks at most 256
+cells of a ray and the next goes on from there (Documentation/Method.md).
+Needs an X display (or Xvfb).
 """
 
 import argparse
