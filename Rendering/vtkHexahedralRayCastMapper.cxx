@@ -1123,9 +1123,11 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   // can enter again after the pass that wrote Exits[read]: those that left
   // the mesh, or stopped at the step bound (their exit's first channel is
   // below 3e38, the mark of a ray that is done); false if there are none.
-  // The later entry passes draw only there: on llvmpipe an entry pass costs
-  // about the same wherever its fragments are discarded (10 ms at 256 x
-  // 256 on the combustor), and after the second pass a few rays are left.
+  // On a software rasterizer the later entry passes draw only there: on
+  // llvmpipe an entry pass costs about the same wherever its fragments are
+  // discarded (10 ms at 256 x 256 on the combustor), and after the second
+  // pass a few rays are left. A GPU discards them at the shader's first
+  // lines, for less than the read back would cost (not measured).
   bool FindReenteringBox(int read, int box[4])
   {
     const int width = this->Size[0], height = this->Size[1];
@@ -1163,11 +1165,12 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   int RunPasses(vtkHexahedralRayCastMapper* self, const PassUniforms& u)
   {
     int read = 0; // Exits[read] holds the previous pass's exits
+    const bool software = vtkHexahedralRayCastMapper::IsSoftwareRenderer(this->Window);
     for (int pass = 0; pass < self->MaximumNumberOfPasses; ++pass)
     {
       const int write = 1 - read;
       int box[4] = { 0, 0, this->Size[0], this->Size[1] };
-      if (pass > 0 && !this->FindReenteringBox(read, box))
+      if (pass > 0 && software && !this->FindReenteringBox(read, box))
       {
         break;
       }
