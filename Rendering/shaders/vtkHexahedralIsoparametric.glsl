@@ -12,7 +12,7 @@
 //
 // which takes each piece of a cell's segment in order along the ray (f is
 // the cubic in t - t0 that holds the field over [t0, t1]) and returns
-// whether the ray goes on. Its loops tick HRC_LOOP_TICK (the ray-cast
+// whether the ray goes on. Its loops tick HRC_ISO_LOOP_TICK (the ray-cast
 // shader's loop budget).
 //
 // One difference from the C++: a cell's points are taken relative to its
@@ -22,6 +22,20 @@
 // precision, and 64 ulps of the parametric cube in single.
 
 #define HRC_ISO_NEWTON max(hrc_real(HRC_ISO_NEWTON_TOLERANCE), 64.0 * HRC_EPSILON)
+
+// Where the ray-cast shader keeps a loop budget (HRC_LOOP_BUDGET), an
+// iteration here counts 8: the budget counts a ray's own iterations, and
+// llvmpipe the 8 lanes' it shades together, which Newton's method, taking
+// a different number of steps in each lane, keeps apart the most. Counted
+// as 1, the count reached 8,000 well after llvmpipe had ended the loops (a
+// twisted 12^3 lattice of mixed cells at 96 x 80: 1,148 of 3,239 pixels
+// wrong, 1,128 of them reported as truncated); counted as 8, the rays stop
+// in time and go on in the next pass (none wrong, 4 passes).
+#ifdef HRC_LOOP_BUDGET
+#define HRC_ISO_LOOP_TICK hrcLoopCount += 8;
+#else
+#define HRC_ISO_LOOP_TICK HRC_LOOP_TICK
+#endif
 
 // Loops over a cell's 8 vertices are written out: llvmpipe counts every
 // loop iteration of an invocation against one budget (65,535), which loops
@@ -116,7 +130,7 @@ bool hrcIsoInvertAlong(hrcIsoCell c, hrc_vec3 x, hrc_vec3 direction, inout hrc_v
   hrc_real previous = 0.0; // the last step's size
   for (int iteration = 0; iteration < 32; ++iteration)
   {
-    HRC_LOOP_TICK // early exits: not unrolled
+    HRC_ISO_LOOP_TICK // early exits: not unrolled
     hrc_mat3 jacobian;
     hrc_vec3 residual = target - hrcIsoMap(c, u, jacobian);
     hrcIsoInverse inverse = hrcIsoInverseOf(jacobian);
@@ -549,7 +563,7 @@ bool hrcIsoPatchCrossing(hrcIsoCell c, int face, hrc_vec3 o, hrc_vec3 d, hrc_rea
   bool found = false;
   for (int i = 0; i < v.Count; ++i)
   {
-    HRC_LOOP_TICK
+    HRC_ISO_LOOP_TICK
     hrc_real b = v.Roots[i];
     hrc_real a = hrcIsoPatchA(v, b);
     if (!(a >= -0.5 && a <= c.Upper[ia] && b >= -0.5 && b <= c.Upper[ib]))
@@ -609,9 +623,9 @@ bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
   hrcIsoPush(t0, t1, f0, hrcIsoField(t1), 0);
   while (hrcIsoStackTop > 0)
   {
-    HRC_LOOP_TICK
+    HRC_ISO_LOOP_TICK
 #ifdef HRC_LOOP_BUDGET
-    if (hrcLoopCount > HRC_LOOP_BUDGET)
+    if (hrcLoopCount > hrcCellLoopBudget)
     {
       hrcLoopBudgetInsideCell = true;
       return false; // the walk ends the ray as truncated

@@ -33,7 +33,10 @@
 // truncated, as at the step bound. The shared kernels tick at HRC_LOOP_TICK.
 #ifdef HRC_LOOP_BUDGET
 int hrcLoopCount = 0;
-bool hrcLoopBudgetInsideCell = false; // a cell's own loop reached it: the ray stops
+bool hrcLoopBudgetInsideCell = false; // a cell's own loop reached it
+// What a cell's own loops may reach: more for a pass's first cell, which
+// cannot go on in a later pass (it would start there again).
+int hrcCellLoopBudget = HRC_LOOP_BUDGET;
 #define HRC_LOOP_TICK ++hrcLoopCount;
 #else
 #define HRC_LOOP_TICK
@@ -464,6 +467,12 @@ void hrcIntegrateCell(int cell, int ids[8], hrcRay ray, hrc_real t0, hrc_real t1
     hrcIsoparametricPieces(cell, ray.Origin, ray.Direction, t0, t1, hrc_real(fieldTolerance),
       hrc_real(isoSettledStep));
     hrcCellIsIsoparametric = false;
+#ifdef HRC_LOOP_BUDGET
+    if (hrcLoopBudgetInsideCell)
+    {
+      return; // cut short: nothing of the cell is kept (hrcWalkCells goes on from it later)
+    }
+#endif
     acc = hrcPieceAcc;
     track = hrcPieceTrack;
     return;
@@ -539,14 +548,14 @@ bool hrcWalkCells(inout hrcWalk w, hrcRay ray, hrcLine line, hrc_real anchorT, h
 #ifdef HRC_LOOP_BUDGET
     if (hrcLoopCount > HRC_LOOP_BUDGET || w.Step >= HRC_PASS_CELLS)
     {
-      // Nothing of w.Cell is integrated yet: the next pass goes on here
-      // (unless the cell before was cut short).
-      if (!hrcLoopBudgetInsideCell && w.Cell < HRC_RESUMABLE_CELLS)
+      // Nothing of w.Cell is integrated yet: the next pass goes on here.
+      if (w.Cell < HRC_RESUMABLE_CELLS)
       {
         w.ExitRecord = hrcResumeRecord(w.T, w.Cell);
       }
       return false; // else exitRecord: truncated
     }
+    hrcCellLoopBudget = w.Step == 0 ? 4 * HRC_LOOP_BUDGET : HRC_LOOP_BUDGET;
 #endif
     hrcCellTopology(w.Cell, ids, topology);
     hrcCrossing exit = hrcExitCrossing(ids, topology, line, w.T, w.Stalled);
@@ -570,6 +579,21 @@ bool hrcWalkCells(inout hrcWalk w, hrcRay ray, hrcLine line, hrc_real anchorT, h
 #endif
     {
       hrcIntegrateCell(w.Cell, ids, ray, t0, tEnd, w.Acc, w.Track);
+    }
+#endif
+#ifdef HRC_LOOP_BUDGET
+    if (hrcLoopBudgetInsideCell)
+    {
+      // The cell's own loops reached the budget and nothing of it was kept:
+      // the next pass integrates it again from its entry, unless it was
+      // this pass's first cell, which would reach the budget again (the ray
+      // then stops, truncated). A projection's extreme is only the larger
+      // for a part of the cell taken twice.
+      if (w.Step > 0 && w.Cell < HRC_RESUMABLE_CELLS)
+      {
+        w.ExitRecord = hrcResumeRecord(w.T, w.Cell);
+      }
+      return false;
     }
 #endif
     if (w.Acc.Opacity >= stopOpacity || tExit >= tScene)

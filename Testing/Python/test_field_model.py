@@ -303,6 +303,35 @@ def test_gauss_image_is_within_its_tolerance_of_the_ground_truth():
 
 
 @pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
+@pytest.mark.parametrize("double", [False, True])
+def test_gpu_path_isoparametric_rays_over_the_loop_budget_go_on(double):
+    """On a twisted 12^3 lattice of mixed cells Newton's method in every cell
+    of a ray spends llvmpipe's loop budget (65,535 iterations an invocation):
+    there the shader's count of a ray's iterations (8 for each of the
+    isoparametric field's) stops a ray as it comes to a cell, or inside one,
+    whose part is then dropped, and the next pass goes on from that cell.
+    No ray may stop, and the GPU path's image is the CPU path's within the
+    float32 bound (the 5^3 lattice of the test below has no ray that long).
+    At 9db2005, which counted each iteration once and stopped a ray inside a
+    cell, 296 rays were reported truncated here in single precision."""
+    from paths import assert_within_float32_bound, gpu_and_cpu_images
+
+    grid = jittered(0.25, n=12, mixed=True)
+    camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
+
+    def configure(mapper):
+        mapper.SetUseDoublePrecision(double)
+        mapper.SetFieldModel(1)
+        mapper.SetNumberOfGaussPoints(2)
+        mapper.SetEarlyTerminationOpacity(1.0)
+    gpu_image, cpu_image, cells, gpu = gpu_and_cpu_images(grid, volume_for(grid), camera, 48, 40, configure)
+    print(f"{'fp64' if double else 'fp32'}: {gpu.GetLastNumberOfPasses()} passes, "
+          f"{gpu.GetLastNumberOfTruncatedRays()} truncated")
+    assert gpu.GetLastNumberOfTruncatedRays() == 0
+    assert_within_float32_bound(gpu_image, cpu_image, cells, "twisted 12^3 mixed lattice", 0.2)
+
+
+@pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
 @pytest.mark.parametrize("blend, double, mixed", [("composite", False, False), ("composite", True, False),
                                                   ("isosurface", False, False), ("maximum", True, False),
                                                   ("composite", False, True), ("composite", True, True)])
