@@ -411,10 +411,12 @@ struct vtkHexahedralRayCastMapper::vtkInternals
       // llvmpipe's loop budget (vtkHexahedralRayCastFS.glsl): 65,535
       // iterations for the 8 pixels it shades together, whose loops run
       // while any of them is in one; a ray counts its own, so it stops at an
-      // eighth of that. That count misses many of the loops' iterations
-      // (down a column of cells llvmpipe ends the walk after 500 to 600
-      // cells, before the count reaches its budget), so a pass also walks
-      // at most 256 cells of a ray, and the next pass goes on from there.
+      // eighth of that (the isoparametric field's iterations count 8 each,
+      // vtkHexahedralIsoparametric.glsl). That count misses many of the
+      // loops' iterations (down a column of cells llvmpipe ends the walk
+      // after 500 to 600 cells, before the count reaches its budget), so a
+      // pass also walks at most 256 cells of a ray, and the next pass goes
+      // on from there.
       variant += "#define HRC_LOOP_BUDGET 8000\n#define HRC_PASS_CELLS 256\n";
     }
     return variant;
@@ -1045,8 +1047,9 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     // Only where the entry pass kept an entry: the entry depth is below 1
     // there and 1 (cleared) elsewhere, and the quad is drawn at depth 1. The
     // test, made before shading (this pass writes no depth), passes over the
-    // pixels without one; a discard only masks a lane, and on llvmpipe a
-    // later pass with a few entering rays took 9 % of the first's time.
+    // pixels without one; a discard only masks a lane, and on llvmpipe the
+    // integration pass of a later pass with one entering ray took 8 % of
+    // the first pass's time.
     state->vtkglDepthMask(GL_FALSE);
     state->vtkglEnable(GL_DEPTH_TEST);
     state->vtkglDepthFunc(GL_GREATER);
@@ -1120,9 +1123,10 @@ struct vtkHexahedralRayCastMapper::vtkInternals
   }
 
   // The smallest box (x, y, width, height) that holds the pixels whose rays
-  // can enter again after the pass that wrote Exits[read]: those that left
-  // the mesh, or stopped at the step bound (their exit's first channel is
-  // below 3e38, the mark of a ray that is done); false if there are none.
+  // can enter again or go on after the pass that wrote Exits[read]: those
+  // that left the mesh, stopped for the loop budget or at the step bound
+  // (their exit's first channel is below 3e38, the mark of a ray that is
+  // done); false if there are none.
   // On a software rasterizer the later entry passes draw only there: on
   // llvmpipe an entry pass costs about the same wherever its fragments are
   // discarded (10 ms at 256 x 256 on the combustor), and after the second
@@ -1133,7 +1137,7 @@ struct vtkHexahedralRayCastMapper::vtkInternals
     const int width = this->Size[0], height = this->Size[1];
     this->ExitTs.resize(static_cast<size_t>(width) * height);
     this->Exits[read]->Activate();
-    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    this->Window->GetState()->vtkglPixelStorei(GL_PACK_ALIGNMENT, 4);
     glGetTexImage(GL_TEXTURE_2D, 0, GL_RED, GL_FLOAT, this->ExitTs.data());
     this->Exits[read]->Deactivate();
     int low[2] = { width, height }, high[2] = { -1, -1 };

@@ -628,7 +628,7 @@ bool hrcIsoMakePieces(hrc_real t0, hrc_real t1, hrc_real tolerance)
     if (hrcLoopCount > hrcCellLoopBudget)
     {
       hrcLoopBudgetInsideCell = true;
-      return false; // the walk ends the ray as truncated
+      return false; // the cell's part is dropped; the walk goes on from it in the next pass
     }
 #endif
     int top = --hrcIsoStackTop;

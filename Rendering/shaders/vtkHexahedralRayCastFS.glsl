@@ -27,10 +27,12 @@
 // implementation's loop budget (HRC_LOOP_BUDGET, on llvmpipe: it ends the
 // loops of an invocation after 65,535 of their iterations together,
 // silently). There a pass also walks at most HRC_PASS_CELLS cells of a ray.
-// A ray that reaches either as it comes to a cell goes on from that cell in
-// the next pass (hrcResumeRecord); one that reaches the budget inside a cell
-// (the isoparametric field's loops) stops there and is reported as
-// truncated, as at the step bound. The shared kernels tick at HRC_LOOP_TICK.
+// A ray that reaches either as it comes to a cell, or reaches the budget
+// inside one (the isoparametric field's loops; the cell's part is dropped),
+// goes on from that cell in the next pass (hrcStopForNextPass). A pass's
+// first cell may count to 4 times the budget; a ray that reaches that stops
+// and is reported as truncated, as at the step bound. The shared kernels
+// tick at HRC_LOOP_TICK.
 #ifdef HRC_LOOP_BUDGET
 int hrcLoopCount = 0;
 bool hrcLoopBudgetInsideCell = false; // a cell's own loop reached it
@@ -291,8 +293,8 @@ vec4 hrcExitRecord(hrc_real lineT, int cell)
   return vec4(high, middle, float(rest - hrc_real(middle)), float(cell));
 }
 
-// A ray that reached the loop budget (HRC_LOOP_BUDGET) as it came to a cell
-// goes on from there in the next pass: its record holds the line's t there
+// A ray that this pass stopped at a cell for the loop budget goes on from
+// there in the next pass: its record holds the line's t at the cell's entry
 // and -3 - the cell, exact below 2^24 cells (above, the ray stops as
 // truncated). The next entry pass keeps it with the depth 0 and the entry
 // record HRC_RESUME_ENTRY.
@@ -308,6 +310,11 @@ vec4 hrcResumeRecord(hrc_real lineT, int cell)
 bool hrcResumes(vec4 record)
 {
   return record.a <= -3.0;
+}
+
+int hrcResumeCell(vec4 record)
+{
+  return int(-3.0 - record.a);
 }
 
 // (An entry at the exit's t counts only through a triangle the line
@@ -532,6 +539,19 @@ struct hrcWalk
   vec4 ExitRecord;
 };
 
+#ifdef HRC_LOOP_BUDGET
+// Ends this pass's walk at w.Cell, of which nothing is kept: the next pass
+// goes on from there where it can (else the ray stops, truncated).
+bool hrcStopForNextPass(inout hrcWalk w, bool canGoOn)
+{
+  if (canGoOn && w.Cell < HRC_RESUMABLE_CELLS)
+  {
+    w.ExitRecord = hrcResumeRecord(w.T, w.Cell);
+  }
+  return false;
+}
+#endif
+
 // Walks from w.Cell, entered at w.T, integrating each cell, until the ray
 // is done (opaque, at the scene's depth, at the step bound, or with no
 // way out of a cell: false, w.ExitRecord says which) or leaves the mesh
@@ -548,12 +568,7 @@ bool hrcWalkCells(inout hrcWalk w, hrcRay ray, hrcLine line, hrc_real anchorT, h
 #ifdef HRC_LOOP_BUDGET
     if (hrcLoopCount > HRC_LOOP_BUDGET || w.Step >= HRC_PASS_CELLS)
     {
-      // Nothing of w.Cell is integrated yet: the next pass goes on here.
-      if (w.Cell < HRC_RESUMABLE_CELLS)
-      {
-        w.ExitRecord = hrcResumeRecord(w.T, w.Cell);
-      }
-      return false; // else exitRecord: truncated
+      return hrcStopForNextPass(w, true); // nothing of w.Cell is integrated yet
     }
     hrcCellLoopBudget = w.Step == 0 ? 4 * HRC_LOOP_BUDGET : HRC_LOOP_BUDGET;
 #endif
@@ -584,16 +599,11 @@ bool hrcWalkCells(inout hrcWalk w, hrcRay ray, hrcLine line, hrc_real anchorT, h
 #ifdef HRC_LOOP_BUDGET
     if (hrcLoopBudgetInsideCell)
     {
-      // The cell's own loops reached the budget and nothing of it was kept:
+      // The cell's own loops reached the budget and its part was dropped:
       // the next pass integrates it again from its entry, unless it was
-      // this pass's first cell, which would reach the budget again (the ray
-      // then stops, truncated). A projection's extreme is only the larger
-      // for a part of the cell taken twice.
-      if (w.Step > 0 && w.Cell < HRC_RESUMABLE_CELLS)
-      {
-        w.ExitRecord = hrcResumeRecord(w.T, w.Cell);
-      }
-      return false;
+      // this pass's first cell, which would reach the budget again. A
+      // projection's extreme is only the larger for a part taken twice.
+      return hrcStopForNextPass(w, w.Step > 0);
     }
 #endif
     if (w.Acc.Opacity >= stopOpacity || tExit >= tScene)
@@ -737,7 +747,7 @@ void main()
     // From the cell where the last pass stopped the ray, at its t there
     // (the triangle above is only a stand-in).
     vec4 stopped = texelFetch(previousExits, pixel, 0);
-    cell = int(-3.0 - stopped.a);
+    cell = hrcResumeCell(stopped);
     tLine = (hrc_real(stopped.r) + hrc_real(stopped.g)) + hrc_real(stopped.b);
     startsInside = false;
   }

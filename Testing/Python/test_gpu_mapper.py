@@ -653,13 +653,15 @@ def test_rays_over_the_loop_budget_go_on_in_the_next_pass():
     of cells, after 500 to 600 of them), a pass walks at most 256 cells of a
     ray and the next pass goes on from the cell where it stopped. Down 4 x 4
     columns of 300, 600 and 1,200 cells no ray stops, the image is the CPU
-    path's within the float32 bound in both precisions, and a software
-    rasterizer takes one pass for every 256 cells. Elsewhere there is no cap
-    and one pass."""
+    path's within the float32 bound in both precisions (and with the
+    maximum intensity projection, whose extreme so far each pass carries),
+    and a software rasterizer takes one pass for every 256 cells. Elsewhere
+    there is no cap and one pass."""
     from paths import assert_within_float32_bound, gpu_and_cpu_images
 
     window, _ = shared_data.shared_offscreen_window(16, 16)
-    for length, double in ((300, False), (600, False), (600, True), (1200, False)):
+    for length, double, maximum in ((300, False, False), (600, False, False), (600, True, False),
+                                    (600, False, True), (1200, False, False)):
         grid, volume, camera = shared_data.column(length)
         camera.SetClippingRange(0.1, 4.0 * length)
 
@@ -667,12 +669,15 @@ def test_rays_over_the_loop_budget_go_on_in_the_next_pass():
             mapper.SetNumberOfGaussPoints(2)
             mapper.SetEarlyTerminationOpacity(1.0)
             mapper.SetUseDoublePrecision(double)
+            if maximum:
+                mapper.SetBlendModeToMaximumIntensity()
         gpu_image, cpu_image, cells, gpu = gpu_and_cpu_images(grid, volume, camera, 16, 16, configure)
         software = hexraycast.vtkHexahedralRayCastMapper.IsSoftwareRenderer(window)  # once drawn in
         truncated = gpu.GetLastNumberOfTruncatedRays()
         passes = gpu.GetLastNumberOfPasses()
         through = int((cells >= length).sum())  # CPU rays across every cell
-        print(f"{length} cells{' (fp64)' if double else ''}: {truncated} rays stopped, {passes} passes, "
+        print(f"{length} cells{' (fp64)' if double else ''}{' (maximum)' if maximum else ''}: "
+              f"{truncated} rays stopped, {passes} passes, "
               f"{through} cross the whole column")
         assert through > 0 and truncated == 0
         assert passes == (-(-length // 256) if software else 1)
