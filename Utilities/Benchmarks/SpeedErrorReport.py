@@ -351,6 +351,37 @@ def job_gpu(job, grid, volume, camera, truth):
     return rows
 
 
+def job_walk(job, grid, volume, camera):
+    """This mapper as created (2 Gauss points), its transfer function made
+    transparent: every cell is crossed without integrating, so the frame is
+    the walk's and the boundary searches' alone. Split against the default
+    row's frame, it says where a cell step's time goes."""
+    import hexraycast
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+    from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty
+
+    size = job["size"]
+    window, renderer = shared_data.shared_offscreen_window(size, size)
+    renderer.SetActiveCamera(camera)
+    renderer.SetBackground(0, 0, 0)
+    low, high = grid.GetPointData().GetScalars().GetRange()
+    transparent = vtkPiecewiseFunction()
+    transparent.AddPoint(low, 0.0)
+    transparent.AddPoint(high, 0.0)
+    prop = vtkVolumeProperty()
+    prop.DeepCopy(volume.GetProperty())
+    prop.SetScalarOpacity(transparent)
+    clear = vtkVolume()
+    clear.SetProperty(prop)
+    mapper = ray_cast_mapper(grid, "default", 2, False, CREATED_STOP)
+    first, times, _ = timed_frames(window, renderer, clear, mapper, job)
+    steps = mapper.GetLastNumberOfCellSteps()
+    renderer.RemoveAllViewProps()
+    return dict(path=path_name(mapper), first=first, median=statistics.median(times), frames=len(times),
+                steps=steps, skipped=mapper.GetLastNumberOfSkippedCells(),
+                ns_per_step=statistics.median(times) * os.cpu_count() / steps * 1e9 if steps else None)
+
+
 def job_field_models(job, grid, volume, camera, truth, iso_truth):
     """This mapper as created (the default render mode, fp32, its own Gauss
     points and early termination) in each field model of the job, each a new
@@ -486,6 +517,8 @@ def worker(job):
             result = job_cpu(job, grid, volume, camera, truth)
         elif job["kind"] == "gpu":
             result = job_gpu(job, grid, volume, camera, truth)
+        elif job["kind"] == "walk":
+            result = job_walk(job, grid, volume, camera)
         elif job["kind"] == "field-models":
             result = job_field_models(job, grid, volume, camera, truth,
                                       np.load(truth_path(job, ISOPARAMETRIC)))
@@ -558,14 +591,23 @@ def gpu_configs(smoke, reduced=False):
 
 def plan(case, size, smoke):
     """The jobs of one case and size, in order. At 512^2 and in the scale
-    series a reduced set (REDUCED_TEXT) keeps the run within its budget."""
+    series a reduced set (REDUCED_TEXT) keeps the run within its budget, and
+    above 512^2 a smaller one (LARGE_TEXT)."""
     reduced = not smoke and (size > 256 or case in SCALE_CASES)
-    jobs = [{"kind": "truth"}, {"kind": "cpu", "configs": [["cpu-adaptive", "adaptive", 0],
-                                                           ["cpu-gauss-3", "gauss", 3]]}]
-    jobs += [{"kind": "gpu", "configs": group} for group in gpu_configs(smoke, reduced)]
+    large = not smoke and size > 512
+    jobs = [{"kind": "truth"}]
+    if not large:
+        jobs += [{"kind": "cpu", "configs": [["cpu-adaptive", "adaptive", 0], ["cpu-gauss-3", "gauss", 3]]}]
+    groups = gpu_configs(smoke, reduced)
+    if large:  # the default mapper and the CPU path forced: the GPU path on llvmpipe is left out
+        groups = [g for g in groups if len(g[0]) > 5 and g[0][5] in ("default", "cpu")]
+    jobs += [{"kind": "gpu", "configs": group} for group in groups]
+    jobs += [{"kind": "walk"}]
     peers = ["pt", "bunyk", "bunyk-fix", "zsweep", "zsweep-fix"]
     if smoke:
         peers += ["resample-64"]
+    elif large:
+        peers = ["pt", "bunyk-fix", "resample-64", "resample-128"]
     elif reduced:
         peers = ["pt", "bunyk", "bunyk-fix", "resample-64", "resample-128"]
     else:
@@ -593,6 +635,15 @@ REDUCED_TEXT = (
     "as long (SampleStructGrid's took 26 s at 256^2 on this machine, so about the 100 s job limit at "
     "512^2), which would add some 5 minutes and take the run past about 95 minutes; at 256^2 the two "
     "jobs add about 2.")
+
+
+LARGE_TEXT = (
+    "Above 512^2 (1024^2: the shared meshes and the mixed lattice) a smaller set runs: this mapper as "
+    "created (the default render mode) and the CPU path forced, each with 2 and 3 Gauss points and the "
+    "default with level of detail 2 and 4; projected tetrahedra, Bunyk with the workaround, resampling "
+    "at 64^3 and 128^3. The GPU path forced is left out there: on llvmpipe it is 3 to 5 times slower "
+    "than the CPU path at 512^2, so its nine configurations would take the jobs past their limit; the "
+    "CPU reference's timing rows are left out too (its exact image is still made).")
 
 
 def job_name(job):
@@ -695,6 +746,8 @@ def run_cases(cases, sizes, args, log):
                     with open(truth_path(job, model) + ".json", "w") as f:
                         json.dump({k: record[k] for k in ("cells", "seconds", "covered",
                                                           "reference_bytes_per_cell")}, f)
+                elif job["kind"] == "walk":
+                    record["walk"] = out["result"]  # not a configuration: no rows, no front
                 else:
                     record["rows"] = out["result"]
                 records.append(record)
@@ -803,6 +856,85 @@ def config_table(rows):
                      f"{fmt(r.get('rmse_8bit'))} | {bytes_text} | {r['peak_rss_mib']:.0f} | "
                      f"{'; '.join(notes)} |")
     return lines
+
+
+TARGET_PEERS = ("pt", "bunyk", "bunyk-fix", "zsweep", "zsweep-fix")
+TARGET_STEP_NS = 70.0  # the fastest-path issue's cell step on the blunt fin at 256^2, 2 Gauss points
+TARGET_RMSE = 1e-5
+
+
+def walk_of(records, case, size):
+    """The walk job's result for a case and size (job_walk), or None."""
+    found = [r["walk"] for r in records if r["case"] == case and r["size"] == size and "walk" in r]
+    return found[0] if found else None
+
+
+def target_lines(records, cases, sizes, summaries):
+    """The "Targets" section: the mapper as created (2 Gauss points) against
+    the fastest of projected tetrahedra, Bunyk and Z-sweep of the same run,
+    at every case and size; its cell step split into the walk (the walk
+    job's frame per step) and the rest; the blunt fin's step against 70 ns;
+    and the equal-error view, from the summaries."""
+    lines = ["## Targets of the fastest-path issue", "",
+             "The mapper as created (`default-fp32-local-2`) against the fastest of projected "
+             "tetrahedra, Bunyk and Z-sweep (as they are or with the workaround) in the same run. "
+             "*Walk*: the same mapper with a transparent transfer function (every cell crossed "
+             "without integrating: the exit tests, the boundary searches and the loop), per cell "
+             "step it counted; *integration*: the rest of the default row's step. *Needs*: how many "
+             "times faster the default frame would have to be to beat that peer.", "",
+             "| case | size | default s (path) | RGB RMSE | fastest peer s | peer / default | ns per step "
+             "per core | walk ns | integration ns | faster than every peer |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    met, missed, accurate, total, walk_shares = [], [], 0, 0, []
+    for c in cases:
+        for size in sizes:
+            rows = {r["key"]: r for r in rows_of(records, c, size)}
+            default = rows.get("default-fp32-local-2")
+            peers = [rows[k] for k in TARGET_PEERS if k in rows]
+            if default is None or not peers:
+                continue
+            peer = min(peers, key=lambda r: r["median"])
+            ratio = peer["median"] / default["median"]
+            total += 1
+            accurate += default["rmse"] <= TARGET_RMSE
+            (met if ratio > 1.0 else missed).append((c, size, ratio))
+            step = default.get("ns_per_step")
+            walk = walk_of(records, c, size)
+            walk_ns = walk["ns_per_step"] if walk and walk.get("path") == "CPU" else None
+            rest = step - walk_ns if step and walk_ns else None
+            if step and walk_ns:
+                walk_shares.append(walk_ns / step)
+            lines.append(f"| {case_title(c)} | {size} | {fmt(default['median'])} ({default.get('path', '?')}) | "
+                         f"{fmt(default['rmse'])} | {peer['key']} {fmt(peer['median'])} | {ratio:.2f}x | "
+                         f"{f'{step:.0f}' if step else '-'} | {f'{walk_ns:.0f}' if walk_ns else '-'} | "
+                         f"{f'{rest:.0f}' if rest else '-'} | "
+                         f"{'yes' if ratio > 1.0 else f'no: needs {1.0 / ratio:.2f}x'} |")
+    if not total:
+        return []
+    lines.append("")
+    lines.append(f"- Faster than every peer in {len(met)} of {total} (case, size) pairs; RGB RMSE at most "
+                 f"{TARGET_RMSE:g} in {accurate} of {total}.")
+    for size in sizes:
+        lost = [f"{case_title(c)} ({1.0 / ratio:.2f}x)" for c, s, ratio in missed if s == size]
+        if lost:
+            lines.append(f"- {size}^2, missed (the speed-up each would need): {', '.join(lost)}.")
+    blunt = {r["key"]: r for r in rows_of(records, "bluntfin", 256)}.get("default-fp32-local-2")
+    if blunt and blunt.get("ns_per_step"):
+        step = blunt["ns_per_step"]
+        lines.append(f"- The blunt fin's cell step at 256^2: {step:.0f} ns per core against "
+                     f"{TARGET_STEP_NS:.0f}: " + ("met." if step <= TARGET_STEP_NS else
+                                                  f"missed by {step / TARGET_STEP_NS:.1f} times."))
+    if walk_shares:
+        walk_shares.sort()
+        lines.append(f"- Where a step's time goes: the walk is {walk_shares[0]:.0%} to {walk_shares[-1]:.0%} "
+                     f"of it (median {statistics.median(walk_shares):.0%}), the integration the rest.")
+    views = [(k, sm) for k, sm in summaries.items() if sm.get("fastest_ours")]
+    if views:
+        ratios = [sm["accurate_peer"]["median"] / sm["fastest_ours"]["median"] for _, sm in views]
+        lines.append(f"- Equal-error view (this mapper's fastest configuration at or below the most accurate "
+                     f"peer's error): faster in {sum(r > 1.0 for r in ratios)} of {len(ratios)}, "
+                     f"{min(ratios):.2f}x to {max(ratios):.2f}x.")
+    return lines + [""]
 
 
 def field_model_lines(records, cases, sizes):
@@ -1110,6 +1242,7 @@ def write_report(records, cases, sizes, args, renderer, load_start, load_end, wa
                          f"{equal} |")
     lines += ["", "Configuration keys: `fp32-local-3` = this mapper, single precision, 3 Gauss points, "
               "local frame; `global` = the seed's global coefficients.", ""]
+    lines += target_lines(records, cases, sizes, summaries)
     lines += field_model_lines(records, cases, sizes)
 
     failures = [r for r in records if "failed" in r or "skipped" in r]
@@ -1240,6 +1373,9 @@ def method_text(args):
         "that limit is skipped and listed below. The scale series runs at "
         f"{args.scale_size}^2 only. The adaptive CPU reference, the yardstick, is not on the fronts.",
         "- " + REDUCED_TEXT,
+        "- " + LARGE_TEXT,
+        "- The walk (the *Targets* section): the mapper as created with a transparent transfer function, "
+        "one job per case and size, its median frame per cell step it counted.",
         "- Early termination is off (opacity 1.0) for this mapper and the CPU reference, as in the exact "
         "image, so that their error is the integration's; VTK's customary stop at 0.99 is measured as "
         "its own configuration (`-et0.99`), a speed setting, and the mapper as created (`default-`, "
@@ -1282,6 +1418,17 @@ def smoke_checks(records, args):
                 problems.append(f"{key} RMSE {rows[key]['rmse']} is not sane")
     except KeyError as missing:
         problems.append(f"configuration {missing} not measured")
+    # The walk job: its cells crossed without integrating (the transparent
+    # transfer function made every cell invisible; a step of zero length, at
+    # a face or an edge, is neither integrated nor skipped), and the section
+    # written.
+    walk = walk_of(records, records[0]["case"], records[0]["size"])
+    if walk is None:
+        problems.append("the walk job did not run")
+    elif walk["path"] == "CPU" and not (walk["steps"] > 0 and walk["skipped"] >= 0.99 * walk["steps"]):
+        problems.append(f"walk job: {walk['skipped']} of {walk['steps']} cell steps skipped")
+    if os.path.isfile(report) and "## Targets of the fastest-path issue" not in open(report).read():
+        problems.append("report.md has no Targets section")
     # The field models: both measured and finite, and where the two fields
     # differ (the default smoke case, a jittered lattice, in every cell) the
     # isoparametric model nearer its own exact image than the fitted one.
@@ -1338,7 +1485,7 @@ def main():
         args.fresh = True
     else:
         cases = args.cases or DATA_CASES + MIXED_CASES + SCALE_CASES
-        sizes = args.sizes or [256, 512]
+        sizes = args.sizes or [256, 512, 1024]
     args.output = os.path.abspath(args.output)
     args.cache = os.path.abspath(args.cache)
     os.makedirs(args.cache, exist_ok=True)
