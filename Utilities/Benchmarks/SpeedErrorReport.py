@@ -680,8 +680,11 @@ def run_cases(cases, sizes, args, log):
     previous = {}  # jobs measured by an earlier, interrupted invocation (--reuse)
     if args.reuse:
         for r in json.load(open(args.reuse)):
-            if "rows" in r and not r.get("reused") and r["case"] in cases and "failed" not in r:
-                previous[(r["case"], r["size"], r["job"])] = r
+            # Measured jobs (rows, or the walk's result) and jobs stopped at
+            # their limit are kept; a stopped job's configurations that it
+            # finished come in a record of their own, before its failure.
+            if not r.get("reused") and r["case"] in cases and ("rows" in r or "walk" in r or "failed" in r):
+                previous.setdefault((r["case"], r["size"], r["job"]), []).append(r)
     for case in cases:
         for size in sizes:
             if case in SCALE_CASES and size > args.scale_size:
@@ -704,9 +707,12 @@ def run_cases(cases, sizes, args, log):
                     continue
                 limit = args.job_limit * (2 if job["kind"] == "gpu" else 1)
                 reused = previous.get((case, size, name))
-                if reused is not None:
-                    records.append(dict(reused, reused=True))
-                    history[(name, case, size, reused["cells"])] = reused["wall"] / len(job.get("configs", [1]))
+                if reused:
+                    for r in reused:
+                        records.append(dict(r, reused=True))
+                        if r.get("cells"):
+                            cells = r["cells"]
+                            history[(name, case, size, cells)] = r["wall"] / len(job.get("configs", [1]))
                     log(f"{case} {size} {name}: reused from the earlier invocation")
                     continue
                 guess = predicted_seconds(job, history, case, size, cells or 1) if cells else None
@@ -885,13 +891,19 @@ def target_lines(records, cases, sizes, summaries):
              "| case | size | default s (path) | RGB RMSE | fastest peer s | peer / default | ns per step "
              "per core | walk ns | integration ns | faster than every peer |",
              "|---|---|---|---|---|---|---|---|---|---|"]
-    met, missed, accurate, total, walk_shares = [], [], 0, 0, []
+    met, missed, unmeasured, accurate, total, walk_shares, above = [], [], [], 0, 0, [], []
     for c in cases:
         for size in sizes:
             rows = {r["key"]: r for r in rows_of(records, c, size)}
             default = rows.get("default-fp32-local-2")
             peers = [rows[k] for k in TARGET_PEERS if k in rows]
-            if default is None or not peers:
+            if default is None:
+                continue
+            if not peers:
+                unmeasured.append((c, size))
+                lines.append(f"| {case_title(c)} | {size} | {fmt(default['median'])} "
+                             f"({default.get('path', '?')}) | {fmt(default['rmse'])} | none measured "
+                             "(see *Failures, skips and limits*) | - | - | - | - | - |")
                 continue
             peer = min(peers, key=lambda r: r["median"])
             ratio = peer["median"] / default["median"]
@@ -902,7 +914,10 @@ def target_lines(records, cases, sizes, summaries):
             walk = walk_of(records, c, size)
             walk_ns = walk["ns_per_step"] if walk and walk.get("path") == "CPU" else None
             rest = step - walk_ns if step and walk_ns else None
-            if step and walk_ns:
+            if rest is not None and rest < 0:
+                above.append(f"{case_title(c)} at {size}^2")
+                rest = None
+            elif rest is not None:
                 walk_shares.append(walk_ns / step)
             lines.append(f"| {case_title(c)} | {size} | {fmt(default['median'])} ({default.get('path', '?')}) | "
                          f"{fmt(default['rmse'])} | {peer['key']} {fmt(peer['median'])} | {ratio:.2f}x | "
@@ -924,10 +939,17 @@ def target_lines(records, cases, sizes, summaries):
         lines.append(f"- The blunt fin's cell step at 256^2: {step:.0f} ns per core against "
                      f"{TARGET_STEP_NS:.0f}: " + ("met." if step <= TARGET_STEP_NS else
                                                   f"missed by {step / TARGET_STEP_NS:.1f} times."))
+    if unmeasured:
+        lines.append("- No peer measured (each predicted over its job limit): " +
+                     ", ".join(f"{case_title(c)} at {size}^2" for c, size in unmeasured) + ".")
     if walk_shares:
         walk_shares.sort()
         lines.append(f"- Where a step's time goes: the walk is {walk_shares[0]:.0%} to {walk_shares[-1]:.0%} "
                      f"of it (median {statistics.median(walk_shares):.0%}), the integration the rest.")
+    if above:
+        lines.append("- The walk job's step came out above the default row's (no split; the two are "
+                     "separate frames, and these are frames of 10 to 30 ms): "
+                     + ", ".join(above) + ".")
     views = [(k, sm) for k, sm in summaries.items() if sm.get("fastest_ours")]
     if views:
         ratios = [sm["accurate_peer"]["median"] / sm["fastest_ours"]["median"] for _, sm in views]
@@ -1086,6 +1108,7 @@ def plot_scaling(records, cases, sizes, path):
         log_log_axes(ax, "cells", "s", f"{title}, scale series, {min(sizes)}^2")
         ax.legend(fontsize=6)
     data = [c for c in cases if c not in SCALE_CASES]
+    low, high = sorted(sizes)[:2] if len(sizes) > 1 else (sizes[0], sizes[0])  # most keys run at both
     for key, label in picks.items():
         ratios = []
         for c in data:
@@ -1094,12 +1117,12 @@ def plot_scaling(records, cases, sizes, path):
                 for r in rows_of(records, c, s):
                     if r["key"] == key:
                         t[s] = r["median"]
-            if len(t) == 2:
-                ratios.append(t[max(sizes)] / t[min(sizes)])
+            if low in t and high in t:
+                ratios.append(t[high] / t[low])
         if ratios:
             axes[2].scatter([label] * len(ratios), ratios, s=12)
-    axes[2].axhline((max(sizes) / min(sizes)) ** 2, color="k", lw=0.6, ls="--", label="pixel ratio")
-    axes[2].set_ylabel(f"median frame time {max(sizes)}^2 / {min(sizes)}^2")
+    axes[2].axhline((high / low) ** 2, color="k", lw=0.6, ls="--", label="pixel ratio")
+    axes[2].set_ylabel(f"median frame time {high}^2 / {low}^2")
     axes[2].set_title("image-size scaling, one point per data case", fontsize=9)
     axes[2].tick_params(axis="x", labelrotation=35, labelsize=6)
     axes[2].legend(fontsize=6)
@@ -1203,10 +1226,11 @@ def write_report(records, cases, sizes, args, renderer, load_start, load_end, wa
     lines += machine_lines(args, renderer, load_start, load_end, wall)
     reused = [r for r in records if r.get("reused")]
     if reused:
-        lines.append(f"- The run was made in two invocations of the same code: the first was stopped "
-                     f"(its cross-mesh time prediction skipped jobs it should not have) and "
-                     f"{len(reused)} jobs it had finished ({', '.join(sorted({r['case'] for r in reused}))}) "
-                     "were kept (`--reuse`); the wall time above is the second invocation's.")
+        fresh = sum(1 for r in records if not r.get("reused") and not r.get("cached") and "wall" in r)
+        lines.append(f"- The run was made in two invocations: {len(reused)} job records "
+                     f"({', '.join(sorted({r['case'] for r in reused}))}) come from an earlier one and were "
+                     f"kept (`--reuse`), {fresh} jobs were measured by this one; the wall time and the load "
+                     "above are this invocation's." + (f" {args.reuse_why}" if args.reuse_why else ""))
     lines.append("")
     lines += method_text(args) + [""]
 
@@ -1473,6 +1497,8 @@ def main():
     parser.add_argument("--fresh", action="store_true", help="recompute cached exact images")
     parser.add_argument("--reuse", help="results-partial.json of an interrupted run: its finished jobs "
                         "are kept, not measured again (the report says which)")
+    parser.add_argument("--reuse-why", default=None, help="why the earlier invocation's jobs were kept (a "
+                        "sentence for the report)")
     args = parser.parse_args()
     if args.worker:
         worker(json.loads(args.worker))
