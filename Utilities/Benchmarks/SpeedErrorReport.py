@@ -509,7 +509,9 @@ def worker(job):
 
     grid = load_case(job["case"])
     volume, camera = scene(grid)
-    if job["kind"] in TRUTH_MODELS:
+    if job["kind"] == "renderer":  # the OpenGL renderer's name alone (want_renderer)
+        result = None
+    elif job["kind"] in TRUTH_MODELS:
         result = job_truth(job, grid, volume, camera, TRUTH_MODELS[job["kind"]])
     else:
         truth = np.load(truth_path(job))
@@ -760,6 +762,10 @@ def run_cases(cases, sizes, args, log):
                 log(f"{case} {size} {name}: {wall:.1f} s")
                 with open(os.path.join(args.cache, "results-partial.json"), "w") as f:
                     json.dump(records, f)
+    if renderer is None and records:  # every job reused: ask for the renderer's name on its own
+        out, _, _, _ = run_job(dict(kind="renderer", case=records[0]["case"], size=records[0]["size"],
+                                    want_renderer=True), args.job_limit, log)
+        renderer = out.get("renderer") if out else None
     return records, renderer
 
 
