@@ -531,6 +531,7 @@ def worker(job):
     if job.get("want_renderer"):
         from hexraycast import scenes
         window, _ = shared_data.shared_offscreen_window(job["size"], job["size"])
+        window.Render()  # a context to report (the renderer job has drawn nothing before)
         caps = window.ReportCapabilities()
         out["renderer"] = caps.split("OpenGL renderer string:")[-1].split("\n")[0].strip()
     print("RESULT " + json.dumps(out), flush=True)
