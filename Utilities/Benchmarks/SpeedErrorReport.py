@@ -1460,6 +1460,15 @@ def smoke_checks(records, args):
         problems.append(f"walk job: {walk['skipped']} of {walk['steps']} cell steps skipped")
     if os.path.isfile(report) and "## Targets of the fastest-path issue" not in open(report).read():
         problems.append("report.md has no Targets section")
+    # The plan above 512^2 (LARGE_TEXT), which the smoke run does not reach.
+    large = plan("hexa", 1024, False)
+    kinds = [j["kind"] for j in large]
+    modes = {c[5] for j in large if j["kind"] == "gpu" for c in j["configs"] if len(c) > 5}
+    forced_gpu = [c[0] for j in large if j["kind"] == "gpu" for c in j["configs"] if len(c) <= 5]
+    if kinds[0] != "truth" or "walk" not in kinds or "cpu" in kinds or forced_gpu or modes != {"default", "cpu"}:
+        problems.append(f"the 1024^2 plan is not LARGE_TEXT's: {kinds}, modes {modes}, GPU forced {forced_gpu}")
+    if [k for k in kinds if k not in ("truth", "gpu", "walk")] != ["pt", "bunyk-fix", "resample-64", "resample-128"]:
+        problems.append(f"the 1024^2 plan's peers: {kinds}")
     # The field models: both measured and finite, and where the two fields
     # differ (the default smoke case, a jittered lattice, in every cell) the
     # isoparametric model nearer its own exact image than the fitted one.
