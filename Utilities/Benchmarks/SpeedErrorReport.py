@@ -9,8 +9,13 @@ series, written as a Markdown report with plots.
     ... SpeedErrorReport.py --smoke --output build/SpeedErrorReportSmoke   (CI: one small jittered lattice, 64^2)
 
 Method
-- One case = one mesh, one image size, one camera (scenes.make_camera, 40/25
-  degrees, zoom 1.2) and one transfer function (scenes.data_volume).
+- One case = one mesh, one image size (256^2, 512^2 and 1024^2 unless
+  --sizes says otherwise; fewer configurations at the larger sizes), one
+  camera (scenes.make_camera, 40/25 degrees, zoom 1.2) and one transfer
+  function (scenes.data_volume).
+- The walk: the mapper as created with a transparent transfer function, its
+  frame per counted cell step (the walk and the boundary searches alone);
+  the Targets section splits the default row's step with it.
 - The exact image is the CPU reference in ADAPTIVE mode (tolerance 1e-10),
   computed once per case and size and cached under the cache folder.
 - Field models (at 256^2 and below): a second exact image, the same in the
@@ -356,7 +361,6 @@ def job_walk(job, grid, volume, camera):
     transparent: every cell is crossed without integrating, so the frame is
     the walk's and the boundary searches' alone. Split against the default
     row's frame, it says where a cell step's time goes."""
-    import hexraycast
     from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
     from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty
 
