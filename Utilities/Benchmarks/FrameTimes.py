@@ -20,11 +20,10 @@ import sys
 
 import hexraycast
 from hexraycast import scenes
-from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
 from vtkmodules.vtkRenderingCore import vtkVolume
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
-from report import path_name  # noqa: E402
+from report import make_transparent, path_name  # noqa: E402
 from FieldModelBenchmark import load  # noqa: E402  (the sample meshes and the jittered lattices)
 
 
@@ -50,11 +49,7 @@ def main():
     volume = vtkVolume()
     volume.SetProperty(scenes.data_volume(grid).GetProperty())
     if args.transparent:
-        low, high = grid.GetPointData().GetScalars().GetRange()
-        opacity = vtkPiecewiseFunction()
-        opacity.AddPoint(low, 0.0)
-        opacity.AddPoint(high, 0.0)
-        volume.GetProperty().SetScalarOpacity(opacity)
+        make_transparent(volume.GetProperty(), grid)
     volume.SetMapper(mapper)
     renderer.AddVolume(volume)
     window.Render()  # packing, uploads, shaders

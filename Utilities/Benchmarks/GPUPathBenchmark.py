@@ -33,17 +33,12 @@ def measure(name, size, frames, double, transparent, passes):
     import numpy as np
     from hexraycast import scenes
     from hexraycast.numpy_support import image_to_rgba
-    from report import ray_cast_mapper
-    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+    from report import make_transparent, ray_cast_mapper
 
     grid = shared_data.load(name)
     volume = scenes.data_volume(grid)
     if transparent:
-        low, high = grid.GetPointData().GetScalars().GetRange()
-        opacity = vtkPiecewiseFunction()
-        opacity.AddPoint(low, 0.0)
-        opacity.AddPoint(high, 0.0)
-        volume.GetProperty().SetScalarOpacity(opacity)
+        make_transparent(volume.GetProperty(), grid)
     camera = scenes.make_camera(grid.GetBounds(), 40.0, 25.0, 1.2)
     window, renderer = scenes.offscreen_window(volume, camera, size, size)
     out = {}

@@ -59,7 +59,7 @@ import time
 import numpy as np
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
-from report import CREATED_STOP, path_name, ray_cast_mapper, resample_to_image  # noqa: E402
+from report import CREATED_STOP, make_transparent, path_name, ray_cast_mapper, resample_to_image  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.normpath(os.path.join(HERE, "..", ".."))
@@ -283,6 +283,15 @@ def job_cpu(job, grid, volume, camera, truth):
     return rows
 
 
+def job_window(size, camera):
+    """The process's shared size x size window and renderer, with `camera`,
+    over black."""
+    window, renderer = shared_data.shared_offscreen_window(size, size)
+    renderer.SetActiveCamera(camera)
+    renderer.SetBackground(0, 0, 0)
+    return window, renderer
+
+
 def timed_frames(window, renderer, volume, mapper, job):
     """`mapper` alone in the window with the volume's property: its first
     frame's seconds, the seconds of the frames after it (more_frames), and
@@ -307,9 +316,7 @@ def job_gpu(job, grid, volume, camera, truth):
     import hexraycast
 
     size = job["size"]
-    window, renderer = shared_data.shared_offscreen_window(size, size)
-    renderer.SetActiveCamera(camera)
-    renderer.SetBackground(0, 0, 0)
+    window, renderer = job_window(size, camera)
     rows = []
     mesh = hexraycast.vtkHexahedralMesh()
     start = time.perf_counter()
@@ -361,20 +368,12 @@ def job_walk(job, grid, volume, camera):
     transparent: every cell is crossed without integrating, so the frame is
     the walk's and the boundary searches' alone. Split against the default
     row's frame, it says where a cell step's time goes."""
-    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
     from vtkmodules.vtkRenderingCore import vtkVolume, vtkVolumeProperty
 
-    size = job["size"]
-    window, renderer = shared_data.shared_offscreen_window(size, size)
-    renderer.SetActiveCamera(camera)
-    renderer.SetBackground(0, 0, 0)
-    low, high = grid.GetPointData().GetScalars().GetRange()
-    transparent = vtkPiecewiseFunction()
-    transparent.AddPoint(low, 0.0)
-    transparent.AddPoint(high, 0.0)
+    window, renderer = job_window(job["size"], camera)
     prop = vtkVolumeProperty()
     prop.DeepCopy(volume.GetProperty())
-    prop.SetScalarOpacity(transparent)
+    make_transparent(prop, grid)
     clear = vtkVolume()
     clear.SetProperty(prop)
     mapper = ray_cast_mapper(grid, "default", 2, False, CREATED_STOP)
@@ -391,9 +390,7 @@ def job_field_models(job, grid, volume, camera, truth, iso_truth):
     points and early termination) in each field model of the job, each a new
     mapper in the same window, against both exact images."""
     size = job["size"]
-    window, renderer = shared_data.shared_offscreen_window(size, size)
-    renderer.SetActiveCamera(camera)
-    renderer.SetBackground(0, 0, 0)
+    window, renderer = job_window(size, camera)
     rows = []
     for key, model in job["configs"]:
         mapper = ray_cast_mapper(grid, "default")
@@ -473,15 +470,13 @@ def job_peer(job, grid, volume, camera, truth):
 
     kind = job["kind"]
     size = job["size"]
-    window, renderer = shared_data.shared_offscreen_window(size, size)
-    renderer.SetActiveCamera(camera)
+    window, renderer = job_window(size, camera)
     mapper, converter, setup, ntets, gpu_bytes, note = peer_mapper(kind, grid)
     v = vtkVolume()
     v.SetProperty(converter(volume.GetProperty()) if converter else volume.GetProperty())
     v.SetMapper(mapper)
     renderer.RemoveAllViewProps()
     renderer.AddVolume(v)
-    renderer.SetBackground(0, 0, 0)
     first = scenes.timed_render(window) + setup
     black = window_rgb(window, size)
     renderer.SetBackground(1, 1, 1)
@@ -648,8 +643,9 @@ LARGE_TEXT = (
     "Above 512^2 (1024^2: the shared meshes and the mixed lattice) a smaller set runs: this mapper as "
     "created (the default render mode) and the CPU path forced, each with 2 and 3 Gauss points and the "
     "default with level of detail 2 and 4; projected tetrahedra, Bunyk with the workaround, resampling "
-    "at 64^3 and 128^3. The GPU path forced is left out there: on llvmpipe it is 3 to 5 times slower "
-    "than the CPU path at 512^2, so its nine configurations would take the jobs past their limit; the "
+    "at 64^3 and 128^3. The GPU path forced is left out there: on llvmpipe it is slower "
+    "than the CPU path at 512^2 (2.6 to 4.4 times in the run at 607ebc6), so its nine configurations would "
+    "take the jobs past their limit; the "
     "CPU reference's timing rows are left out too (its exact image is still made).")
 
 

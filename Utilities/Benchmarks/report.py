@@ -34,6 +34,19 @@ def ray_cast_mapper(grid, mode, gauss_points=None, double=False, stop=None):
     return mapper
 
 
+def make_transparent(prop, grid):
+    """Sets `prop`'s scalar opacity to 0 over `grid`'s scalar range: every
+    cell is then invisible, crossed without integrating, so that a frame
+    costs the walk and the boundary searches alone."""
+    from vtkmodules.vtkCommonDataModel import vtkPiecewiseFunction
+
+    low, high = grid.GetPointData().GetScalars().GetRange()
+    opacity = vtkPiecewiseFunction()
+    opacity.AddPoint(low, 0.0)
+    opacity.AddPoint(high, 0.0)
+    prop.SetScalarOpacity(opacity)
+
+
 def path_name(mapper):
     """"CPU" or "GPU", the path that drew the mapper's last frame ("?" before any)."""
     return {hexraycast.vtkHexahedralRayCastMapper.CPURenderMode: "CPU",
