@@ -28,7 +28,9 @@ Method
   memory it reports (ru_maxrss of the child) belongs to that method alone.
   A job that crashes or passes its time limit is recorded as such.
 - Times: the first frame (a new mapper: packing, tetrahedralisation or
-  resampling included) and the median of the frames after it.
+  resampling included) and the median of the frames after it; nanoseconds
+  per cell step per core from the cell steps the CPU path counts (for a
+  GPU-path row, those the CPU path counted in the same view).
 - Errors on float images against the exact image, over all pixels: RGB RMSE,
   RGB maximum, alpha RMSE. This mapper: its float capture (premultiplied RGBA
   of the volume). CPU reference: its double image. Peers only draw into the
@@ -845,6 +847,25 @@ def fmt(x, digits=3):
     return f"{x:.{digits}g}"
 
 
+def twin_step_ns(row, rows):
+    """A GPU-path row's nanoseconds per cell step per core, from the cell
+    steps the CPU path counted in the same view: the GPU path counts none,
+    and its GLSL twin of the walk crosses the same cells (ties apart). Taken
+    from a CPU-path row of the same case and size at full resolution with the
+    same early termination (the steps do not depend on the Gauss rule or the
+    coefficient frame); None for other rows or without such a row."""
+    if row.get("method") != GPU or row.get("path") != "GPU":
+        return None
+    stop = row["key"].partition("-et")[2]
+    counted = sorted((r for r in rows if r.get("path") == "CPU" and r.get("ns_per_step")
+                      and "-lod" not in r["key"] and r["key"].partition("-et")[2] == stop),
+                     key=lambda r: r["key"])
+    if not counted:
+        return None
+    cpu = counted[0]  # its steps = median x cores / ns per step
+    return cpu["ns_per_step"] * row["median"] / cpu["median"]
+
+
 def config_table(rows):
     lines = ["| configuration | first frame s | median frame s (frames) | ns per cell step per core "
              "| RGB RMSE | RGB max | alpha RMSE "
@@ -862,9 +883,10 @@ def config_table(rows):
             notes.append(f"{r['truncated']} truncated rays")
         b = r.get("bytes_per_cell")
         bytes_text = f"{b:.1f} ({r['bytes_note']})" if b is not None else r.get("bytes_note", "-")
-        steps = r.get("ns_per_step")  # CPU path only: its cell steps are counted
+        steps = r.get("ns_per_step")  # the CPU path counts its cell steps
+        twin = None if steps else twin_step_ns(r, rows)
         lines.append(f"| {r['label']} | {fmt(r['first'])} | {fmt(r['median'])} ({r['frames']}) | "
-                     f"{f'{steps:.0f}' if steps else '-'} | "
+                     f"{f'{steps:.0f}' if steps else f'{twin:.0f}*' if twin else '-'} | "
                      f"{fmt(r['rmse'])} | {fmt(r['max'])} | {fmt(r['alpha_rmse'])} | "
                      f"{fmt(r.get('rmse_8bit'))} | {bytes_text} | {r['peak_rss_mib']:.0f} | "
                      f"{'; '.join(notes)} |")
@@ -894,11 +916,14 @@ def target_lines(records, cases, sizes, summaries):
              "*Walk*: the same mapper with a transparent transfer function (every cell crossed "
              "without integrating: the exit tests, the boundary searches and the loop), per cell "
              "step it counted; *integration*: the rest of the default row's step. *Needs*: how many "
-             "times faster the default frame would have to be to beat that peer.", "",
+             "times faster the default frame would have to be to beat that peer. *Step the peer "
+             "allows*: the peer's frame per core, divided by the default row's counted cell steps (the "
+             "cost a step would have to come down to for the default frame to equal the peer's).", "",
              "| case | size | default s (path) | RGB RMSE | fastest peer s | peer / default | ns per step "
-             "per core | walk ns | integration ns | faster than every peer |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "per core | walk ns | integration ns | step the peer allows ns | faster than every peer |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     met, missed, unmeasured, accurate, total, walk_shares, above = [], [], [], 0, 0, [], []
+    allowed = []
     for c in cases:
         for size in sizes:
             rows = {r["key"]: r for r in rows_of(records, c, size)}
@@ -910,7 +935,7 @@ def target_lines(records, cases, sizes, summaries):
                 unmeasured.append((c, size))
                 lines.append(f"| {case_title(c)} | {size} | {fmt(default['median'])} "
                              f"({default.get('path', '?')}) | {fmt(default['rmse'])} | none measured "
-                             "(see *Failures, skips and limits*) | - | - | - | - | - |")
+                             "(see *Failures, skips and limits*) | - | - | - | - | - | - |")
                 continue
             peer = min(peers, key=lambda r: r["median"])
             ratio = peer["median"] / default["median"]
@@ -926,10 +951,13 @@ def target_lines(records, cases, sizes, summaries):
                 rest = None
             elif rest is not None:
                 walk_shares.append(walk_ns / step)
+            allows = step * ratio if step else None
+            if allows and ratio <= 1.0:
+                allowed.append((allows, step, c, size))
             lines.append(f"| {case_title(c)} | {size} | {fmt(default['median'])} ({default.get('path', '?')}) | "
                          f"{fmt(default['rmse'])} | {peer['key']} {fmt(peer['median'])} | {ratio:.2f}x | "
                          f"{f'{step:.0f}' if step else '-'} | {f'{walk_ns:.0f}' if walk_ns else '-'} | "
-                         f"{f'{rest:.0f}' if rest else '-'} | "
+                         f"{f'{rest:.0f}' if rest else '-'} | {f'{allows:.0f}' if allows else '-'} | "
                          f"{'yes' if ratio > 1.0 else f'no: needs {1.0 / ratio:.2f}x'} |")
     if not total:
         return []
@@ -940,6 +968,12 @@ def target_lines(records, cases, sizes, summaries):
         lost = [f"{case_title(c)} ({1.0 / ratio:.2f}x)" for c, s, ratio in missed if s == size]
         if lost:
             lines.append(f"- {size}^2, missed (the speed-up each would need): {', '.join(lost)}.")
+    if allowed:
+        allows, step, c, size = min(allowed)
+        lines.append(f"- To beat every peer measured, a step would have to cost at most {allows:.0f} ns per core "
+                     f"({case_title(c)} at {size}^2, now {step:.0f}: {step / allows:.1f} times less); where "
+                     f"it loses, the peers allow {min(a for a, *_ in allowed):.0f} to "
+                     f"{max(a for a, *_ in allowed):.0f} ns.")
     blunt = {r["key"]: r for r in rows_of(records, "bluntfin", 256)}.get("default-fp32-local-2")
     if blunt and blunt.get("ns_per_step"):
         step = blunt["ns_per_step"]
@@ -1379,7 +1413,11 @@ def method_text(args):
         f"- Times: *first frame* = a new mapper's first render, packing (this mapper), "
         "tetrahedralisation (projected tetrahedra, Bunyk, Z-sweep) or resampling included; *median* "
         f"= the median of the frames after it, at most {args.frames}, fewer (at least one) once they "
-        f"have taken {args.budget:g} s. A peer's over-white frame is one of them.",
+        f"have taken {args.budget:g} s. A peer's over-white frame is one of them. *ns per cell step "
+        "per core*: the median frame times the machine's cores over the cell steps the CPU path "
+        "counted in that frame; for the GPU path (which counts none; marked \\*), over the steps the "
+        "CPU path counted in the same view with the same early termination (the GLSL twin of the "
+        "walk crosses the same cells, ties apart), and on llvmpipe the cores are the CPU's.",
         "- Memory: GPU bytes per cell (see below); peak resident memory (ru_maxrss) of the "
         "subprocess that ran the method. Each peer, the CPU reference, and each precision and frame "
         "of this mapper (its 5 Gauss rules, which differ only in the shader) ran in a subprocess of "
