@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include "vtkHexahedralRayCastMapper.h"
 
+#include "vtkCallbackCommand.h"
 #include "vtkCamera.h"
 #include "vtkDoubleArray.h"
 #include "vtkEventForwarderCommand.h"
@@ -17,6 +18,7 @@
 #include "vtkImageData.h"
 #include "vtkMatrix4x4.h"
 #include "vtkObjectFactory.h"
+#include "vtkOutputWindow.h"
 #include "vtkOpenGLError.h"
 #include "vtkOpenGLFramebufferObject.h"
 #include "vtkOpenGLHelper.h"
@@ -93,6 +95,39 @@ void SetRealVectorUniform(vtkShaderProgram* program, const char* name, const dou
   }
   const float f[3] = { static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]) };
   program->SetUniform3f(name, f);
+}
+
+// The CPU path's error or warning, raised again as this mapper's own (as
+// vtkErrorMacro raises one): to the mapper's observers where it has any for
+// that event, else to the output window, naming the mapper instead of its
+// internal ray caster. An event forwarder would not do: it is the internal
+// mapper's observer, so VTK would hand it the message and never print it,
+// and a user of a mapper without observers would see nothing.
+void RaiseAsOwn(vtkObject* caller, unsigned long event, void* clientData, void* callData)
+{
+  auto* self = static_cast<vtkObject*>(clientData);
+  std::string message = callData ? static_cast<const char*>(callData) : "";
+  const std::string from = caller->GetObjectDescription();
+  const size_t at = message.find(from);
+  if (at != std::string::npos)
+  {
+    message.replace(at, from.size(), self->GetObjectDescription());
+  }
+  if (self->HasObserver(event))
+  {
+    self->InvokeEvent(event, const_cast<char*>(message.c_str()));
+  }
+  else if (vtkObject::GetGlobalWarningDisplay())
+  {
+    if (event == vtkCommand::ErrorEvent)
+    {
+      vtkOutputWindow::GetInstance()->DisplayErrorText(message.c_str());
+    }
+    else
+    {
+      vtkOutputWindow::GetInstance()->DisplayWarningText(message.c_str());
+    }
+  }
 }
 
 // What a frame renders: the volume's emission, its iso-surfaces, or both.
@@ -1391,14 +1426,19 @@ void vtkHexahedralRayCastMapper::RenderOnCPU(vtkRenderer* renderer, vtkVolume* v
   if (!this->CPUMapper)
   {
     // Its errors, warnings and progress are this mapper's, as
-    // vtkSmartVolumeMapper forwards its internal mappers' events.
+    // vtkSmartVolumeMapper forwards its internal mappers' events; errors and
+    // warnings are raised again (RaiseAsOwn), so that they are printed where
+    // nothing observes this mapper.
     this->CPUMapper = vtkHexahedralReferenceMapper::New();
     vtkNew<vtkEventForwarderCommand> forward;
     forward->SetTarget(this);
-    for (unsigned long event :
-      { vtkCommand::ErrorEvent, vtkCommand::WarningEvent, vtkCommand::ProgressEvent })
+    this->CPUMapper->AddObserver(vtkCommand::ProgressEvent, forward);
+    vtkNew<vtkCallbackCommand> raise;
+    raise->SetCallback(RaiseAsOwn);
+    raise->SetClientData(this);
+    for (unsigned long event : { vtkCommand::ErrorEvent, vtkCommand::WarningEvent })
     {
-      this->CPUMapper->AddObserver(event, forward);
+      this->CPUMapper->AddObserver(event, raise);
     }
   }
   vtkHexahedralReferenceMapper* cpu = this->CPUMapper;
@@ -1446,6 +1486,7 @@ void vtkHexahedralRayCastMapper::RenderOnGPU(vtkRenderer* renderer, vtkVolume* v
   BlendParts parts;
   if (!in.ReadyParts(this, property, parts))
   {
+    in.FloatImage->Initialize(); // nothing drawn, nothing captured (not the last frame's)
     return;
   }
   const bool captureSurfaces = this->CaptureFloatImage && parts.Surfaces;

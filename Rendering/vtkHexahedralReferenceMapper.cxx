@@ -604,11 +604,6 @@ public:
     ahead.Valid = false;
     while (t < tMax)
     {
-      if (++steps > this->MaximumSteps)
-      {
-        stats.Truncated = true;
-        break;
-      }
       // The next boundary triangle. The first search also takes an exiting
       // one: then the ray starts inside the mesh. The later ones read the
       // hits ahead, all found in one traversal at the first of them, instead
@@ -631,6 +626,13 @@ public:
       }
       if (hit.Triangle < 0)
       {
+        break;
+      }
+      // An entry is a step of the bound; a ray is truncated only where there
+      // is one more to make (the GPU's count).
+      if (++steps > this->MaximumSteps)
+      {
+        stats.Truncated = true;
         break;
       }
       int cell = triangles[hit.Triangle].Cell;
@@ -787,11 +789,6 @@ private:
         return t1;
       }
       t = tExit;
-      if (++steps > this->MaximumSteps)
-      {
-        stats.Truncated = true;
-        return tMax;
-      }
       if (this->Shading && this->CellData)
       {
         entryNormal = this->FaceNormal(cell, exit.Face, exit.Triangle);
@@ -800,6 +797,11 @@ private:
       if (cell < 0)
       {
         return line.RayT(t);
+      }
+      if (++steps > this->MaximumSteps) // truncated only where a cell is left to cross
+      {
+        stats.Truncated = true;
+        return tMax;
       }
     }
   }
