@@ -50,6 +50,17 @@ set_tests_properties(HexRayCast.Python.SpeedErrorReportSmoke PROPERTIES
   ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR};VTK_SMP_BACKEND_IN_USE=STDThread"
   TIMEOUT 300)
 
+# The GPU check (Utilities/Benchmarks/gpu-check.sh), smoke version: one mesh at
+# 48^2 on this machine's OpenGL, so that the script writes its tables, its
+# verdict and its summary the first time a GPU machine runs it. Which path is
+# faster is measured there, not asserted here.
+add_test(NAME HexRayCast.Python.GPUCheckSmoke
+  COMMAND bash -c "out=\"$1\"; rm -rf \"$out\"; \"$2\" \"$out\" >/dev/null && r=\"$out/gpu-check.md\" && grep -q '^card (nvidia-smi): ' \"$r\" && grep -q '^| this mapper, gpu (GPU)' \"$r\" && grep -q '^| vtkProjectedTetrahedraMapper' \"$r\" && grep -q '^Verdict (notch 48x48' \"$r\" && grep -Eq '^Default picked the faster path in [01] of 1 [(]case, size[)] pairs measured' \"$r\" && grep -q '^Total wall time: ' \"$r\" || { cat \"$r\"; exit 1; }"
+          gpu-check "${CMAKE_BINARY_DIR}/GPUCheckSmoke" "${PROJECT_SOURCE_DIR}/Utilities/Benchmarks/gpu-check.sh")
+set_tests_properties(HexRayCast.Python.GPUCheckSmoke PROPERTIES
+  ENVIRONMENT "PYTHONPATH=${python_site};HEXRAYCAST_DATA_DIR=${HEXRAYCAST_DATA_DIR};HEXRAYCAST_GPU_CHECK_MESHES=notch;HEXRAYCAST_GPU_CHECK_SIZES=48"
+  TIMEOUT 300)
+
 # The installed package and CMake package, as a user gets them after the
 # README's setup: a clean environment, nothing set by hand. They test the
 # install, not the build tree: plain add_test, label `installed`. Where the

@@ -9,9 +9,21 @@ mesh, camera and transfer function.
 Rows "default" are what a user gets (vtkHexahedralRayCastMapper as created,
 which picks its path); "cpu" and "gpu" force a path. The CPU path counts its
 cell steps: the table gives nanoseconds per cell step per core (median frame
-x cores / steps). --lod adds interactive frames with automatic sample
-distances at a desired update rate of 10 frames per second, then the still
-frame.
+x cores / steps). The GPU path counts none: its rows (forced, or Default
+where it took the GPU) get the steps the CPU path counted for the same view
+(same Gauss points, precision, early termination and sample distance), per
+core of this CPU where OpenGL is a software rasterizer (llvmpipe: the "GPU"
+is these cores), else per step for the whole device. --lod adds interactive
+frames with automatic sample distances at a desired update rate of 10 frames
+per second, then the still frame.
+
+When the modes run include default, cpu and gpu, the report ends with one
+verdict line per configuration ("Verdict (...): ..."): the path Default took
+(GetLastUsedRenderMode), the median frame of each forced path, the faster one,
+and whether Default picked it. The verdict and the OpenGL renderer are also
+printed as soon as this mapper's rows are measured, and the report is written
+then too (marked as stopped before the peers), so that a run stopped during
+the peers (gpu-check.sh's time guard) still leaves them.
 
 Needs an X display (or Xvfb). Every mapper renders into the same 8-bit window
 over black; the error is measured on that window against the exact
@@ -48,6 +60,86 @@ import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "Testing", "Python"))
 import shared_data  # noqa: E402  (the sample meshes, with the tests)
 from report import CREATED_STOP, path_name, print_and_write, ray_cast_mapper, resample_to_image  # noqa: E402
+
+
+def format_ns(ns):
+    """Nanoseconds: whole ones from 100 up, else three significant digits (a GPU's step)."""
+    return f"{ns:.0f}" if ns >= 100 else f"{ns:.3g}"
+
+
+def configuration_name(n, double, stop, distance):
+    name = f"{'fp64' if double else 'fp32'}, {n} Gauss points"
+    if stop != CREATED_STOP:
+        name += f", early termination {stop:g}"
+    if distance != 1.0:
+        name += f", image sample distance {distance:g}"
+    return name
+
+
+def gpu_step_notes(measured, software, cores):
+    """{row index: note}: ns per cell step of each row drawn by the GPU path,
+    from the steps the CPU path counted for the same configuration."""
+    cpu_steps = {}
+    for m in measured:  # the forced CPU row first, else a Default row on the CPU
+        if m["used"] == "CPU" and m["steps"] > 0:
+            if m["key"] not in cpu_steps or m["mode"] == "cpu":
+                cpu_steps[m["key"]] = m["steps"]
+    notes = {}
+    for m in measured:
+        if m["used"] != "GPU":
+            continue
+        steps = cpu_steps.get(m["key"])
+        if not steps:
+            notes[m["row"]] = "no CPU row of this view to count its cell steps"
+        elif software:
+            notes[m["row"]] = (f"{format_ns(m['median'] * cores / steps * 1e9)} ns per step per core "
+                               f"({cores} cores of this CPU: the OpenGL renderer is a software "
+                               f"rasterizer), from the {steps} steps counted by the CPU path of "
+                               "the same view")
+        else:
+            notes[m["row"]] = (f"{format_ns(m['median'] / steps * 1e9)} ns per step for the whole "
+                               f"device, from the {steps} steps counted by the CPU path of the "
+                               "same view")
+    return notes
+
+
+def verdicts(measured, case):
+    """One line per configuration measured in the modes default, cpu and gpu:
+    the path Default took, both forced paths' median frames, and whether
+    Default picked the faster one."""
+    lines = []
+    keys = list(dict.fromkeys(m["key"] for m in measured))
+    for key in keys:
+        by_mode = {m["mode"]: m for m in measured if m["key"] == key}
+        if not {"default", "cpu", "gpu"} <= by_mode.keys():
+            continue
+        default, cpu, gpu = by_mode["default"], by_mode["cpu"], by_mode["gpu"]
+        head = (f"Verdict ({case}, {configuration_name(*key)}): Default used the "
+                f"{default['used']} path ({default['median']:.3f} s median frame); forced CPU path "
+                f"{cpu['median']:.3f} s, forced GPU path {gpu['median']:.3f} s")
+        if cpu["used"] != "CPU" or gpu["used"] != "GPU":
+            lines.append(f"{head}; no verdict: a forced path drew on another path "
+                         f"(cpu: {cpu['used']}, gpu: {gpu['used']}).")
+            continue
+        if gpu["passes"] == 0:
+            lines.append(f"{head}; no verdict: the forced GPU path drew nothing (0 passes; "
+                         "see the log for its error).")
+            continue
+        if default["used"] not in ("CPU", "GPU"):
+            lines.append(f"{head}; no verdict: Default drew no frame.")
+            continue
+        if cpu["median"] == gpu["median"]:
+            lines.append(f"{head}; the two forced paths tie; Default picked the faster path.")
+            continue
+        faster, slower = (cpu, gpu) if cpu["median"] < gpu["median"] else (gpu, cpu)
+        ratio = slower["median"] / faster["median"]
+        head += f"; the {faster['used']} path is faster ({ratio:.2f} times)"
+        if default["used"] == faster["used"]:
+            lines.append(f"{head}; Default picked the faster path.")
+        else:
+            lines.append(f"{head}; Default picked the slower path ({ratio:.2f} times slower "
+                         "than the other).")
+    return lines
 
 
 def window_rgb(window, size):
@@ -164,6 +256,7 @@ def main():
 
     window, renderer = scenes.offscreen_window(None, camera, width, height)
     rows = []
+    measured = []  # this mapper's rows (not the level-of-detail ones), for the verdict
 
     cores = os.cpu_count()
     configurations = [(m, n, False, stop, d) for m in args.modes for n in args.points
@@ -185,14 +278,12 @@ def main():
         frms, fworst = (errors(captured[..., :3], truth) if captured.shape[:2] == truth.shape[:2]
                         else (float("nan"), float("nan")))
         used = path_name(mapper)
-        label = f"this mapper, {mode} ({used}), {'fp64' if double else 'fp32'}, {n} Gauss points"
-        if stop != CREATED_STOP:
-            label += f", early termination {stop:g}"
-        if distance != 1.0:
-            label += f", image sample distance {distance:g}"
+        label = f"this mapper, {mode} ({used}), {configuration_name(n, double, stop, distance)}"
         notes = f"float capture: {frms:.1e} / {fworst:.1e}"
+        steps = mapper.GetLastNumberOfCellSteps() if used == "CPU" else 0
+        measured.append(dict(row=len(rows), mode=mode, key=(n, double, stop, distance), used=used,
+                             median=median, steps=steps, passes=mapper.GetLastNumberOfPasses()))
         if used == "CPU":
-            steps = mapper.GetLastNumberOfCellSteps()
             notes += (f"; {steps} cell steps, {median * cores / steps * 1e9:.0f} ns per step per "
                       f"core ({cores} cores); {mapper.GetLastNumberOfSkippedCells()} not integrated; "
                       f"{mapper.GetLastBytesPerCell():.0f} B per cell")
@@ -201,6 +292,46 @@ def main():
         rows.append((label, first, median, rms, worst, notes))
         if args.lod and mode == args.modes[0] and n == args.points[0] and not double:
             lod_rows(window, renderer, v, mapper, truth, rows)
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip()
+    if not measured:
+        window.Render()  # a context to report (nothing drawn yet)
+    renderer_name = window.ReportCapabilities().split("OpenGL renderer string:")[-1].split("\n")[0]
+    software = hexraycast.vtkHexahedralRayCastMapper.IsSoftwareRenderer(window)
+    print(f"OpenGL renderer: {renderer_name.strip()} "
+          f"({'a software rasterizer' if software else 'not a software rasterizer'})", flush=True)
+    for row, note in gpu_step_notes(measured, software, cores).items():
+        name, first, median, rms, worst, notes = rows[row]
+        rows[row] = (name, first, median, rms, worst, f"{notes}; {note}")
+    verdict_lines = verdicts(measured, f"{args.mesh} {width}x{height}")
+    for line in verdict_lines:
+        print(line, flush=True)
+
+    def write_report(stopped_before_peers):
+        lines = [
+            f"{args.mesh}, {grid.GetNumberOfCells()} cells, {width}x{height}"
+            f"{', cell array ' + args.cell_data if args.cell_data else ''}; exact reference "
+            f"(CPU, adaptive 1e-10) {exact_time:.2f} s; {platform.node()}, "
+            f"OpenGL renderer{renderer_name.rstrip()}, commit {commit}. Errors on the 8-bit window "
+            "over black against the exact float image (8-bit rounding alone gives an RMSE of "
+            "about 1.1e-3).",
+            "",
+            "| mapper | first frame s | median frame s | RGB RMSE | RGB max | notes |",
+            "|---|---|---|---|---|---|",
+        ]
+        for name, first, median, rms, worst, notes in rows:
+            lines.append(f"| {name} | {first:.3f} | {median:.3f} | {rms:.2e} | {worst:.2e} | {notes} |")
+        if stopped_before_peers:
+            lines += ["", "(The run stopped here, before the peers: the table has this mapper's "
+                          "rows only.)"]
+        if verdict_lines:
+            lines += [""] + verdict_lines
+        return lines
+
+    if args.output:  # this mapper's rows and the verdict, should the run be stopped in the peers
+        with open(args.output, "w") as out:
+            out.write("\n".join(write_report(True)) + "\n")
 
     if args.no_peers:
         args.resample = []
@@ -240,23 +371,7 @@ def main():
                      first + resample_time, median, rms, worst,
                      f"resampling {resample_time:.2f} s (in first frame)"))
 
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
-    renderer_name = window.ReportCapabilities().split("OpenGL renderer string:")[-1].split("\n")[0]
-    lines = [
-        f"{args.mesh}, {grid.GetNumberOfCells()} cells, {width}x{height}"
-        f"{', cell array ' + args.cell_data if args.cell_data else ''}; exact reference "
-        f"(CPU, adaptive 1e-10) {exact_time:.2f} s; {platform.node()}, "
-        f"OpenGL renderer{renderer_name.rstrip()}, commit {commit}. Errors on the 8-bit window "
-        "over black against the exact float image (8-bit rounding alone gives an RMSE of "
-        "about 1.1e-3).",
-        "",
-        "| mapper | first frame s | median frame s | RGB RMSE | RGB max | notes |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, first, median, rms, worst, notes in rows:
-        lines.append(f"| {name} | {first:.3f} | {median:.3f} | {rms:.2e} | {worst:.2e} | {notes} |")
-    print_and_write(lines, args.output)
+    print_and_write(write_report(False), args.output)
 
 
 if __name__ == "__main__":
