@@ -352,11 +352,12 @@ def test_cell_data_matches_the_vtk_mapper():
     assert np.abs(point_rgb.astype(int) - rgb.astype(int)).max() > 8, "not the point field"
 
 
-@pytest.mark.parametrize("mode,cell_data", [(0, False), (2, False), (0, True)],
-                         ids=["default", "gpu", "cell-data"])
+@pytest.mark.parametrize("mode,cell_data", [(0, False), (1, False), (2, False), (0, True)],
+                         ids=["default", "cpu", "gpu", "cell-data"])
 def test_two_ranks_match_serial(serial, mode, cell_data):
     """mpiexec -n 2 pvbatch --symmetric, the plugin found through
-    PV_PLUGIN_PATH, with the default path, with the GPU path forced, and
+    PV_PLUGIN_PATH, with the default path, with each path forced (Default
+    is one of them on any machine; both are tested wherever it runs), and
     coloured by a cell array (no ghost cells needed: each cell is on one rank
     with its own value)."""
     options = ["--cell-data"] if cell_data else []
