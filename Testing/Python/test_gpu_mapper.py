@@ -84,6 +84,19 @@ def mesh_scene(name, azimuth=40.0, elevation=25.0, zoom=1.2, double=False):
     return Scene(grid, scenes.data_volume(grid), camera, double)
 
 
+def check_within_bound(error, bound, covered, allowed, what, name):
+    """At most `allowed` of the covered pixels with `error` over `bound`
+    (`name` says which bound, for the message); the mesh in view."""
+    over = error > bound
+    assert covered.sum() > 0.03 * covered.size, f"{what}: the mesh should be in view"
+    assert over.sum() <= allowed, (
+        f"{what}: {over.sum()} of {covered.sum()} pixels over the {name} (at most {allowed:.0f}); "
+        f"worst error {error.max():.3g}, bound there {bound.flat[error.argmax()]:.3g}")
+    print(f"{what}: max error {error.max():.2e}, median bound {np.median(bound[covered]):.2e}, "
+          f"{over.sum()} pixels over")
+    return error
+
+
 def check_against_reference(scene, gpu, what, other_paths=0.005):
     cpu, cells = scene.reference()
     error = np.abs(gpu - cpu).max(axis=2)
@@ -93,14 +106,7 @@ def check_against_reference(scene, gpu, what, other_paths=0.005):
     else:
         bound = CHAIN * UNIT_ROUNDOFF * (1.0 + cells)
     covered = (cpu[..., 3] > 0) | (gpu[..., 3] > 0)
-    over = error > bound
-    assert covered.sum() > 0.03 * covered.size, f"{what}: the mesh should be in view"
-    assert over.sum() <= other_paths * covered.sum(), (
-        f"{what}: {over.sum()} of {covered.sum()} pixels over the float32 bound; "
-        f"worst error {error.max():.3g}, bound there {bound.flat[error.argmax()]:.3g}")
-    print(f"{what}: max error {error.max():.2e}, median bound {np.median(bound[covered]):.2e}, "
-          f"{over.sum()} pixels over")
-    return error
+    return check_within_bound(error, bound, covered, other_paths * covered.sum(), what, "float32 bound")
 
 
 @pytest.mark.parametrize("name", ["hexa", "bluntfin", "comb", "disk", "can"])

@@ -44,8 +44,8 @@ from vtkmodules.vtkCommonDataModel import VTK_TRIANGLE, vtkImageData, vtkUnstruc
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 
 from test_gpu_mapper import (CHAIN, HEIGHT, UNIT_ROUNDOFF, WIDTH, Scene, camera_inside_scene,
-                             check_against_reference, depth_to_t, mesh_scene, moved_volume_scene,
-                             reference_to_depth, sphere_in_hexa)
+                             check_against_reference, check_within_bound, depth_to_t, mesh_scene,
+                             moved_volume_scene, reference_to_depth, sphere_in_hexa)
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X server (Xvfb)")
 
@@ -161,16 +161,8 @@ def check_gpu_against_cpu(gpu, cpu, cells, what, bound=None, gpu_other_paths=Non
     bound = np.broadcast_to(bound, cells.shape)
     error = np.abs(gpu - cpu).max(axis=2)
     covered = (gpu[..., 3] > 0) | (cpu[..., 3] > 0) | (cells > 0)
-    over = error > bound
-    assert covered.sum() > 0.03 * covered.size, f"{what}: the mesh should be in view"
     allowed = 0.005 * covered.sum() + (0.005 * covered.sum() if gpu_other_paths is None else gpu_other_paths)
-    assert over.sum() <= allowed, (
-        f"{what}: {over.sum()} of {covered.sum()} pixels over the GPU + CPU bound "
-        f"(at most {allowed:.0f}); worst |GPU - CPU| {error.max():.3g}, bound there "
-        f"{bound.flat[error.argmax()]:.3g}")
-    print(f"{what}: max |GPU - CPU| {error.max():.2e}, median bound {np.median(bound[covered]):.2e}, "
-          f"{over.sum()} pixels over")
-    return error
+    return check_within_bound(error, bound, covered, allowed, what, "GPU + CPU bound")
 
 
 @pytest.mark.parametrize("name", ["hexa", "bluntfin", "comb", "disk", "can"])
