@@ -2,9 +2,11 @@
 #include "vtkHexahedralVolumeMapper.h"
 
 #include "vtkAlgorithm.h"
+#include "vtkCellData.h"
 #include "vtkDataArray.h"
 #include "vtkHexahedralMesh.h"
 #include "vtkImageData.h"
+#include "vtkPointData.h"
 #include "vtkRenderWindow.h"
 #include "vtkRenderer.h"
 #include "vtkTimerLog.h"
@@ -76,12 +78,44 @@ vtkHexahedralMesh* vtkHexahedralVolumeMapper::UpdateMesh()
                     << "' is field data; this mapper renders point or cell data.");
       scalars = nullptr;
     }
+    else if (!scalars)
+    {
+      this->ReportMissingArray(grid);
+    }
   }
   const bool single = scalars && scalars->GetNumberOfComponents() == 1;
   const int component = this->VectorMode == MAGNITUDE ? -1 : this->VectorComponent;
   this->Mesh->SetUseDoublePrecision(this->UseDoublePrecision);
   this->Mesh->Update(grid, scalars, single ? 0 : component, cellFlag == 1);
   return this->Mesh;
+}
+
+//------------------------------------------------------------------------------
+// Where a point or cell array was selected and the input has none of that
+// name or index: which one (the packing then says that no scalars are
+// selected).
+void vtkHexahedralVolumeMapper::ReportMissingArray(vtkUnstructuredGrid* grid)
+{
+  const bool points = this->ScalarMode == VTK_SCALAR_MODE_USE_POINT_FIELD_DATA;
+  if (!points && this->ScalarMode != VTK_SCALAR_MODE_USE_CELL_FIELD_DATA)
+  {
+    return;
+  }
+  vtkDataSetAttributes* data = points ? static_cast<vtkDataSetAttributes*>(grid->GetPointData())
+                                      : static_cast<vtkDataSetAttributes*>(grid->GetCellData());
+  const char* kind = points ? "point" : "cell";
+  if (this->ArrayAccessMode == VTK_GET_ARRAY_BY_NAME)
+  {
+    vtkErrorMacro(<< "The input has no " << kind << " array named '"
+                  << (this->ArrayName ? this->ArrayName : "") << "' (SelectScalarArray); its "
+                  << kind << " arrays: " << data->GetNumberOfArrays() << ".");
+  }
+  else
+  {
+    vtkErrorMacro(<< "The input has no " << kind << " array " << this->ArrayId
+                  << " (SelectScalarArray); its " << kind << " arrays: " << data->GetNumberOfArrays()
+                  << ".");
+  }
 }
 
 //------------------------------------------------------------------------------

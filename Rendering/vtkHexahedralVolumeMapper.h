@@ -45,6 +45,7 @@ class vtkHexahedralMesh;
 class vtkImageData;
 class vtkRenderer;
 class vtkTimerLog;
+class vtkUnstructuredGrid;
 class vtkVolume;
 
 class VTKRENDERINGHEXRAYCAST_EXPORT vtkHexahedralVolumeMapper
@@ -297,6 +298,9 @@ protected:
 
   /// Whether the blend mode renders the volume's emission and its iso-surfaces.
   void GetBlendParts(bool& volume, bool& surfaces);
+
+  /// UpdateMesh's error where the point or cell array selected is not in `grid`.
+  void ReportMissingArray(vtkUnstructuredGrid* grid);
 
   /// +1 for maximum, -1 for minimum intensity projection, 0 for the others.
   int GetProjection();

@@ -555,7 +555,8 @@ BAD_INPUTS = {
                                        "has 0 connections but is not optional"))], True),
     "empty-grid": (empty_grid, [("ERROR", "No input grid, or it has no cells")], True),
     "no-scalars": (no_scalars, [("ERROR", "No scalars selected")], True),
-    "unknown-array": (unknown_array, [("ERROR", "No scalars selected")], True),
+    "unknown-array": (unknown_array, [("ERROR", "The input has no point array named 'no such array'"),
+                                      ("ERROR", "No scalars selected")], True),
     "no-3d-cells": (only_triangles, [
         ("ERROR", "The grid has no cells that can be rendered"),
         ("Warning", "1 cells are not hexahedra, voxels, wedges, pyramids or tetrahedra")], True),
