@@ -752,7 +752,7 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
   Crossing<Real> result;
   result.Candidates = nCrossed;
   result.Spread = spread;
-  const int kept = best >= 0 ? best : other;
+  const int kept = best >= 0 || (leaving && ahead) ? best : other;
   if (kept >= 0)
   {
     result.Face = crossed[kept] / 2;
@@ -770,29 +770,20 @@ Crossing<Real> CellCrossing(const Real* points, const int ids[8], int topology,
 
 /// Zero-length steps in a row (a line along a face, or through an edge or a
 /// vertex, can visit several cells at one t) before the walk insists on
-/// moving forward: then an exit after the entry is taken where the cell has
-/// one (a cell without one, which the line crosses at one t both ways,
-/// sends it on to the next cell at that t). Where tetrahedra, pyramids and
-/// wedges meet at a vertex, a line within rounding of it (a float line
-/// through a lattice vertex) crosses more than 4 cells at one t; 16 lets it
-/// through them all (TestHexahedralWalk's mixed cells). After twice as many
-/// the walk has no way out (overlapping cells that send the line back and
-/// forth at one t).
+/// moving forward: then only exits after the entry count. Where tetrahedra,
+/// pyramids and wedges meet at a vertex, a line within rounding of it (a
+/// float line through a lattice vertex) crosses more than 4 cells at one t;
+/// 16 lets it through them all (TestHexahedralWalk's mixed cells).
 constexpr int StallLimit = 16;
 
 /**
  * The exit of a cell entered at tEnter after `stalled` zero-length steps:
- * CellCrossing leaving, with T no earlier than tEnter, and `stalled` updated;
- * Face -1 after 2 StallLimit of them.
+ * CellCrossing leaving, with T no earlier than tEnter, and `stalled` updated.
  */
 template <typename Real>
 Crossing<Real> ExitCrossing(const Real* points, const int ids[8], int topology,
   const Line<Real>& line, Real tEnter, int& stalled)
 {
-  if (stalled >= 2 * StallLimit)
-  {
-    return Crossing<Real>();
-  }
   Crossing<Real> exit =
     CellCrossing(points, ids, topology, line, true, tEnter, stalled >= StallLimit);
   if (exit.Face >= 0)

@@ -275,7 +275,7 @@ hrcCrossing hrcCellCrossing(int ids[8], int topology, hrcLine line, bool leaving
       break;
     }
   }
-  if (!nearMissPass && best.Face < 0 && other.Face >= 0)
+  if (!nearMissPass && best.Face < 0 && other.Face >= 0 && !(leaving && ahead))
   {
     return other;
   }
@@ -287,15 +287,10 @@ hrcCrossing hrcCellCrossing(int ids[8], int topology, hrcLine line, bool leaving
 }
 
 // The exit of a cell entered at tEnter after `stalled` zero-length steps (T
-// no earlier than tEnter), with `stalled` updated; Face -1 after
-// 2 HRC_STALL_LIMIT of them: vtkHexahedralWalk::ExitCrossing.
+// no earlier than tEnter), with `stalled` updated: vtkHexahedralWalk::ExitCrossing.
 hrcCrossing hrcExitCrossing(int ids[8], int topology, hrcLine line, hrc_real tEnter,
   inout int stalled)
 {
-  if (stalled >= 2 * HRC_STALL_LIMIT)
-  {
-    return hrcCrossing(-1, 0, hrc_real(0.0));
-  }
   hrcCrossing exit = hrcCellCrossing(ids, topology, line, true, tEnter, stalled >= HRC_STALL_LIMIT);
   if (exit.Face >= 0)
   {

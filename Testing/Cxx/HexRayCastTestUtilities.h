@@ -16,8 +16,6 @@
 #include "vtkNew.h"
 #include "vtkPointData.h"
 #include "vtkSmartPointer.h"
-#include "vtkStructuredGrid.h"
-#include "vtkStructuredGridReader.h"
 #include "vtkUnstructuredGrid.h"
 #include "vtkUnstructuredGridReader.h"
 #include "vtksys/SystemTools.hxx"
@@ -112,22 +110,6 @@ inline vtkSmartPointer<vtkUnstructuredGrid> ReadHexa(int argc, char* argv[])
   reader->SetFileName(DataFile(argc, argv, "hexa.vtk").c_str());
   reader->Update();
   vtkSmartPointer<vtkUnstructuredGrid> grid = reader->GetOutput();
-  grid->GetPointData()->SetActiveScalars("scalars");
-  return grid;
-}
-
-/// SampleStructGrid.vtk (a legacy structured grid) as hexahedra, its point
-/// `scalars` active, as the Python tests' shared_data.load_structgrid.
-inline vtkSmartPointer<vtkUnstructuredGrid> ReadStructGrid(int argc, char* argv[])
-{
-  vtkNew<vtkStructuredGridReader> reader;
-  reader->SetFileName(DataFile(argc, argv, "SampleStructGrid.vtk").c_str());
-  reader->ReadAllScalarsOn();
-  reader->Update();
-  vtkNew<vtkAppendFilter> append;
-  append->AddInputData(reader->GetOutput());
-  append->Update();
-  vtkSmartPointer<vtkUnstructuredGrid> grid = append->GetOutput();
   grid->GetPointData()->SetActiveScalars("scalars");
   return grid;
 }

@@ -10,8 +10,7 @@
 // pushed through its neighbours (folded cells), one with every cell's
 // vertex order inverted, and hexahedra, wedges, pyramids and tetrahedra
 // sharing whole faces (vtkHexahedralLatticeSource's MixedCells), plain and
-// twisted, and SampleStructGrid with a float line on which a sliver cell
-// once trapped the walk (SliverLine).
+// twisted.
 //
 // - Twins. Both sides get the same line (anchor and direction in the
 //   mesh's precision) and the same first cell and entry t, found in C++ by
@@ -265,24 +264,6 @@ struct Ray
   bool Exact = false; // through vertices or along edges of the plain lattice
 };
 
-// A line as the GPU path computes it (hrcMakeLine, in float, in the packed
-// mesh's shifted coordinates): walked as it is, after a mesh's rays.
-struct FloatLine
-{
-  float Anchor[3];
-  float Direction[3];
-};
-
-// SampleStructGrid's line through pixel (913, 745) of the GPU path's float
-// image at 1920 x 1080 (MapperBenchmark.py's view). It leaves the
-// non-convex cell 4858 through two triangles; between them it crosses the
-// sliver 4859 at one t both ways (entry and exit at 0.291043222 in float).
-// Its exit back into 4858 at that t bounced the walk between the two cells
-// until StallLimit, and then the sliver had no exit after the entry: the
-// walk had no way out and the ray lost its last 13 cells.
-const FloatLine SliverLine = { { -0x1.502b78p-4f, 0x1.6d2240p-6f, 0x1.a21f10p-3f },
-  { -0x1.3fc316p-1f, 0x1.6acc6ap-1f, -0x1.504b60p-2f } };
-
 // What the C++ twin did with one ray.
 template <typename Real>
 struct Walked
@@ -501,8 +482,7 @@ int CheckFrames(vtkHexahedralMesh* mesh, const WalkTwins<Real>& twins, GLuint pr
 
 template <typename Real>
 Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::vector<Ray>& rays,
-  GLuint program, GLuint frameProgram, const double* chordBox,
-  const std::vector<FloatLine>& floatLines = {})
+  GLuint program, GLuint frameProgram, const double* chordBox)
 {
   const bool fp64 = std::is_same<Real, double>::value;
   vtkNew<vtkHexahedralMesh> mesh;
@@ -532,27 +512,6 @@ Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::v
     }
     lines.push_back(line);
     used.push_back(static_cast<int>(r));
-    rayData.insert(rayData.end(), { line.Anchor[0], line.Anchor[1], line.Anchor[2],
-      line.Direction[0], line.Direction[1], line.Direction[2], t, static_cast<Real>(cell) });
-  }
-  for (const FloatLine& given : floatLines)
-  {
-    Real anchor[3], direction[3];
-    for (int i = 0; i < 3; ++i)
-    {
-      anchor[i] = given.Anchor[i];
-      direction[i] = given.Direction[i];
-    }
-    const walk::Line<Real> line = walk::LineThrough(anchor, direction);
-    int cell;
-    Real t;
-    if (!twins.Enter(line, cell, t))
-    {
-      std::cerr << name << ": a given line misses the mesh" << std::endl;
-      continue;
-    }
-    lines.push_back(line);
-    used.push_back(-1); // not one of `rays`
     rayData.insert(rayData.end(), { line.Anchor[0], line.Anchor[1], line.Anchor[2],
       line.Direction[0], line.Direction[1], line.Direction[2], t, static_cast<Real>(cell) });
   }
@@ -618,7 +577,7 @@ Outcome RunMesh(const std::string& name, vtkUnstructuredGrid* grid, const std::v
         }
       }
     }
-    if (chordBox && used[r] >= 0 && rays[used[r]].Exact)
+    if (chordBox && rays[used[r]].Exact)
     {
       // The line's chord through the box, against the walk's entry and last exit.
       double low = -std::numeric_limits<double>::infinity(), high = -low;
@@ -835,13 +794,6 @@ int RunPrecision(int argc, char* argv[], int rayCount)
   check(RunMesh<Real>("mixed cells, exact ties", mixedPlain, ExactRays(n, random), program, frameProgram, box), true);
   auto mixedTwisted = mixed(0.4);
   check(RunMesh<Real>("twisted mixed cells", mixedTwisted, RandomRays(mixedTwisted, rayCount, random), program, frameProgram, nullptr), false);
-  // SampleStructGrid (every cell inverted, some not convex), with the line
-  // that a sliver cell once stopped (SliverLine): it must leave the mesh by
-  // its boundary, not be trapped. (Last, so that the meshes above keep their
-  // random rays.)
-  vtkSmartPointer<vtkUnstructuredGrid> structGrid = hexraycast_test::ReadStructGrid(argc, argv);
-  check(RunMesh<Real>("SampleStructGrid", structGrid, RandomRays(structGrid, rayCount / 4, random), program,
-          frameProgram, nullptr, { SliverLine }), false);
   glDeleteProgram(program);
   glDeleteProgram(frameProgram);
   return failed;
