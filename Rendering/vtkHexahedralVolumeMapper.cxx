@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 //------------------------------------------------------------------------------
 vtkHexahedralVolumeMapper::vtkHexahedralVolumeMapper()
@@ -104,18 +105,13 @@ void vtkHexahedralVolumeMapper::ReportMissingArray(vtkUnstructuredGrid* grid)
   vtkDataSetAttributes* data = points ? static_cast<vtkDataSetAttributes*>(grid->GetPointData())
                                       : static_cast<vtkDataSetAttributes*>(grid->GetCellData());
   const char* kind = points ? "point" : "cell";
+  std::string which = std::to_string(this->ArrayId);
   if (this->ArrayAccessMode == VTK_GET_ARRAY_BY_NAME)
   {
-    vtkErrorMacro(<< "The input has no " << kind << " array named '"
-                  << (this->ArrayName ? this->ArrayName : "") << "' (SelectScalarArray); its "
-                  << kind << " arrays: " << data->GetNumberOfArrays() << ".");
+    which = std::string("named '") + (this->ArrayName ? this->ArrayName : "") + "'";
   }
-  else
-  {
-    vtkErrorMacro(<< "The input has no " << kind << " array " << this->ArrayId
-                  << " (SelectScalarArray); its " << kind << " arrays: " << data->GetNumberOfArrays()
-                  << ".");
-  }
+  vtkErrorMacro(<< "The input has no " << kind << " array " << which << " (SelectScalarArray); it has "
+                << data->GetNumberOfArrays() << " " << kind << " arrays.");
 }
 
 //------------------------------------------------------------------------------
